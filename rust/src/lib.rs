@@ -1,0 +1,15 @@
+//! trackpressure core: the Garber & Wong (1981) static ground-pressure model of a tracked
+//! vehicle on Bekker terrain `p = k z^n`, solved for any n > 0. Pure Rust; the Python
+//! binding lives in [`python`] behind the `python` feature.
+
+pub mod error;
+pub mod params;
+pub mod presets;
+pub mod quadrature;
+pub mod section;
+pub mod solve;
+pub mod suspension;
+
+pub use error::{Error, Result};
+pub use params::{Geometry, Terrain, TrackSystem};
+pub use solve::{solve, Solution, State};

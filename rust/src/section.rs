@@ -1,0 +1,231 @@
+//! The track between two road wheels (MODEL.md §3, §5): the improper shape integrals of
+//! portion 1 and the wheel integrals of portion 2.
+//!
+//! Everything is written in the ratio q = z_m / z_c ∈ [0, 1), passed as `lq = ln q`
+//! (`-inf` for q = 0, the lift-off regime of n < 1), so that z_m ≪ z_c loses no accuracy.
+
+use crate::quadrature::{gl12, gl20, tanh_sinh};
+
+/// exprel(x) = (e^x − 1)/x, with exprel(0) = 1.
+#[inline]
+pub fn exprel(x: f64) -> f64 {
+    if x.abs() < 1e-5 {
+        1.0 + x * (0.5 + x / 6.0)
+    } else {
+        x.exp_m1() / x
+    }
+}
+
+/// x − sin x without cancellation for small x.
+#[inline]
+pub fn x_minus_sin(x: f64) -> f64 {
+    if x.abs() < 0.25 {
+        // x^3/6 - x^5/120 + x^7/5040 - x^9/362880 + x^11/39916800
+        let x2 = x * x;
+        x * x2
+            * (1.0 / 6.0
+                - x2 * (1.0 / 120.0
+                    - x2 * (1.0 / 5040.0 - x2 * (1.0 / 362_880.0 - x2 / 39_916_800.0))))
+    } else {
+        x - x.sin()
+    }
+}
+
+/// (v^{n+1} − 1)/(v − 1) at v = 1 + y, without cancellation.
+#[inline]
+fn d_ratio(np1: f64, y: f64) -> f64 {
+    (np1 * y.ln_1p()).exp_m1() / y
+}
+
+/// ∫_1^{1+ym} (v^{n+1} − 1)^{-1/2} dv, with v = 1 + ym t² removing the end-point singularity.
+fn j_near(np1: f64, ym: f64) -> f64 {
+    let g = gl12();
+    let f = |t: f64| 1.0 / d_ratio(np1, ym * t * t).sqrt();
+    2.0 * ym.sqrt() * (g.integrate(0.0, 0.5, f) + g.integrate(0.5, 1.0, f))
+}
+
+const V0: f64 = 4.0;
+
+/// The shape integral I(q, n) = ∫_q^1 (u^{n+1} − q^{n+1})^{-1/2} du, so that
+/// `∫_{z_m}^{z_c} F dz = z_c^{(1−n)/2} I(q, n)` (eqs 10–12).
+///
+/// Written as q^{(1−n)/2} ∫_1^{1/q} (v^{n+1} − 1)^{-1/2} dv: the part up to v = 4 by
+/// Gauss–Legendre after v = 1 + y t², the rest by the binomial series of
+/// (1 − v^{−(n+1)})^{−1/2} integrated term by term in closed form. Exact for every q,
+/// including q → 0 (where I → 2/(1−n) for n < 1 and diverges for n ≥ 1).
+pub fn shape_integral(n: f64, lq: f64) -> f64 {
+    let np1 = n + 1.0;
+    if lq == f64::NEG_INFINITY {
+        return 2.0 / (1.0 - n);
+    }
+    let xm1 = (-lq).exp_m1(); // 1/q − 1
+    let half1mn = 0.5 * (1.0 - n);
+    if xm1 <= V0 - 1.0 {
+        return (half1mn * lq).exp() * j_near(np1, xm1);
+    }
+    let lnv0 = V0.ln();
+    let big_l = -lq - lnv0; // ln(X / V0) > 0
+    let mut total = (half1mn * lq).exp() * j_near(np1, V0 - 1.0);
+    // j = 0: q^{(1−n)/2} ∫_{V0}^{X} v^{-(n+1)/2} dv
+    total += big_l * exprel(-half1mn * big_l);
+    let mut cj = 1.0;
+    for j in 1..200 {
+        let jf = j as f64;
+        cj *= (2.0 * jf - 1.0) / (2.0 * jf);
+        let e = np1 * (jf + 0.5);
+        let term = cj * (half1mn * lq + (1.0 - e) * lnv0).exp() * (-(-(e - 1.0) * big_l).exp_m1())
+            / (e - 1.0);
+        total += term;
+        if term.abs() <= 1e-17 * total.abs() {
+            break;
+        }
+    }
+    total
+}
+
+/// u^{n+1} − q^{n+1} at u = q + δ, without cancellation.
+#[inline]
+fn p_of(np1: f64, q: f64, u: f64, delta: f64) -> f64 {
+    if q == 0.0 {
+        u.powf(np1)
+    } else {
+        u.powf(np1) * (-(-np1 * (delta / q).ln_1p()).exp_m1())
+    }
+}
+
+/// The length excess integral Ê(q, n, c) = ∫_q^1 sqrt(P)/(sqrt(P + c²) + c) du with
+/// P = u^{n+1} − q^{n+1}; the track arc length of portion 1 exceeds its chord x_c by
+/// z_c Ê (the integrand is sqrt(1 + y²) − y of eq. 38, y = sqrt((n+1)H/2k) F).
+pub fn length_excess(n: f64, lq: f64, c: f64) -> f64 {
+    let np1 = n + 1.0;
+    let q = lq.exp();
+    let omq = -lq.exp_m1();
+    let g = gl12();
+    let f = |t: f64| {
+        let delta = omq * t * t;
+        let u = q + delta;
+        let p = p_of(np1, q, u, delta);
+        2.0 * omq * t * p.sqrt() / ((p + c * c).sqrt() + c)
+    };
+    // geometric panels in t from the boundary-layer width sqrt(q / (1 − q)) up
+    let mut a = 0.0;
+    let mut tau = (q / omq).sqrt().max(1e-6);
+    let mut total = 0.0;
+    while tau < 1.0 {
+        total += g.integrate(a, tau, f);
+        a = tau;
+        tau *= 3.0;
+    }
+    total + g.integrate(a, 1.0, f)
+}
+
+/// Road-wheel geometry at sinkage s: φ_s (eq. 43) and z(φ) along the wheel (eq. 15).
+#[derive(Debug, Clone, Copy)]
+pub struct Wheel {
+    pub r: f64,
+    pub s: f64,
+    pub phi_s: f64,
+}
+
+impl Wheel {
+    pub fn new(r: f64, s: f64) -> Self {
+        let phi_s = if s < r {
+            2.0 * (0.5 * s / r).sqrt().asin()
+        } else {
+            std::f64::consts::FRAC_PI_2
+        };
+        Wheel { r, s, phi_s }
+    }
+
+    /// z at angle φ = φ_s − ψ (ψ ≥ 0 the distance to φ_s), accurate for small ψ.
+    #[inline]
+    pub fn z_from_end(&self, psi: f64) -> f64 {
+        if self.s < self.r {
+            let phi = self.phi_s - psi;
+            2.0 * self.r * (0.5 * (self.phi_s + phi)).sin() * (0.5 * psi).sin()
+        } else {
+            // φ_s = π/2: cos φ = sin ψ
+            (self.s - self.r) + self.r * psi.sin()
+        }
+    }
+
+    /// z at angle φ (eq. 15): r cos φ − r + s.
+    #[inline]
+    pub fn z(&self, phi: f64) -> f64 {
+        self.z_from_end(self.phi_s - phi)
+    }
+
+    /// ∫_0^{φ_s} z^n cos φ dφ (eq. 42 / (b k r)).
+    pub fn k3(&self, n: f64) -> f64 {
+        tanh_sinh().integrate(0.0, self.phi_s, |phi, _, db| {
+            self.z_from_end(db).powf(n) * phi.cos()
+        })
+    }
+
+    /// ∫_0^{φ_c} z^n cos φ dφ (eq. 40 / (b k r)), given k3 = [`Wheel::k3`].
+    pub fn k2(&self, n: f64, phi_c: f64, k3: f64) -> f64 {
+        if phi_c <= 0.5 * self.phi_s {
+            gl20().integrate(0.0, phi_c, |phi| self.z(phi).powf(n) * phi.cos())
+        } else {
+            let rem = tanh_sinh().integrate(phi_c, self.phi_s, |phi, _, db| {
+                self.z_from_end(db).powf(n) * phi.cos()
+            });
+            k3 - rem
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn shape_integral_n1_is_arccosh() {
+        // n = 1: ∫_q^1 du / sqrt(u² − q²) = arccosh(1/q)
+        for &q in &[0.999, 0.9, 0.5, 0.2, 0.05, 1e-3, 1e-9, 1e-15, 1e-40] {
+            let v = shape_integral(1.0, f64::ln(q));
+            assert_relative_eq!(v, (1.0 / q).acosh(), max_relative = 1e-13);
+        }
+    }
+
+    #[test]
+    fn shape_integral_n0_closed_form() {
+        // n → 0 (limit; n = 0 itself is outside the model): ∫_q^1 (u − q)^{-1/2} du = 2 sqrt(1 − q)
+        for &q in &[0.9, 0.5, 1e-3, 1e-12] {
+            let v = shape_integral(1e-12, f64::ln(q));
+            assert_relative_eq!(v, 2.0 * (1.0 - q).sqrt(), max_relative = 1e-10);
+        }
+    }
+
+    #[test]
+    fn shape_integral_n3_closed_form_limit() {
+        // n = 3, q → 0: q^{-1} ∫_1^∞ (v^4 − 1)^{-1/2} dv = q^{-1} B(1/4, 1/2)/4 ... compare
+        // I(q) q  with its limit K(1/sqrt 2)/sqrt 2 = 1.31102877714606 (lemniscate-type constant)
+        let q: f64 = 1e-20;
+        let v = shape_integral(3.0, q.ln()) * q;
+        assert_relative_eq!(v, 1.311_028_777_146_059_9, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn shape_integral_liftoff_limit_continuous() {
+        for &n in &[0.2, 0.5, 0.9] {
+            let lim = shape_integral(n, f64::NEG_INFINITY);
+            let near = shape_integral(n, -700.0);
+            assert!((near - lim).abs() < 1e-6 * lim, "{n}: {near} vs {lim}");
+        }
+    }
+
+    #[test]
+    fn wheel_integrals_closed_form_n1() {
+        // n = 1: ∫_0^φ (r cos φ − r + s) cos φ dφ = r(φ/2 + sin 2φ/4) + (s − r) sin φ
+        let w = Wheel::new(0.35, 0.02);
+        let cf = |p: f64| 0.35 * (p / 2.0 + (2.0 * p).sin() / 4.0) + (0.02 - 0.35) * p.sin();
+        let k3 = w.k3(1.0);
+        assert_relative_eq!(k3, cf(w.phi_s), max_relative = 1e-12);
+        for &th in &[0.2, 0.5, 0.7, 0.99] {
+            let k2 = w.k2(1.0, th * w.phi_s, k3);
+            assert_relative_eq!(k2, cf(th * w.phi_s), max_relative = 1e-11);
+        }
+    }
+}

@@ -1,0 +1,404 @@
+//! The reduced system and its solution (MODEL.md §6).
+//!
+//! Unknowns y = (ln s, logit θ, v) with φ_c = θ φ_s, 0 < θ < 1, and the shape variable v:
+//! * n ≥ 1: v = ln(−ln q), q = z_m / z_c ∈ (0, 1);
+//! * n < 1: the signed variable w = v: q = w^{2/(1−n)} for w ≥ 0 and, for w < 0, q = 0 with
+//!   the track lying on the surface over |x| ≤ x0 = −w l (MODEL.md §6, "beyond the paper").
+//!
+//! H follows from (20); the residuals are (18), (38) and (45). Every iterate is physical by
+//! construction. Newton's method with a finite-difference Jacobian and a backtracking line
+//! search converges from a generic start over most of the domain; where it does not, a
+//! continuation in k from soft terrain takes over.
+
+use crate::error::{Error, Result};
+use crate::params::{Geometry, Terrain, TrackSystem};
+use crate::section::{length_excess, shape_integral, x_minus_sin, Wheel};
+use crate::suspension::{Suspension, SuspensionState};
+use nalgebra::{Matrix3, Vector3};
+
+/// Relative residual at which a solve counts as converged.
+pub const TOLERANCE: f64 = 1e-12;
+
+/// Everything derived from one value of the unknowns.
+#[derive(Debug, Clone)]
+pub struct State {
+    /// s, maximum sinkage (under the road-wheel axes), m.
+    pub s: f64,
+    /// φ_s, angle at which the outer wheel meets the surface (eq. 43), rad.
+    pub phi_s: f64,
+    /// φ_c, junction angle, rad.
+    pub phi_c: f64,
+    /// ln(z_m / z_c); −∞ when the track lies on the surface between wheels.
+    pub ln_q: f64,
+    /// z_m, minimum sinkage (mid-span), m.
+    pub z_m: f64,
+    /// z_c, sinkage at the junction, m.
+    pub z_c: f64,
+    /// x0, half-length of the part lying on the surface with zero pressure, m.
+    pub x0: f64,
+    /// x_c, horizontal position of the junction from mid-span, m.
+    pub x_c: f64,
+    /// H, horizontal track tension, kN/m.
+    pub h: f64,
+    /// T0s, track tension in the free spans, kN/m.
+    pub t0s: f64,
+    /// Suspension state (Δa, Δc, α, β).
+    pub susp: SuspensionState,
+    /// R1, R2, R3 reactions, kN.
+    pub r1: f64,
+    pub r2: f64,
+    pub r3: f64,
+    /// Growth of the track between the front and rear wheel axes, m (eq. 37).
+    pub length_gain: f64,
+    /// Shortening of the rest of the track, m (eq. 24).
+    pub length_take_up: f64,
+    /// Scaled residuals used by Newton: (18)/l, (38)/L, (45)/W.
+    pub f: [f64; 3],
+    /// Relative residuals: (18) relative to l, (38) relative to the length change, (45) to W.
+    pub rel: [f64; 3],
+}
+
+/// The problem: track system, terrain, geometry and the precomputed hard-ground quantities.
+pub struct Problem<'a> {
+    pub track: &'a TrackSystem,
+    pub terrain: Terrain,
+    pub geometry: Geometry,
+    pub susp: Suspension<'a>,
+    l: f64,
+}
+
+impl<'a> Problem<'a> {
+    /// Validate and set up.
+    pub fn new(track: &'a TrackSystem, terrain: Terrain, geometry: Geometry) -> Result<Self> {
+        track.validate()?;
+        terrain.validate()?;
+        Ok(Problem {
+            track,
+            terrain,
+            geometry,
+            susp: Suspension::new(track),
+            l: track.half_spacing(),
+        })
+    }
+
+    fn liftoff_capable(&self) -> bool {
+        self.terrain.n < 1.0
+    }
+
+    /// (s, θ, 1 − θ, ln q, x0) from the unknowns; None if outside the physical domain.
+    fn decode(&self, y: &Vector3<f64>) -> Option<(f64, f64, f64, f64, f64)> {
+        let s = y[0].exp();
+        let theta = 1.0 / (1.0 + (-y[1]).exp());
+        let omt = 1.0 / (1.0 + y[1].exp());
+        let n = self.terrain.n;
+        let (lq, x0) = if self.liftoff_capable() {
+            let w = y[2];
+            if w >= 1.0 || w.is_nan() {
+                return None;
+            }
+            if w > 0.0 {
+                (2.0 / (1.0 - n) * w.ln(), 0.0)
+            } else {
+                (f64::NEG_INFINITY, -w * self.l)
+            }
+        } else {
+            (-(y[2].exp()), 0.0)
+        };
+        if !(s.is_finite() && s > 0.0 && theta > 0.0 && omt > 0.0) || lq.is_nan() || lq >= 0.0 {
+            return None;
+        }
+        Some((s, theta, omt, lq, x0))
+    }
+
+    /// Evaluate the system at y.
+    pub fn evaluate(&self, y: &Vector3<f64>, start: Option<SuspensionState>) -> Result<State> {
+        let bad = |why: &str| Error::NoConvergence {
+            iterations: 0,
+            residual: f64::NAN,
+            reason: why.to_string(),
+        };
+        let (s, theta, omt, lq, x0) = self.decode(y).ok_or_else(|| bad("iterate left the domain"))?;
+        let t = self.track;
+        let Terrain { k, n } = self.terrain;
+        let np1 = n + 1.0;
+        let r = t.road_wheel_radius;
+        let b = t.track_width;
+        let nm1 = t.road_wheels as f64 - 1.0;
+        let wheel = Wheel::new(r, s);
+        let phi_s = wheel.phi_s;
+        let phi_c = theta * phi_s;
+        let z_c = if s < r {
+            2.0 * r * (0.5 * phi_s * (1.0 + theta)).sin() * (0.5 * phi_s * omt).sin()
+        } else {
+            (s - r) + r * phi_c.cos()
+        };
+        let q = lq.exp();
+        let omq = -(np1 * lq).exp_m1(); // 1 − q^{n+1}
+        let tan_c = phi_c.tan();
+        let h = 2.0 * k * z_c.powf(np1) * omq / (np1 * tan_c * tan_c);
+        let i_shape = shape_integral(n, lq);
+        let x_curve = z_c * omq.sqrt() * i_shape / tan_c;
+        let x_c = self.l - r * phi_c.sin();
+        let f18 = (x_c - x0 - x_curve) / self.l;
+        let t0s = h / phi_c.cos();
+        let susp = self.susp.solve(t0s, self.geometry, start)?;
+        let take_up = self.susp.take_up(t0s, &susp);
+        let c = omq.sqrt() / tan_c;
+        let e = z_c * length_excess(n, lq, c);
+        let gain = 2.0 * nm1 * (e + r * x_minus_sin(phi_c));
+        let k3 = wheel.k3(n);
+        let k2 = wheel.k2(n, phi_c, k3);
+        let r1 = b * h * tan_c;
+        let r2 = b * k * r * k2;
+        let r3 = b * k * r * k3;
+        let load = 4.0 * (nm1 * (r1 + r2) + r3);
+        let f = [
+            f18,
+            (gain - take_up) / t.road_wheel_span,
+            (load - t.weight) / t.weight,
+        ];
+        let rel = [
+            f18.abs(),
+            (gain - take_up).abs() / gain.abs().max(take_up.abs()).max(1e-300),
+            f[2].abs(),
+        ];
+        if !(f.iter().all(|v| v.is_finite())) {
+            return Err(bad("non-finite residual"));
+        }
+        Ok(State {
+            s,
+            phi_s,
+            phi_c,
+            ln_q: lq,
+            z_m: z_c * q,
+            z_c,
+            x0,
+            x_c,
+            h,
+            t0s,
+            susp,
+            r1,
+            r2,
+            r3,
+            length_gain: gain,
+            length_take_up: take_up,
+            f,
+            rel,
+        })
+    }
+
+    /// A generic starting point: the uniform-pressure sinkage and a moderately curved track.
+    pub fn initial_guess(&self) -> Vector3<f64> {
+        let t = self.track;
+        let Terrain { k, n } = self.terrain;
+        let zbar = (t.nominal_pressure() / k).powf(1.0 / n);
+        let s = 1.3 * zbar;
+        let theta: f64 = 0.4;
+        let q: f64 = 0.3;
+        let v = if self.liftoff_capable() {
+            q.powf(0.5 * (1.0 - n))
+        } else {
+            (-(q.ln())).ln()
+        };
+        Vector3::new(s.ln(), (theta / (1.0 - theta)).ln(), v)
+    }
+
+    /// Unknowns reproducing a given state (for warm starts from another terrain).
+    pub fn unknowns_of(&self, st: &State) -> Vector3<f64> {
+        let theta = st.phi_c / st.phi_s;
+        let v = if self.liftoff_capable() {
+            if st.x0 > 0.0 {
+                -st.x0 / self.l
+            } else {
+                (0.5 * (1.0 - self.terrain.n) * st.ln_q).exp()
+            }
+        } else {
+            (-st.ln_q).max(1e-300).ln()
+        };
+        Vector3::new(st.s.ln(), (theta / (1.0 - theta)).ln(), v)
+    }
+
+    /// Newton's method with a line search from y0.
+    pub fn newton(&self, y0: Vector3<f64>, max_iter: usize) -> std::result::Result<(Vector3<f64>, State, usize), (usize, f64, String)> {
+        let mut y = y0;
+        let mut st = match self.evaluate(&y, None) {
+            Ok(s) => s,
+            Err(e) => return Err((0, f64::INFINITY, format!("start point not admissible: {e}"))),
+        };
+        let merit = |s: &State| s.f.iter().map(|v| v * v).sum::<f64>();
+        for it in 0..max_iter {
+            let worst = st.rel.iter().cloned().fold(0.0, f64::max);
+            if worst < TOLERANCE {
+                return Ok((y, st, it));
+            }
+            // forward-difference Jacobian
+            let mut jac = Matrix3::zeros();
+            for j in 0..3 {
+                let hstep = 1e-7 * (1.0 + y[j].abs());
+                let mut yp = y;
+                yp[j] += hstep;
+                let sp = match self.evaluate(&yp, Some(st.susp)) {
+                    Ok(s) => s,
+                    Err(_) => {
+                        yp[j] = y[j] - hstep;
+                        match self.evaluate(&yp, Some(st.susp)) {
+                            Ok(s) => {
+                                for i in 0..3 {
+                                    jac[(i, j)] = (st.f[i] - s.f[i]) / hstep;
+                                }
+                                continue;
+                            }
+                            Err(e) => return Err((it, worst, format!("Jacobian: {e}"))),
+                        }
+                    }
+                };
+                for i in 0..3 {
+                    jac[(i, j)] = (sp.f[i] - st.f[i]) / hstep;
+                }
+            }
+            let fv = Vector3::new(st.f[0], st.f[1], st.f[2]);
+            let Some(mut dy) = jac.lu().solve(&fv) else {
+                return Err((it, worst, "singular Jacobian".into()));
+            };
+            dy = -dy;
+            // limit the step: at most a factor e in s, 3 in logit θ, and a bounded shape step
+            let caps = [1.0, 3.0, if self.liftoff_capable() { 0.5 } else { 2.0 }];
+            let mut scale: f64 = 1.0;
+            for i in 0..3 {
+                if dy[i].abs() > caps[i] {
+                    scale = scale.min(caps[i] / dy[i].abs());
+                }
+            }
+            dy *= scale;
+            let m0 = merit(&st);
+            let mut lam = 1.0;
+            let mut accepted = None;
+            for _ in 0..40 {
+                let yt = y + dy * lam;
+                if let Ok(s) = self.evaluate(&yt, Some(st.susp)) {
+                    if merit(&s) < (1.0 - 1e-4 * lam) * m0 || (lam < 1e-3 && merit(&s) < m0) {
+                        accepted = Some((yt, s));
+                        break;
+                    }
+                }
+                lam *= 0.5;
+            }
+            match accepted {
+                Some((yt, s)) => {
+                    let tiny = (yt - y).amax() < 1e-15;
+                    y = yt;
+                    st = s;
+                    if tiny {
+                        let worst = st.rel.iter().cloned().fold(0.0, f64::max);
+                        if worst < 1e-10 {
+                            return Ok((y, st, it + 1));
+                        }
+                        return Err((it + 1, worst, "stagnated".into()));
+                    }
+                }
+                None => return Err((it, worst, "line search failed".into())),
+            }
+        }
+        let worst = st.rel.iter().cloned().fold(0.0, f64::max);
+        if worst < 1e-10 {
+            return Ok((y, st, max_iter));
+        }
+        Err((max_iter, worst, "iteration limit".into()))
+    }
+}
+
+/// The outcome of a solve: the state plus the solver's account of itself.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    pub state: State,
+    pub iterations: usize,
+    /// Largest relative residual of (18), (38), (45).
+    pub residual: f64,
+    /// Whether a continuation in k was needed.
+    pub continuation: bool,
+}
+
+/// Solve one track system on one terrain, from no starting point.
+pub fn solve(track: &TrackSystem, terrain: Terrain, geometry: Geometry) -> Result<Solution> {
+    let p = Problem::new(track, terrain, geometry)?;
+    solve_problem(&p, None)
+}
+
+/// Solve with an optional starting point (the unknowns of a nearby solution).
+pub fn solve_problem(p: &Problem, start: Option<Vector3<f64>>) -> Result<Solution> {
+    let mut total_iter = 0;
+    let mut last_err = (0usize, f64::INFINITY, String::new());
+    let mut tries: Vec<Vector3<f64>> = Vec::new();
+    if let Some(y) = start {
+        tries.push(y);
+    }
+    tries.push(p.initial_guess());
+    for y0 in tries {
+        match p.newton(y0, 60) {
+            Ok((_, st, it)) => {
+                let residual = st.rel.iter().cloned().fold(0.0, f64::max);
+                return Ok(Solution { state: st, iterations: total_iter + it, residual, continuation: false });
+            }
+            Err(e) => {
+                total_iter += e.0;
+                last_err = e;
+            }
+        }
+    }
+    // continuation in k from soft terrain (uniform sinkage of half the wheel radius)
+    let t = p.track;
+    let n = p.terrain.n;
+    let k_target = p.terrain.k;
+    let k_soft = t.nominal_pressure() / (0.5 * t.road_wheel_radius).powf(n);
+    let mut k = k_soft.min(k_target);
+    let soft = Problem { track: t, terrain: Terrain { k, n }, geometry: p.geometry, susp: p.susp.clone(), l: p.l };
+    let (mut y, _, it) = soft.newton(soft.initial_guess(), 80).map_err(|e| Error::NoConvergence {
+        iterations: total_iter + e.0,
+        residual: last_err.1,
+        reason: format!("no convergence from the generic start ({}) nor on soft terrain ({})", last_err.2, e.2),
+    })?;
+    total_iter += it;
+    let mut ratio: f64 = 2.0;
+    let mut steps = 0;
+    loop {
+        if (k - k_target).abs() <= 1e-15 * k_target {
+            break;
+        }
+        let k_next = if k < k_target { (k * ratio).min(k_target) } else { (k / ratio).max(k_target) };
+        let pk = Problem { track: t, terrain: Terrain { k: k_next, n }, geometry: p.geometry, susp: p.susp.clone(), l: p.l };
+        match pk.newton(y, 40) {
+            Ok((yn, _, it)) => {
+                total_iter += it;
+                y = yn;
+                k = k_next;
+                ratio = (ratio * 1.5).min(4.0);
+            }
+            Err(e) => {
+                total_iter += e.0;
+                ratio = ratio.sqrt();
+                if ratio < 1.0001 {
+                    return Err(Error::NoConvergence {
+                        iterations: total_iter,
+                        residual: e.1,
+                        reason: format!("continuation in k stalled at k = {k:.6e} ({})", e.2),
+                    });
+                }
+            }
+        }
+        steps += 1;
+        if steps > 400 {
+            return Err(Error::NoConvergence {
+                iterations: total_iter,
+                residual: last_err.1,
+                reason: "continuation in k took too many steps".into(),
+            });
+        }
+    }
+    match p.newton(y, 40) {
+        Ok((_, st, it)) => {
+            let residual = st.rel.iter().cloned().fold(0.0, f64::max);
+            Ok(Solution { state: st, iterations: total_iter + it, residual, continuation: true })
+        }
+        Err(e) => Err(Error::NoConvergence { iterations: total_iter + e.0, residual: e.1, reason: e.2 }),
+    }
+}

@@ -1,0 +1,275 @@
+//! Springs, tensioner and the geometry of the suspended track (MODEL.md §4, eqs 22–36).
+
+use crate::error::{Error, Result};
+use crate::params::{Geometry, TrackSystem};
+use nalgebra::{Matrix4, Vector4};
+
+/// c(a, β): horizontal distance road-wheel centre → tensioning-wheel centre (eq. 27).
+#[inline]
+pub fn idler_distance(t: &TrackSystem, a: f64, beta: f64) -> f64 {
+    a / beta.tan() + (t.road_wheel_radius - t.idler_radius) / beta.sin()
+}
+
+/// e(d, α): horizontal distance road-wheel centre → sprocket centre (eq. 28).
+#[inline]
+pub fn sprocket_distance(t: &TrackSystem, d: f64, alpha: f64) -> f64 {
+    d / alpha.tan() + (t.road_wheel_radius - t.sprocket_radius) / alpha.sin()
+}
+
+/// ∂c/∂β.
+#[inline]
+fn idler_distance_dbeta(t: &TrackSystem, a: f64, beta: f64) -> f64 {
+    let sb = beta.sin();
+    -(a + (t.road_wheel_radius - t.idler_radius) * beta.cos()) / (sb * sb)
+}
+
+/// ∂e/∂α.
+#[inline]
+fn sprocket_distance_dalpha(t: &TrackSystem, d: f64, alpha: f64) -> f64 {
+    let sa = alpha.sin();
+    -(d + (t.road_wheel_radius - t.sprocket_radius) * alpha.cos()) / (sa * sa)
+}
+
+/// AE(a, β): track length from the bottom of the end road wheel to the top of the
+/// tensioning wheel (eq. 25).
+#[inline]
+pub fn length_ae(t: &TrackSystem, a: f64, beta: f64) -> f64 {
+    let r = t.road_wheel_radius;
+    let rt = t.idler_radius;
+    (a + (r - rt) * beta.cos()) / beta.sin() + r * beta + rt * (std::f64::consts::PI - beta)
+}
+
+/// FJ(d, α): the same on the sprocket side (eq. 26).
+#[inline]
+pub fn length_fj(t: &TrackSystem, d: f64, alpha: f64) -> f64 {
+    let r = t.road_wheel_radius;
+    let rs = t.sprocket_radius;
+    (d + (r - rs) * alpha.cos()) / alpha.sin() + r * alpha + rs * (std::f64::consts::PI - alpha)
+}
+
+/// sinh(x)/x.
+#[inline]
+fn sinhc(x: f64) -> f64 {
+    if x.abs() < 1e-4 {
+        1.0 + x * x / 6.0
+    } else {
+        x.sinh() / x
+    }
+}
+
+/// Length of one catenary span of horizontal extent λ under tension T (per unit width)
+/// (eq. 34): (2bT/ρ) sinh(ρλ/(2bT)).
+#[inline]
+pub fn catenary_length(t: &TrackSystem, tension: f64, lambda: f64) -> f64 {
+    lambda * sinhc(t.track_weight * lambda / (2.0 * t.track_width * tension))
+}
+
+/// The m + 1 upper-run spans λ_i (given, or the default of MODEL.md §4).
+pub fn upper_spans(t: &TrackSystem) -> Vec<f64> {
+    match &t.upper_spans {
+        Some(v) => v.clone(),
+        None => {
+            let d0 = t.idler_height + t.idler_radius - t.sprocket_radius;
+            let total = t.road_wheel_span
+                + idler_distance(t, t.idler_height, t.idler_angle)
+                + sprocket_distance(t, d0, t.sprocket_angle);
+            let m1 = t.rollers as usize + 1;
+            vec![total / m1 as f64; m1]
+        }
+    }
+}
+
+/// Upper-run length EF (eq. 35) with the last span shortened by `dc`.
+pub fn length_ef(t: &TrackSystem, spans: &[f64], tension: f64, dc: f64) -> f64 {
+    let last = spans.len() - 1;
+    spans
+        .iter()
+        .enumerate()
+        .map(|(i, &lam)| catenary_length(t, tension, if i == last { lam - dc } else { lam }))
+        .sum()
+}
+
+/// The loaded state of the suspension for a given span tension T0s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SuspensionState {
+    /// Δa, additional suspension compression, m.
+    pub da: f64,
+    /// Δc, additional tensioner compression, m.
+    pub dc: f64,
+    /// α, track angle on the sprocket side, rad.
+    pub alpha: f64,
+    /// β, track angle on the tensioning-wheel side, rad.
+    pub beta: f64,
+}
+
+/// Hard-ground quantities that every evaluation needs, computed once per track system.
+#[derive(Debug, Clone)]
+pub struct Suspension<'a> {
+    pub t: &'a TrackSystem,
+    pub d0: f64,
+    pub c0: f64,
+    pub e0: f64,
+    pub s0: f64,
+    pub cb0: f64,
+    pub inv_ks: f64,
+    pub inv_kt: f64,
+    pub spans: Vec<f64>,
+    pub ae0: f64,
+    pub fj0: f64,
+    pub ef0: f64,
+}
+
+impl<'a> Suspension<'a> {
+    pub fn new(t: &'a TrackSystem) -> Self {
+        let d0 = t.idler_height + t.idler_radius - t.sprocket_radius;
+        let spans = upper_spans(t);
+        let ef0 = length_ef(t, &spans, t.initial_tension, 0.0);
+        Suspension {
+            t,
+            d0,
+            c0: idler_distance(t, t.idler_height, t.idler_angle),
+            e0: sprocket_distance(t, d0, t.sprocket_angle),
+            s0: t.sprocket_angle.sin() + t.idler_angle.sin(),
+            cb0: 1.0 + t.idler_angle.cos(),
+            inv_ks: 1.0 / t.suspension_stiffness,
+            inv_kt: 1.0 / t.tensioner_stiffness,
+            spans,
+            ae0: length_ae(t, t.idler_height, t.idler_angle),
+            fj0: length_fj(t, d0, t.sprocket_angle),
+            ef0,
+        }
+    }
+
+    /// The hard-ground state (T0s = T0).
+    pub fn hard_ground(&self) -> SuspensionState {
+        SuspensionState {
+            da: 0.0,
+            dc: 0.0,
+            alpha: self.t.sprocket_angle,
+            beta: self.t.idler_angle,
+        }
+    }
+
+    /// Residuals of (22), (23), (31), (32) and their Jacobian in (Δa, Δc, α, β).
+    fn system(&self, t0s: f64, x: &SuspensionState) -> (Vector4<f64>, Matrix4<f64>) {
+        let t = self.t;
+        let b = t.track_width;
+        let t0 = t.initial_tension;
+        let a = t.idler_height - x.da;
+        let d = self.d0 - x.da;
+        let (sa, ca) = x.alpha.sin_cos();
+        let (sb, cb) = x.beta.sin_cos();
+        let f = Vector4::new(
+            x.da - self.inv_ks * b * (t0s * (sa + sb) - t0 * self.s0),
+            x.dc - self.inv_kt * b * (t0s * (1.0 + cb) - t0 * self.cb0),
+            x.dc - self.c0 + idler_distance(t, a, x.beta),
+            sprocket_distance(t, d, x.alpha) - self.e0,
+        );
+        #[rustfmt::skip]
+        let j = Matrix4::new(
+            1.0, 0.0, -self.inv_ks * b * t0s * ca, -self.inv_ks * b * t0s * cb,
+            0.0, 1.0, 0.0, self.inv_kt * b * t0s * sb,
+            -1.0 / x.beta.tan(), 1.0, 0.0, idler_distance_dbeta(t, a, x.beta),
+            -1.0 / x.alpha.tan(), 0.0, sprocket_distance_dalpha(t, d, x.alpha), 0.0,
+        );
+        (f, j)
+    }
+
+    /// Solve (22, 23, 31, 32) for the state at span tension `t0s` (kN/m).
+    pub fn solve(&self, t0s: f64, geometry: Geometry, start: Option<SuspensionState>) -> Result<SuspensionState> {
+        let fail = |why: &str| Error::NoConvergence {
+            iterations: 0,
+            residual: f64::NAN,
+            reason: format!("suspension geometry at track tension {t0s} kN/m: {why}"),
+        };
+        let valid = |x: &SuspensionState| {
+            x.alpha > 0.0
+                && x.alpha < std::f64::consts::FRAC_PI_2
+                && x.beta > 0.0
+                && x.beta < std::f64::consts::FRAC_PI_2
+                && x.da < self.t.idler_height
+                && x.da.is_finite()
+                && x.dc.is_finite()
+        };
+        match geometry {
+            Geometry::Linearized => {
+                // one Newton step from the hard-ground state = first order in δα, δβ, Δa
+                let x0 = self.hard_ground();
+                let (f, j) = self.system(t0s, &x0);
+                let dx = j.lu().solve(&f).ok_or_else(|| fail("singular linearization"))?;
+                let alpha = x0.alpha - dx[2];
+                let beta = x0.beta - dx[3];
+                let t = self.t;
+                let b = t.track_width;
+                // (56), (57): Δa and Δc from (22), (23) with the updated angles
+                let x = SuspensionState {
+                    da: self.inv_ks * b * (t0s * (alpha.sin() + beta.sin()) - t.initial_tension * self.s0),
+                    dc: self.inv_kt * b * (t0s * (1.0 + beta.cos()) - t.initial_tension * self.cb0),
+                    alpha,
+                    beta,
+                };
+                if valid(&x) { Ok(x) } else { Err(fail("angles leave (0, 90) degrees")) }
+            }
+            Geometry::Exact => {
+                let mut x = start.unwrap_or_else(|| self.hard_ground());
+                for _ in 0..60 {
+                    let (f, j) = self.system(t0s, &x);
+                    let dx = j.lu().solve(&f).ok_or_else(|| fail("singular Jacobian"))?;
+                    let mut lam = 1.0;
+                    let mut next;
+                    loop {
+                        next = SuspensionState {
+                            da: x.da - lam * dx[0],
+                            dc: x.dc - lam * dx[1],
+                            alpha: x.alpha - lam * dx[2],
+                            beta: x.beta - lam * dx[3],
+                        };
+                        if valid(&next) || lam < 1e-6 {
+                            break;
+                        }
+                        lam *= 0.5;
+                    }
+                    if !valid(&next) {
+                        return Err(fail("angles leave (0, 90) degrees"));
+                    }
+                    let step = (dx[0].abs() + dx[1].abs()) / self.t.road_wheel_radius
+                        + dx[2].abs()
+                        + dx[3].abs();
+                    x = next;
+                    if step * lam < 1e-15 {
+                        return Ok(x);
+                    }
+                    if step < 1e-11 {
+                        // quadratic convergence: one more step reaches round-off
+                        let (f, j) = self.system(t0s, &x);
+                        if let Some(dx) = j.lu().solve(&f) {
+                            x.da -= dx[0];
+                            x.dc -= dx[1];
+                            x.alpha -= dx[2];
+                            x.beta -= dx[3];
+                        }
+                        return Ok(x);
+                    }
+                }
+                Err(fail("Newton iteration did not converge in 60 steps"))
+            }
+        }
+    }
+
+    /// The shortening ΔAE + ΔFJ + ΔEF of the track outside the wheel span (eqs 24, 29, 30, 36).
+    pub fn take_up(&self, t0s: f64, x: &SuspensionState) -> f64 {
+        let t = self.t;
+        let a = t.idler_height - x.da;
+        let d = self.d0 - x.da;
+        let dae = self.ae0 - length_ae(t, a, x.beta);
+        let dfj = self.fj0 - length_fj(t, d, x.alpha);
+        let def = self.ef0 - length_ef(t, &self.spans, t0s, x.dc);
+        dae + dfj + def
+    }
+
+    /// Residuals of (22), (23), (31), (32) (for checks).
+    pub fn residuals(&self, t0s: f64, x: &SuspensionState) -> [f64; 4] {
+        let (f, _) = self.system(t0s, x);
+        [f[0], f[1], f[2], f[3]]
+    }
+}

@@ -1,0 +1,235 @@
+"""An independent, deliberately straightforward SciPy implementation of MODEL.md.
+
+It shares no code with the Rust core: the unknowns are the paper's own (s, phi_c, z_m),
+the improper integrals go through ``scipy.integrate.quad`` with its algebraic weight
+(split at geometric points so the boundary layer near z_m is resolved), the exact
+geometry (22, 23, 31, 32) is solved by ``scipy.optimize.fsolve`` as it stands, and the
+three remaining equations (18, 38, 45) by ``scipy.optimize.root``.
+
+It is slow (milliseconds to seconds a solve) and is used in two places: the test suite,
+as an independent cross-check of the Rust solver on a few points, and
+``benches/bench_scipy.py``, as the baseline the speed targets are measured against.
+Only the regime z_m > 0 is covered (plus, for n < 1, the lift-off regime with x0 > 0
+through ``liftoff=True``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import integrate, optimize
+
+
+@dataclass
+class Params:
+    W: float
+    b: float
+    L: float
+    r: float
+    N: int
+    alpha0: float  # rad
+    beta0: float  # rad
+    a0: float
+    rs: float
+    rt: float
+    ks: float
+    kt: float
+    rho: float
+    m: int
+    T0: float
+    spans: tuple[float, ...] | None = None
+
+
+def params_from_track(track) -> Params:
+    """Build from a ``trackpressure.TrackSystem`` (duck-typed, only attribute reads)."""
+    return Params(
+        W=track.weight,
+        b=track.track_width,
+        L=track.road_wheel_span,
+        r=track.road_wheel_radius,
+        N=track.road_wheels,
+        alpha0=math.radians(track.sprocket_angle_deg),
+        beta0=math.radians(track.idler_angle_deg),
+        a0=track.idler_height,
+        rs=track.sprocket_radius,
+        rt=track.idler_radius,
+        ks=track.suspension_stiffness,
+        kt=track.tensioner_stiffness,
+        rho=track.track_weight,
+        m=track.rollers,
+        T0=track.initial_tension,
+        spans=None if track.upper_spans is None else tuple(track.upper_spans),
+    )
+
+
+def c_fn(p: Params, a, beta):
+    return (a + (p.r - p.rt) / math.cos(beta)) / math.tan(beta)
+
+
+def e_fn(p: Params, d, alpha):
+    return (d + (p.r - p.rs) / math.cos(alpha)) / math.tan(alpha)
+
+
+def AE(p: Params, a, beta):
+    return (a + (p.r - p.rt) * math.cos(beta)) / math.sin(beta) + p.r * beta + p.rt * (math.pi - beta)
+
+
+def FJ(p: Params, d, alpha):
+    return (d + (p.r - p.rs) * math.cos(alpha)) / math.sin(alpha) + p.r * alpha + p.rs * (math.pi - alpha)
+
+
+def spans(p: Params):
+    if p.spans is not None:
+        return np.array(p.spans, dtype=float)
+    d0 = p.a0 + p.rt - p.rs
+    total = p.L + c_fn(p, p.a0, p.beta0) + e_fn(p, d0, p.alpha0)
+    return np.full(p.m + 1, total / (p.m + 1))
+
+
+def EF(p: Params, T, lam):
+    if p.rho == 0:
+        return float(np.sum(lam))
+    return float(np.sum(2 * p.b * T / p.rho * np.sinh(p.rho * lam / (2 * p.b * T))))
+
+
+def geometry_exact(p: Params, T0s):
+    """Solve (22, 23, 31, 32) for (da, dc, alpha, beta)."""
+    d0 = p.a0 + p.rt - p.rs
+    c0 = c_fn(p, p.a0, p.beta0)
+    e0 = e_fn(p, d0, p.alpha0)
+    S0 = math.sin(p.alpha0) + math.sin(p.beta0)
+    C0 = 1 + math.cos(p.beta0)
+    iks = 0.0 if math.isinf(p.ks) else 1.0 / p.ks
+    ikt = 0.0 if math.isinf(p.kt) else 1.0 / p.kt
+
+    def eqs(x):
+        da, dc, al, be = x
+        return [
+            da - iks * p.b * (T0s * (math.sin(al) + math.sin(be)) - p.T0 * S0),
+            dc - ikt * p.b * (T0s * (1 + math.cos(be)) - p.T0 * C0),
+            dc - (c0 - c_fn(p, p.a0 - da, be)),
+            e_fn(p, d0 - da, al) - e0,
+        ]
+
+    x, info, ier, msg = optimize.fsolve(eqs, [0.0, 0.0, p.alpha0, p.beta0], full_output=True, xtol=1e-14)
+    if ier != 1 and max(abs(v) for v in eqs(x)) > 1e-12:
+        raise RuntimeError(f"geometry did not converge at T0s={T0s}: {msg} {x} {eqs(x)}")
+    return x
+
+
+def _split_points(zm, zc):
+    """Geometric split points above z_m, so quad sees the boundary layer at z - z_m ~ z_m."""
+    pts = [zm]
+    if zm > 0:
+        d = zm
+        while zm + d < zc:
+            pts.append(zm + d)
+            d *= 4.0
+    pts.append(zc)
+    return pts
+
+
+def shape_integrals(zm, zc, n, A):
+    """Return (int F dz, int sqrt(1 + A^2 F^2) dz) over (z_m, z_c), F = (z^(n+1) - z_m^(n+1))^-1/2."""
+    P = lambda z: z ** (n + 1) - zm ** (n + 1)  # noqa: E731
+    pts = _split_points(zm, zc)
+    i_f = 0.0
+    i_len = 0.0
+    for j, (lo, hi) in enumerate(zip(pts[:-1], pts[1:])):
+        if j == 0:
+            # weight (z - z_m)^(-1/2) handled exactly by QAWS
+            g = lambda z: math.sqrt((z - zm) / P(z)) if z > zm else 1.0 / math.sqrt((n + 1) * zm**n) if zm > 0 else 0.0  # noqa: E731
+            i_f += integrate.quad(g, lo, hi, weight="alg", wvar=(-0.5, 0.0), epsabs=0, epsrel=1e-13, limit=200)[0]
+            h = lambda z: math.sqrt((z - zm) * (P(z) + A * A) / P(z)) if z > zm else A * g(z)  # noqa: E731
+            i_len += integrate.quad(h, lo, hi, weight="alg", wvar=(-0.5, 0.0), epsabs=0, epsrel=1e-13, limit=200)[0]
+        else:
+            i_f += integrate.quad(lambda z: P(z) ** -0.5, lo, hi, epsabs=0, epsrel=1e-13, limit=200)[0]
+            i_len += integrate.quad(lambda z: math.sqrt(1 + A * A / P(z)), lo, hi, epsabs=0, epsrel=1e-13, limit=200)[0]
+    return i_f, i_len
+
+
+def wheel_integral(r, s, n, phi_end, phi_s):
+    """int_0^phi_end (r cos(phi) - r + s)^n cos(phi) dphi, with the endpoint zero at phi_s handled by QAWS."""
+    f = lambda ph: (r * math.cos(ph) - r + s) ** n * math.cos(ph)  # noqa: E731
+    if phi_end < phi_s - 1e-12 or s >= r:
+        return integrate.quad(f, 0.0, phi_end, epsabs=0, epsrel=1e-13, limit=200)[0]
+
+    def g(ph):
+        d = phi_s - ph
+        if d <= 0:
+            return (r * math.sin(phi_s)) ** n * math.cos(phi_s)
+        return ((r * math.cos(ph) - r + s) / d) ** n * math.cos(ph)
+
+    return integrate.quad(g, 0.0, phi_s, weight="alg", wvar=(0.0, n), epsabs=0, epsrel=1e-13, limit=200)[0]
+
+
+def residuals(p: Params, k, n, s, phic, zm, geometry=geometry_exact, x0=0.0):
+    l = p.L / (2 * (p.N - 1))
+    zc = p.r * math.cos(phic) - p.r + s
+    H = 2 * k * (zc ** (n + 1) - zm ** (n + 1)) / ((n + 1) * math.tan(phic) ** 2)
+    A = math.sqrt((n + 1) * H / (2 * k))
+    i_f, i_len = shape_integrals(zm, zc, n, A)
+    res18 = (l - p.r * math.sin(phic) - x0 - A * i_f) / l
+    T0s = H / math.cos(phic)
+    da, dc, al, be = geometry(p, T0s)
+    a = p.a0 - da
+    d0 = p.a0 + p.rt - p.rs
+    d = d0 - da
+    lam = spans(p)
+    lam_s = lam.copy()
+    lam_s[-1] -= dc
+    dAE = AE(p, p.a0, p.beta0) - AE(p, a, be)
+    dFJ = FJ(p, d0, p.alpha0) - FJ(p, d, al)
+    dEF = EF(p, p.T0, lam) - EF(p, T0s, lam_s)
+    dL = 2 * (p.N - 1) * (x0 + i_len + p.r * phic - l)
+    res38 = (dL - (dAE + dFJ + dEF)) / p.L
+    phis = math.acos(1 - s / p.r) if s < p.r else math.pi / 2
+    R1 = p.b * H * math.tan(phic)
+    R2 = p.b * k * p.r * wheel_integral(p.r, s, n, phic, phis)
+    R3 = p.b * k * p.r * wheel_integral(p.r, s, n, phis, phis)
+    res45 = (4 * ((p.N - 1) * (R1 + R2) + R3) - p.W) / p.W
+    out = dict(s=s, phi_c=phic, z_m=zm, z_c=zc, H=H, T0s=T0s, da=da, dc=dc, alpha=al, beta=be, R1=R1, R2=R2, R3=R3, x0=x0)
+    return np.array([res18, res38, res45]), out
+
+
+def solve(p: Params, k, n, guess, liftoff=False):
+    """Solve (18, 38, 45). guess = (s, phi_c, z_m) or, with liftoff, (s, phi_c, x0).
+
+    Unknowns are passed as (log s, logit(phi_c / phi_s), logit(z_m / z_c)) (or x0 / l) to keep
+    iterates physical.
+    """
+    l = p.L / (2 * (p.N - 1))
+    s0, ph0, third = guess
+
+    def unpack(y):
+        s = math.exp(y[0])
+        phis = math.acos(1 - s / p.r) if s < p.r else math.pi / 2
+        phic = phis / (1 + math.exp(-y[1]))
+        return s, phic, y[2]
+
+    phis0 = math.acos(1 - s0 / p.r) if s0 < p.r else math.pi / 2
+    t0 = ph0 / phis0
+    zc0 = p.r * math.cos(ph0) - p.r + s0
+    y0 = [math.log(s0), math.log(t0 / (1 - t0)), third / l if liftoff else math.log(third / (zc0 - third))]
+
+    def zm_of(s, phic, v):
+        zc = p.r * math.cos(phic) - p.r + s
+        return zc / (1 + math.exp(-v))
+
+    def fun(y):
+        s, phic, v = unpack(y)
+        if liftoff:
+            return residuals(p, k, n, s, phic, 0.0, x0=v * l)[0]
+        return residuals(p, k, n, s, phic, zm_of(s, phic, v))[0]
+
+    sol = optimize.root(fun, y0, method="hybr", options={"xtol": 1e-13})
+    s, phic, v = unpack(sol.x)
+    if liftoff:
+        res, out = residuals(p, k, n, s, phic, 0.0, x0=v * l)
+    else:
+        res, out = residuals(p, k, n, s, phic, zm_of(s, phic, v))
+    out["residual"] = float(np.max(np.abs(res)))
+    out["success"] = bool(sol.success) and out["residual"] < 1e-9
+    return out
