@@ -7,7 +7,13 @@ fn main() {
         let pbar = t.nominal_pressure();
         let kmin = pbar / t.road_wheel_radius.powf(n);
         let kmax = pbar / 0.001f64.powf(n);
-        let ks: Vec<f64> = if args.len() > 2 { (0..=20).map(|i| kmin * (kmax / kmin).powf(i as f64 / 20.0)).collect() } else { vec![350.0, 8500.0] };
+        let ks: Vec<f64> = if args.len() > 2 {
+            (0..=20)
+                .map(|i| kmin * (kmax / kmin).powf(i as f64 / 20.0))
+                .collect()
+        } else {
+            vec![350.0, 8500.0]
+        };
         for k in ks {
             let t0 = std::time::Instant::now();
             match solve(&t, Terrain { k, n }, Geometry::Exact) {

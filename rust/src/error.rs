@@ -17,7 +17,9 @@ pub enum Error {
         valid: String,
     },
     /// The nonlinear solve did not reach the tolerance.
-    #[error("solver did not converge after {iterations} iterations (residual {residual:.3e}): {reason}")]
+    #[error(
+        "solver did not converge after {iterations} iterations (residual {residual:.3e}): {reason}"
+    )]
     NoConvergence {
         /// Newton iterations spent (all attempts).
         iterations: usize,

@@ -3,6 +3,7 @@
 //! binding lives in [`python`] behind the `python` feature.
 
 pub mod error;
+pub mod outputs;
 pub mod params;
 pub mod presets;
 pub mod quadrature;
@@ -11,5 +12,12 @@ pub mod solve;
 pub mod suspension;
 
 pub use error::{Error, Result};
+pub use outputs::{rowland_mmp, Outputs};
 pub use params::{Geometry, Terrain, TrackSystem};
 pub use solve::{solve, Solution, State};
+
+#[cfg(feature = "python")]
+pub mod python;
+
+#[cfg(test)]
+mod tests;

@@ -78,7 +78,11 @@ fn positive_finite(name: &str, v: f64, unit: &str) -> Result<()> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(Error::invalid(name, v, &format!("a finite number > 0 {unit}")))
+        Err(Error::invalid(
+            name,
+            v,
+            &format!("a finite number > 0 {unit}"),
+        ))
     }
 }
 
@@ -160,7 +164,7 @@ impl TrackSystem {
         }
         // hard-ground horizontal distances road wheel -> idler / sprocket must be positive
         let c0 = crate::suspension::idler_distance(self, self.idler_height, self.idler_angle);
-        if !(c0 > 0.0) {
+        if c0.is_nan() || c0 <= 0.0 {
             return Err(Error::invalid(
                 "idler_height",
                 self.idler_height,
@@ -169,7 +173,7 @@ impl TrackSystem {
         }
         let d0 = self.idler_height + self.idler_radius - self.sprocket_radius;
         let e0 = crate::suspension::sprocket_distance(self, d0, self.sprocket_angle);
-        if !(e0 > 0.0) {
+        if e0.is_nan() || e0 <= 0.0 {
             return Err(Error::invalid(
                 "sprocket_radius",
                 self.sprocket_radius,

@@ -117,7 +117,9 @@ impl<'a> Problem<'a> {
             residual: f64::NAN,
             reason: why.to_string(),
         };
-        let (s, theta, omt, lq, x0) = self.decode(y).ok_or_else(|| bad("iterate left the domain"))?;
+        let (s, theta, omt, lq, x0) = self
+            .decode(y)
+            .ok_or_else(|| bad("iterate left the domain"))?;
         let t = self.track;
         let Terrain { k, n } = self.terrain;
         let np1 = n + 1.0;
@@ -219,7 +221,7 @@ impl<'a> Problem<'a> {
     }
 
     /// Newton's method with a line search from y0.
-    pub fn newton(&self, y0: Vector3<f64>, max_iter: usize) -> std::result::Result<(Vector3<f64>, State, usize), (usize, f64, String)> {
+    pub fn newton(&self, y0: Vector3<f64>, max_iter: usize) -> NewtonResult {
         let mut y = y0;
         let mut st = match self.evaluate(&y, None) {
             Ok(s) => s,
@@ -307,6 +309,12 @@ impl<'a> Problem<'a> {
     }
 }
 
+/// Newton's outcome: (unknowns, state, iterations) or (iterations, residual, reason).
+pub type NewtonResult = std::result::Result<(Vector3<f64>, State, usize), NewtonFailure>;
+
+/// How a Newton run failed: iterations spent, best relative residual, reason.
+pub type NewtonFailure = (usize, f64, String);
+
 /// The outcome of a solve: the state plus the solver's account of itself.
 #[derive(Debug, Clone)]
 pub struct Solution {
@@ -337,7 +345,12 @@ pub fn solve_problem(p: &Problem, start: Option<Vector3<f64>>) -> Result<Solutio
         match p.newton(y0, 60) {
             Ok((_, st, it)) => {
                 let residual = st.rel.iter().cloned().fold(0.0, f64::max);
-                return Ok(Solution { state: st, iterations: total_iter + it, residual, continuation: false });
+                return Ok(Solution {
+                    state: st,
+                    iterations: total_iter + it,
+                    residual,
+                    continuation: false,
+                });
             }
             Err(e) => {
                 total_iter += e.0;
@@ -351,12 +364,23 @@ pub fn solve_problem(p: &Problem, start: Option<Vector3<f64>>) -> Result<Solutio
     let k_target = p.terrain.k;
     let k_soft = t.nominal_pressure() / (0.5 * t.road_wheel_radius).powf(n);
     let mut k = k_soft.min(k_target);
-    let soft = Problem { track: t, terrain: Terrain { k, n }, geometry: p.geometry, susp: p.susp.clone(), l: p.l };
-    let (mut y, _, it) = soft.newton(soft.initial_guess(), 80).map_err(|e| Error::NoConvergence {
-        iterations: total_iter + e.0,
-        residual: last_err.1,
-        reason: format!("no convergence from the generic start ({}) nor on soft terrain ({})", last_err.2, e.2),
-    })?;
+    let soft = Problem {
+        track: t,
+        terrain: Terrain { k, n },
+        geometry: p.geometry,
+        susp: p.susp.clone(),
+        l: p.l,
+    };
+    let (mut y, _, it) =
+        soft.newton(soft.initial_guess(), 80)
+            .map_err(|e| Error::NoConvergence {
+                iterations: total_iter + e.0,
+                residual: last_err.1,
+                reason: format!(
+                    "no convergence from the generic start ({}) nor on soft terrain ({})",
+                    last_err.2, e.2
+                ),
+            })?;
     total_iter += it;
     let mut ratio: f64 = 2.0;
     let mut steps = 0;
@@ -364,8 +388,18 @@ pub fn solve_problem(p: &Problem, start: Option<Vector3<f64>>) -> Result<Solutio
         if (k - k_target).abs() <= 1e-15 * k_target {
             break;
         }
-        let k_next = if k < k_target { (k * ratio).min(k_target) } else { (k / ratio).max(k_target) };
-        let pk = Problem { track: t, terrain: Terrain { k: k_next, n }, geometry: p.geometry, susp: p.susp.clone(), l: p.l };
+        let k_next = if k < k_target {
+            (k * ratio).min(k_target)
+        } else {
+            (k / ratio).max(k_target)
+        };
+        let pk = Problem {
+            track: t,
+            terrain: Terrain { k: k_next, n },
+            geometry: p.geometry,
+            susp: p.susp.clone(),
+            l: p.l,
+        };
         match pk.newton(y, 40) {
             Ok((yn, _, it)) => {
                 total_iter += it;
@@ -397,8 +431,17 @@ pub fn solve_problem(p: &Problem, start: Option<Vector3<f64>>) -> Result<Solutio
     match p.newton(y, 40) {
         Ok((_, st, it)) => {
             let residual = st.rel.iter().cloned().fold(0.0, f64::max);
-            Ok(Solution { state: st, iterations: total_iter + it, residual, continuation: true })
+            Ok(Solution {
+                state: st,
+                iterations: total_iter + it,
+                residual,
+                continuation: true,
+            })
         }
-        Err(e) => Err(Error::NoConvergence { iterations: total_iter + e.0, residual: e.1, reason: e.2 }),
+        Err(e) => Err(Error::NoConvergence {
+            iterations: total_iter + e.0,
+            residual: e.1,
+            reason: e.2,
+        }),
     }
 }

@@ -176,7 +176,12 @@ impl<'a> Suspension<'a> {
     }
 
     /// Solve (22, 23, 31, 32) for the state at span tension `t0s` (kN/m).
-    pub fn solve(&self, t0s: f64, geometry: Geometry, start: Option<SuspensionState>) -> Result<SuspensionState> {
+    pub fn solve(
+        &self,
+        t0s: f64,
+        geometry: Geometry,
+        start: Option<SuspensionState>,
+    ) -> Result<SuspensionState> {
         let fail = |why: &str| Error::NoConvergence {
             iterations: 0,
             residual: f64::NAN,
@@ -196,19 +201,28 @@ impl<'a> Suspension<'a> {
                 // one Newton step from the hard-ground state = first order in δα, δβ, Δa
                 let x0 = self.hard_ground();
                 let (f, j) = self.system(t0s, &x0);
-                let dx = j.lu().solve(&f).ok_or_else(|| fail("singular linearization"))?;
+                let dx = j
+                    .lu()
+                    .solve(&f)
+                    .ok_or_else(|| fail("singular linearization"))?;
                 let alpha = x0.alpha - dx[2];
                 let beta = x0.beta - dx[3];
                 let t = self.t;
                 let b = t.track_width;
                 // (56), (57): Δa and Δc from (22), (23) with the updated angles
                 let x = SuspensionState {
-                    da: self.inv_ks * b * (t0s * (alpha.sin() + beta.sin()) - t.initial_tension * self.s0),
+                    da: self.inv_ks
+                        * b
+                        * (t0s * (alpha.sin() + beta.sin()) - t.initial_tension * self.s0),
                     dc: self.inv_kt * b * (t0s * (1.0 + beta.cos()) - t.initial_tension * self.cb0),
                     alpha,
                     beta,
                 };
-                if valid(&x) { Ok(x) } else { Err(fail("angles leave (0, 90) degrees")) }
+                if valid(&x) {
+                    Ok(x)
+                } else {
+                    Err(fail("angles leave (0, 90) degrees"))
+                }
             }
             Geometry::Exact => {
                 let mut x = start.unwrap_or_else(|| self.hard_ground());

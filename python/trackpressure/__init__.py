@@ -1,0 +1,33 @@
+"""trackpressure: ground pressure under tracked vehicles.
+
+The analytical method of Garber & Wong (1981) for a whole track-suspension system on
+Bekker terrain ``p = k z^n``, solved in Rust for any n > 0.
+
+>>> import trackpressure as tp
+>>> res = tp.solve(tp.paper_vehicle("I"), tp.Terrain(k=350.0, n=1.0))
+>>> round(res.mmp, 1)
+89.4
+"""
+
+from .model import (
+    PAPER_VEHICLES,
+    ConvergenceError,
+    Result,
+    Terrain,
+    TrackSystem,
+    paper_vehicle,
+    rowland_mmp,
+    solve,
+)
+
+__all__ = [
+    "PAPER_VEHICLES",
+    "ConvergenceError",
+    "Result",
+    "Terrain",
+    "TrackSystem",
+    "paper_vehicle",
+    "rowland_mmp",
+    "solve",
+]
+__version__ = "0.1.0"

@@ -1,0 +1,306 @@
+"""Parameter objects and the single-solve API.
+
+Units: lengths m, forces kN, pressures kN/m² (= kPa), tensions per unit track width kN/m,
+stiffnesses kN/m, angles in degrees at this edge (radians inside the Rust core).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+from dataclasses import dataclass, field
+from typing import Any, Optional, Sequence, Tuple
+
+from . import _core
+
+ConvergenceError = _core.ConvergenceError
+
+_INT_FIELDS = ("road_wheels", "rollers")
+
+
+@dataclass(frozen=True)
+class TrackSystem:
+    """One track system of a tracked vehicle (both tracks identical), MODEL.md §1.
+
+    Attributes:
+        weight: W, vehicle weight, kN.
+        track_width: b, track width, m.
+        road_wheel_span: L, distance between the centres of the front and rear road wheels, m.
+        road_wheel_radius: r, road-wheel radius, m.
+        road_wheels: N, road wheels per track (>= 2).
+        sprocket_angle_deg: α0, angle of the track to the horizontal on the sprocket side,
+            vehicle on hard ground, degrees (0, 90).
+        idler_angle_deg: β0, the same on the tensioning-wheel (idler) side, degrees (0, 90).
+        idler_height: a0, vertical distance from the road-wheel centre up to the
+            tensioning-wheel centre on hard ground, m.
+        sprocket_radius: r_s, m.
+        idler_radius: r_t, tensioning-wheel radius, m.
+        suspension_stiffness: k_s, combined suspension stiffness of one track, kN/m
+            (``math.inf``: rigid suspension).
+        tensioner_stiffness: k_t, track-tensioner spring stiffness, kN/m
+            (``math.inf``: fixed tensioning wheel).
+        track_weight: ρ, track weight per unit track length, kN/m (0: straight upper run).
+        rollers: m, number of supporting rollers (>= 0).
+        initial_tension: T0, initial track tension per unit track width, kN/m.
+        upper_spans: λ_1..λ_{m+1}, horizontal spacings of the upper-run supports from the
+            sprocket to the tensioning wheel, m; ``None``: m + 1 equal spans over the
+            hard-ground sprocket–idler distance (MODEL.md §4).
+        track_pitch: t_p, m; only used by Rowland's formula.
+    """
+
+    weight: float
+    track_width: float
+    road_wheel_span: float
+    road_wheel_radius: float
+    road_wheels: int
+    sprocket_angle_deg: float
+    idler_angle_deg: float
+    idler_height: float
+    sprocket_radius: float
+    idler_radius: float
+    suspension_stiffness: float
+    tensioner_stiffness: float
+    track_weight: float
+    rollers: int
+    initial_tension: float
+    upper_spans: Optional[Tuple[float, ...]] = None
+    track_pitch: Optional[float] = None
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name in _INT_FIELDS:
+                if isinstance(v, bool) or not isinstance(v, numbers.Integral):
+                    if isinstance(v, float) and v.is_integer():
+                        object.__setattr__(self, f.name, int(v))
+                        continue
+                    raise ValueError(f"{f.name} = {v!r} is invalid: must be an integer")
+                object.__setattr__(self, f.name, int(v))
+            elif f.name == "upper_spans":
+                if v is not None:
+                    try:
+                        spans = tuple(float(x) for x in v)
+                    except (TypeError, ValueError):
+                        raise ValueError(
+                            f"upper_spans = {v!r} is invalid: must be None or a sequence of rollers + 1 numbers (m)"
+                        ) from None
+                    object.__setattr__(self, f.name, spans)
+            elif f.name == "track_pitch":
+                if v is not None:
+                    p = _number(f.name, v)
+                    if not (math.isfinite(p) and p > 0):
+                        raise ValueError(f"track_pitch = {v!r} is invalid: must be None or a finite number > 0 m")
+                    object.__setattr__(self, f.name, p)
+            else:
+                object.__setattr__(self, f.name, _number(f.name, v))
+        _core.validate_track(self._core_dict())
+
+    def _core_dict(self) -> dict:
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        d.pop("track_pitch")
+        return d
+
+    def replace(self, **changes: Any) -> "TrackSystem":
+        """A copy with some fields changed (validated like a new one)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """All fields as a plain dict."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    @property
+    def nominal_ground_pressure(self) -> float:
+        """NGP = W / (2 b L), kN/m²."""
+        return self.weight / (2 * self.track_width * self.road_wheel_span)
+
+
+def _number(name: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, numbers.Real):
+        raise ValueError(f"{name} = {v!r} is invalid: must be a real number")
+    return float(v)
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """Bekker terrain ``p = k z^n`` (k in kN/m^(n+2), n > 0 dimensionless).
+
+    Build it with a given ``k``, or with Bekker's split ``k = k_c / b + k_phi``
+    (:meth:`Terrain.bekker`), resolved for the track width b at solve time.
+    """
+
+    k: Optional[float]
+    n: float
+    k_c: Optional[float] = None
+    k_phi: Optional[float] = None
+    name: Optional[str] = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "n", _number("n", self.n))
+        if self.k is None:
+            if self.k_c is None or self.k_phi is None:
+                raise ValueError("k = None is invalid: give k, or use Terrain.bekker(k_c=..., k_phi=..., n=...)")
+            kc = _number("k_c", self.k_c)
+            kphi = _number("k_phi", self.k_phi)
+            if not (math.isfinite(kc) and math.isfinite(kphi)):
+                raise ValueError(f"k_c = {kc}, k_phi = {kphi} are invalid: must be finite numbers")
+            object.__setattr__(self, "k_c", kc)
+            object.__setattr__(self, "k_phi", kphi)
+            _core.validate_terrain(1.0, self.n)
+        else:
+            object.__setattr__(self, "k", _number("k", self.k))
+            _core.validate_terrain(self.k, self.n)
+
+    @classmethod
+    def bekker(cls, k_c: float, k_phi: float, n: float, name: Optional[str] = None) -> "Terrain":
+        """Terrain with k = k_c / b + k_phi (k_c in kN/m^(n+1), k_phi in kN/m^(n+2))."""
+        return cls(k=None, n=n, k_c=k_c, k_phi=k_phi, name=name)
+
+    def k_for(self, track_width: float) -> float:
+        """The stiffness k (kN/m^(n+2)) for a track of width b (m)."""
+        if self.k is not None:
+            return self.k
+        k = self.k_c / track_width + self.k_phi
+        if not (k > 0):
+            raise ValueError(
+                f"k = k_c/b + k_phi = {self.k_c}/{track_width} + {self.k_phi} = {k} is invalid: must be > 0"
+            )
+        return k
+
+
+_GEOMETRIES = ("exact", "linearized")
+
+
+class Result:
+    """The solved state of one track system on one terrain.
+
+    Lengths m, tensions kN/m (per unit track width), pressures kN/m², angles degrees,
+    reactions kN (per track: R1, R2 per half-period between wheels, R3 outside an end wheel).
+    """
+
+    sinkage: float
+    min_sinkage: float
+    junction_sinkage: float
+    junction_angle_deg: float
+    junction_x: float
+    outer_contact_angle_deg: float
+    horizontal_tension: float
+    track_tension: float
+    suspension_compression: float
+    tensioner_compression: float
+    sprocket_angle_deg: float
+    idler_angle_deg: float
+    liftoff_half_length: float
+    mmp: float
+    mgp: float
+    ngp: float
+    max_slope_deg: float
+    average_slope_deg: float
+    R1: float
+    R2: float
+    R3: float
+    length_gain: float
+    iterations: int
+    residual: float
+    continuation: bool
+    warnings: Tuple[str, ...]
+
+    def __init__(self, track: TrackSystem, terrain: Terrain, k: float, geometry: str, values: dict):
+        self.track = track
+        self.terrain = terrain
+        self.k = k
+        self.n = terrain.n
+        self.geometry = geometry
+        self.converged = True
+        for key, v in values.items():
+            setattr(self, key, tuple(v) if key == "warnings" else v)
+
+    @property
+    def rowland_mmp(self) -> Optional[float]:
+        """Rowland's empirical MMP for this track system (None without a track pitch)."""
+        return None if self.track.track_pitch is None else rowland_mmp(self.track)
+
+    def as_dict(self) -> dict:
+        """The outputs as a plain dict."""
+        return {k: getattr(self, k) for k in _OUTPUT_NAMES}
+
+    def summary(self) -> str:
+        """A readable table of the solution."""
+        rows = [
+            ("terrain", f"k = {self.k:.6g} kN/m^{self.n + 2:g}, n = {self.n:g}", ""),
+            ("geometry", self.geometry, ""),
+            ("sinkage s", f"{self.sinkage * 1e3:.3f}", "mm"),
+            ("min sinkage z_m", f"{self.min_sinkage * 1e3:.4g}", "mm"),
+            ("junction sinkage z_c", f"{self.junction_sinkage * 1e3:.4g}", "mm"),
+            ("junction angle phi_c", f"{self.junction_angle_deg:.3f}", "deg"),
+            ("MMP", f"{self.mmp:.2f}", "kN/m^2"),
+            ("MGP", f"{self.mgp:.2f}", "kN/m^2"),
+            ("NGP", f"{self.ngp:.2f}", "kN/m^2"),
+            ("MMP / MGP", f"{self.mmp / self.mgp:.3f}", ""),
+        ]
+        if self.track.track_pitch is not None:
+            rows.append(("Rowland MMP", f"{self.rowland_mmp:.2f}", "kN/m^2"))
+        rows += [
+            ("horizontal tension H", f"{self.horizontal_tension:.3f}", "kN/m"),
+            ("track tension T0s", f"{self.track_tension:.3f}", "kN/m"),
+            ("initial tension T0", f"{self.track.initial_tension:.3f}", "kN/m"),
+            ("suspension compression", f"{self.suspension_compression * 1e3:.3f}", "mm"),
+            ("tensioner compression", f"{self.tensioner_compression * 1e3:.3f}", "mm"),
+            ("sprocket / idler angle", f"{self.sprocket_angle_deg:.3f} / {self.idler_angle_deg:.3f}", "deg"),
+            ("lift-off half length x0", f"{self.liftoff_half_length * 1e3:.3f}", "mm"),
+            ("max / average slope", f"{self.max_slope_deg:.2f} / {self.average_slope_deg:.2f}", "deg"),
+            ("solver", f"{self.iterations} iterations, residual {self.residual:.1e}", ""),
+        ]
+        w = max(len(r[0]) for r in rows)
+        lines = [f"{a:<{w}}  {b} {c}".rstrip() for a, b, c in rows]
+        lines += [f"warning: {m}" for m in self.warnings]
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return f"<trackpressure.Result\n{self.summary()}\n>"
+
+
+_OUTPUT_NAMES = tuple(k for k in Result.__annotations__)
+
+
+def solve(track: TrackSystem, terrain: Terrain, geometry: str = "exact") -> Result:
+    """Solve the Garber & Wong model for one track system on one terrain.
+
+    Args:
+        track: the track system.
+        terrain: the terrain; a Bekker terrain gets k = k_c / b + k_phi for this track.
+        geometry: "exact" (default) solves the suspension geometry (22, 23, 31, 32) as it
+            stands; "linearized" uses the paper's first-order version (46-57).
+
+    Raises:
+        ValueError: an input outside its valid range (the message names it).
+        ConvergenceError: the solve failed; ``.residual`` and ``.iterations`` tell how far it got.
+    """
+    if not isinstance(track, TrackSystem):
+        raise TypeError(f"track must be a trackpressure.TrackSystem, not {type(track).__name__}")
+    if not isinstance(terrain, Terrain):
+        raise TypeError(f"terrain must be a trackpressure.Terrain, not {type(terrain).__name__}")
+    if geometry not in _GEOMETRIES:
+        raise ValueError(f"geometry = {geometry!r} is invalid: must be one of {_GEOMETRIES}")
+    k = terrain.k_for(track.track_width)
+    values = _core.solve(track._core_dict(), k, terrain.n, geometry)
+    return Result(track, terrain, k, geometry, values)
+
+
+def rowland_mmp(track: TrackSystem, track_pitch: Optional[float] = None) -> float:
+    """Rowland's empirical MMP, 1.26 W / (2 N b sqrt(t_p 2r)) (eq. 69), kN/m².
+
+    Uses ``track.track_pitch`` unless a pitch (m) is given.
+    """
+    pitch = track.track_pitch if track_pitch is None else track_pitch
+    if pitch is None:
+        raise ValueError("track_pitch = None is invalid: Rowland's formula needs the track pitch (m)")
+    return _core.rowland_mmp(track._core_dict(), float(pitch))
+
+
+PAPER_VEHICLES: Sequence[str] = tuple(_core.PAPER_VEHICLES)
+
+
+def paper_vehicle(name: str) -> TrackSystem:
+    """One of the five track systems of the paper's Table 1: "I", "II", "III", "IV", "V"."""
+    return TrackSystem(**_core.paper_vehicle(name))

@@ -1,0 +1,118 @@
+//! What a solve reports (MODEL.md §7), in SI units with kN; angles in radians.
+
+use crate::params::{Terrain, TrackSystem};
+use crate::solve::Solution;
+
+/// Named outputs of one solve. Field names follow the Python API.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outputs {
+    /// s, maximum sinkage under the road-wheel axes, m.
+    pub sinkage: f64,
+    /// z_m, minimum sinkage at mid-span, m (0 where the track lies on the surface).
+    pub min_sinkage: f64,
+    /// z_c, sinkage at the junction of track and wheel, m.
+    pub junction_sinkage: f64,
+    /// φ_c, junction angle, rad.
+    pub junction_angle: f64,
+    /// x_c, horizontal distance mid-span → junction, m.
+    pub junction_x: f64,
+    /// φ_s, angle where the outer wheel rim meets the surface (eq. 43), rad.
+    pub outer_contact_angle: f64,
+    /// H, horizontal track tension, kN/m.
+    pub horizontal_tension: f64,
+    /// T0s, track tension in the free spans, kN/m.
+    pub track_tension: f64,
+    /// Δa, additional compression of the suspension springs, m.
+    pub suspension_compression: f64,
+    /// Δc, additional compression of the tensioner spring, m.
+    pub tensioner_compression: f64,
+    /// α, track angle on the sprocket side on the terrain, rad.
+    pub sprocket_angle: f64,
+    /// β, track angle on the tensioning-wheel side on the terrain, rad.
+    pub idler_angle: f64,
+    /// x0, half-length of the track lying on the surface between wheels, m.
+    pub liftoff_half_length: f64,
+    /// MMP = k s^n, kN/m².
+    pub mmp: f64,
+    /// MGP = W / (2b (L + 2 r sin φ_s)), kN/m².
+    pub mgp: f64,
+    /// NGP = W / (2bL), kN/m².
+    pub ngp: f64,
+    /// Largest track slope between the front and rear road wheels (= φ_c), rad.
+    pub max_slope: f64,
+    /// atan((s − z_m)/l), rad.
+    pub average_slope: f64,
+    /// R1, R2 (per half-period) and R3 (outer part of an end wheel), kN, per track.
+    pub r1: f64,
+    pub r2: f64,
+    pub r3: f64,
+    /// Growth of the track length between the front and rear road-wheel axes, m.
+    pub length_gain: f64,
+    /// Newton iterations (all attempts).
+    pub iterations: usize,
+    /// Largest relative residual of eqs (18), (38), (45).
+    pub residual: f64,
+    /// Whether a continuation in k was needed.
+    pub continuation: bool,
+    /// Warnings about the validity of the result.
+    pub warnings: Vec<String>,
+}
+
+impl Outputs {
+    pub fn new(track: &TrackSystem, terrain: Terrain, sol: &Solution) -> Self {
+        let st = &sol.state;
+        let r = track.road_wheel_radius;
+        let l = track.half_spacing();
+        let b = track.track_width;
+        let mut warnings = Vec::new();
+        if st.s >= r {
+            warnings.push(format!(
+                "sinkage s = {:.4} m is not below the road-wheel radius r = {r} m: the hull would meet the terrain, which the model does not include",
+                st.s
+            ));
+        }
+        if st.phi_c.to_degrees() > 20.0 {
+            warnings.push(format!(
+                "the track slope reaches {:.1} deg between the wheels; the model assumes a vertical terrain reaction, reasonable for small slopes",
+                st.phi_c.to_degrees()
+            ));
+        }
+        Outputs {
+            sinkage: st.s,
+            min_sinkage: st.z_m,
+            junction_sinkage: st.z_c,
+            junction_angle: st.phi_c,
+            junction_x: st.x_c,
+            outer_contact_angle: st.phi_s,
+            horizontal_tension: st.h,
+            track_tension: st.t0s,
+            suspension_compression: st.susp.da,
+            tensioner_compression: st.susp.dc,
+            sprocket_angle: st.susp.alpha,
+            idler_angle: st.susp.beta,
+            liftoff_half_length: st.x0,
+            mmp: terrain.k * st.s.powf(terrain.n),
+            mgp: track.weight / (2.0 * b * (track.road_wheel_span + 2.0 * r * st.phi_s.sin())),
+            ngp: track.nominal_pressure(),
+            max_slope: st.phi_c,
+            average_slope: ((st.s - st.z_m) / l).atan(),
+            r1: st.r1,
+            r2: st.r2,
+            r3: st.r3,
+            length_gain: st.length_gain,
+            iterations: sol.iterations,
+            residual: sol.residual,
+            continuation: sol.continuation,
+            warnings,
+        }
+    }
+}
+
+/// Rowland's empirical MMP (eq. 69): 1.26 W / (2 N b sqrt(t_p · 2r)), kN/m².
+pub fn rowland_mmp(track: &TrackSystem, track_pitch: f64) -> f64 {
+    1.26 * track.weight
+        / (2.0
+            * track.road_wheels as f64
+            * track.track_width
+            * (track_pitch * 2.0 * track.road_wheel_radius).sqrt())
+}

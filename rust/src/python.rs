@@ -1,0 +1,214 @@
+//! The Python binding: the only module that knows pyo3. It converts dicts of named fields
+//! to the core's types, releases the GIL around the work, and maps core errors onto
+//! `ValueError` and `trackpressure._core.ConvergenceError`.
+
+use crate::error::Error;
+use crate::outputs::{rowland_mmp as core_rowland, Outputs};
+use crate::params::{Geometry, Terrain, TrackSystem};
+use crate::presets;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+pyo3::create_exception!(
+    _core,
+    ConvergenceError,
+    PyRuntimeError,
+    "The solver did not converge; `residual` and `iterations` say how far it got."
+);
+
+fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
+    match &e {
+        Error::InvalidParameter { .. } => PyValueError::new_err(e.to_string()),
+        Error::NoConvergence {
+            iterations,
+            residual,
+            ..
+        } => {
+            let err = ConvergenceError::new_err(e.to_string());
+            let v = err.value(py);
+            let _ = v.setattr("residual", *residual);
+            let _ = v.setattr("iterations", *iterations);
+            err
+        }
+    }
+}
+
+fn get_f64(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
+    match d.get_item(key)? {
+        Some(v) => v.extract::<f64>().map_err(|_| {
+            PyValueError::new_err(format!("{key} = {v} is invalid: must be a number"))
+        }),
+        None => Err(PyValueError::new_err(format!(
+            "missing track system field {key:?}"
+        ))),
+    }
+}
+
+fn get_count(d: &Bound<'_, PyDict>, key: &str, min: i64) -> PyResult<u32> {
+    let v = d
+        .get_item(key)?
+        .ok_or_else(|| PyValueError::new_err(format!("missing track system field {key:?}")))?;
+    let n = v.extract::<i64>().map_err(|_| {
+        PyValueError::new_err(format!(
+            "{key} = {v} is invalid: must be an integer >= {min}"
+        ))
+    })?;
+    if n < min || n > 10_000 {
+        return Err(PyValueError::new_err(format!(
+            "{key} = {n} is invalid: must be an integer >= {min} (and at most 10000)"
+        )));
+    }
+    Ok(n as u32)
+}
+
+/// Build a core track system from a dict with the Python API's field names (angles in degrees).
+pub fn track_from_dict(d: &Bound<'_, PyDict>) -> PyResult<TrackSystem> {
+    let spans = match d.get_item("upper_spans")? {
+        Some(v) if !v.is_none() => Some(v.extract::<Vec<f64>>().map_err(|_| {
+            PyValueError::new_err(format!(
+                "upper_spans = {v} is invalid: must be a sequence of numbers"
+            ))
+        })?),
+        _ => None,
+    };
+    Ok(TrackSystem {
+        weight: get_f64(d, "weight")?,
+        track_width: get_f64(d, "track_width")?,
+        road_wheel_span: get_f64(d, "road_wheel_span")?,
+        road_wheel_radius: get_f64(d, "road_wheel_radius")?,
+        road_wheels: get_count(d, "road_wheels", 2)?,
+        sprocket_angle: get_f64(d, "sprocket_angle_deg")?.to_radians(),
+        idler_angle: get_f64(d, "idler_angle_deg")?.to_radians(),
+        idler_height: get_f64(d, "idler_height")?,
+        sprocket_radius: get_f64(d, "sprocket_radius")?,
+        idler_radius: get_f64(d, "idler_radius")?,
+        suspension_stiffness: get_f64(d, "suspension_stiffness")?,
+        tensioner_stiffness: get_f64(d, "tensioner_stiffness")?,
+        track_weight: get_f64(d, "track_weight")?,
+        rollers: get_count(d, "rollers", 0)?,
+        initial_tension: get_f64(d, "initial_tension")?,
+        upper_spans: spans,
+    })
+}
+
+fn outputs_to_dict<'py>(py: Python<'py>, o: &Outputs) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("sinkage", o.sinkage)?;
+    d.set_item("min_sinkage", o.min_sinkage)?;
+    d.set_item("junction_sinkage", o.junction_sinkage)?;
+    d.set_item("junction_angle_deg", o.junction_angle.to_degrees())?;
+    d.set_item("junction_x", o.junction_x)?;
+    d.set_item(
+        "outer_contact_angle_deg",
+        o.outer_contact_angle.to_degrees(),
+    )?;
+    d.set_item("horizontal_tension", o.horizontal_tension)?;
+    d.set_item("track_tension", o.track_tension)?;
+    d.set_item("suspension_compression", o.suspension_compression)?;
+    d.set_item("tensioner_compression", o.tensioner_compression)?;
+    d.set_item("sprocket_angle_deg", o.sprocket_angle.to_degrees())?;
+    d.set_item("idler_angle_deg", o.idler_angle.to_degrees())?;
+    d.set_item("liftoff_half_length", o.liftoff_half_length)?;
+    d.set_item("mmp", o.mmp)?;
+    d.set_item("mgp", o.mgp)?;
+    d.set_item("ngp", o.ngp)?;
+    d.set_item("max_slope_deg", o.max_slope.to_degrees())?;
+    d.set_item("average_slope_deg", o.average_slope.to_degrees())?;
+    d.set_item("R1", o.r1)?;
+    d.set_item("R2", o.r2)?;
+    d.set_item("R3", o.r3)?;
+    d.set_item("length_gain", o.length_gain)?;
+    d.set_item("iterations", o.iterations)?;
+    d.set_item("residual", o.residual)?;
+    d.set_item("continuation", o.continuation)?;
+    d.set_item("warnings", o.warnings.clone())?;
+    Ok(d)
+}
+
+/// Check a track system dict; raises ValueError naming the bad field.
+#[pyfunction]
+fn validate_track(py: Python<'_>, track: &Bound<'_, PyDict>) -> PyResult<()> {
+    let t = track_from_dict(track)?;
+    t.validate().map_err(|e| to_pyerr(py, e))
+}
+
+/// Check terrain parameters; raises ValueError naming the bad one.
+#[pyfunction]
+fn validate_terrain(py: Python<'_>, k: f64, n: f64) -> PyResult<()> {
+    Terrain { k, n }.validate().map_err(|e| to_pyerr(py, e))
+}
+
+/// Solve one track system on one terrain; returns a dict of outputs.
+#[pyfunction]
+#[pyo3(signature = (track, k, n, geometry = "exact"))]
+fn solve<'py>(
+    py: Python<'py>,
+    track: &Bound<'py, PyDict>,
+    k: f64,
+    n: f64,
+    geometry: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let t = track_from_dict(track)?;
+    let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
+    let terrain = Terrain { k, n };
+    let out = py
+        .detach(|| crate::solve::solve(&t, terrain, g).map(|sol| Outputs::new(&t, terrain, &sol)));
+    let out = out.map_err(|e| to_pyerr(py, e))?;
+    outputs_to_dict(py, &out)
+}
+
+/// Rowland's empirical MMP (eq. 69), kN/m².
+#[pyfunction]
+fn rowland_mmp(py: Python<'_>, track: &Bound<'_, PyDict>, track_pitch: f64) -> PyResult<f64> {
+    let t = track_from_dict(track)?;
+    t.validate().map_err(|e| to_pyerr(py, e))?;
+    if !(track_pitch.is_finite() && track_pitch > 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "track_pitch = {track_pitch} is invalid: must be a finite number > 0 m"
+        )));
+    }
+    Ok(core_rowland(&t, track_pitch))
+}
+
+/// The fields of one of the paper's five track systems ("I" … "V"), angles in degrees.
+#[pyfunction]
+fn paper_vehicle<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict>> {
+    let t = presets::paper_vehicle(name).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "paper vehicle {name:?} is unknown: must be one of {:?}",
+            presets::PAPER_VEHICLES
+        ))
+    })?;
+    let d = PyDict::new(py);
+    d.set_item("weight", t.weight)?;
+    d.set_item("track_width", t.track_width)?;
+    d.set_item("road_wheel_span", t.road_wheel_span)?;
+    d.set_item("road_wheel_radius", t.road_wheel_radius)?;
+    d.set_item("road_wheels", t.road_wheels)?;
+    d.set_item("sprocket_angle_deg", t.sprocket_angle.to_degrees())?;
+    d.set_item("idler_angle_deg", t.idler_angle.to_degrees())?;
+    d.set_item("idler_height", t.idler_height)?;
+    d.set_item("sprocket_radius", t.sprocket_radius)?;
+    d.set_item("idler_radius", t.idler_radius)?;
+    d.set_item("suspension_stiffness", t.suspension_stiffness)?;
+    d.set_item("tensioner_stiffness", t.tensioner_stiffness)?;
+    d.set_item("track_weight", t.track_weight)?;
+    d.set_item("rollers", t.rollers)?;
+    d.set_item("initial_tension", t.initial_tension)?;
+    d.set_item("upper_spans", py.None())?;
+    d.set_item("track_pitch", presets::paper_track_pitch(name))?;
+    Ok(d)
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("ConvergenceError", m.py().get_type::<ConvergenceError>())?;
+    m.add_function(wrap_pyfunction!(validate_track, m)?)?;
+    m.add_function(wrap_pyfunction!(validate_terrain, m)?)?;
+    m.add_function(wrap_pyfunction!(solve, m)?)?;
+    m.add_function(wrap_pyfunction!(rowland_mmp, m)?)?;
+    m.add_function(wrap_pyfunction!(paper_vehicle, m)?)?;
+    m.add("PAPER_VEHICLES", presets::PAPER_VEHICLES.to_vec())?;
+    Ok(())
+}
