@@ -15,6 +15,7 @@ through ``liftoff=True``).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -113,7 +114,7 @@ def geometry_exact(p: Params, T0s):
             e_fn(p, d0 - da, al) - e0,
         ]
 
-    x, info, ier, msg = optimize.fsolve(eqs, [0.0, 0.0, p.alpha0, p.beta0], full_output=True, xtol=1e-14)
+    x, _info, ier, msg = optimize.fsolve(eqs, [0.0, 0.0, p.alpha0, p.beta0], full_output=True, xtol=1e-14)
     if ier != 1 and max(abs(v) for v in eqs(x)) > 1e-12:
         raise RuntimeError(f"geometry did not converge at T0s={T0s}: {msg} {x} {eqs(x)}")
     return x
@@ -133,26 +134,39 @@ def _split_points(zm, zc):
 
 def shape_integrals(zm, zc, n, A):
     """Return (int F dz, int sqrt(1 + A^2 F^2) dz) over (z_m, z_c), F = (z^(n+1) - z_m^(n+1))^-1/2."""
-    P = lambda z: z ** (n + 1) - zm ** (n + 1)  # noqa: E731
+
+    def P(z):
+        return z ** (n + 1) - zm ** (n + 1)
+
+    g0 = 1.0 / math.sqrt((n + 1) * zm**n) if zm > 0 else 0.0
+
+    def g(z):  # F sqrt(z - z_m), finite at z_m
+        return math.sqrt((z - zm) / P(z)) if z > zm else g0
+
+    def h(z):  # sqrt(1 + A^2 F^2) sqrt(z - z_m)
+        return math.sqrt((z - zm) * (P(z) + A * A) / P(z)) if z > zm else A * g0
+
+    opts = dict(epsabs=0, epsrel=1e-13, limit=200)
     pts = _split_points(zm, zc)
     i_f = 0.0
     i_len = 0.0
-    for j, (lo, hi) in enumerate(zip(pts[:-1], pts[1:])):
+    for j, (lo, hi) in enumerate(itertools.pairwise(pts)):
         if j == 0:
             # weight (z - z_m)^(-1/2) handled exactly by QAWS
-            g = lambda z: math.sqrt((z - zm) / P(z)) if z > zm else 1.0 / math.sqrt((n + 1) * zm**n) if zm > 0 else 0.0  # noqa: E731
-            i_f += integrate.quad(g, lo, hi, weight="alg", wvar=(-0.5, 0.0), epsabs=0, epsrel=1e-13, limit=200)[0]
-            h = lambda z: math.sqrt((z - zm) * (P(z) + A * A) / P(z)) if z > zm else A * g(z)  # noqa: E731
-            i_len += integrate.quad(h, lo, hi, weight="alg", wvar=(-0.5, 0.0), epsabs=0, epsrel=1e-13, limit=200)[0]
+            i_f += integrate.quad(g, lo, hi, weight="alg", wvar=(-0.5, 0.0), **opts)[0]
+            i_len += integrate.quad(h, lo, hi, weight="alg", wvar=(-0.5, 0.0), **opts)[0]
         else:
-            i_f += integrate.quad(lambda z: P(z) ** -0.5, lo, hi, epsabs=0, epsrel=1e-13, limit=200)[0]
-            i_len += integrate.quad(lambda z: math.sqrt(1 + A * A / P(z)), lo, hi, epsabs=0, epsrel=1e-13, limit=200)[0]
+            i_f += integrate.quad(lambda z: P(z) ** -0.5, lo, hi, **opts)[0]
+            i_len += integrate.quad(lambda z: math.sqrt(1 + A * A / P(z)), lo, hi, **opts)[0]
     return i_f, i_len
 
 
 def wheel_integral(r, s, n, phi_end, phi_s):
     """int_0^phi_end (r cos(phi) - r + s)^n cos(phi) dphi, with the endpoint zero at phi_s handled by QAWS."""
-    f = lambda ph: (r * math.cos(ph) - r + s) ** n * math.cos(ph)  # noqa: E731
+
+    def f(ph):
+        return (r * math.cos(ph) - r + s) ** n * math.cos(ph)
+
     if phi_end < phi_s - 1e-12 or s >= r:
         return integrate.quad(f, 0.0, phi_end, epsabs=0, epsrel=1e-13, limit=200)[0]
 
@@ -190,7 +204,22 @@ def residuals(p: Params, k, n, s, phic, zm, geometry=geometry_exact, x0=0.0):
     R2 = p.b * k * p.r * wheel_integral(p.r, s, n, phic, phis)
     R3 = p.b * k * p.r * wheel_integral(p.r, s, n, phis, phis)
     res45 = (4 * ((p.N - 1) * (R1 + R2) + R3) - p.W) / p.W
-    out = dict(s=s, phi_c=phic, z_m=zm, z_c=zc, H=H, T0s=T0s, da=da, dc=dc, alpha=al, beta=be, R1=R1, R2=R2, R3=R3, x0=x0)
+    out = {
+        "s": s,
+        "phi_c": phic,
+        "z_m": zm,
+        "z_c": zc,
+        "H": H,
+        "T0s": T0s,
+        "da": da,
+        "dc": dc,
+        "alpha": al,
+        "beta": be,
+        "R1": R1,
+        "R2": R2,
+        "R3": R3,
+        "x0": x0,
+    }
     return np.array([res18, res38, res45]), out
 
 

@@ -9,8 +9,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Optional, Sequence, Tuple
+from typing import Any
 
 from . import _core
 
@@ -64,8 +65,8 @@ class TrackSystem:
     track_weight: float
     rollers: int
     initial_tension: float
-    upper_spans: Optional[Tuple[float, ...]] = None
-    track_pitch: Optional[float] = None
+    upper_spans: tuple[float, ...] | None = None
+    track_pitch: float | None = None
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -83,14 +84,17 @@ class TrackSystem:
                         spans = tuple(float(x) for x in v)
                     except (TypeError, ValueError):
                         raise ValueError(
-                            f"upper_spans = {v!r} is invalid: must be None or a sequence of rollers + 1 numbers (m)"
+                            f"upper_spans = {v!r} is invalid: "
+                            "must be None or a sequence of rollers + 1 numbers (m)"
                         ) from None
                     object.__setattr__(self, f.name, spans)
             elif f.name == "track_pitch":
                 if v is not None:
                     p = _number(f.name, v)
                     if not (math.isfinite(p) and p > 0):
-                        raise ValueError(f"track_pitch = {v!r} is invalid: must be None or a finite number > 0 m")
+                        raise ValueError(
+                            f"track_pitch = {v!r} is invalid: must be None or a finite number > 0 m"
+                        )
                     object.__setattr__(self, f.name, p)
             else:
                 object.__setattr__(self, f.name, _number(f.name, v))
@@ -101,7 +105,7 @@ class TrackSystem:
         d.pop("track_pitch")
         return d
 
-    def replace(self, **changes: Any) -> "TrackSystem":
+    def replace(self, **changes: Any) -> TrackSystem:
         """A copy with some fields changed (validated like a new one)."""
         return dataclasses.replace(self, **changes)
 
@@ -129,17 +133,19 @@ class Terrain:
     (:meth:`Terrain.bekker`), resolved for the track width b at solve time.
     """
 
-    k: Optional[float]
+    k: float | None
     n: float
-    k_c: Optional[float] = None
-    k_phi: Optional[float] = None
-    name: Optional[str] = field(default=None, compare=False)
+    k_c: float | None = None
+    k_phi: float | None = None
+    name: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "n", _number("n", self.n))
         if self.k is None:
             if self.k_c is None or self.k_phi is None:
-                raise ValueError("k = None is invalid: give k, or use Terrain.bekker(k_c=..., k_phi=..., n=...)")
+                raise ValueError(
+                    "k = None is invalid: give k, or use Terrain.bekker(k_c=..., k_phi=..., n=...)"
+                )
             kc = _number("k_c", self.k_c)
             kphi = _number("k_phi", self.k_phi)
             if not (math.isfinite(kc) and math.isfinite(kphi)):
@@ -152,7 +158,7 @@ class Terrain:
             _core.validate_terrain(self.k, self.n)
 
     @classmethod
-    def bekker(cls, k_c: float, k_phi: float, n: float, name: Optional[str] = None) -> "Terrain":
+    def bekker(cls, k_c: float, k_phi: float, n: float, name: str | None = None) -> Terrain:
         """Terrain with k = k_c / b + k_phi (k_c in kN/m^(n+1), k_phi in kN/m^(n+2))."""
         return cls(k=None, n=n, k_c=k_c, k_phi=k_phi, name=name)
 
@@ -203,7 +209,7 @@ class Result:
     iterations: int
     residual: float
     continuation: bool
-    warnings: Tuple[str, ...]
+    warnings: tuple[str, ...]
 
     def __init__(self, track: TrackSystem, terrain: Terrain, k: float, geometry: str, values: dict):
         self.track = track
@@ -216,7 +222,7 @@ class Result:
             setattr(self, key, tuple(v) if key == "warnings" else v)
 
     @property
-    def rowland_mmp(self) -> Optional[float]:
+    def rowland_mmp(self) -> float | None:
         """Rowland's empirical MMP for this track system (None without a track pitch)."""
         return None if self.track.track_pitch is None else rowland_mmp(self.track)
 
@@ -287,7 +293,7 @@ def solve(track: TrackSystem, terrain: Terrain, geometry: str = "exact") -> Resu
     return Result(track, terrain, k, geometry, values)
 
 
-def rowland_mmp(track: TrackSystem, track_pitch: Optional[float] = None) -> float:
+def rowland_mmp(track: TrackSystem, track_pitch: float | None = None) -> float:
     """Rowland's empirical MMP, 1.26 W / (2 N b sqrt(t_p 2r)) (eq. 69), kN/m².
 
     Uses ``track.track_pitch`` unless a pitch (m) is given.

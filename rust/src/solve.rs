@@ -2,8 +2,10 @@
 //!
 //! Unknowns y = (ln s, logit θ, v) with φ_c = θ φ_s, 0 < θ < 1, and the shape variable v:
 //! * n ≥ 1: v = ln(−ln q), q = z_m / z_c ∈ (0, 1);
-//! * n < 1: the signed variable w = v: q = w^{2/(1−n)} for w ≥ 0 and, for w < 0, q = 0 with
-//!   the track lying on the surface over |x| ≤ x0 = −w l (MODEL.md §6, "beyond the paper").
+//! * n < 1: the signed variable w = 1 − e^{−v} of MODEL.md §6: q = w^{2/(1−n)} for w ≥ 0
+//!   and, for w < 0, q = 0 with the track lying on the surface over |x| ≤ x0 = −w l
+//!   ("beyond the paper"). Writing w through v keeps full precision in 1 − w, which
+//!   matters for n close to 1 where w = q^{(1−n)/2} is close to 1 for every q.
 //!
 //! H follows from (20); the residuals are (18), (38) and (45). Every iterate is physical by
 //! construction. Newton's method with a finite-difference Jacobian and a backtracking line
@@ -92,14 +94,15 @@ impl<'a> Problem<'a> {
         let omt = 1.0 / (1.0 + y[1].exp());
         let n = self.terrain.n;
         let (lq, x0) = if self.liftoff_capable() {
-            let w = y[2];
-            if w >= 1.0 || w.is_nan() {
+            let v = y[2];
+            if v.is_nan() {
                 return None;
             }
-            if w > 0.0 {
-                (2.0 / (1.0 - n) * w.ln(), 0.0)
+            if v > 0.0 {
+                // ln w = ln(1 − e^{−v})
+                (2.0 / (1.0 - n) * (-(-v).exp()).ln_1p(), 0.0)
             } else {
-                (f64::NEG_INFINITY, -w * self.l)
+                (f64::NEG_INFINITY, (-v).exp_m1() * self.l)
             }
         } else {
             (-(y[2].exp()), 0.0)
@@ -189,35 +192,58 @@ impl<'a> Problem<'a> {
         })
     }
 
-    /// A generic starting point: the uniform-pressure sinkage and a moderately curved track.
-    pub fn initial_guess(&self) -> Vector3<f64> {
+    /// Generic starting points, tried in turn: the uniform-pressure sinkage and a
+    /// moderately curved track first, then a softer and a firmer variant.
+    pub fn starting_points(&self) -> Vec<Vector3<f64>> {
         let t = self.track;
         let Terrain { k, n } = self.terrain;
+        let np1 = n + 1.0;
         let zbar = (t.nominal_pressure() / k).powf(1.0 / n);
-        let s = 1.3 * zbar;
-        let theta: f64 = 0.4;
-        let q: f64 = 0.3;
-        let v = if self.liftoff_capable() {
-            q.powf(0.5 * (1.0 - n))
-        } else {
-            (-(q.ln())).ln()
+        let r = t.road_wheel_radius;
+        let shape_var = |q: f64| self.shape_variable(q.ln(), 0.0);
+        let point = |f: f64, theta: f64, q: f64| {
+            Vector3::new((f * zbar).ln(), (theta / (1.0 - theta)).ln(), shape_var(q))
         };
-        Vector3::new(s.ln(), (theta / (1.0 - theta)).ln(), v)
+        let mut pts: Vec<Vector3<f64>> = [(1.3, 0.4, 0.3), (1.0, 0.25, 0.7), (2.5, 0.6, 0.05)]
+            .iter()
+            .map(|&(f, theta, q)| point(f, theta, q))
+            .collect();
+        // tension-consistent starts: q chosen so that the span tension is 1.2 T0 by eq. (20)
+        for &(f, theta) in &[(1.2, 0.4), (1.0, 0.2), (2.0, 0.6)] {
+            let s = f * zbar;
+            let phi_s = crate::section::Wheel::new(r, s).phi_s;
+            let phi_c: f64 = theta * phi_s;
+            let z_c = r * phi_c.cos() - r + s;
+            let h = 1.2 * t.initial_tension * phi_c.cos();
+            let omq = h * np1 * phi_c.tan().powi(2) / (2.0 * k * z_c.powf(np1));
+            let q = (1.0 - omq.clamp(1e-6, 1.0 - 1e-12)).powf(1.0 / np1);
+            pts.push(point(f, theta, q));
+        }
+        pts
+    }
+
+    /// The shape unknown v for ln q (and x0 when q = 0).
+    fn shape_variable(&self, lq: f64, x0: f64) -> f64 {
+        if self.liftoff_capable() {
+            if x0 > 0.0 {
+                -(x0 / self.l).ln_1p()
+            } else {
+                // v = −ln(1 − w), w = q^{(1−n)/2}
+                -(-(0.5 * (1.0 - self.terrain.n) * lq).exp_m1()).ln()
+            }
+        } else {
+            (-lq).max(1e-300).ln()
+        }
     }
 
     /// Unknowns reproducing a given state (for warm starts from another terrain).
     pub fn unknowns_of(&self, st: &State) -> Vector3<f64> {
         let theta = st.phi_c / st.phi_s;
-        let v = if self.liftoff_capable() {
-            if st.x0 > 0.0 {
-                -st.x0 / self.l
-            } else {
-                (0.5 * (1.0 - self.terrain.n) * st.ln_q).exp()
-            }
-        } else {
-            (-st.ln_q).max(1e-300).ln()
-        };
-        Vector3::new(st.s.ln(), (theta / (1.0 - theta)).ln(), v)
+        Vector3::new(
+            st.s.ln(),
+            (theta / (1.0 - theta)).ln(),
+            self.shape_variable(st.ln_q, st.x0),
+        )
     }
 
     /// Newton's method with a line search from y0.
@@ -225,7 +251,13 @@ impl<'a> Problem<'a> {
         let mut y = y0;
         let mut st = match self.evaluate(&y, None) {
             Ok(s) => s,
-            Err(e) => return Err((0, f64::INFINITY, format!("start point not admissible: {e}"))),
+            Err(e) => {
+                return Err((
+                    0,
+                    f64::INFINITY,
+                    format!("start point not admissible ({})", reason_of(&e)),
+                ))
+            }
         };
         let merit = |s: &State| s.f.iter().map(|v| v * v).sum::<f64>();
         for it in 0..max_iter {
@@ -250,7 +282,9 @@ impl<'a> Problem<'a> {
                                 }
                                 continue;
                             }
-                            Err(e) => return Err((it, worst, format!("Jacobian: {e}"))),
+                            Err(e) => {
+                                return Err((it, worst, format!("Jacobian: {}", reason_of(&e))))
+                            }
                         }
                     }
                 };
@@ -264,7 +298,7 @@ impl<'a> Problem<'a> {
             };
             dy = -dy;
             // limit the step: at most a factor e in s, 3 in logit θ, and a bounded shape step
-            let caps = [1.0, 3.0, if self.liftoff_capable() { 0.5 } else { 2.0 }];
+            let caps = [1.0, 3.0, 2.0];
             let mut scale: f64 = 1.0;
             for i in 0..3 {
                 if dy[i].abs() > caps[i] {
@@ -298,7 +332,13 @@ impl<'a> Problem<'a> {
                         return Err((it + 1, worst, "stagnated".into()));
                     }
                 }
-                None => return Err((it, worst, "line search failed".into())),
+                None => {
+                    // at round-off level the merit cannot decrease any more
+                    if worst < 1e-10 {
+                        return Ok((y, st, it));
+                    }
+                    return Err((it, worst, "line search failed".into()));
+                }
             }
         }
         let worst = st.rel.iter().cloned().fold(0.0, f64::max);
@@ -306,6 +346,14 @@ impl<'a> Problem<'a> {
             return Ok((y, st, max_iter));
         }
         Err((max_iter, worst, "iteration limit".into()))
+    }
+}
+
+/// The short reason of a core error (without the "did not converge" preamble).
+fn reason_of(e: &Error) -> String {
+    match e {
+        Error::NoConvergence { reason, .. } => reason.clone(),
+        other => other.to_string(),
     }
 }
 
@@ -340,7 +388,7 @@ pub fn solve_problem(p: &Problem, start: Option<Vector3<f64>>) -> Result<Solutio
     if let Some(y) = start {
         tries.push(y);
     }
-    tries.push(p.initial_guess());
+    tries.extend(p.starting_points());
     for y0 in tries {
         match p.newton(y0, 60) {
             Ok((_, st, it)) => {
@@ -354,7 +402,9 @@ pub fn solve_problem(p: &Problem, start: Option<Vector3<f64>>) -> Result<Solutio
             }
             Err(e) => {
                 total_iter += e.0;
-                last_err = e;
+                if e.1 < last_err.1 || last_err.2.is_empty() {
+                    last_err = e;
+                }
             }
         }
     }
@@ -371,17 +421,30 @@ pub fn solve_problem(p: &Problem, start: Option<Vector3<f64>>) -> Result<Solutio
         susp: p.susp.clone(),
         l: p.l,
     };
-    let (mut y, _, it) =
-        soft.newton(soft.initial_guess(), 80)
-            .map_err(|e| Error::NoConvergence {
-                iterations: total_iter + e.0,
-                residual: last_err.1,
-                reason: format!(
-                    "no convergence from the generic start ({}) nor on soft terrain ({})",
-                    last_err.2, e.2
-                ),
-            })?;
-    total_iter += it;
+    let mut y = None;
+    for y0 in soft.starting_points() {
+        match soft.newton(y0, 80) {
+            Ok((ys, _, it)) => {
+                total_iter += it;
+                y = Some(ys);
+                break;
+            }
+            Err(e) => total_iter += e.0,
+        }
+    }
+    let Some(mut y) = y else {
+        return Err(Error::NoConvergence {
+            iterations: total_iter,
+            residual: last_err.1,
+            reason: format!(
+                "no solution from the generic starting points ({}) nor on softer terrain; the \
+                 uniform-pressure sinkage (NGP/k)^(1/n) is {:.4e} m for a road-wheel radius of {} m",
+                last_err.2,
+                (t.nominal_pressure() / k_target).powf(1.0 / n),
+                t.road_wheel_radius
+            ),
+        });
+    };
     let mut ratio: f64 = 2.0;
     let mut steps = 0;
     loop {
