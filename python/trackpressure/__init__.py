@@ -11,7 +11,9 @@ Bekker terrain ``p = k z^n``, solved in Rust for any n > 0.
 
 from .model import (
     PAPER_VEHICLES,
+    SEGMENTS,
     ConvergenceError,
+    Profile,
     Result,
     Terrain,
     TrackSystem,
@@ -22,7 +24,9 @@ from .model import (
 
 __all__ = [
     "PAPER_VEHICLES",
+    "SEGMENTS",
     "ConvergenceError",
+    "Profile",
     "Result",
     "Terrain",
     "TrackSystem",

@@ -11,7 +11,9 @@ import math
 import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
+
+import numpy as np
 
 from . import _core
 
@@ -177,6 +179,25 @@ class Terrain:
 _GEOMETRIES = ("exact", "linearized")
 
 
+SEGMENTS = ("outer wheel", "terrain", "wheel", "flat")
+
+
+class Profile(NamedTuple):
+    """Track shape and pressure over the whole contact.
+
+    x: position along the vehicle, m, from the front road-wheel axis (x = 0) to the rear one
+    (x = L), extended by the outer parts of the end wheels to -r sin(phi_s) and
+    L + r sin(phi_s). z: sinkage, m (positive down). p: pressure k z^n, kN/m².
+    segment: 0 outer part of an end wheel, 1 track on the terrain between wheels, 2 track
+    on a road wheel, 3 track lying on the surface (lift-off, p = 0); see ``SEGMENTS``.
+    """
+
+    x: np.ndarray
+    z: np.ndarray
+    p: np.ndarray
+    segment: np.ndarray
+
+
 class Result:
     """The solved state of one track system on one terrain.
 
@@ -218,6 +239,7 @@ class Result:
         self.n = terrain.n
         self.geometry = geometry
         self.converged = True
+        self._values = values
         for key, v in values.items():
             setattr(self, key, tuple(v) if key == "warnings" else v)
 
@@ -225,6 +247,34 @@ class Result:
     def rowland_mmp(self) -> float | None:
         """Rowland's empirical MMP for this track system (None without a track pitch)."""
         return None if self.track.track_pitch is None else rowland_mmp(self.track)
+
+    def profile(self, points_per_span: int = 200) -> Profile:
+        """Shape and pressure over the whole contact (see :class:`Profile`), sampled with
+        about ``points_per_span`` points between two adjacent road-wheel axes. Exact at the
+        landmarks: every wheel axis (p = MMP), every mid-span (z = z_m), every junction."""
+        if isinstance(points_per_span, bool) or not isinstance(points_per_span, numbers.Integral):
+            raise ValueError(f"points_per_span = {points_per_span!r} is invalid: must be an integer >= 6")
+        if not 6 <= points_per_span <= 10_000_000:
+            raise ValueError(f"points_per_span = {points_per_span} is invalid: must be in [6, 10000000]")
+        x, z, p, seg = _core.profile(self.track._core_dict(), self.k, self.n, self._values, int(points_per_span))
+        return Profile(x, z, p, seg)
+
+    def sinkage_at(self, x: Any) -> np.ndarray:
+        """Sinkage z (m) at positions x (m from the front road-wheel axis); 0 outside the contact."""
+        xa = np.ascontiguousarray(np.asarray(x, dtype=float).ravel())
+        z, _ = _core.sinkage_at_x(self.track._core_dict(), self.k, self.n, self._values, xa)
+        return z.reshape(np.shape(x))
+
+    def pressure_at(self, x: Any) -> np.ndarray:
+        """Pressure p = k z^n (kN/m²) at positions x (m from the front road-wheel axis)."""
+        z = self.sinkage_at(x)
+        return np.where(z > 0, self.k * np.abs(z) ** self.n, 0.0)
+
+    @property
+    def contact_extent(self) -> tuple[float, float]:
+        """(x_min, x_max) of the contact, m from the front road-wheel axis."""
+        xs = self.track.road_wheel_radius * math.sin(math.radians(self.outer_contact_angle_deg))
+        return (-xs, self.track.road_wheel_span + xs)
 
     def as_dict(self) -> dict:
         """The outputs as a plain dict."""

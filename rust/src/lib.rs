@@ -6,6 +6,7 @@ pub mod error;
 pub mod outputs;
 pub mod params;
 pub mod presets;
+pub mod profile;
 pub mod quadrature;
 pub mod section;
 pub mod solve;

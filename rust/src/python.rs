@@ -9,6 +9,9 @@ use crate::presets;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use crate::profile::{profile as core_profile, sinkage_at, Curve};
+use crate::section::Wheel;
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 
 pyo3::create_exception!(
     _core,
@@ -201,6 +204,73 @@ fn paper_vehicle<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict
     Ok(d)
 }
 
+/// The solved curve from the outputs of a solve.
+#[allow(clippy::too_many_arguments)]
+fn curve_of(track: &TrackSystem, k: f64, n: f64, out: &Bound<'_, PyDict>) -> PyResult<Curve> {
+    let s = get_f64(out, "sinkage")?;
+    Ok(Curve {
+        k,
+        n,
+        r: track.road_wheel_radius,
+        l: track.half_spacing(),
+        wheels: track.road_wheels,
+        s,
+        z_m: get_f64(out, "min_sinkage")?,
+        z_c: get_f64(out, "junction_sinkage")?,
+        x_c: get_f64(out, "junction_x")?,
+        x0: get_f64(out, "liftoff_half_length")?,
+        h: get_f64(out, "horizontal_tension")?,
+        phi_s: Wheel::new(track.road_wheel_radius, s).phi_s,
+    })
+}
+
+type ProfileArrays<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<u8>>,
+);
+
+/// Sampled profile of a solved state over the whole contact: (x, z, p, segment).
+#[pyfunction]
+fn profile<'py>(
+    py: Python<'py>,
+    track: &Bound<'py, PyDict>,
+    k: f64,
+    n: f64,
+    outputs: &Bound<'py, PyDict>,
+    points_per_span: usize,
+) -> PyResult<ProfileArrays<'py>> {
+    let t = track_from_dict(track)?;
+    let c = curve_of(&t, k, n, outputs)?;
+    let p = py.detach(|| core_profile(&c, points_per_span));
+    Ok((p.x.into_pyarray(py), p.z.into_pyarray(py), p.p.into_pyarray(py), p.segment.into_pyarray(py)))
+}
+
+/// Sinkage and segment at given positions x (m from the front road-wheel axis).
+#[pyfunction]
+fn sinkage_at_x<'py>(
+    py: Python<'py>,
+    track: &Bound<'py, PyDict>,
+    k: f64,
+    n: f64,
+    outputs: &Bound<'py, PyDict>,
+    x: PyReadonlyArray1<'py, f64>,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<u8>>)> {
+    let t = track_from_dict(track)?;
+    let c = curve_of(&t, k, n, outputs)?;
+    let xs = x.as_slice()?.to_vec();
+    let (z, seg): (Vec<f64>, Vec<u8>) = py.detach(|| {
+        xs.iter()
+            .map(|&xi| {
+                let (z, s) = sinkage_at(&c, xi);
+                (z, s as u8)
+            })
+            .unzip()
+    });
+    Ok((z.into_pyarray(py), seg.into_pyarray(py)))
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConvergenceError", m.py().get_type::<ConvergenceError>())?;
@@ -209,6 +279,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve, m)?)?;
     m.add_function(wrap_pyfunction!(rowland_mmp, m)?)?;
     m.add_function(wrap_pyfunction!(paper_vehicle, m)?)?;
+    m.add_function(wrap_pyfunction!(profile, m)?)?;
+    m.add_function(wrap_pyfunction!(sinkage_at_x, m)?)?;
     m.add("PAPER_VEHICLES", presets::PAPER_VEHICLES.to_vec())?;
     Ok(())
 }

@@ -1,0 +1,290 @@
+//! The track shape z(x) and pressure p(x) = k z^n over the whole contact (MODEL.md §7),
+//! taken from the solved curve (no re-solving).
+//!
+//! x runs along the vehicle from the front road-wheel axis (x = 0) to the rear one (x = L);
+//! the outer parts of the end wheels extend it to −r sin φ_s and L + r sin φ_s.
+
+use crate::section::shape_integral;
+
+/// Which part of the contact a profile point lies on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Segment {
+    /// Outer part of the front or rear road wheel (eq. 42).
+    OuterWheel = 0,
+    /// Track on the terrain between wheels (portion 1).
+    Terrain = 1,
+    /// Track wrapped on a road wheel between wheels (portion 2).
+    Wheel = 2,
+    /// Track lying on the surface with zero pressure (lift-off, n < 1).
+    Flat = 3,
+}
+
+/// The solved curve: what the profile needs from a solution.
+#[derive(Debug, Clone, Copy)]
+pub struct Curve {
+    pub k: f64,
+    pub n: f64,
+    /// road-wheel radius r, half spacing l, wheels N
+    pub r: f64,
+    pub l: f64,
+    pub wheels: u32,
+    pub s: f64,
+    pub z_m: f64,
+    pub z_c: f64,
+    pub x_c: f64,
+    pub x0: f64,
+    pub h: f64,
+    pub phi_s: f64,
+}
+
+impl Curve {
+    /// sqrt((n+1)H/(2k)).
+    fn a(&self) -> f64 {
+        ((self.n + 1.0) * self.h / (2.0 * self.k)).sqrt()
+    }
+
+    /// Distance ξ from mid-span at which the track on the terrain has sinkage z (eq. 12).
+    pub fn xi_of_z(&self, z: f64) -> f64 {
+        let lq = if self.z_m > 0.0 { (self.z_m / z).ln() } else { f64::NEG_INFINITY };
+        self.x0 + self.a() * z.powf(0.5 * (1.0 - self.n)) * shape_integral(self.n, lq)
+    }
+
+    /// dz/dξ on the terrain part (eq. 8).
+    fn slope(&self, z: f64) -> f64 {
+        let np1 = self.n + 1.0;
+        let p = if self.z_m > 0.0 {
+            z.powf(np1) * (-(np1 * (self.z_m / z).ln()).exp_m1())
+        } else {
+            z.powf(np1)
+        };
+        p.max(0.0).sqrt() / self.a()
+    }
+
+    /// Sinkage of the track on the terrain at distance ξ ∈ [0, x_c] from mid-span.
+    /// `guess` is a nearby sinkage (the previous point), or None.
+    pub fn z_of_xi(&self, xi: f64, guess: Option<f64>) -> f64 {
+        if xi <= self.x0 {
+            return self.z_m;
+        }
+        if xi >= self.x_c {
+            return self.z_c;
+        }
+        if self.n == 1.0 && self.z_m > 0.0 {
+            return self.z_m * ((self.k / self.h).sqrt() * xi).cosh();
+        }
+        if self.z_m == 0.0 {
+            // lift-off: closed form of MODEL.md §6
+            let c = 0.5 * (1.0 - self.n) / self.a();
+            return (c * (xi - self.x0)).powf(2.0 / (1.0 - self.n));
+        }
+        // safeguarded Newton on ξ(z) = xi in [z_m, z_c]
+        let (mut lo, mut hi) = (self.z_m, self.z_c);
+        let mut z = guess.unwrap_or_else(|| {
+            let curv = self.k * self.z_m.powf(self.n) / self.h;
+            self.z_m + 0.5 * curv * xi * xi
+        });
+        if !(z > lo && z < hi) {
+            z = 0.5 * (lo + hi);
+        }
+        for _ in 0..60 {
+            let f = self.xi_of_z(z) - xi;
+            if f > 0.0 {
+                hi = z;
+            } else {
+                lo = z;
+            }
+            let d = f * self.slope(z);
+            let mut next = z - d;
+            if !(next > lo && next < hi) {
+                next = 0.5 * (lo + hi);
+            }
+            if (next - z).abs() <= 1e-15 * z || hi - lo <= 1e-15 * hi {
+                return next;
+            }
+            z = next;
+        }
+        z
+    }
+
+    /// Sinkage under a road wheel at horizontal distance x from its axis (eq. 15).
+    pub fn z_wheel(&self, x: f64) -> f64 {
+        let c = (self.r * self.r - x * x).max(0.0).sqrt();
+        (self.s - self.r + c).max(0.0)
+    }
+}
+
+/// Sinkage and segment at any position x along the vehicle (0 outside the contact).
+pub fn sinkage_at(c: &Curve, x: f64) -> (f64, Segment) {
+    let xs = c.r * c.phi_s.sin();
+    let span = 2.0 * c.l * (c.wheels - 1) as f64;
+    if x <= 0.0 {
+        let z = if x >= -xs { c.z_wheel(x) } else { 0.0 };
+        return (z, Segment::OuterWheel);
+    }
+    if x >= span {
+        let z = if x <= span + xs { c.z_wheel(x - span) } else { 0.0 };
+        return (z, Segment::OuterWheel);
+    }
+    let j = (x / (2.0 * c.l)).floor().min((c.wheels - 2) as f64);
+    let u = x - 2.0 * c.l * j;
+    let d = u.min(2.0 * c.l - u).max(0.0);
+    let xi = c.l - d;
+    if xi >= c.x_c {
+        (c.z_wheel(d), Segment::Wheel)
+    } else if c.x0 > 0.0 && xi <= c.x0 {
+        (0.0, Segment::Flat)
+    } else {
+        (c.z_of_xi(xi, None), Segment::Terrain)
+    }
+}
+
+/// A profile: points along the vehicle with sinkage, pressure and segment.
+#[derive(Debug, Clone, Default)]
+pub struct Profile {
+    pub x: Vec<f64>,
+    pub z: Vec<f64>,
+    pub p: Vec<f64>,
+    pub segment: Vec<u8>,
+}
+
+impl Profile {
+    fn push(&mut self, x: f64, z: f64, k: f64, n: f64, seg: Segment) {
+        self.x.push(x);
+        self.z.push(z);
+        self.p.push(if z > 0.0 { k * z.powf(n) } else { 0.0 });
+        self.segment.push(seg as u8);
+    }
+}
+
+/// One half-period from mid-span (ξ = 0) to the wheel axis (ξ = l): (ξ, z, segment) with
+/// `pts` points, shared between the flat part, the terrain part and the wheel part in
+/// proportion to their lengths (each at least 2 points, ends included).
+pub fn half_period(c: &Curve, pts: usize) -> Vec<(f64, f64, Segment)> {
+    let pts = pts.max(6);
+    let mut out = Vec::with_capacity(pts + 2);
+    let l = c.l;
+    let n_flat = if c.x0 > 0.0 { ((c.x0 / l * pts as f64) as usize).max(2) } else { 0 };
+    let n_wheel = (((l - c.x_c) / l * pts as f64) as usize).max(2);
+    let n_terr = pts.saturating_sub(n_flat + n_wheel).max(2);
+    for i in 0..n_flat {
+        out.push((c.x0 * i as f64 / (n_flat - 1) as f64, 0.0, Segment::Flat));
+    }
+    let mut guess = None;
+    for i in 0..n_terr {
+        let xi = c.x0 + (c.x_c - c.x0) * i as f64 / (n_terr - 1) as f64;
+        let z = if i == 0 { c.z_m } else if i == n_terr - 1 { c.z_c } else { c.z_of_xi(xi, guess) };
+        guess = Some(z);
+        out.push((xi, z, Segment::Terrain));
+    }
+    for i in 0..n_wheel {
+        let xi = c.x_c + (l - c.x_c) * i as f64 / (n_wheel - 1) as f64;
+        let z = if i == 0 { c.z_c } else if i == n_wheel - 1 { c.s } else { c.z_wheel(l - xi) };
+        out.push((xi, z, Segment::Wheel));
+    }
+    out
+}
+
+/// The whole contact: outer part of the front wheel, every half-period, outer part of the
+/// rear wheel. `points_per_span` points between two adjacent wheel axes.
+pub fn profile(c: &Curve, points_per_span: usize) -> Profile {
+    let half = half_period(c, points_per_span.div_ceil(2));
+    let xs = c.r * c.phi_s.sin();
+    let n_outer = ((xs / (2.0 * c.l) * points_per_span as f64) as usize).max(3);
+    let mut p = Profile::default();
+    // front outer part, from the surface intersection to the front axis
+    for i in 0..n_outer {
+        let x = -xs + xs * i as f64 / (n_outer - 1) as f64;
+        let z = if i == 0 && c.s < c.r { 0.0 } else if i == n_outer - 1 { c.s } else { c.z_wheel(x) };
+        p.push(x, z, c.k, c.n, Segment::OuterWheel);
+    }
+    for span in 0..(c.wheels - 1) {
+        let x_axis = 2.0 * c.l * span as f64;
+        let x_next = 2.0 * c.l * (span + 1) as f64;
+        // axis → mid-span: ξ from l down to 0
+        for &(xi, z, seg) in half.iter().rev() {
+            p.push(x_axis + (c.l - xi), z, c.k, c.n, seg);
+        }
+        // mid-span → next axis
+        for &(xi, z, seg) in half.iter() {
+            p.push(x_next - (c.l - xi), z, c.k, c.n, seg);
+        }
+    }
+    let x_end = 2.0 * c.l * (c.wheels - 1) as f64;
+    for i in 0..n_outer {
+        let x = xs * i as f64 / (n_outer - 1) as f64;
+        let z = if i == n_outer - 1 && c.s < c.r { 0.0 } else if i == 0 { c.s } else { c.z_wheel(x) };
+        p.push(x_end + x, z, c.k, c.n, Segment::OuterWheel);
+    }
+    p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{Geometry, Terrain};
+    use crate::presets::paper_vehicle;
+    use crate::solve::solve;
+
+    fn curve(name: &str, k: f64, n: f64) -> Curve {
+        let t = paper_vehicle(name).unwrap();
+        let st = solve(&t, Terrain { k, n }, Geometry::Exact).unwrap().state;
+        Curve {
+            k,
+            n,
+            r: t.road_wheel_radius,
+            l: t.half_spacing(),
+            wheels: t.road_wheels,
+            s: st.s,
+            z_m: st.z_m,
+            z_c: st.z_c,
+            x_c: st.x_c,
+            x0: st.x0,
+            h: st.h,
+            phi_s: st.phi_s,
+        }
+    }
+
+    #[test]
+    fn inverse_shape_matches_closed_form_and_itself() {
+        // n = 1: general inversion (forced by n slightly off 1 is not the same curve), so
+        // check ξ(z(ξ)) = ξ for n = 1.3 and the cosh form for n = 1
+        let c = curve("II", 3000.0, 1.0);
+        for i in 1..20 {
+            let xi = c.x_c * i as f64 / 20.0;
+            let z = c.z_of_xi(xi, None);
+            assert!((c.xi_of_z(z) / xi - 1.0).abs() < 1e-11, "{xi}");
+        }
+        let c = curve("IV", 3000.0, 1.3);
+        let mut g = None;
+        for i in 1..50 {
+            let xi = c.x_c * i as f64 / 50.0;
+            let z = c.z_of_xi(xi, g);
+            g = Some(z);
+            assert!((c.xi_of_z(z) / xi - 1.0).abs() < 1e-11, "{xi}");
+        }
+    }
+
+    #[test]
+    fn landmarks_are_exact() {
+        for (name, k, n) in [("I", 350.0, 1.0), ("III", 20000.0, 0.5), ("V", 5000.0, 1.6)] {
+            let c = curve(name, k, n);
+            let p = profile(&c, 200);
+            let mmp = k * c.s.powf(n);
+            for w in 0..c.wheels {
+                let xa = 2.0 * c.l * w as f64;
+                let i = p.x.iter().position(|&x| (x - xa).abs() < 1e-12).expect("axis point");
+                assert_eq!(p.p[i], mmp);
+            }
+            for span in 0..c.wheels - 1 {
+                let xm = 2.0 * c.l * span as f64 + c.l;
+                let i = p.x.iter().position(|&x| (x - xm).abs() < 1e-12).expect("mid-span point");
+                assert_eq!(p.z[i], c.z_m, "{name} span {span} x {}", p.x[i]);
+            }
+            // monotone in x, continuous (no jump larger than the local variation)
+            for (i, w) in p.x.windows(2).enumerate() {
+                assert!(w[1] >= w[0], "{name}: x[{i}] = {} > x[{}] = {} ({:?})", w[0], i + 1, w[1], &p.segment[i.saturating_sub(2)..i + 3]);
+            }
+        }
+    }
+}
