@@ -1,0 +1,40 @@
+"""Type stubs of the Rust extension module (the binding layer of the core)."""
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "ConvergenceError",
+    "PAPER_VEHICLES",
+    "paper_vehicle",
+    "profile",
+    "rowland_mmp",
+    "sinkage_at_x",
+    "solve",
+    "validate_terrain",
+    "validate_track",
+]
+
+PAPER_VEHICLES: list[str]
+
+class ConvergenceError(RuntimeError):
+    """The solver did not converge; `residual` and `iterations` say how far it got."""
+
+    residual: float
+    iterations: int
+
+def validate_track(track: dict[str, Any]) -> None: ...
+def validate_terrain(k: float, n: float) -> None: ...
+def solve(track: dict[str, Any], k: float, n: float, geometry: str = "exact") -> dict[str, Any]: ...
+def rowland_mmp(track: dict[str, Any], track_pitch: float) -> float: ...
+def paper_vehicle(name: str) -> dict[str, Any]: ...
+def profile(
+    track: dict[str, Any], k: float, n: float, outputs: dict[str, Any], points_per_span: int
+) -> tuple[
+    npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.uint8]
+]: ...
+def sinkage_at_x(
+    track: dict[str, Any], k: float, n: float, outputs: dict[str, Any], x: npt.NDArray[np.float64]
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.uint8]]: ...

@@ -1,0 +1,264 @@
+"""Pictures (matplotlib, the ``trackpressure[plot]`` extra).
+
+Every function draws on a given Axes (or makes a new Figure) and returns what it drew on;
+none calls ``plt.show()``. Axes are labelled with units.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .model import Result, Terrain, TrackSystem, solve
+
+
+def _plt():
+    try:
+        import matplotlib.pyplot as plt
+    except ImportError as e:  # pragma: no cover - exercised only without the extra
+        raise ImportError("plotting needs matplotlib: pip install 'trackpressure[plot]'") from e
+    return plt
+
+
+def _new_ax(ax, figsize=(8, 4)):
+    if ax is not None:
+        return ax
+    fig = _plt().figure(figsize=figsize)
+    return fig.add_subplot(111)
+
+
+def plot_pressure(
+    results: Result | Sequence[Result],
+    *,
+    period: bool = False,
+    ax: Any = None,
+    labels: Sequence[str] | None = None,
+    points_per_span: int = 400,
+) -> Any:
+    """Pressure under the track for one or several solutions (the paper's Fig. 7).
+
+    Args:
+        results: one result or several (e.g. one vehicle at several k).
+        period: False for the whole contact, True for one period between two adjacent
+            road-wheel axes (the second and third wheels when there are more than two).
+        ax: Axes to draw on (default: a new figure).
+        labels: legend labels (default: the terrain stiffness).
+        points_per_span: sampling of the profile.
+
+    Returns: the Axes; the mean ground pressure of each result is drawn dashed.
+    """
+    if isinstance(results, Result):
+        results = [results]
+    ax = _new_ax(ax)
+    for i, r in enumerate(results):
+        pr = r.profile(points_per_span=points_per_span)
+        t = r.track
+        two_l = t.road_wheel_span / (t.road_wheels - 1)
+        if period:
+            first = 1 if t.road_wheels > 2 else 0
+            lo, hi = first * two_l, (first + 1) * two_l
+            sel = (pr.x >= lo - 1e-12) & (pr.x <= hi + 1e-12)
+            x, p = pr.x[sel] - lo, pr.p[sel]
+        else:
+            x, p = pr.x, pr.p
+        label = labels[i] if labels is not None else f"k = {r.k:g}"
+        (line,) = ax.plot(x, p, label=label)
+        ax.axhline(r.mgp, color=line.get_color(), linestyle="--", linewidth=0.9)
+    ax.set_xlabel("distance from the " + ("wheel axis" if period else "front road-wheel axis") + " x (m)")
+    ax.set_ylabel("ground pressure p (kN/m²)")
+    ax.set_ylim(bottom=0)
+    ax.set_title("pressure over one period" if period else "pressure under the track")
+    ax.legend(fontsize="small")
+    ax.grid(alpha=0.3)
+    return ax
+
+
+_QUANTITIES = {
+    "mmp": ("MMP (kN/m²)", "mean maximum pressure", lambda r: r.mmp),
+    "mmp/mgp": ("MMP / MGP (–)", "non-uniformity of the pressure", lambda r: r.mmp / r.mgp),
+    "sinkage": ("maximum sinkage s (cm)", "maximum sinkage", lambda r: r.sinkage * 100),
+}
+
+
+def plot_vs_k(
+    tracks: Mapping[str, TrackSystem],
+    k_values: Sequence[float] | np.ndarray,
+    n: float = 1.0,
+    *,
+    quantities: Sequence[str] = ("mmp", "mmp/mgp", "sinkage"),
+    geometry: str = "exact",
+    fig: Any = None,
+) -> tuple[Any, Any]:
+    """MMP, MMP/MGP and maximum sinkage against k for several vehicles (Figs. 8, 9, 10).
+
+    Args:
+        tracks: name -> track system (one line each).
+        k_values: terrain stiffnesses, kN/m^(n+2).
+        n: terrain exponent.
+        quantities: which panels, from "mmp", "mmp/mgp", "sinkage".
+
+    Returns: (Figure, array of Axes, one per quantity).
+    """
+    for q in quantities:
+        if q not in _QUANTITIES:
+            raise ValueError(f"quantity {q!r} is invalid: must be one of {tuple(_QUANTITIES)}")
+    plt = _plt()
+    if fig is None:
+        fig = plt.figure(figsize=(4.2 * len(quantities), 3.8))
+    axes = np.atleast_1d(fig.subplots(1, len(quantities)))
+    ks = np.asarray(k_values, dtype=float)
+    for name, track in tracks.items():
+        res = [solve(track, Terrain(k=float(k), n=n), geometry=geometry) for k in ks]
+        for ax, q in zip(axes, quantities):
+            ax.plot(ks, [_QUANTITIES[q][2](r) for r in res], label=name)
+    unit = f"kN/m^{n + 2:g}"
+    for ax, q in zip(axes, quantities):
+        ylab, title, _ = _QUANTITIES[q]
+        ax.set_xlabel(f"terrain stiffness k ({unit})")
+        ax.set_ylabel(ylab)
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+    fig.tight_layout()
+    return fig, axes
+
+
+def _belt_tangent(a, ra, b, rb):
+    """Tangent points of the belt from circle a to circle b, both on the belt's left
+    (the loop runs counter-clockwise)."""
+    d = np.subtract(b, a)
+    dist = float(np.hypot(*d))
+    u = d / dist
+    right = np.array([u[1], -u[0]])
+    c = (ra - rb) / dist
+    nrm = c * u + math.sqrt(max(0.0, 1 - c * c)) * right
+    return np.asarray(a) + ra * nrm, np.asarray(b) + rb * nrm
+
+
+def _arc(center, radius, p_from, p_to, num=40):
+    """Counter-clockwise arc on a circle between the directions of two points; a point
+    off the circle (the exaggerated contact end) is joined by a straight piece. A sweep
+    of more than half a turn can only come from the exaggeration: join directly."""
+    a0 = math.atan2(p_from[1] - center[1], p_from[0] - center[0])
+    a1 = math.atan2(p_to[1] - center[1], p_to[0] - center[0])
+    while a1 <= a0:
+        a1 += 2 * math.pi
+    if a1 - a0 > math.pi:
+        return np.array([p_from[0], p_to[0]]), np.array([p_from[1], p_to[1]])
+    t = np.linspace(a0, a1, num)
+    x = center[0] + radius * np.cos(t)
+    y = center[1] + radius * np.sin(t)
+    x[0], y[0] = p_from
+    x[-1], y[-1] = p_to
+    return x, y
+
+
+def plot_side_view(
+    result: Result,
+    *,
+    exaggeration: float = 1.0,
+    ax: Any = None,
+    show_pressure: bool = True,
+    pressure_scale: float | None = None,
+) -> Any:
+    """The track system to scale, loaded on the terrain: road wheels, sprocket (rear),
+    tensioning wheel (front), supporting rollers, the track with its deflection (sinkages
+    multiplied by ``exaggeration``), the terrain surface and the pressure drawn under it.
+
+    Returns: the Axes.
+    """
+    if not (exaggeration > 0 and math.isfinite(exaggeration)):
+        raise ValueError(f"exaggeration = {exaggeration!r} is invalid: must be a finite number > 0")
+    plt = _plt()
+    t = result.track
+    ax = _new_ax(ax, figsize=(11, 4.2))
+    E = exaggeration
+    r, rt, rs = t.road_wheel_radius, t.idler_radius, t.sprocket_radius
+    L, N = t.road_wheel_span, t.road_wheels
+    two_l = L / (N - 1)
+    s = result.sinkage
+    yc = r - E * s  # road-wheel centres
+    beta = math.radians(result.idler_angle_deg)
+    alpha = math.radians(result.sprocket_angle_deg)
+    a = t.idler_height - result.suspension_compression
+    d = a + rt - rs
+    c = a / math.tan(beta) + (r - rt) / math.sin(beta)
+    e = d / math.tan(alpha) + (r - rs) / math.sin(alpha)
+    idler = np.array([-c, yc + a])
+    sprocket = np.array([L + e, yc + d])
+    wheels = [np.array([two_l * i, yc]) for i in range(N)]
+
+    # terrain
+    x_lo, x_hi = idler[0] - rt - 0.3, sprocket[0] + rs + 0.3
+    ax.fill_between([x_lo, x_hi], [0, 0], [-(E * s + 0.15 * r)] * 2, color="#d9c9a3", alpha=0.5, lw=0)
+    ax.axhline(0, color="#8a6d3b", lw=1.2)
+
+    # lower run between the end-wheel axes from the profile; the track on the outer parts
+    # of the end wheels follows the (lowered) wheel circle
+    pr = result.profile(points_per_span=300)
+    inner = pr.segment != 0
+    ax.plot(pr.x[inner], -E * pr.z[inner], color="k", lw=2.2, label="track")
+
+    # belt: rear wheel -> sprocket -> (upper run) -> idler -> front wheel
+    rear, front = wheels[-1], wheels[0]
+    p1, p2 = _belt_tangent(rear, r, sprocket, rs)
+    ax.plot(*_arc(rear, r, (L, yc - r), p1), color="k", lw=2.2)
+    ax.plot([p1[0], p2[0]], [p1[1], p2[1]], color="k", lw=2.2)
+    top_s = sprocket + [0, rs]
+    top_i = idler + [0, rt]
+    ax.plot(*_arc(sprocket, rs, p2, top_s), color="k", lw=2.2)
+    # rollers on the line between the tops, at the span positions (last span next to the idler)
+    spans = list(t.upper_spans) if t.upper_spans is not None else None
+    m = t.rollers
+    total = sprocket[0] - idler[0]
+    if spans is None:
+        spans = [total / (m + 1)] * (m + 1)
+    xs_sup = [sprocket[0]]
+    for lam in spans[:-1]:
+        xs_sup.append(xs_sup[-1] - lam)
+    xs_sup.append(idler[0])
+    y_line = lambda x: top_s[1] + (top_i[1] - top_s[1]) * (sprocket[0] - x) / total  # noqa: E731
+    roller_r = 0.25 * r
+    for x in xs_sup[1:-1]:
+        ax.add_patch(plt.Circle((x, y_line(x) - roller_r), roller_r, fc="#bbbbbb", ec="k", lw=1))
+    tension = result.track_tension
+    for xa, xb in zip(xs_sup[:-1], xs_sup[1:]):
+        xx = np.linspace(xa, xb, 50)
+        sag = t.track_weight / (2 * t.track_width * tension) * (xa - xx) * (xx - xb)
+        ax.plot(xx, y_line(xx) - sag, color="k", lw=2.2)
+    q1, q2 = _belt_tangent(idler, rt, front, r)
+    ax.plot(*_arc(idler, rt, top_i, q1), color="k", lw=2.2)
+    ax.plot([q1[0], q2[0]], [q1[1], q2[1]], color="k", lw=2.2)
+    ax.plot(*_arc(front, r, q2, (0.0, yc - r)), color="k", lw=2.2)
+
+    for w in wheels:
+        ax.add_patch(plt.Circle(tuple(w), r, fc="#e8e8e8", ec="#333333", lw=1.2))
+        ax.plot(*w, "k+", ms=6)
+    ax.add_patch(plt.Circle(tuple(idler), rt, fc="#cfe0f3", ec="#1f4e79", lw=1.2, label="tensioning wheel"))
+    ax.add_patch(plt.Circle(tuple(sprocket), rs, fc="#f3d9cf", ec="#7a2e0e", lw=1.2, label="sprocket"))
+
+    if show_pressure:
+        base = -(E * s + 0.2 * r)
+        scale = pressure_scale if pressure_scale is not None else 0.6 * r / max(result.mmp, 1e-300)
+        ax.fill_between(pr.x, base, base - scale * pr.p, color="#c0392b", alpha=0.55, lw=0, label="pressure")
+        ax.plot([pr.x[0], pr.x[-1]], [base - scale * result.mgp] * 2, "--", color="#7b241c", lw=1, label="MGP")
+        ax.annotate(
+            f"MMP {result.mmp:.0f} kN/m²",
+            (0.0, base - scale * result.mmp),
+            xytext=(4, -10),
+            textcoords="offset points",
+            fontsize="small",
+            color="#7b241c",
+        )
+    ax.set_aspect("equal")
+    ax.set_xlim(x_lo, x_hi)
+    ax.set_xlabel("x (m) from the front road-wheel axis")
+    ax.set_ylabel("height (m)")
+    ex = "" if E == 1 else f", sinkage ×{E:g}"
+    ax.set_title(f"k = {result.k:g}, n = {result.n:g}: s = {s * 1000:.1f} mm, MMP = {result.mmp:.1f} kN/m²{ex}")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), fontsize="small", ncol=5, frameon=False)
+    ax.figure.tight_layout()
+    return ax

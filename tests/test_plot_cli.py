@@ -1,0 +1,119 @@
+"""Pictures (headless) and the command line."""
+
+import json
+import os
+import re
+import subprocess
+import sys
+
+import matplotlib
+import pytest
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
+
+import trackpressure as tp  # noqa: E402
+from trackpressure import plot  # noqa: E402
+
+
+def _run(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "trackpressure", *args], capture_output=True, text=True, cwd=cwd, timeout=600
+    )
+
+
+def test_plot_pressure_lines_per_k_and_mgp():
+    t = tp.paper_vehicle("III")
+    res = [tp.solve(t, tp.Terrain(k=k, n=1.0)) for k in (350.0, 2000.0, 8500.0)]
+    ax = plot.plot_pressure(res, period=True)
+    solid = [ln for ln in ax.get_lines() if ln.get_linestyle() == "-"]
+    dashed = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+    assert len(solid) == 3 and len(dashed) == 3
+    assert [ln.get_label() for ln in solid] == ["k = 350", "k = 2000", "k = 8500"]
+    for r, ln in zip(res, dashed):
+        assert ln.get_ydata()[0] == pytest.approx(r.mgp)
+    for r, ln in zip(res, solid):
+        assert max(ln.get_ydata()) == pytest.approx(r.mmp)
+    assert "kN/m²" in ax.get_ylabel() and "(m)" in ax.get_xlabel()
+    plt.close(ax.figure)
+    ax = plot.plot_pressure(res[0])  # whole contact
+    x = ax.get_lines()[0].get_xdata()
+    assert x[0] < 0 and x[-1] > t.road_wheel_span
+    plt.close(ax.figure)
+
+
+def test_plot_vs_k():
+    tracks = {n: tp.paper_vehicle(n) for n in ("I", "V")}
+    fig, axes = plot.plot_vs_k(tracks, [350, 1000, 3000, 8500])
+    assert len(axes) == 3
+    for ax in axes:
+        assert len(ax.get_lines()) == 2
+        assert "kN/m^3" in ax.get_xlabel()
+    mmp_v = axes[0].get_lines()[1].get_ydata()
+    assert mmp_v[-1] == pytest.approx(tp.solve(tracks["V"], tp.Terrain(k=8500.0, n=1.0)).mmp)
+    plt.close(fig)
+    with pytest.raises(ValueError, match="quantity"):
+        plot.plot_vs_k(tracks, [350], quantities=("nonsense",))
+
+
+def test_side_view_draws_the_track_system():
+    t = tp.paper_vehicle("I")
+    r = tp.solve(t, tp.Terrain(k=2000.0, n=1.0))
+    ax = plot.plot_side_view(r, exaggeration=3)
+    circles = [p for p in ax.patches if isinstance(p, Circle)]
+    assert len(circles) == t.road_wheels + 2 + t.rollers
+    assert "MMP" in ax.get_title() and "×3" in ax.get_title()
+    assert ax.get_xlabel().endswith("axis") and "(m)" in ax.get_ylabel()
+    plt.close(ax.figure)
+    with pytest.raises(ValueError, match="exaggeration"):
+        plot.plot_side_view(r, exaggeration=0)
+
+
+def test_paper_command_writes_everything_and_matches(tmp_path):
+    out = tmp_path / "figs"
+    proc = _run("paper", "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    names = sorted(os.listdir(out))
+    want = ["fig10_sinkage.png", "fig7_pressure.png", "fig8_mmp.png", "fig9_mmp_mgp.png"]
+    want += [f"side_view_{v}.png" for v in tp.PAPER_VEHICLES]
+    assert names == sorted(want)
+    for n in names:
+        assert (out / n).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # every deviation printed for the exact solver and the quoted numbers within 0.5 %
+    devs = []
+    for line in proc.stdout.splitlines():
+        m = re.match(r"^(I|II|III|IV|V) (MMP k=\d+|Rowland MMP)\s+([\d.]+)\s+([\d.]+)\s+([+-][\d.]+)", line)
+        if m:
+            devs.append(float(m.group(5)))
+    assert len(devs) == 15
+    assert max(abs(d) for d in devs) <= 0.5
+    quoted = [ln for ln in proc.stdout.splitlines() if re.search(r"(MMP/MGP|/MGP %|MMP\(350\))\s", ln)]
+    assert len(quoted) == 4
+    for ln in quoted:
+        assert abs(float(ln.split()[-1])) <= 0.5
+
+
+def test_solve_command_json_matches_api():
+    proc = _run("solve", "II", "--terrain", "k=2000,n=1", "--json")
+    assert proc.returncode == 0, proc.stderr
+    d = json.loads(proc.stdout)
+    r = tp.solve(tp.paper_vehicle("II"), tp.Terrain(k=2000.0, n=1.0))
+    assert d["mmp"] == r.mmp and d["sinkage"] == r.sinkage
+    proc = _run("solve", "II", "--terrain", "k=2000,n=1")
+    assert proc.returncode == 0 and "MMP" in proc.stdout
+
+
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (("solve", "VI", "--terrain", "k=1,n=1"), "vehicle"),
+        (("solve", "I", "--terrain", "k=0,n=1"), "k = 0"),
+        (("solve", "I", "--terrain", "k=abc,n=1"), "not a number"),
+        (("solve", "I", "--terrain", "q=1"), "give k and n"),
+    ],
+)
+def test_solve_command_bad_input(args, needle):
+    proc = _run(*args)
+    assert proc.returncode == 2
+    assert needle in proc.stderr and "Traceback" not in proc.stderr
