@@ -3,6 +3,7 @@
 import math
 
 import pytest
+
 import trackpressure as tp
 
 GOOD = tp.paper_vehicle("I")
@@ -29,9 +30,7 @@ def test_track_system_matches_issue_example():
     assert res.residual < 1e-10
     assert res.iterations > 0
     assert res.sinkage > res.junction_sinkage > res.min_sinkage > 0
-    assert res.track_tension == pytest.approx(
-        res.horizontal_tension / math.cos(math.radians(res.junction_angle_deg))
-    )
+    assert res.track_tension == pytest.approx(res.horizontal_tension / math.cos(math.radians(res.junction_angle_deg)))
     assert res.mmp >= res.mgp
     text = repr(res)
     assert "MMP" in text and "Rowland" in text and "kN/m^2" in text

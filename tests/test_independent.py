@@ -6,9 +6,10 @@ import math
 
 import numpy as np
 import pytest
+from scipy import integrate
+
 import reference as ref
 import trackpressure as tp
-from scipy import integrate
 
 # (vehicle, k, n): soft and firm, n below, at and above 1, z_m/z_c tiny, lift-off
 POINTS = [

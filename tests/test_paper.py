@@ -4,6 +4,7 @@ import itertools
 import math
 
 import pytest
+
 import trackpressure as tp
 
 TABLE2 = {

@@ -3,9 +3,10 @@
 import math
 
 import pytest
-import trackpressure as tp
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+
+import trackpressure as tp
 
 SCALED = ("weight", "track_width", "road_wheel_radius", "idler_height", "sprocket_radius", "idler_radius",
           "suspension_stiffness", "initial_tension", "track_weight")  # fmt: skip

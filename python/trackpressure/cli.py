@@ -22,7 +22,9 @@ def parse_terrain(text: str) -> Terrain:
     parts = {}
     for item in text.split(","):
         if "=" not in item:
-            raise UsageError(f"terrain {text!r}: expected key=value pairs such as k=2000,n=1 or kc=5.27,kphi=1515,n=0.7")
+            raise UsageError(
+                f"terrain {text!r}: expected key=value pairs such as k=2000,n=1 or kc=5.27,kphi=1515,n=0.7"
+            )
         key, val = item.split("=", 1)
         try:
             parts[key.strip().lower()] = float(val)

@@ -86,17 +86,14 @@ class TrackSystem:
                         spans = tuple(float(x) for x in v)
                     except (TypeError, ValueError):
                         raise ValueError(
-                            f"upper_spans = {v!r} is invalid: "
-                            "must be None or a sequence of rollers + 1 numbers (m)"
+                            f"upper_spans = {v!r} is invalid: must be None or a sequence of rollers + 1 numbers (m)"
                         ) from None
                     object.__setattr__(self, f.name, spans)
             elif f.name == "track_pitch":
                 if v is not None:
                     p = _number(f.name, v)
                     if not (math.isfinite(p) and p > 0):
-                        raise ValueError(
-                            f"track_pitch = {v!r} is invalid: must be None or a finite number > 0 m"
-                        )
+                        raise ValueError(f"track_pitch = {v!r} is invalid: must be None or a finite number > 0 m")
                     object.__setattr__(self, f.name, p)
             else:
                 object.__setattr__(self, f.name, _number(f.name, v))
@@ -145,9 +142,7 @@ class Terrain:
         object.__setattr__(self, "n", _number("n", self.n))
         if self.k is None:
             if self.k_c is None or self.k_phi is None:
-                raise ValueError(
-                    "k = None is invalid: give k, or use Terrain.bekker(k_c=..., k_phi=..., n=...)"
-                )
+                raise ValueError("k = None is invalid: give k, or use Terrain.bekker(k_c=..., k_phi=..., n=...)")
             kc = _number("k_c", self.k_c)
             kphi = _number("k_phi", self.k_phi)
             if not (math.isfinite(kc) and math.isfinite(kphi)):
