@@ -46,7 +46,11 @@ impl Curve {
 
     /// Distance ξ from mid-span at which the track on the terrain has sinkage z (eq. 12).
     pub fn xi_of_z(&self, z: f64) -> f64 {
-        let lq = if self.z_m > 0.0 { (self.z_m / z).ln() } else { f64::NEG_INFINITY };
+        let lq = if self.z_m > 0.0 {
+            (self.z_m / z).ln()
+        } else {
+            f64::NEG_INFINITY
+        };
         self.x0 + self.a() * z.powf(0.5 * (1.0 - self.n)) * shape_integral(self.n, lq)
     }
 
@@ -123,7 +127,11 @@ pub fn sinkage_at(c: &Curve, x: f64) -> (f64, Segment) {
         return (z, Segment::OuterWheel);
     }
     if x >= span {
-        let z = if x <= span + xs { c.z_wheel(x - span) } else { 0.0 };
+        let z = if x <= span + xs {
+            c.z_wheel(x - span)
+        } else {
+            0.0
+        };
         return (z, Segment::OuterWheel);
     }
     let j = (x / (2.0 * c.l)).floor().min((c.wheels - 2) as f64);
@@ -164,7 +172,11 @@ pub fn half_period(c: &Curve, pts: usize) -> Vec<(f64, f64, Segment)> {
     let pts = pts.max(6);
     let mut out = Vec::with_capacity(pts + 2);
     let l = c.l;
-    let n_flat = if c.x0 > 0.0 { ((c.x0 / l * pts as f64) as usize).max(2) } else { 0 };
+    let n_flat = if c.x0 > 0.0 {
+        ((c.x0 / l * pts as f64) as usize).max(2)
+    } else {
+        0
+    };
     let n_wheel = (((l - c.x_c) / l * pts as f64) as usize).max(2);
     let n_terr = pts.saturating_sub(n_flat + n_wheel).max(2);
     for i in 0..n_flat {
@@ -173,13 +185,25 @@ pub fn half_period(c: &Curve, pts: usize) -> Vec<(f64, f64, Segment)> {
     let mut guess = None;
     for i in 0..n_terr {
         let xi = c.x0 + (c.x_c - c.x0) * i as f64 / (n_terr - 1) as f64;
-        let z = if i == 0 { c.z_m } else if i == n_terr - 1 { c.z_c } else { c.z_of_xi(xi, guess) };
+        let z = if i == 0 {
+            c.z_m
+        } else if i == n_terr - 1 {
+            c.z_c
+        } else {
+            c.z_of_xi(xi, guess)
+        };
         guess = Some(z);
         out.push((xi, z, Segment::Terrain));
     }
     for i in 0..n_wheel {
         let xi = c.x_c + (l - c.x_c) * i as f64 / (n_wheel - 1) as f64;
-        let z = if i == 0 { c.z_c } else if i == n_wheel - 1 { c.s } else { c.z_wheel(l - xi) };
+        let z = if i == 0 {
+            c.z_c
+        } else if i == n_wheel - 1 {
+            c.s
+        } else {
+            c.z_wheel(l - xi)
+        };
         out.push((xi, z, Segment::Wheel));
     }
     out
@@ -195,7 +219,13 @@ pub fn profile(c: &Curve, points_per_span: usize) -> Profile {
     // front outer part, from the surface intersection to the front axis
     for i in 0..n_outer {
         let x = -xs + xs * i as f64 / (n_outer - 1) as f64;
-        let z = if i == 0 && c.s < c.r { 0.0 } else if i == n_outer - 1 { c.s } else { c.z_wheel(x) };
+        let z = if i == 0 && c.s < c.r {
+            0.0
+        } else if i == n_outer - 1 {
+            c.s
+        } else {
+            c.z_wheel(x)
+        };
         p.push(x, z, c.k, c.n, Segment::OuterWheel);
     }
     for span in 0..(c.wheels - 1) {
@@ -213,7 +243,13 @@ pub fn profile(c: &Curve, points_per_span: usize) -> Profile {
     let x_end = 2.0 * c.l * (c.wheels - 1) as f64;
     for i in 0..n_outer {
         let x = xs * i as f64 / (n_outer - 1) as f64;
-        let z = if i == n_outer - 1 && c.s < c.r { 0.0 } else if i == 0 { c.s } else { c.z_wheel(x) };
+        let z = if i == n_outer - 1 && c.s < c.r {
+            0.0
+        } else if i == 0 {
+            c.s
+        } else {
+            c.z_wheel(x)
+        };
         p.push(x_end + x, z, c.k, c.n, Segment::OuterWheel);
     }
     p
@@ -273,17 +309,30 @@ mod tests {
             let mmp = k * c.s.powf(n);
             for w in 0..c.wheels {
                 let xa = 2.0 * c.l * w as f64;
-                let i = p.x.iter().position(|&x| (x - xa).abs() < 1e-12).expect("axis point");
+                let i =
+                    p.x.iter()
+                        .position(|&x| (x - xa).abs() < 1e-12)
+                        .expect("axis point");
                 assert_eq!(p.p[i], mmp);
             }
             for span in 0..c.wheels - 1 {
                 let xm = 2.0 * c.l * span as f64 + c.l;
-                let i = p.x.iter().position(|&x| (x - xm).abs() < 1e-12).expect("mid-span point");
+                let i =
+                    p.x.iter()
+                        .position(|&x| (x - xm).abs() < 1e-12)
+                        .expect("mid-span point");
                 assert_eq!(p.z[i], c.z_m, "{name} span {span} x {}", p.x[i]);
             }
             // monotone in x, continuous (no jump larger than the local variation)
             for (i, w) in p.x.windows(2).enumerate() {
-                assert!(w[1] >= w[0], "{name}: x[{i}] = {} > x[{}] = {} ({:?})", w[0], i + 1, w[1], &p.segment[i.saturating_sub(2)..i + 3]);
+                assert!(
+                    w[1] >= w[0],
+                    "{name}: x[{i}] = {} > x[{}] = {} ({:?})",
+                    w[0],
+                    i + 1,
+                    w[1],
+                    &p.segment[i.saturating_sub(2)..i + 3]
+                );
             }
         }
     }

@@ -6,12 +6,12 @@ use crate::error::Error;
 use crate::outputs::{rowland_mmp as core_rowland, Outputs};
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::presets;
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
-use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use crate::profile::{profile as core_profile, sinkage_at, Curve};
 use crate::section::Wheel;
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 pyo3::create_exception!(
     _core,
@@ -244,7 +244,12 @@ fn profile<'py>(
     let t = track_from_dict(track)?;
     let c = curve_of(&t, k, n, outputs)?;
     let p = py.detach(|| core_profile(&c, points_per_span));
-    Ok((p.x.into_pyarray(py), p.z.into_pyarray(py), p.p.into_pyarray(py), p.segment.into_pyarray(py)))
+    Ok((
+        p.x.into_pyarray(py),
+        p.z.into_pyarray(py),
+        p.p.into_pyarray(py),
+        p.segment.into_pyarray(py),
+    ))
 }
 
 /// Sinkage and segment at given positions x (m from the front road-wheel axis).
