@@ -252,6 +252,8 @@ fn profile<'py>(
     ))
 }
 
+type SinkageArrays<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<u8>>);
+
 /// Sinkage and segment at given positions x (m from the front road-wheel axis).
 #[pyfunction]
 fn sinkage_at_x<'py>(
@@ -261,7 +263,7 @@ fn sinkage_at_x<'py>(
     n: f64,
     outputs: &Bound<'py, PyDict>,
     x: PyReadonlyArray1<'py, f64>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<u8>>)> {
+) -> PyResult<SinkageArrays<'py>> {
     let t = track_from_dict(track)?;
     let c = curve_of(&t, k, n, outputs)?;
     let xs = x.as_slice()?.to_vec();
