@@ -2,6 +2,7 @@
 //! vehicle on Bekker terrain `p = k z^n`, solved for any n > 0. Pure Rust; the Python
 //! binding lives in [`python`] behind the `python` feature.
 
+pub mod batch;
 pub mod error;
 pub mod outputs;
 pub mod params;

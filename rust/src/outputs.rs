@@ -54,9 +54,16 @@ pub struct Outputs {
     pub residual: f64,
     /// Whether a continuation in k was needed.
     pub continuation: bool,
-    /// Warnings about the validity of the result.
-    pub warnings: Vec<String>,
+    /// Warning flags: [`WARN_HULL`], [`WARN_SLOPE`] (see [`Outputs::warnings`]).
+    pub flags: u8,
 }
+
+/// s ≥ r: the hull would meet the terrain (outside the model).
+pub const WARN_HULL: u8 = 1;
+/// The track slope between wheels exceeds 20°: the vertical-reaction assumption is stretched.
+pub const WARN_SLOPE: u8 = 2;
+/// Slope above which [`WARN_SLOPE`] is raised, rad.
+const SLOPE_LIMIT_DEG: f64 = 20.0;
 
 impl Outputs {
     pub fn new(track: &TrackSystem, terrain: Terrain, sol: &Solution) -> Self {
@@ -64,18 +71,12 @@ impl Outputs {
         let r = track.road_wheel_radius;
         let l = track.half_spacing();
         let b = track.track_width;
-        let mut warnings = Vec::new();
+        let mut flags = 0;
         if st.s >= r {
-            warnings.push(format!(
-                "sinkage s = {:.4} m is not below the road-wheel radius r = {r} m: the hull would meet the terrain, which the model does not include",
-                st.s
-            ));
+            flags |= WARN_HULL;
         }
-        if st.phi_c.to_degrees() > 20.0 {
-            warnings.push(format!(
-                "the track slope reaches {:.1} deg between the wheels; the model assumes a vertical terrain reaction, reasonable for small slopes",
-                st.phi_c.to_degrees()
-            ));
+        if st.phi_c.to_degrees() > SLOPE_LIMIT_DEG {
+            flags |= WARN_SLOPE;
         }
         Outputs {
             sinkage: st.s,
@@ -103,8 +104,26 @@ impl Outputs {
             iterations: sol.iterations,
             residual: sol.residual,
             continuation: sol.continuation,
-            warnings,
+            flags,
         }
+    }
+
+    /// The warnings in words.
+    pub fn warnings(&self, road_wheel_radius: f64) -> Vec<String> {
+        let mut w = Vec::new();
+        if self.flags & WARN_HULL != 0 {
+            w.push(format!(
+                "sinkage s = {:.4} m is not below the road-wheel radius r = {road_wheel_radius} m: the hull would meet the terrain, which the model does not include",
+                self.sinkage
+            ));
+        }
+        if self.flags & WARN_SLOPE != 0 {
+            w.push(format!(
+                "the track slope reaches {:.1} deg between the wheels; the model assumes a vertical terrain reaction, reasonable for small slopes",
+                self.max_slope.to_degrees()
+            ));
+        }
+        w
     }
 }
 

@@ -95,7 +95,7 @@ pub fn track_from_dict(d: &Bound<'_, PyDict>) -> PyResult<TrackSystem> {
     })
 }
 
-fn outputs_to_dict<'py>(py: Python<'py>, o: &Outputs) -> PyResult<Bound<'py, PyDict>> {
+fn outputs_to_dict<'py>(py: Python<'py>, o: &Outputs, r: f64) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("sinkage", o.sinkage)?;
     d.set_item("min_sinkage", o.min_sinkage)?;
@@ -125,7 +125,7 @@ fn outputs_to_dict<'py>(py: Python<'py>, o: &Outputs) -> PyResult<Bound<'py, PyD
     d.set_item("iterations", o.iterations)?;
     d.set_item("residual", o.residual)?;
     d.set_item("continuation", o.continuation)?;
-    d.set_item("warnings", o.warnings.clone())?;
+    d.set_item("warnings", o.warnings(r))?;
     Ok(d)
 }
 
@@ -158,7 +158,7 @@ fn solve<'py>(
     let out = py
         .detach(|| crate::solve::solve(&t, terrain, g).map(|sol| Outputs::new(&t, terrain, &sol)));
     let out = out.map_err(|e| to_pyerr(py, e))?;
-    outputs_to_dict(py, &out)
+    outputs_to_dict(py, &out, t.road_wheel_radius)
 }
 
 /// Rowland's empirical MMP (eq. 69), kN/m².

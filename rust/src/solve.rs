@@ -262,9 +262,9 @@ impl<'a> Problem<'a> {
         let merit = |s: &State| s.f.iter().map(|v| v * v).sum::<f64>();
         for it in 0..max_iter {
             let worst = st.rel.iter().cloned().fold(0.0, f64::max);
-            if worst < TOLERANCE {
-                return Ok((y, st, it));
-            }
+            // converged: one more full Newton step polishes the root to round-off, so that
+            // different starting points (warm or cold) give the same digits
+            let polish = worst < TOLERANCE;
             // forward-difference Jacobian
             let mut jac = Matrix3::zeros();
             for j in 0..3 {
@@ -297,6 +297,14 @@ impl<'a> Problem<'a> {
                 return Err((it, worst, "singular Jacobian".into()));
             };
             dy = -dy;
+            if polish {
+                if let Ok(s) = self.evaluate(&(y + dy), Some(st.susp)) {
+                    if merit(&s) <= merit(&st) {
+                        return Ok((y + dy, s, it + 1));
+                    }
+                }
+                return Ok((y, st, it));
+            }
             // limit the step: at most a factor e in s, 3 in logit θ, and a bounded shape step
             let caps = [1.0, 3.0, 2.0];
             let mut scale: f64 = 1.0;

@@ -1,0 +1,63 @@
+//! Criterion benchmarks of the core: the integrals, one evaluation of the system, a cold
+//! solve, a solve along a continuation (warm start from the neighbouring k), and a batch.
+//! Run: cargo bench --bench core
+
+use _core::batch::{solve_batch, BatchInput};
+use _core::presets::paper_vehicle;
+use _core::section::{length_excess, shape_integral, Wheel};
+use _core::solve::{solve_problem, Problem};
+use _core::{Geometry, Terrain};
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+
+fn integrals(c: &mut Criterion) {
+    c.bench_function("shape_integral n=0.7 q=1e-3", |b| {
+        b.iter(|| shape_integral(black_box(0.7), black_box(-6.9)))
+    });
+    c.bench_function("length_excess n=0.7 q=1e-3", |b| {
+        b.iter(|| length_excess(black_box(0.7), black_box(-6.9), black_box(3.0)))
+    });
+    let w = Wheel::new(0.35, 0.03);
+    c.bench_function("wheel k3+k2 n=0.7", |b| {
+        b.iter(|| {
+            let k3 = w.k3(black_box(0.7));
+            w.k2(0.7, 0.6 * w.phi_s, k3)
+        })
+    });
+}
+
+fn solves(c: &mut Criterion) {
+    let t = paper_vehicle("I").unwrap();
+    let p = Problem::new(&t, Terrain { k: 2000.0, n: 0.8 }, Geometry::Exact).unwrap();
+    let sol = solve_problem(&p, None).unwrap();
+    let y = p.unknowns_of(&sol.state);
+    c.bench_function("evaluate system (vehicle I, n=0.8)", |b| {
+        b.iter(|| p.evaluate(black_box(&y), Some(sol.state.susp)).unwrap())
+    });
+    c.bench_function("solve cold (vehicle I, k=2000, n=0.8)", |b| {
+        b.iter(|| solve_problem(black_box(&p), None).unwrap())
+    });
+    let p2 = Problem::new(&t, Terrain { k: 2010.0, n: 0.8 }, Geometry::Exact).unwrap();
+    c.bench_function("solve warm from k=2000 (k=2010, n=0.8)", |b| {
+        b.iter(|| solve_problem(black_box(&p2), Some(y)).unwrap())
+    });
+}
+
+fn batch(c: &mut Criterion) {
+    let t = paper_vehicle("I").unwrap();
+    let ks: Vec<f64> = (0..100).map(|i| 350.0 * (8500.0f64 / 350.0).powf(i as f64 / 99.0)).collect();
+    let ns: Vec<f64> = (0..100).map(|j| 0.3 + 1.3 * (j / 10) as f64 / 9.0).collect();
+    let kk: Vec<f64> = (0..100).map(|i| ks[i % 100]).collect();
+    let mut g = c.benchmark_group("batch");
+    g.sample_size(10);
+    g.bench_function("100 points (10 n x 10 k), vehicle I", |b| {
+        b.iter(|| {
+            let input = BatchInput { base: &t, overrides: vec![], k: &kk, n: &ns, geometry: Geometry::Exact };
+            solve_batch(&input, None)
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, integrals, solves, batch);
+criterion_main!(benches);

@@ -1,0 +1,271 @@
+//! Many solves at once (parametric sweeps): every point is a track system (a base with
+//! some fields overridden per point) on a terrain (k, n). Points are cut into fixed lines
+//! of [`LINE`] consecutive points, solved in parallel with rayon; inside a line each point
+//! starts from its predecessor's solution (a warm start), falling back to the cold solve.
+//! Because the lines do not depend on the thread count or on how a caller chunks the
+//! index range (chunks of whole lines), results are the same bit for bit either way.
+
+use crate::error::Error;
+use crate::outputs::Outputs;
+use crate::params::{Geometry, Terrain, TrackSystem};
+use crate::solve::{solve_problem, Problem};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+/// Points per line (warm-start chain). Callers chunking a sweep must use multiples of it.
+pub const LINE: usize = 32;
+
+/// Per-point status of a batch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Status {
+    Converged = 0,
+    InvalidInput = 1,
+    NotConverged = 2,
+}
+
+/// A field of [`TrackSystem`] that a sweep may vary (names as in the Python API).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Field {
+    Weight,
+    TrackWidth,
+    RoadWheelSpan,
+    RoadWheelRadius,
+    RoadWheels,
+    SprocketAngleDeg,
+    IdlerAngleDeg,
+    IdlerHeight,
+    SprocketRadius,
+    IdlerRadius,
+    SuspensionStiffness,
+    TensionerStiffness,
+    TrackWeight,
+    Rollers,
+    InitialTension,
+}
+
+impl Field {
+    /// All fields with their public names.
+    pub const ALL: [(&'static str, Field); 15] = [
+        ("weight", Field::Weight),
+        ("track_width", Field::TrackWidth),
+        ("road_wheel_span", Field::RoadWheelSpan),
+        ("road_wheel_radius", Field::RoadWheelRadius),
+        ("road_wheels", Field::RoadWheels),
+        ("sprocket_angle_deg", Field::SprocketAngleDeg),
+        ("idler_angle_deg", Field::IdlerAngleDeg),
+        ("idler_height", Field::IdlerHeight),
+        ("sprocket_radius", Field::SprocketRadius),
+        ("idler_radius", Field::IdlerRadius),
+        ("suspension_stiffness", Field::SuspensionStiffness),
+        ("tensioner_stiffness", Field::TensionerStiffness),
+        ("track_weight", Field::TrackWeight),
+        ("rollers", Field::Rollers),
+        ("initial_tension", Field::InitialTension),
+    ];
+
+    /// Look a field up by its public name.
+    pub fn from_name(name: &str) -> Option<Field> {
+        Field::ALL.iter().find(|(n, _)| *n == name).map(|&(_, f)| f)
+    }
+
+    fn name(self) -> &'static str {
+        Field::ALL.iter().find(|(_, f)| *f == self).map(|(n, _)| *n).unwrap_or("?")
+    }
+
+    /// Set this field of `t` to `v` (angles in degrees, counts must be whole numbers).
+    pub fn apply(self, t: &mut TrackSystem, v: f64) -> Result<(), Error> {
+        let count = |v: f64| -> Result<u32, Error> {
+            if v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v <= 10_000.0 {
+                Ok(v as u32)
+            } else {
+                Err(Error::invalid(self.name(), v, "a whole number"))
+            }
+        };
+        match self {
+            Field::Weight => t.weight = v,
+            Field::TrackWidth => t.track_width = v,
+            Field::RoadWheelSpan => t.road_wheel_span = v,
+            Field::RoadWheelRadius => t.road_wheel_radius = v,
+            Field::RoadWheels => t.road_wheels = count(v)?,
+            Field::SprocketAngleDeg => t.sprocket_angle = v.to_radians(),
+            Field::IdlerAngleDeg => t.idler_angle = v.to_radians(),
+            Field::IdlerHeight => t.idler_height = v,
+            Field::SprocketRadius => t.sprocket_radius = v,
+            Field::IdlerRadius => t.idler_radius = v,
+            Field::SuspensionStiffness => t.suspension_stiffness = v,
+            Field::TensionerStiffness => t.tensioner_stiffness = v,
+            Field::TrackWeight => t.track_weight = v,
+            Field::Rollers => t.rollers = count(v)?,
+            Field::InitialTension => t.initial_tension = v,
+        }
+        Ok(())
+    }
+}
+
+/// The points of a batch: per-point values have length P; length 1 broadcasts.
+pub struct BatchInput<'a> {
+    pub base: &'a TrackSystem,
+    pub overrides: Vec<(Field, &'a [f64])>,
+    pub k: &'a [f64],
+    pub n: &'a [f64],
+    pub geometry: Geometry,
+}
+
+impl BatchInput<'_> {
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        let mut p = self.k.len().max(self.n.len());
+        for (_, v) in &self.overrides {
+            p = p.max(v.len());
+        }
+        p
+    }
+
+    /// Whether there are no points.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn at(v: &[f64], i: usize) -> f64 {
+        if v.len() == 1 {
+            v[0]
+        } else {
+            v[i]
+        }
+    }
+
+    fn point(&self, i: usize) -> Result<(TrackSystem, Terrain), Error> {
+        let mut t = self.base.clone();
+        for (f, v) in &self.overrides {
+            f.apply(&mut t, Self::at(v, i))?;
+        }
+        Ok((t, Terrain { k: Self::at(self.k, i), n: Self::at(self.n, i) }))
+    }
+}
+
+/// One point's outcome.
+#[derive(Debug, Clone)]
+pub enum PointResult {
+    Ok(Box<Outputs>),
+    Invalid(String),
+    NotConverged { iterations: usize, residual: f64, reason: String },
+}
+
+impl PointResult {
+    pub fn status(&self) -> Status {
+        match self {
+            PointResult::Ok(_) => Status::Converged,
+            PointResult::Invalid(_) => Status::InvalidInput,
+            PointResult::NotConverged { .. } => Status::NotConverged,
+        }
+    }
+}
+
+fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointResult> {
+    let mut out = Vec::with_capacity(range.len());
+    let mut prev: Option<(Vector3<f64>, bool)> = None; // unknowns, lift-off capable
+    for i in range {
+        let (t, terrain) = match input.point(i) {
+            Ok(pt) => pt,
+            Err(e) => {
+                out.push(PointResult::Invalid(e.to_string()));
+                prev = None;
+                continue;
+            }
+        };
+        let p = match Problem::new(&t, terrain, input.geometry) {
+            Ok(p) => p,
+            Err(e) => {
+                out.push(PointResult::Invalid(e.to_string()));
+                prev = None;
+                continue;
+            }
+        };
+        let liftoff = terrain.n < 1.0;
+        let start = prev.filter(|&(_, l)| l == liftoff).map(|(y, _)| y);
+        match solve_problem(&p, start) {
+            Ok(sol) => {
+                prev = Some((p.unknowns_of(&sol.state), liftoff));
+                out.push(PointResult::Ok(Box::new(Outputs::new(&t, terrain, &sol))));
+            }
+            Err(Error::NoConvergence { iterations, residual, reason }) => {
+                prev = None;
+                out.push(PointResult::NotConverged { iterations, residual, reason });
+            }
+            Err(e) => {
+                prev = None;
+                out.push(PointResult::Invalid(e.to_string()));
+            }
+        }
+    }
+    out
+}
+
+/// Solve every point; `pool` runs the lines (None: rayon's global pool, which respects
+/// RAYON_NUM_THREADS).
+pub fn solve_batch(input: &BatchInput, pool: Option<&rayon::ThreadPool>) -> Vec<PointResult> {
+    let p = input.len();
+    let lines: Vec<std::ops::Range<usize>> =
+        (0..p.div_ceil(LINE)).map(|j| j * LINE..((j + 1) * LINE).min(p)).collect();
+    let run = || -> Vec<PointResult> {
+        lines.par_iter().flat_map_iter(|r| solve_line(input, r.clone())).collect()
+    };
+    match pool {
+        Some(pool) => pool.install(run),
+        None => run(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets::paper_vehicle;
+
+    #[test]
+    fn batch_matches_single_solves_and_marks_bad_points() {
+        let t = paper_vehicle("IV").unwrap();
+        let ks: Vec<f64> = (0..70).map(|i| 300.0 * 1.06f64.powi(i)).collect();
+        let mut ns = vec![1.0; 70];
+        ns[5] = -1.0; // invalid
+        ns[40] = 0.6;
+        let input = BatchInput { base: &t, overrides: vec![], k: &ks, n: &ns, geometry: Geometry::Exact };
+        let out = solve_batch(&input, None);
+        assert_eq!(out.len(), 70);
+        assert_eq!(out[5].status(), Status::InvalidInput);
+        for (i, r) in out.iter().enumerate() {
+            if i == 5 {
+                continue;
+            }
+            let PointResult::Ok(o) = r else { panic!("{i}: {r:?}") };
+            let single = crate::solve::solve(&t, Terrain { k: ks[i], n: ns[i] }, Geometry::Exact).unwrap();
+            let so = Outputs::new(&t, Terrain { k: ks[i], n: ns[i] }, &single);
+            assert!((o.mmp / so.mmp - 1.0).abs() < 1e-12, "{i}: {} vs {}", o.mmp, so.mmp);
+            assert!((o.sinkage / so.sinkage - 1.0).abs() < 1e-12);
+            assert!((o.track_tension / so.track_tension - 1.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn thread_count_does_not_change_results() {
+        let t = paper_vehicle("II").unwrap();
+        let ks: Vec<f64> = (0..100).map(|i| 350.0 + 80.0 * i as f64).collect();
+        let tw: Vec<f64> = (0..100).map(|i| 20.0 + (i % 7) as f64 * 5.0).collect();
+        let input = BatchInput {
+            base: &t,
+            overrides: vec![(Field::InitialTension, &tw)],
+            k: &ks,
+            n: &[0.9],
+            geometry: Geometry::Exact,
+        };
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let a = solve_batch(&input, Some(&one));
+        let b = solve_batch(&input, Some(&two));
+        for (x, y) in a.iter().zip(&b) {
+            let (PointResult::Ok(x), PointResult::Ok(y)) = (x, y) else { panic!() };
+            assert_eq!(x.mmp.to_bits(), y.mmp.to_bits());
+            assert_eq!(x.sinkage.to_bits(), y.sinkage.to_bits());
+        }
+    }
+}
