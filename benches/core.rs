@@ -5,7 +5,7 @@
 use _core::batch::{solve_batch, BatchInput};
 use _core::presets::paper_vehicle;
 use _core::section::{length_excess, shape_integral, Wheel};
-use _core::solve::{solve_problem, Problem};
+use _core::solve::{solve_problem, Problem, Start};
 use _core::{Geometry, Terrain};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
@@ -30,7 +30,7 @@ fn solves(c: &mut Criterion) {
     let t = paper_vehicle("I").unwrap();
     let p = Problem::new(&t, Terrain { k: 2000.0, n: 0.8 }, Geometry::Exact).unwrap();
     let sol = solve_problem(&p, None).unwrap();
-    let y = p.unknowns_of(&sol.state);
+    let y = sol.unknowns;
     c.bench_function("evaluate system (vehicle I, n=0.8)", |b| {
         b.iter(|| p.evaluate(black_box(&y), Some(sol.state.susp)).unwrap())
     });
@@ -39,20 +39,44 @@ fn solves(c: &mut Criterion) {
     });
     let p2 = Problem::new(&t, Terrain { k: 2010.0, n: 0.8 }, Geometry::Exact).unwrap();
     c.bench_function("solve warm from k=2000 (k=2010, n=0.8)", |b| {
-        b.iter(|| solve_problem(black_box(&p2), Some(y)).unwrap())
+        b.iter(|| {
+            solve_problem(
+                black_box(&p2),
+                Some(Start {
+                    y,
+                    jacobian: Some(sol.jacobian),
+                }),
+            )
+            .unwrap()
+        })
     });
 }
 
+/// The target grid: vehicle I, 1000 values of k (350-8500, log-spaced) x 100
+/// values of n (0.3-1.6), k varying fastest; throughput in solves per second.
 fn batch(c: &mut Criterion) {
     let t = paper_vehicle("I").unwrap();
-    let ks: Vec<f64> = (0..100).map(|i| 350.0 * (8500.0f64 / 350.0).powf(i as f64 / 99.0)).collect();
-    let ns: Vec<f64> = (0..100).map(|j| 0.3 + 1.3 * (j / 10) as f64 / 9.0).collect();
-    let kk: Vec<f64> = (0..100).map(|i| ks[i % 100]).collect();
+    let (nk, nn) = (1000usize, 100usize);
+    let ks: Vec<f64> = (0..nk)
+        .map(|i| 350.0 * (8500.0f64 / 350.0).powf(i as f64 / (nk - 1) as f64))
+        .collect();
+    let ns: Vec<f64> = (0..nn)
+        .map(|j| 0.3 + 1.3 * j as f64 / (nn - 1) as f64)
+        .collect();
+    let kk: Vec<f64> = (0..nk * nn).map(|i| ks[i % nk]).collect();
+    let nv: Vec<f64> = (0..nk * nn).map(|i| ns[i / nk]).collect();
     let mut g = c.benchmark_group("batch");
     g.sample_size(10);
-    g.bench_function("100 points (10 n x 10 k), vehicle I", |b| {
+    g.throughput(criterion::Throughput::Elements((nk * nn) as u64));
+    g.bench_function("vehicle I, 1000 k x 100 n, all cores", |b| {
         b.iter(|| {
-            let input = BatchInput { base: &t, overrides: vec![], k: &kk, n: &ns, geometry: Geometry::Exact };
+            let input = BatchInput {
+                base: &t,
+                overrides: vec![],
+                k: &kk,
+                n: &nv,
+                geometry: Geometry::Exact,
+            };
             solve_batch(&input, None)
         })
     });

@@ -8,12 +8,11 @@
 use crate::error::Error;
 use crate::outputs::Outputs;
 use crate::params::{Geometry, Terrain, TrackSystem};
-use crate::solve::{solve_problem, Problem};
-use nalgebra::Vector3;
+use crate::solve::{solve_from, Problem, Start};
 use rayon::prelude::*;
 
 /// Points per line (warm-start chain). Callers chunking a sweep must use multiples of it.
-pub const LINE: usize = 32;
+pub const LINE: usize = 128;
 
 /// Per-point status of a batch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -70,7 +69,11 @@ impl Field {
     }
 
     fn name(self) -> &'static str {
-        Field::ALL.iter().find(|(_, f)| *f == self).map(|(n, _)| *n).unwrap_or("?")
+        Field::ALL
+            .iter()
+            .find(|(_, f)| *f == self)
+            .map(|(n, _)| *n)
+            .unwrap_or("?")
     }
 
     /// Set this field of `t` to `v` (angles in degrees, counts must be whole numbers).
@@ -140,7 +143,13 @@ impl BatchInput<'_> {
         for (f, v) in &self.overrides {
             f.apply(&mut t, Self::at(v, i))?;
         }
-        Ok((t, Terrain { k: Self::at(self.k, i), n: Self::at(self.n, i) }))
+        Ok((
+            t,
+            Terrain {
+                k: Self::at(self.k, i),
+                n: Self::at(self.n, i),
+            },
+        ))
     }
 }
 
@@ -149,7 +158,11 @@ impl BatchInput<'_> {
 pub enum PointResult {
     Ok(Box<Outputs>),
     Invalid(String),
-    NotConverged { iterations: usize, residual: f64, reason: String },
+    NotConverged {
+        iterations: usize,
+        residual: f64,
+        reason: String,
+    },
 }
 
 impl PointResult {
@@ -164,13 +177,16 @@ impl PointResult {
 
 fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointResult> {
     let mut out = Vec::with_capacity(range.len());
-    let mut prev: Option<(Vector3<f64>, bool)> = None; // unknowns, lift-off capable
+    // the last two solutions of the line (unknowns and Jacobian), reset at a failure or
+    // when the shape variable changes meaning (n crossing 1)
+    let mut prev: Vec<Start> = Vec::with_capacity(2);
+    let mut prev_liftoff = false;
     for i in range {
         let (t, terrain) = match input.point(i) {
             Ok(pt) => pt,
             Err(e) => {
                 out.push(PointResult::Invalid(e.to_string()));
-                prev = None;
+                prev.clear();
                 continue;
             }
         };
@@ -178,23 +194,51 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
             Ok(p) => p,
             Err(e) => {
                 out.push(PointResult::Invalid(e.to_string()));
-                prev = None;
+                prev.clear();
                 continue;
             }
         };
         let liftoff = terrain.n < 1.0;
-        let start = prev.filter(|&(_, l)| l == liftoff).map(|(y, _)| y);
-        match solve_problem(&p, start) {
+        if liftoff != prev_liftoff {
+            prev.clear();
+        }
+        // secant predictor from the last two points, then the last point itself
+        let mut starts = Vec::with_capacity(2);
+        if let [a, b] = prev[..] {
+            starts.push(Start {
+                y: b.y * 2.0 - a.y,
+                jacobian: b.jacobian,
+            });
+        }
+        if let Some(&b) = prev.last() {
+            starts.push(b);
+        }
+        match solve_from(&p, &starts) {
             Ok(sol) => {
-                prev = Some((p.unknowns_of(&sol.state), liftoff));
+                if prev.len() == 2 {
+                    prev.remove(0);
+                }
+                prev.push(Start {
+                    y: sol.unknowns,
+                    jacobian: Some(sol.jacobian),
+                });
+                prev_liftoff = liftoff;
                 out.push(PointResult::Ok(Box::new(Outputs::new(&t, terrain, &sol))));
             }
-            Err(Error::NoConvergence { iterations, residual, reason }) => {
-                prev = None;
-                out.push(PointResult::NotConverged { iterations, residual, reason });
+            Err(Error::NoConvergence {
+                iterations,
+                residual,
+                reason,
+            }) => {
+                prev.clear();
+                out.push(PointResult::NotConverged {
+                    iterations,
+                    residual,
+                    reason,
+                });
             }
             Err(e) => {
-                prev = None;
+                prev.clear();
                 out.push(PointResult::Invalid(e.to_string()));
             }
         }
@@ -206,10 +250,14 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
 /// RAYON_NUM_THREADS).
 pub fn solve_batch(input: &BatchInput, pool: Option<&rayon::ThreadPool>) -> Vec<PointResult> {
     let p = input.len();
-    let lines: Vec<std::ops::Range<usize>> =
-        (0..p.div_ceil(LINE)).map(|j| j * LINE..((j + 1) * LINE).min(p)).collect();
+    let lines: Vec<std::ops::Range<usize>> = (0..p.div_ceil(LINE))
+        .map(|j| j * LINE..((j + 1) * LINE).min(p))
+        .collect();
     let run = || -> Vec<PointResult> {
-        lines.par_iter().flat_map_iter(|r| solve_line(input, r.clone())).collect()
+        lines
+            .par_iter()
+            .flat_map_iter(|r| solve_line(input, r.clone()))
+            .collect()
     };
     match pool {
         Some(pool) => pool.install(run),
@@ -229,7 +277,13 @@ mod tests {
         let mut ns = vec![1.0; 70];
         ns[5] = -1.0; // invalid
         ns[40] = 0.6;
-        let input = BatchInput { base: &t, overrides: vec![], k: &ks, n: &ns, geometry: Geometry::Exact };
+        let input = BatchInput {
+            base: &t,
+            overrides: vec![],
+            k: &ks,
+            n: &ns,
+            geometry: Geometry::Exact,
+        };
         let out = solve_batch(&input, None);
         assert_eq!(out.len(), 70);
         assert_eq!(out[5].status(), Status::InvalidInput);
@@ -237,10 +291,18 @@ mod tests {
             if i == 5 {
                 continue;
             }
-            let PointResult::Ok(o) = r else { panic!("{i}: {r:?}") };
-            let single = crate::solve::solve(&t, Terrain { k: ks[i], n: ns[i] }, Geometry::Exact).unwrap();
+            let PointResult::Ok(o) = r else {
+                panic!("{i}: {r:?}")
+            };
+            let single =
+                crate::solve::solve(&t, Terrain { k: ks[i], n: ns[i] }, Geometry::Exact).unwrap();
             let so = Outputs::new(&t, Terrain { k: ks[i], n: ns[i] }, &single);
-            assert!((o.mmp / so.mmp - 1.0).abs() < 1e-12, "{i}: {} vs {}", o.mmp, so.mmp);
+            assert!(
+                (o.mmp / so.mmp - 1.0).abs() < 1e-12,
+                "{i}: {} vs {}",
+                o.mmp,
+                so.mmp
+            );
             assert!((o.sinkage / so.sinkage - 1.0).abs() < 1e-12);
             assert!((o.track_tension / so.track_tension - 1.0).abs() < 1e-12);
         }
@@ -258,12 +320,20 @@ mod tests {
             n: &[0.9],
             geometry: Geometry::Exact,
         };
-        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let two = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
         let a = solve_batch(&input, Some(&one));
         let b = solve_batch(&input, Some(&two));
         for (x, y) in a.iter().zip(&b) {
-            let (PointResult::Ok(x), PointResult::Ok(y)) = (x, y) else { panic!() };
+            let (PointResult::Ok(x), PointResult::Ok(y)) = (x, y) else {
+                panic!()
+            };
             assert_eq!(x.mmp.to_bits(), y.mmp.to_bits());
             assert_eq!(x.sinkage.to_bits(), y.sinkage.to_bits());
         }

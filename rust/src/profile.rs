@@ -184,7 +184,11 @@ pub fn half_period(c: &Curve, pts: usize) -> Vec<(f64, f64, Segment)> {
     }
     let mut guess = None;
     for i in 0..n_terr {
-        let xi = c.x0 + (c.x_c - c.x0) * i as f64 / (n_terr - 1) as f64;
+        let xi = if i == n_terr - 1 {
+            c.x_c
+        } else {
+            c.x0 + (c.x_c - c.x0) * i as f64 / (n_terr - 1) as f64
+        };
         let z = if i == 0 {
             c.z_m
         } else if i == n_terr - 1 {
@@ -196,7 +200,11 @@ pub fn half_period(c: &Curve, pts: usize) -> Vec<(f64, f64, Segment)> {
         out.push((xi, z, Segment::Terrain));
     }
     for i in 0..n_wheel {
-        let xi = c.x_c + (l - c.x_c) * i as f64 / (n_wheel - 1) as f64;
+        let xi = if i == n_wheel - 1 {
+            l
+        } else {
+            c.x_c + (l - c.x_c) * i as f64 / (n_wheel - 1) as f64
+        };
         let z = if i == 0 {
             c.z_c
         } else if i == n_wheel - 1 {

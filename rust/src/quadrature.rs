@@ -119,11 +119,11 @@ impl TanhSinh {
     }
 }
 
-/// The default tanh–sinh rule (h = 1/10, |t| ≤ 3.3), accurate to ~1e-15 on end-point
+/// The default tanh–sinh rule (h = 0.15, |t| ≤ 3.0), accurate to ~1e-13 on end-point
 /// algebraic singularities.
 pub fn tanh_sinh() -> &'static TanhSinh {
     static R: OnceLock<TanhSinh> = OnceLock::new();
-    R.get_or_init(|| TanhSinh::new(0.1, 3.3))
+    R.get_or_init(|| TanhSinh::new(0.15, 3.0))
 }
 
 #[cfg(test)]

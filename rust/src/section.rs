@@ -4,7 +4,7 @@
 //! Everything is written in the ratio q = z_m / z_c ∈ [0, 1), passed as `lq = ln q`
 //! (`-inf` for q = 0, the lift-off regime of n < 1), so that z_m ≪ z_c loses no accuracy.
 
-use crate::quadrature::{gl12, gl20, tanh_sinh};
+use crate::quadrature::{gl10, gl12, gl20, tanh_sinh, GaussLegendre, TanhSinh};
 
 /// exprel(x) = (e^x − 1)/x, with exprel(0) = 1.
 #[inline]
@@ -34,7 +34,11 @@ pub fn x_minus_sin(x: f64) -> f64 {
 /// (v^{n+1} − 1)/(v − 1) at v = 1 + y, without cancellation.
 #[inline]
 fn d_ratio(np1: f64, y: f64) -> f64 {
-    (np1 * y.ln_1p()).exp_m1() / y
+    if y > 0.5 {
+        ((1.0 + y).powf(np1) - 1.0) / y
+    } else {
+        (np1 * y.ln_1p()).exp_m1() / y
+    }
 }
 
 /// ∫_1^{1+ym} (v^{n+1} − 1)^{-1/2} dv, with v = 1 + ym t² removing the end-point singularity.
@@ -85,9 +89,10 @@ pub fn shape_integral(n: f64, lq: f64) -> f64 {
 
 /// u^{n+1} − q^{n+1} at u = q + δ, without cancellation.
 #[inline]
-fn p_of(np1: f64, q: f64, u: f64, delta: f64) -> f64 {
-    if q == 0.0 {
-        u.powf(np1)
+fn p_of(np1: f64, q: f64, qn1: f64, u: f64, delta: f64) -> f64 {
+    if delta > q {
+        // u > 2q: the plain difference loses at most a couple of bits
+        u.powf(np1) - qn1
     } else {
         u.powf(np1) * (-(-np1 * (delta / q).ln_1p()).exp_m1())
     }
@@ -97,78 +102,117 @@ fn p_of(np1: f64, q: f64, u: f64, delta: f64) -> f64 {
 /// P = u^{n+1} − q^{n+1}; the track arc length of portion 1 exceeds its chord x_c by
 /// z_c Ê (the integrand is sqrt(1 + y²) − y of eq. 38, y = sqrt((n+1)H/2k) F).
 pub fn length_excess(n: f64, lq: f64, c: f64) -> f64 {
+    // below t = 10^(-16/(n+3)) the integrand (~ t^(n+2)) carries < 1e-16 of the total
+    // (coarser panels when c is large: the near singularity at P = −c² is then far away)
+    let ratio = if c < 2.0 { 2.0 } else { 4.0 };
+    length_excess_with(n, lq, c, gl10(), ratio, 10f64.powf(-16.0 / (n + 3.0)))
+}
+
+/// [`length_excess`] with a given rule, panel ratio and smallest panel.
+pub fn length_excess_with(
+    n: f64,
+    lq: f64,
+    c: f64,
+    g: &GaussLegendre,
+    ratio: f64,
+    floor: f64,
+) -> f64 {
     let np1 = n + 1.0;
     let q = lq.exp();
+    let qn1 = (np1 * lq).exp();
     let omq = -lq.exp_m1();
-    let g = gl12();
     let f = |t: f64| {
         let delta = omq * t * t;
         let u = q + delta;
-        let p = p_of(np1, q, u, delta);
+        let p = p_of(np1, q, qn1, u, delta);
         2.0 * omq * t * p.sqrt() / ((p + c * c).sqrt() + c)
     };
-    // geometric panels in t from the boundary-layer width sqrt(q / (1 − q)) up
+    // geometric panels in t from the boundary-layer width sqrt(q / (1 − q)) up, or from
+    // where P ~ c² (the integrand's near singularity at P = −c²) if that is lower
     let mut a = 0.0;
-    let mut tau = (q / omq).sqrt().max(1e-6);
+    let mut tau = (q / omq).sqrt().min(0.5 * c.powf(1.0 / np1)).max(floor);
     let mut total = 0.0;
     while tau < 1.0 {
         total += g.integrate(a, tau, f);
         a = tau;
-        tau *= 3.0;
+        tau *= ratio;
     }
     total + g.integrate(a, 1.0, f)
 }
 
-/// Road-wheel geometry at sinkage s: φ_s (eq. 43) and z(φ) along the wheel (eq. 15).
+/// Road-wheel geometry at sinkage s: φ_s (eq. 43), and the wheel integrals of eqs 40–42
+/// written in σ = sin(φ/2), where z = r cos φ − r + s = s − 2rσ², cos φ = 1 − 2σ² and
+/// dφ = 2 dσ / sqrt(1 − σ²): no trigonometric function per node.
 #[derive(Debug, Clone, Copy)]
 pub struct Wheel {
     pub r: f64,
     pub s: f64,
     pub phi_s: f64,
+    /// sin(φ_s / 2)
+    sigma_s: f64,
 }
 
 impl Wheel {
     pub fn new(r: f64, s: f64) -> Self {
-        let phi_s = if s < r {
-            2.0 * (0.5 * s / r).sqrt().asin()
+        let (phi_s, sigma_s) = if s < r {
+            let sig = (0.5 * s / r).sqrt();
+            (2.0 * sig.asin(), sig)
         } else {
-            std::f64::consts::FRAC_PI_2
+            (std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_1_SQRT_2)
         };
-        Wheel { r, s, phi_s }
-    }
-
-    /// z at angle φ = φ_s − ψ (ψ ≥ 0 the distance to φ_s), accurate for small ψ.
-    #[inline]
-    pub fn z_from_end(&self, psi: f64) -> f64 {
-        if self.s < self.r {
-            let phi = self.phi_s - psi;
-            2.0 * self.r * (0.5 * (self.phi_s + phi)).sin() * (0.5 * psi).sin()
-        } else {
-            // φ_s = π/2: cos φ = sin ψ
-            (self.s - self.r) + self.r * psi.sin()
+        Wheel {
+            r,
+            s,
+            phi_s,
+            sigma_s,
         }
     }
 
-    /// z at angle φ (eq. 15): r cos φ − r + s.
+    /// z at σ = σ_s − d (d ≥ 0 the distance to the end of the contact), accurate for small d.
     #[inline]
-    pub fn z(&self, phi: f64) -> f64 {
-        self.z_from_end(self.phi_s - phi)
+    fn z_from_end(&self, d: f64) -> f64 {
+        if self.s < self.r {
+            2.0 * self.r * d * (2.0 * self.sigma_s - d)
+        } else {
+            let sq2 = std::f64::consts::SQRT_2;
+            (self.s - self.r) + self.r * (2.0 * sq2 * d - 2.0 * d * d)
+        }
+    }
+
+    /// The integrand in σ: z^n cos φ dφ/dσ.
+    #[inline]
+    fn integrand(&self, n: f64, sigma: f64, z: f64) -> f64 {
+        let s2 = sigma * sigma;
+        z.powf(n) * (1.0 - 2.0 * s2) * 2.0 / (1.0 - s2).sqrt()
     }
 
     /// ∫_0^{φ_s} z^n cos φ dφ (eq. 42 / (b k r)).
     pub fn k3(&self, n: f64) -> f64 {
-        tanh_sinh().integrate(0.0, self.phi_s, |phi, _, db| {
-            self.z_from_end(db).powf(n) * phi.cos()
+        self.k3_with(n, tanh_sinh())
+    }
+
+    /// [`Wheel::k3`] with a given rule.
+    pub fn k3_with(&self, n: f64, ts: &TanhSinh) -> f64 {
+        ts.integrate(0.0, self.sigma_s, |sig, _, db| {
+            self.integrand(n, sig, self.z_from_end(db))
         })
     }
 
     /// ∫_0^{φ_c} z^n cos φ dφ (eq. 40 / (b k r)), given k3 = [`Wheel::k3`].
     pub fn k2(&self, n: f64, phi_c: f64, k3: f64) -> f64 {
+        self.k2_with(n, phi_c, k3, gl20(), tanh_sinh())
+    }
+
+    /// [`Wheel::k2`] with given rules.
+    pub fn k2_with(&self, n: f64, phi_c: f64, k3: f64, g: &GaussLegendre, ts: &TanhSinh) -> f64 {
+        let sigma_c = (0.5 * phi_c).sin();
         if phi_c <= 0.5 * self.phi_s {
-            gl20().integrate(0.0, phi_c, |phi| self.z(phi).powf(n) * phi.cos())
+            g.integrate(0.0, sigma_c, |sig| {
+                self.integrand(n, sig, self.z_from_end(self.sigma_s - sig))
+            })
         } else {
-            let rem = tanh_sinh().integrate(phi_c, self.phi_s, |phi, _, db| {
-                self.z_from_end(db).powf(n) * phi.cos()
+            let rem = ts.integrate(sigma_c, self.sigma_s, |sig, _, db| {
+                self.integrand(n, sig, self.z_from_end(db))
             });
             k3 - rem
         }
@@ -214,6 +258,61 @@ mod tests {
             let near = shape_integral(n, -700.0);
             assert!((near - lim).abs() < 1e-6 * lim, "{n}: {near} vs {lim}");
         }
+    }
+
+    /// The fast rules against slow, much finer ones over the whole parameter range.
+    #[test]
+    fn fast_rules_match_fine_rules() {
+        let fine_gl = GaussLegendre::new(30);
+        let fine_ts = TanhSinh::new(0.025, 4.5);
+        let mut worst: f64 = 0.0;
+        for &n in &[0.2, 0.35, 0.5, 0.7, 0.9, 0.99, 1.0, 1.3, 1.6, 2.0] {
+            let mut lqs = vec![
+                -1e-4, -0.01, -0.1, -0.5, -1.0, -3.0, -8.0, -20.0, -45.0, -100.0, -700.0,
+            ];
+            if n < 1.0 {
+                lqs.push(f64::NEG_INFINITY);
+            }
+            for &lq in &lqs {
+                // c = sqrt(1 − q^(n+1)) / tan φ_c: 0.3 is a 73° junction, far steeper than any solution
+                for &c in &[0.3, 1.0, 3.0, 10.0, 40.0] {
+                    let fast = length_excess(n, lq, c);
+                    let fine = length_excess_with(n, lq, c, &fine_gl, 1.5, 1e-12);
+                    let rel = (fast / fine - 1.0).abs();
+                    worst = worst.max(rel);
+                    assert!(
+                        rel < 1e-12,
+                        "E n={n} lq={lq} c={c}: {fast} vs {fine} ({rel:e})"
+                    );
+                }
+            }
+            for &(r, s) in &[
+                (0.35, 0.001),
+                (0.35, 0.03),
+                (0.3, 0.2),
+                (0.3, 0.3),
+                (0.3, 0.45),
+            ] {
+                let w = Wheel::new(r, s);
+                let k3 = w.k3(n);
+                let k3f = w.k3_with(n, &fine_ts);
+                assert!(
+                    (k3 / k3f - 1.0).abs() < 1e-12,
+                    "k3 n={n} s={s}: {k3} vs {k3f}"
+                );
+                for &th in &[0.05, 0.3, 0.5, 0.51, 0.8, 0.99, 0.99999] {
+                    let k2 = w.k2(n, th * w.phi_s, k3);
+                    let k2f = w.k2_with(n, th * w.phi_s, k3f, &fine_gl, &fine_ts);
+                    let rel = (k2 / k2f - 1.0).abs();
+                    worst = worst.max(rel);
+                    assert!(
+                        rel < 1e-12,
+                        "k2 n={n} s={s} th={th}: {k2} vs {k2f} ({rel:e})"
+                    );
+                }
+            }
+        }
+        eprintln!("worst relative deviation of the fast rules: {worst:e}");
     }
 
     #[test]

@@ -21,6 +21,9 @@ use nalgebra::{Matrix3, Vector3};
 /// Relative residual at which a solve counts as converged.
 pub const TOLERANCE: f64 = 1e-12;
 
+/// Relative residual at which the polishing after [`TOLERANCE`] stops (round-off level).
+pub const POLISHED: f64 = 1e-14;
+
 /// Everything derived from one value of the unknowns.
 #[derive(Debug, Clone)]
 pub struct State {
@@ -246,8 +249,41 @@ impl<'a> Problem<'a> {
         )
     }
 
-    /// Newton's method with a line search from y0.
-    pub fn newton(&self, y0: Vector3<f64>, max_iter: usize) -> NewtonResult {
+    /// Forward-difference Jacobian of the scaled residuals at (y, st).
+    fn jacobian(&self, y: &Vector3<f64>, st: &State) -> std::result::Result<Matrix3<f64>, String> {
+        let mut jac = Matrix3::zeros();
+        for j in 0..3 {
+            let hstep = 1e-7 * (1.0 + y[j].abs());
+            let mut yp = *y;
+            yp[j] += hstep;
+            let (sp, sign) = match self.evaluate(&yp, Some(st.susp)) {
+                Ok(s) => (s, 1.0),
+                Err(_) => {
+                    yp[j] = y[j] - hstep;
+                    match self.evaluate(&yp, Some(st.susp)) {
+                        Ok(s) => (s, -1.0),
+                        Err(e) => return Err(format!("Jacobian: {}", reason_of(&e))),
+                    }
+                }
+            };
+            for i in 0..3 {
+                jac[(i, j)] = sign * (sp.f[i] - st.f[i]) / hstep;
+            }
+        }
+        Ok(jac)
+    }
+
+    /// Quasi-Newton iteration from y0: a finite-difference Jacobian (or the given one),
+    /// Broyden updates after full steps, a fresh Jacobian when a step fails, and a
+    /// backtracking line search on the sum of squared scaled residuals. Once the residual
+    /// is below [`TOLERANCE`] it goes on while the residual still shrinks, so that the
+    /// root is reached to round-off and different starts give the same digits.
+    pub fn newton(
+        &self,
+        y0: Vector3<f64>,
+        j0: Option<Matrix3<f64>>,
+        max_iter: usize,
+    ) -> NewtonResult {
         let mut y = y0;
         let mut st = match self.evaluate(&y, None) {
             Ok(s) => s,
@@ -260,98 +296,105 @@ impl<'a> Problem<'a> {
             }
         };
         let merit = |s: &State| s.f.iter().map(|v| v * v).sum::<f64>();
+        let worst_of = |s: &State| s.rel.iter().cloned().fold(0.0, f64::max);
+        let (mut jac, mut fresh) = match j0 {
+            Some(j) => (j, false),
+            None => match self.jacobian(&y, &st) {
+                Ok(j) => (j, true),
+                Err(e) => return Err((0, worst_of(&st), e)),
+            },
+        };
+        let mut evals = 0usize;
         for it in 0..max_iter {
-            let worst = st.rel.iter().cloned().fold(0.0, f64::max);
-            // converged: one more full Newton step polishes the root to round-off, so that
-            // different starting points (warm or cold) give the same digits
-            let polish = worst < TOLERANCE;
-            // forward-difference Jacobian
-            let mut jac = Matrix3::zeros();
-            for j in 0..3 {
-                let hstep = 1e-7 * (1.0 + y[j].abs());
-                let mut yp = y;
-                yp[j] += hstep;
-                let sp = match self.evaluate(&yp, Some(st.susp)) {
-                    Ok(s) => s,
-                    Err(_) => {
-                        yp[j] = y[j] - hstep;
-                        match self.evaluate(&yp, Some(st.susp)) {
-                            Ok(s) => {
-                                for i in 0..3 {
-                                    jac[(i, j)] = (st.f[i] - s.f[i]) / hstep;
-                                }
-                                continue;
-                            }
-                            Err(e) => {
-                                return Err((it, worst, format!("Jacobian: {}", reason_of(&e))))
-                            }
+            let worst = worst_of(&st);
+            let fv = Vector3::new(st.f[0], st.f[1], st.f[2]);
+            let step = jac.lu().solve(&fv).map(|d| -d);
+            let mut accepted = None;
+            if let Some(mut dy) = step {
+                let caps = [1.0, 3.0, 2.0];
+                let mut scale: f64 = 1.0;
+                for i in 0..3 {
+                    if dy[i].abs() > caps[i] {
+                        scale = scale.min(caps[i] / dy[i].abs());
+                    }
+                }
+                dy *= scale;
+                let m0 = merit(&st);
+                let mut lam = 1.0;
+                let tries = if worst < TOLERANCE { 1 } else { 40 };
+                for _ in 0..tries {
+                    let yt = y + dy * lam;
+                    evals += 1;
+                    if let Ok(s) = self.evaluate(&yt, Some(st.susp)) {
+                        let m = merit(&s);
+                        if m < (1.0 - 1e-4 * lam) * m0 || (lam < 1e-3 && m < m0) {
+                            accepted = Some((yt, s, lam));
+                            break;
                         }
                     }
-                };
-                for i in 0..3 {
-                    jac[(i, j)] = (sp.f[i] - st.f[i]) / hstep;
+                    lam *= 0.5;
                 }
-            }
-            let fv = Vector3::new(st.f[0], st.f[1], st.f[2]);
-            let Some(mut dy) = jac.lu().solve(&fv) else {
-                return Err((it, worst, "singular Jacobian".into()));
-            };
-            dy = -dy;
-            if polish {
-                if let Ok(s) = self.evaluate(&(y + dy), Some(st.susp)) {
-                    if merit(&s) <= merit(&st) {
-                        return Ok((y + dy, s, it + 1));
-                    }
-                }
-                return Ok((y, st, it));
-            }
-            // limit the step: at most a factor e in s, 3 in logit θ, and a bounded shape step
-            let caps = [1.0, 3.0, 2.0];
-            let mut scale: f64 = 1.0;
-            for i in 0..3 {
-                if dy[i].abs() > caps[i] {
-                    scale = scale.min(caps[i] / dy[i].abs());
-                }
-            }
-            dy *= scale;
-            let m0 = merit(&st);
-            let mut lam = 1.0;
-            let mut accepted = None;
-            for _ in 0..40 {
-                let yt = y + dy * lam;
-                if let Ok(s) = self.evaluate(&yt, Some(st.susp)) {
-                    if merit(&s) < (1.0 - 1e-4 * lam) * m0 || (lam < 1e-3 && merit(&s) < m0) {
-                        accepted = Some((yt, s));
-                        break;
-                    }
-                }
-                lam *= 0.5;
             }
             match accepted {
-                Some((yt, s)) => {
-                    let tiny = (yt - y).amax() < 1e-15;
+                Some((yt, s, lam)) => {
+                    let dyv = yt - y;
+                    let df = Vector3::new(s.f[0] - st.f[0], s.f[1] - st.f[1], s.f[2] - st.f[2]);
+                    let tiny = dyv.amax() < 1e-15;
+                    let shrink = merit(&s) < 0.25 * merit(&st);
                     y = yt;
                     st = s;
+                    let worst = worst_of(&st);
+                    if worst < TOLERANCE && (!shrink || tiny || worst < POLISHED) {
+                        return Ok((y, st, it + 1, jac));
+                    }
                     if tiny {
-                        let worst = st.rel.iter().cloned().fold(0.0, f64::max);
                         if worst < 1e-10 {
-                            return Ok((y, st, it + 1));
+                            return Ok((y, st, it + 1, jac));
                         }
                         return Err((it + 1, worst, "stagnated".into()));
                     }
+                    if lam == 1.0 {
+                        // Broyden's rank-one update
+                        let denom = dyv.dot(&dyv);
+                        if denom > 0.0 {
+                            jac += (df - jac * dyv) * dyv.transpose() / denom;
+                        }
+                        fresh = false;
+                    } else {
+                        match self.jacobian(&y, &st) {
+                            Ok(j) => {
+                                jac = j;
+                                fresh = true;
+                            }
+                            Err(e) => return Err((it + 1, worst, e)),
+                        }
+                    }
                 }
                 None => {
-                    // at round-off level the merit cannot decrease any more
-                    if worst < 1e-10 {
-                        return Ok((y, st, it));
+                    if worst < TOLERANCE {
+                        // at round-off the merit cannot decrease any more
+                        return Ok((y, st, it, jac));
                     }
-                    return Err((it, worst, "line search failed".into()));
+                    if fresh {
+                        if worst < 1e-10 {
+                            return Ok((y, st, it, jac));
+                        }
+                        return Err((it, worst, "line search failed".into()));
+                    }
+                    match self.jacobian(&y, &st) {
+                        Ok(j) => {
+                            jac = j;
+                            fresh = true;
+                        }
+                        Err(e) => return Err((it, worst, e)),
+                    }
                 }
             }
+            let _ = evals;
         }
-        let worst = st.rel.iter().cloned().fold(0.0, f64::max);
+        let worst = worst_of(&st);
         if worst < 1e-10 {
-            return Ok((y, st, max_iter));
+            return Ok((y, st, max_iter, jac));
         }
         Err((max_iter, worst, "iteration limit".into()))
     }
@@ -365,8 +408,9 @@ fn reason_of(e: &Error) -> String {
     }
 }
 
-/// Newton's outcome: (unknowns, state, iterations) or (iterations, residual, reason).
-pub type NewtonResult = std::result::Result<(Vector3<f64>, State, usize), NewtonFailure>;
+/// Newton's outcome: (unknowns, state, iterations, Jacobian) or (iterations, residual, reason).
+pub type NewtonResult =
+    std::result::Result<(Vector3<f64>, State, usize, Matrix3<f64>), NewtonFailure>;
 
 /// How a Newton run failed: iterations spent, best relative residual, reason.
 pub type NewtonFailure = (usize, f64, String);
@@ -375,11 +419,22 @@ pub type NewtonFailure = (usize, f64, String);
 #[derive(Debug, Clone)]
 pub struct Solution {
     pub state: State,
+    /// The unknowns y = (ln s, logit θ, v) at the solution.
+    pub unknowns: Vector3<f64>,
+    /// The Jacobian of the scaled residuals in y at (or next to) the solution.
+    pub jacobian: Matrix3<f64>,
     pub iterations: usize,
     /// Largest relative residual of (18), (38), (45).
     pub residual: f64,
     /// Whether a continuation in k was needed.
     pub continuation: bool,
+}
+
+/// A starting point: unknowns and, optionally, a Jacobian to start the quasi-Newton from.
+#[derive(Debug, Clone, Copy)]
+pub struct Start {
+    pub y: Vector3<f64>,
+    pub jacobian: Option<Matrix3<f64>>,
 }
 
 /// Solve one track system on one terrain, from no starting point.
@@ -388,26 +443,44 @@ pub fn solve(track: &TrackSystem, terrain: Terrain, geometry: Geometry) -> Resul
     solve_problem(&p, None)
 }
 
+fn finish(
+    y: Vector3<f64>,
+    st: State,
+    it: usize,
+    jac: Matrix3<f64>,
+    continuation: bool,
+) -> Solution {
+    let residual = st.rel.iter().cloned().fold(0.0, f64::max);
+    Solution {
+        state: st,
+        unknowns: y,
+        jacobian: jac,
+        iterations: it,
+        residual,
+        continuation,
+    }
+}
+
 /// Solve with an optional starting point (the unknowns of a nearby solution).
-pub fn solve_problem(p: &Problem, start: Option<Vector3<f64>>) -> Result<Solution> {
+pub fn solve_problem(p: &Problem, start: Option<Start>) -> Result<Solution> {
+    let starts: Vec<Start> = start.into_iter().collect();
+    solve_from(p, &starts)
+}
+
+/// Solve trying the given starting points first (each for a few iterations), then the
+/// generic ones, then a continuation in k.
+pub fn solve_from(p: &Problem, starts: &[Start]) -> Result<Solution> {
     let mut total_iter = 0;
     let mut last_err = (0usize, f64::INFINITY, String::new());
-    let mut tries: Vec<Vector3<f64>> = Vec::new();
-    if let Some(y) = start {
-        tries.push(y);
-    }
-    tries.extend(p.starting_points());
-    for y0 in tries {
-        match p.newton(y0, 60) {
-            Ok((_, st, it)) => {
-                let residual = st.rel.iter().cloned().fold(0.0, f64::max);
-                return Ok(Solution {
-                    state: st,
-                    iterations: total_iter + it,
-                    residual,
-                    continuation: false,
-                });
-            }
+    let mut tries: Vec<(Start, usize)> = starts.iter().map(|&s| (s, 15)).collect();
+    tries.extend(
+        p.starting_points()
+            .into_iter()
+            .map(|y| (Start { y, jacobian: None }, 60)),
+    );
+    for (s0, max_iter) in tries {
+        match p.newton(s0.y, s0.jacobian, max_iter) {
+            Ok((y, st, it, jac)) => return Ok(finish(y, st, total_iter + it, jac, false)),
             Err(e) => {
                 total_iter += e.0;
                 if e.1 < last_err.1 || last_err.2.is_empty() {
@@ -422,17 +495,18 @@ pub fn solve_problem(p: &Problem, start: Option<Vector3<f64>>) -> Result<Solutio
     let k_target = p.terrain.k;
     let k_soft = t.nominal_pressure() / (0.5 * t.road_wheel_radius).powf(n);
     let mut k = k_soft.min(k_target);
-    let soft = Problem {
+    let at_k = |k: f64| Problem {
         track: t,
         terrain: Terrain { k, n },
         geometry: p.geometry,
         susp: p.susp.clone(),
         l: p.l,
     };
+    let soft = at_k(k);
     let mut y = None;
     for y0 in soft.starting_points() {
-        match soft.newton(y0, 80) {
-            Ok((ys, _, it)) => {
+        match soft.newton(y0, None, 80) {
+            Ok((ys, _, it, _)) => {
                 total_iter += it;
                 y = Some(ys);
                 break;
@@ -455,24 +529,14 @@ pub fn solve_problem(p: &Problem, start: Option<Vector3<f64>>) -> Result<Solutio
     };
     let mut ratio: f64 = 2.0;
     let mut steps = 0;
-    loop {
-        if (k - k_target).abs() <= 1e-15 * k_target {
-            break;
-        }
+    while (k - k_target).abs() > 1e-15 * k_target {
         let k_next = if k < k_target {
             (k * ratio).min(k_target)
         } else {
             (k / ratio).max(k_target)
         };
-        let pk = Problem {
-            track: t,
-            terrain: Terrain { k: k_next, n },
-            geometry: p.geometry,
-            susp: p.susp.clone(),
-            l: p.l,
-        };
-        match pk.newton(y, 40) {
-            Ok((yn, _, it)) => {
+        match at_k(k_next).newton(y, None, 40) {
+            Ok((yn, _, it, _)) => {
                 total_iter += it;
                 y = yn;
                 k = k_next;
@@ -499,16 +563,8 @@ pub fn solve_problem(p: &Problem, start: Option<Vector3<f64>>) -> Result<Solutio
             });
         }
     }
-    match p.newton(y, 40) {
-        Ok((_, st, it)) => {
-            let residual = st.rel.iter().cloned().fold(0.0, f64::max);
-            Ok(Solution {
-                state: st,
-                iterations: total_iter + it,
-                residual,
-                continuation: true,
-            })
-        }
+    match p.newton(y, None, 40) {
+        Ok((y, st, it, jac)) => Ok(finish(y, st, total_iter + it, jac, true)),
         Err(e) => Err(Error::NoConvergence {
             iterations: total_iter + e.0,
             residual: e.1,
