@@ -21,8 +21,14 @@ from .model import (
     rowland_mmp,
     solve,
 )
+from .sweep import CONVERGED, INVALID_INPUT, NOT_CONVERGED, SweepResult, sweep
 
 __all__ = [
+    "CONVERGED",
+    "INVALID_INPUT",
+    "NOT_CONVERGED",
+    "SweepResult",
+    "sweep",
     "PAPER_VEHICLES",
     "SEGMENTS",
     "ConvergenceError",

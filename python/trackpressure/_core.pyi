@@ -6,18 +6,23 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "BATCH_LINE",
     "ConvergenceError",
+    "OUTPUT_COLUMNS",
     "PAPER_VEHICLES",
     "paper_vehicle",
     "profile",
     "rowland_mmp",
     "sinkage_at_x",
     "solve",
+    "solve_batch",
     "validate_terrain",
     "validate_track",
 ]
 
 PAPER_VEHICLES: list[str]
+BATCH_LINE: int
+OUTPUT_COLUMNS: list[str]
 
 class ConvergenceError(RuntimeError):
     """The solver did not converge; `residual` and `iterations` say how far it got."""
@@ -36,3 +41,11 @@ def profile(
 def sinkage_at_x(
     track: dict[str, Any], k: float, n: float, outputs: dict[str, Any], x: npt.NDArray[np.float64]
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.uint8]]: ...
+def solve_batch(
+    track: dict[str, Any],
+    overrides: dict[str, npt.NDArray[np.float64]],
+    k: npt.NDArray[np.float64],
+    n: npt.NDArray[np.float64],
+    geometry: str = "exact",
+    threads: int | None = None,
+) -> dict[str, Any]: ...

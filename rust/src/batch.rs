@@ -68,7 +68,8 @@ impl Field {
         Field::ALL.iter().find(|(n, _)| *n == name).map(|&(_, f)| f)
     }
 
-    fn name(self) -> &'static str {
+    /// The public name.
+    pub fn name(self) -> &'static str {
         Field::ALL
             .iter()
             .find(|(_, f)| *f == self)

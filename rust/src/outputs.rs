@@ -127,6 +127,66 @@ impl Outputs {
     }
 }
 
+/// Names of the numeric outputs in [`Outputs::columns`] (the Python API's, angles in degrees).
+pub const COLUMN_NAMES: [&str; 24] = [
+    "sinkage",
+    "min_sinkage",
+    "junction_sinkage",
+    "junction_angle_deg",
+    "junction_x",
+    "outer_contact_angle_deg",
+    "horizontal_tension",
+    "track_tension",
+    "suspension_compression",
+    "tensioner_compression",
+    "sprocket_angle_deg",
+    "idler_angle_deg",
+    "liftoff_half_length",
+    "mmp",
+    "mgp",
+    "ngp",
+    "max_slope_deg",
+    "average_slope_deg",
+    "R1",
+    "R2",
+    "R3",
+    "length_gain",
+    "iterations",
+    "residual",
+];
+
+impl Outputs {
+    /// The numeric outputs in the order of [`COLUMN_NAMES`], angles in degrees.
+    pub fn columns(&self) -> [f64; 24] {
+        [
+            self.sinkage,
+            self.min_sinkage,
+            self.junction_sinkage,
+            self.junction_angle.to_degrees(),
+            self.junction_x,
+            self.outer_contact_angle.to_degrees(),
+            self.horizontal_tension,
+            self.track_tension,
+            self.suspension_compression,
+            self.tensioner_compression,
+            self.sprocket_angle.to_degrees(),
+            self.idler_angle.to_degrees(),
+            self.liftoff_half_length,
+            self.mmp,
+            self.mgp,
+            self.ngp,
+            self.max_slope.to_degrees(),
+            self.average_slope.to_degrees(),
+            self.r1,
+            self.r2,
+            self.r3,
+            self.length_gain,
+            self.iterations as f64,
+            self.residual,
+        ]
+    }
+}
+
 /// Rowland's empirical MMP (eq. 69): 1.26 W / (2 N b sqrt(t_p · 2r)), kN/m².
 pub fn rowland_mmp(track: &TrackSystem, track_pitch: f64) -> f64 {
     1.26 * track.weight

@@ -2,8 +2,9 @@
 //! to the core's types, releases the GIL around the work, and maps core errors onto
 //! `ValueError` and `trackpressure._core.ConvergenceError`.
 
+use crate::batch::{solve_batch as core_batch, BatchInput, Field, PointResult, LINE};
 use crate::error::Error;
-use crate::outputs::{rowland_mmp as core_rowland, Outputs};
+use crate::outputs::{rowland_mmp as core_rowland, Outputs, COLUMN_NAMES};
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::presets;
 use crate::profile::{profile as core_profile, sinkage_at, Curve};
@@ -97,33 +98,10 @@ pub fn track_from_dict(d: &Bound<'_, PyDict>) -> PyResult<TrackSystem> {
 
 fn outputs_to_dict<'py>(py: Python<'py>, o: &Outputs, r: f64) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("sinkage", o.sinkage)?;
-    d.set_item("min_sinkage", o.min_sinkage)?;
-    d.set_item("junction_sinkage", o.junction_sinkage)?;
-    d.set_item("junction_angle_deg", o.junction_angle.to_degrees())?;
-    d.set_item("junction_x", o.junction_x)?;
-    d.set_item(
-        "outer_contact_angle_deg",
-        o.outer_contact_angle.to_degrees(),
-    )?;
-    d.set_item("horizontal_tension", o.horizontal_tension)?;
-    d.set_item("track_tension", o.track_tension)?;
-    d.set_item("suspension_compression", o.suspension_compression)?;
-    d.set_item("tensioner_compression", o.tensioner_compression)?;
-    d.set_item("sprocket_angle_deg", o.sprocket_angle.to_degrees())?;
-    d.set_item("idler_angle_deg", o.idler_angle.to_degrees())?;
-    d.set_item("liftoff_half_length", o.liftoff_half_length)?;
-    d.set_item("mmp", o.mmp)?;
-    d.set_item("mgp", o.mgp)?;
-    d.set_item("ngp", o.ngp)?;
-    d.set_item("max_slope_deg", o.max_slope.to_degrees())?;
-    d.set_item("average_slope_deg", o.average_slope.to_degrees())?;
-    d.set_item("R1", o.r1)?;
-    d.set_item("R2", o.r2)?;
-    d.set_item("R3", o.r3)?;
-    d.set_item("length_gain", o.length_gain)?;
+    for (name, v) in COLUMN_NAMES.iter().zip(o.columns()) {
+        d.set_item(*name, v)?;
+    }
     d.set_item("iterations", o.iterations)?;
-    d.set_item("residual", o.residual)?;
     d.set_item("continuation", o.continuation)?;
     d.set_item("warnings", o.warnings(r))?;
     Ok(d)
@@ -278,6 +256,128 @@ fn sinkage_at_x<'py>(
     Ok((z.into_pyarray(py), seg.into_pyarray(py)))
 }
 
+fn pool(threads: usize) -> PyResult<std::sync::Arc<rayon::ThreadPool>> {
+    use std::collections::HashMap;
+    use std::sync::{Arc, Mutex, OnceLock};
+    static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
+    let mut pools = POOLS
+        .get_or_init(Default::default)
+        .lock()
+        .unwrap_or_else(|e| e.into_inner());
+    if let Some(p) = pools.get(&threads) {
+        return Ok(p.clone());
+    }
+    let p = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| PyRuntimeError::new_err(format!("cannot start {threads} threads: {e}")))?;
+    let p = Arc::new(p);
+    pools.insert(threads, p.clone());
+    Ok(p)
+}
+
+/// Solve many points: `overrides` maps TrackSystem field names to per-point values (1-D
+/// float arrays of the batch length, or length 1); `k`, `n` likewise. Returns a dict of
+/// 1-D arrays (outputs, `status`, `flags`) and `messages`, a list of (index, message) for
+/// the points that failed. Runs on `threads` threads (None: RAYON_NUM_THREADS or all cores).
+#[pyfunction]
+#[pyo3(signature = (track, overrides, k, n, geometry = "exact", threads = None))]
+fn solve_batch<'py>(
+    py: Python<'py>,
+    track: &Bound<'py, PyDict>,
+    overrides: &Bound<'py, PyDict>,
+    k: PyReadonlyArray1<'py, f64>,
+    n: PyReadonlyArray1<'py, f64>,
+    geometry: &str,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let base = track_from_dict(track)?;
+    let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
+    let mut arrays: Vec<(Field, PyReadonlyArray1<'py, f64>)> = Vec::new();
+    for (key, v) in overrides.iter() {
+        let name: String = key.extract()?;
+        let f = Field::from_name(&name).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "{name:?} is not a TrackSystem field that a sweep can vary: must be one of {:?}",
+                Field::ALL.iter().map(|(n, _)| *n).collect::<Vec<_>>()
+            ))
+        })?;
+        arrays.push((f, v.extract()?));
+    }
+    let slices: Vec<(Field, &[f64])> = arrays
+        .iter()
+        .map(|(f, a)| Ok((*f, a.as_slice()?)))
+        .collect::<PyResult<_>>()?;
+    let input = BatchInput {
+        base: &base,
+        overrides: slices,
+        k: k.as_slice()?,
+        n: n.as_slice()?,
+        geometry: g,
+    };
+    let len = input.len();
+    for (name, l) in [("k", input.k.len()), ("n", input.n.len())]
+        .into_iter()
+        .chain(input.overrides.iter().map(|(f, v)| (f.name(), v.len())))
+    {
+        if l != len && l != 1 {
+            return Err(PyValueError::new_err(format!(
+                "{name} has {l} values: must have {len} or 1"
+            )));
+        }
+    }
+    if threads == Some(0) {
+        return Err(PyValueError::new_err(
+            "threads = 0 is invalid: must be >= 1 or None",
+        ));
+    }
+    let pool = threads.map(pool).transpose()?;
+    let results = py.detach(|| core_batch(&input, pool.as_deref()));
+    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(len); COLUMN_NAMES.len()];
+    let mut status = Vec::with_capacity(len);
+    let mut flags = Vec::with_capacity(len);
+    let mut messages: Vec<(usize, String)> = Vec::new();
+    for (i, r) in results.iter().enumerate() {
+        status.push(r.status() as u8);
+        match r {
+            PointResult::Ok(o) => {
+                for (c, v) in cols.iter_mut().zip(o.columns()) {
+                    c.push(v);
+                }
+                flags.push(o.flags);
+            }
+            PointResult::Invalid(m) => {
+                cols.iter_mut().for_each(|c| c.push(f64::NAN));
+                flags.push(0);
+                messages.push((i, m.clone()));
+            }
+            PointResult::NotConverged {
+                iterations,
+                residual,
+                reason,
+            } => {
+                for (c, name) in cols.iter_mut().zip(COLUMN_NAMES) {
+                    c.push(match name {
+                        "iterations" => *iterations as f64,
+                        "residual" => *residual,
+                        _ => f64::NAN,
+                    });
+                }
+                flags.push(0);
+                messages.push((i, format!("did not converge: {reason}")));
+            }
+        }
+    }
+    let d = PyDict::new(py);
+    for (name, c) in COLUMN_NAMES.iter().zip(cols) {
+        d.set_item(*name, c.into_pyarray(py))?;
+    }
+    d.set_item("status", status.into_pyarray(py))?;
+    d.set_item("flags", flags.into_pyarray(py))?;
+    d.set_item("messages", messages)?;
+    Ok(d)
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConvergenceError", m.py().get_type::<ConvergenceError>())?;
@@ -288,6 +388,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(paper_vehicle, m)?)?;
     m.add_function(wrap_pyfunction!(profile, m)?)?;
     m.add_function(wrap_pyfunction!(sinkage_at_x, m)?)?;
+    m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
+    m.add("BATCH_LINE", LINE)?;
+    m.add("OUTPUT_COLUMNS", COLUMN_NAMES.to_vec())?;
     m.add("PAPER_VEHICLES", presets::PAPER_VEHICLES.to_vec())?;
     Ok(())
 }

@@ -1,0 +1,100 @@
+"""Speed of trackpressure against a straightforward SciPy implementation of the same model.
+
+The baseline is tests/reference.py: scipy.optimize.root (MINPACK hybrd) on eqs 18/38/45,
+scipy.integrate.quad for the improper integrals, fsolve for the exact geometry — warm-
+started along the sweep from the previous point, as a user of SciPy would. Both solve the
+same points of vehicle I (k log-spaced 350-8500, n = 1.0 and 1.3); the SciPy solutions are
+checked against ours. Then trackpressure alone on the issue's target grid (1000 k x 100 n),
+with both cores, and the median time of one tp.solve call from Python.
+
+Run: python benches/bench_scipy.py [--points 40]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import sys
+import time
+import warnings
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
+import reference as ref  # noqa: E402
+import trackpressure as tp  # noqa: E402
+
+
+def scipy_sweep(track, ks, n):
+    p = ref.params_from_track(track)
+    pbar = track.weight / (2 * track.track_width * track.road_wheel_span)
+    out = []
+    guess = None
+    for k in ks:
+        if guess is None:
+            zbar = (pbar / k) ** (1 / n)
+            s0 = 1.02 * zbar
+            guess = (
+                s0,
+                0.2 * math.acos(1 - s0 / p.r),
+                0.9 * (p.r * math.cos(0.2 * math.acos(1 - s0 / p.r)) - p.r + s0),
+            )
+        o = ref.solve(p, k, n, guess)
+        out.append(o)
+        guess = (o["s"], o["phi_c"], o["z_m"])
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--points", type=int, default=60, help="points per n for the SciPy comparison")
+    args = ap.parse_args()
+    warnings.simplefilter("ignore")  # quad's accuracy warnings in the baseline
+    track = tp.paper_vehicle("I")
+    ks = np.geomspace(350, 8500, args.points)
+    rows = []
+    for n in (1.0, 1.3):
+        t0 = time.perf_counter()
+        sp = scipy_sweep(track, ks, n)
+        t_sp = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        reps = 20
+        for _ in range(reps):
+            ours = tp.sweep(track, k=ks, n=n, threads=1)
+        t_tp = (time.perf_counter() - t0) / reps
+        dev = max(abs(o["s"] / s - 1) for o, s in zip(sp, ours.sinkage) if o["success"])
+        ok = sum(o["success"] for o in sp)
+        rows.append((n, len(ks), t_sp, t_tp, dev, ok))
+    print("SciPy baseline vs trackpressure (vehicle I, one thread each, same points)")
+    print(
+        f"{'n':>5} {'points':>7} {'SciPy solves/s':>15} {'tp solves/s':>12} {'ratio':>8} {'max |ds/s|':>11} {'SciPy ok':>9}"
+    )
+    for n, m, t_sp, t_tp, dev, ok in rows:
+        print(f"{n:5.2f} {m:7d} {m / t_sp:15.1f} {m / t_tp:12.0f} {t_sp / t_tp:8.0f} {dev:11.1e} {ok:>5d}/{m}")
+
+    # the target grid, all cores
+    kk = np.geomspace(350, 8500, 1000)
+    nn = np.linspace(0.3, 1.6, 100)
+    tp.sweep(track, k=kk[:64], n=1.0)  # warm up the thread pool
+    t0 = time.perf_counter()
+    big = tp.sweep(track, k=kk[None, :], n=nn[:, None])
+    dt = time.perf_counter() - t0
+    print(
+        f"\ntarget grid 1000 k x 100 n, {os.cpu_count()} cores: {big.size / dt:,.0f} solves/s "
+        f"({dt:.2f} s, {int(big.converged.sum())}/{big.size} converged)"
+    )
+
+    # one solve from Python
+    terr = tp.Terrain(k=2000.0, n=1.0)
+    times = []
+    for _ in range(2000):
+        t0 = time.perf_counter()
+        tp.solve(track, terr)
+        times.append(time.perf_counter() - t0)
+    print(f"one tp.solve from Python: median {statistics.median(times) * 1e6:.1f} us")
+
+
+if __name__ == "__main__":
+    main()

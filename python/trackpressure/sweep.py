@@ -1,0 +1,257 @@
+"""Parametric sweeps: many solves in the Rust core, in parallel, in one call."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .model import Terrain, TrackSystem
+
+#: Per-point status codes of a sweep.
+CONVERGED, INVALID_INPUT, NOT_CONVERGED = 0, 1, 2
+STATUS_NAMES = {CONVERGED: "converged", INVALID_INPUT: "invalid input", NOT_CONVERGED: "not converged"}
+
+_VARIABLE = tuple(f.name for f in dataclasses.fields(TrackSystem) if f.name not in ("upper_spans", "track_pitch"))
+OUTPUTS: tuple[str, ...] = tuple(_core.OUTPUT_COLUMNS)
+
+
+class SweepResult:
+    """Outputs of a sweep: one numpy array per output of :func:`trackpressure.solve` (same
+    names and units), all of :attr:`shape`; failed points hold NaN.
+
+    Attributes:
+        shape: (tracks?, terrains?, *broadcast shape of k, n and the varied fields); the
+            leading axes exist only when a list of track systems / terrains was given.
+        status: uint8 array, 0 converged, 1 invalid input, 2 not converged.
+        warning_flags: uint8 array, bit 1 sinkage >= wheel radius, bit 2 slope > 20 deg.
+        messages: {index tuple: message} for every failed point.
+        inputs: {name: array of :attr:`shape`} of k, n and every varied field (plus
+            ``track_index`` / ``terrain_index`` for list axes).
+        tracks, terrains: the track systems and terrains of the list axes (or the single ones).
+    """
+
+    def __init__(self, shape, columns, status, flags, messages, inputs, tracks, terrains, geometry):
+        self.shape = shape
+        self._columns = columns
+        for name, arr in columns.items():
+            setattr(self, name, arr)
+        self.status = status
+        self.warning_flags = flags
+        self.messages = messages
+        self.inputs = inputs
+        self.tracks = tracks
+        self.terrains = terrains
+        self.geometry = geometry
+
+    @property
+    def converged(self) -> np.ndarray:
+        """Boolean array: the point converged."""
+        return self.status == CONVERGED
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape, dtype=np.int64))
+
+    def __len__(self) -> int:
+        return self.size
+
+    def __repr__(self) -> str:
+        counts = {STATUS_NAMES[s]: int(np.sum(self.status == s)) for s in STATUS_NAMES}
+        return f"<trackpressure.SweepResult shape={self.shape} {counts}>"
+
+    def to_pandas(self):
+        """A DataFrame with one row per point: inputs, outputs and status (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError as e:
+            raise ImportError("SweepResult.to_pandas needs pandas: pip install pandas") from e
+        data = {k: np.ravel(v) for k, v in self.inputs.items()}
+        data.update({k: np.ravel(v) for k, v in self._columns.items()})
+        data["status"] = np.ravel(self.status)
+        return pd.DataFrame(data)
+
+
+def _as_array(name: str, v: Any) -> np.ndarray:
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {v!r} is invalid: must be a number or an array of numbers") from None
+    return a
+
+
+def _progress_bar(progress, total):
+    if callable(progress) and not isinstance(progress, bool):
+        return None, progress
+    show = progress if progress is not None else (total >= 200_000 and sys.stderr.isatty())
+    if not show:
+        return None, None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None, None
+    return tqdm(total=total, unit="solve", unit_scale=True, desc="trackpressure sweep"), None
+
+
+def sweep(
+    track: TrackSystem | Sequence[TrackSystem],
+    k: Any = None,
+    n: Any = None,
+    geometry: str = "exact",
+    progress: bool | Callable[[int, int], None] | None = None,
+    *,
+    terrain: Terrain | Sequence[Terrain] | None = None,
+    threads: int | None = None,
+    chunk_size: int | None = None,
+    **vary: Any,
+) -> SweepResult:
+    """Solve many points in the Rust core, in parallel.
+
+    Args:
+        track: a track system, or a list of them (a leading sweep axis).
+        k, n: terrain stiffness (kN/m^(n+2)) and exponent: scalars or arrays.
+        geometry: "exact" or "linearized".
+        progress: None shows a progress bar (tqdm) for long sweeps on a terminal; True /
+            False force it on / off; a callable ``f(done, total)`` is called after each chunk.
+        terrain: instead of k and n, a Terrain or a list of them (a sweep axis after the
+            tracks); Bekker terrains get k = k_c/b + k_phi for each point's track width.
+        threads: worker threads (default: RAYON_NUM_THREADS, else all cores).
+        chunk_size: points per call into the core (progress and Ctrl-C granularity);
+            rounded up to a multiple of the core's warm-start line, so results do not
+            depend on it.
+        **vary: TrackSystem fields with arrays of values, e.g. ``initial_tension=np.linspace(10, 80, 50)``.
+
+    k, n and the varied fields broadcast together by numpy's rules. One bad point never
+    aborts the sweep: it gets a status and a message. Ctrl-C stops between chunks.
+    """
+    tracks = [track] if isinstance(track, TrackSystem) else list(track)
+    track_axis = not isinstance(track, TrackSystem)
+    if not tracks or not all(isinstance(t, TrackSystem) for t in tracks):
+        raise TypeError("track must be a trackpressure.TrackSystem or a non-empty list of them")
+    if terrain is not None:
+        if k is not None or n is not None:
+            raise ValueError("give either terrain=... or k and n, not both")
+        terrain_axis = not isinstance(terrain, Terrain)
+        terrains = [terrain] if isinstance(terrain, Terrain) else list(terrain)
+        if not terrains or not all(isinstance(t, Terrain) for t in terrains):
+            raise TypeError("terrain must be a trackpressure.Terrain or a non-empty list of them")
+    else:
+        if k is None or n is None:
+            raise ValueError("give k and n (or terrain=...)")
+        terrain_axis = False
+        terrains = [None]
+    if geometry not in ("exact", "linearized"):
+        raise ValueError(f"geometry = {geometry!r} is invalid: must be one of ('exact', 'linearized')")
+    for name in vary:
+        if name not in _VARIABLE:
+            raise ValueError(f"{name!r} cannot be varied in a sweep: must be one of {_VARIABLE}")
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
+        raise ValueError(f"threads = {threads!r} is invalid: must be an integer >= 1 or None")
+    if threads is None and os.environ.get("RAYON_NUM_THREADS"):
+        threads = None  # the core's global pool reads RAYON_NUM_THREADS itself
+
+    arrays = {name: _as_array(name, v) for name, v in vary.items()}
+    if terrain is None:
+        arrays = {"k": _as_array("k", k), "n": _as_array("n", n), **arrays}
+    try:
+        inner = np.broadcast_shapes(*(a.shape for a in arrays.values())) if arrays else ()
+    except ValueError:
+        shapes = {name: a.shape for name, a in arrays.items()}
+        raise ValueError(f"the sweep inputs do not broadcast together: shapes {shapes}") from None
+    lead = ((len(tracks),) if track_axis else ()) + ((len(terrains),) if terrain_axis else ())
+    shape = lead + inner
+    m = int(np.prod(inner, dtype=np.int64))
+    total = m * len(tracks) * len(terrains)
+
+    line = _core.BATCH_LINE
+    chunk = chunk_size if chunk_size is not None else 16 * 1024
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
+        raise ValueError(f"chunk_size = {chunk_size!r} is invalid: must be an integer >= 1")
+    chunk = max(line, -(-chunk // line) * line)
+
+    flat = {name: np.ascontiguousarray(np.broadcast_to(a, inner).ravel()) for name, a in arrays.items()}
+    cols = {name: np.empty(total) for name in OUTPUTS}
+    k_used = np.empty(total)
+    n_used = np.empty(total)
+    status = np.empty(total, dtype=np.uint8)
+    flags = np.empty(total, dtype=np.uint8)
+    messages: dict[tuple, str] = {}
+    bar, callback = _progress_bar(progress, total)
+    done = 0
+    try:
+        for ti, tr in enumerate(tracks):
+            base = tr._core_dict()
+            for ei, terr in enumerate(terrains):
+                offset = (ti * len(terrains) + ei) * m
+                if terr is None:
+                    kk, nn = flat["k"], flat["n"]
+                else:
+                    nn = np.array([terr.n])
+                    if terr.k is not None:
+                        kk = np.array([terr.k])
+                    else:
+                        width = flat.get("track_width", np.array([tr.track_width]))
+                        kk = np.ascontiguousarray(terr.k_c / width + terr.k_phi)
+                over = {name: a for name, a in flat.items() if name not in ("k", "n")}
+                for lo in range(0, m, chunk):
+                    hi = min(m, lo + chunk)
+
+                    def part(a, lo=lo, hi=hi):
+                        return a if len(a) == 1 else a[lo:hi]
+
+                    out = _core.solve_batch(
+                        base,
+                        {name: part(a) for name, a in over.items()},
+                        part(kk),
+                        part(nn),
+                        geometry,
+                        threads,
+                    )
+                    # a chunk shorter than the others (fields all scalars): broadcast
+                    width = hi - lo
+                    sl = slice(offset + lo, offset + hi)
+                    for name in OUTPUTS:
+                        cols[name][sl] = np.broadcast_to(out[name], (width,))
+                    k_used[sl] = np.broadcast_to(part(kk), (width,))
+                    n_used[sl] = np.broadcast_to(part(nn), (width,))
+                    status[sl] = np.broadcast_to(out["status"], (width,))
+                    flags[sl] = np.broadcast_to(out["flags"], (width,))
+                    for i, msg in out["messages"]:
+                        messages[np.unravel_index(offset + lo + i, shape) if shape else ()] = msg
+                    done += width
+                    if bar is not None:
+                        bar.update(width)
+                    if callback is not None:
+                        callback(done, total)
+    finally:
+        if bar is not None:
+            bar.close()
+
+    columns = {name: c.reshape(shape) for name, c in cols.items()}
+    inputs = {"k": k_used.reshape(shape), "n": n_used.reshape(shape)}
+    for name, a in arrays.items():
+        if name not in inputs:
+            inputs[name] = np.broadcast_to(a, shape).copy()
+    if track_axis:
+        inputs["track_index"] = np.broadcast_to(
+            np.arange(len(tracks)).reshape((len(tracks),) + (1,) * (len(shape) - 1)), shape
+        ).copy()
+    if terrain_axis:
+        idx = np.arange(len(terrains)).reshape((1,) * bool(track_axis) + (len(terrains),) + (1,) * len(inner))
+        inputs["terrain_index"] = np.broadcast_to(idx, shape).copy()
+    return SweepResult(
+        shape,
+        columns,
+        status.reshape(shape),
+        flags.reshape(shape),
+        messages,
+        inputs,
+        tracks if track_axis else tracks[0],
+        (terrains if terrain_axis else terrains[0]) if terrain is not None else None,
+        geometry,
+    )

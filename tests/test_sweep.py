@@ -1,0 +1,134 @@
+"""Parametric sweeps through the Rust batch engine."""
+
+import math
+
+import numpy as np
+import pytest
+
+import trackpressure as tp
+
+T = tp.paper_vehicle("IV")
+
+
+def _single(track, k, n, geometry="exact"):
+    return tp.solve(track, tp.Terrain(k=float(k), n=float(n)), geometry=geometry)
+
+
+def test_broadcast_shapes_and_inputs_kept():
+    ks = np.geomspace(400, 6000, 5)[:, None]
+    r = tp.sweep(T, k=ks, n=1.0, initial_tension=[10.0, 20.0, 40.0])
+    assert r.shape == (5, 3) and r.mmp.shape == (5, 3) and r.status.shape == (5, 3)
+    assert np.all(r.converged)
+    assert np.array_equal(r.inputs["k"], np.broadcast_to(ks, (5, 3)))
+    assert np.array_equal(r.inputs["initial_tension"][0], [10.0, 20.0, 40.0])
+    assert np.all(r.inputs["n"] == 1.0)
+    for name in ("sinkage", "min_sinkage", "track_tension", "mgp", "ngp", "R1", "iterations", "residual"):
+        assert getattr(r, name).shape == (5, 3)
+    # higher initial tension spreads the load: lower MMP (the paper's Part II trend)
+    assert np.all(np.diff(r.mmp, axis=1) < 0)
+
+
+def test_agrees_with_single_solves_to_1e12():
+    ks = np.geomspace(350, 8500, 40)
+    ns = np.array([0.5, 1.0, 1.4])
+    r = tp.sweep(T, k=ks[None, :], n=ns[:, None])
+    for i, n in enumerate(ns):
+        for j, k in enumerate(ks):
+            s = _single(T, k, n)
+            for name in ("mmp", "sinkage", "min_sinkage", "track_tension", "suspension_compression", "mgp"):
+                a, b = getattr(r, name)[i, j], getattr(s, name)
+                # abs: the compressions are small differences (∝ T0s − T0); 1e-14 m is round-off
+                assert a == pytest.approx(b, rel=1e-12, abs=1e-14), (name, k, n)
+
+
+def test_list_of_tracks_and_terrains_as_axes():
+    tracks = [tp.paper_vehicle(v) for v in tp.PAPER_VEHICLES]
+    r = tp.sweep(tracks, k=np.geomspace(350, 8500, 7), n=1.0)
+    assert r.shape == (5, 7)
+    assert r.mmp[2, -1] == pytest.approx(_single(tracks[2], 8500, 1.0).mmp, rel=1e-12)
+    assert np.array_equal(r.inputs["track_index"][:, 0], np.arange(5))
+    terrains = [tp.Terrain(k=2000.0, n=0.8), tp.Terrain.bekker(k_c=5.27, k_phi=1515.04, n=0.7)]
+    r = tp.sweep(tracks[:2], terrain=terrains, track_width=[0.4, 0.6])
+    assert r.shape == (2, 2, 2)
+    # Bekker k resolved with each point's own track width
+    assert r.inputs["k"][0, 1, 0] == pytest.approx(5.27 / 0.4 + 1515.04)
+    assert r.inputs["k"][0, 1, 1] == pytest.approx(5.27 / 0.6 + 1515.04)
+    want = tp.solve(tracks[1].replace(track_width=0.6), terrains[1])
+    assert r.mmp[1, 1, 1] == pytest.approx(want.mmp, rel=1e-12)
+
+
+def test_bad_points_get_a_status_and_the_sweep_goes_on():
+    ns = np.array([1.0, -1.0, 0.8, 1.2])
+    weights = np.array([138.0, 138.0, 1e-6, 138.0])
+    ks = np.array([2000.0, 2000.0, 1e9, 3000.0])
+    r = tp.sweep(T, k=ks, n=ns, weight=weights)
+    assert list(r.status) == [tp.CONVERGED, tp.INVALID_INPUT, tp.NOT_CONVERGED, tp.CONVERGED]
+    assert math.isnan(r.mmp[1]) and math.isnan(r.mmp[2])
+    assert "n = -1" in r.messages[(1,)]
+    assert "converge" in r.messages[(2,)]
+    assert r.mmp[3] == pytest.approx(_single(T, 3000.0, 1.2).mmp, rel=1e-12)
+    assert r.mmp[0] == pytest.approx(_single(T, 2000.0, 1.0).mmp, rel=1e-12)
+    # a count field with a fractional value is an invalid point, not a crash
+    r = tp.sweep(T, k=2000.0, n=1.0, road_wheels=[4, 4.5, 5])
+    assert list(r.status) == [0, 1, 0]
+
+
+def test_thread_count_and_chunking_do_not_change_results():
+    ks = np.geomspace(350, 8500, 300)
+    a = tp.sweep(T, k=ks, n=0.9, threads=1)
+    b = tp.sweep(T, k=ks, n=0.9, threads=2)
+    c = tp.sweep(T, k=ks, n=0.9, threads=2, chunk_size=1)  # rounded up to whole lines
+    for name in ("mmp", "sinkage", "track_tension", "min_sinkage"):
+        assert np.array_equal(getattr(a, name), getattr(b, name))
+        assert np.array_equal(getattr(a, name), getattr(c, name))
+
+
+def test_interruption_leaves_no_corrupted_state():
+    ks = np.geomspace(350, 8500, 1000)
+    calls = []
+
+    def stop_after_first_chunk(done, total):
+        calls.append((done, total))
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        tp.sweep(T, k=ks, n=1.0, progress=stop_after_first_chunk, chunk_size=256)
+    assert calls == [(256, 1000)]
+    # the engine is intact: the same sweep afterwards equals an undisturbed one
+    again = tp.sweep(T, k=ks, n=1.0, chunk_size=256)
+    ref = tp.sweep(T, k=ks, n=1.0)
+    assert np.array_equal(again.mmp, ref.mmp) and np.all(again.converged)
+
+
+def test_progress_callback_and_bar():
+    seen = []
+    tp.sweep(T, k=np.geomspace(350, 8500, 600), n=1.0, progress=lambda d, t: seen.append((d, t)), chunk_size=256)
+    assert seen == [(256, 600), (512, 600), (600, 600)]
+    r = tp.sweep(T, k=[350.0, 700.0], n=1.0, progress=True)  # tqdm bar on stderr
+    assert np.all(r.converged)
+
+
+def test_to_pandas():
+    r = tp.sweep(T, k=np.array([500.0, 5000.0]), n=1.0, initial_tension=[[10.0], [30.0]])
+    df = r.to_pandas()
+    assert len(df) == 4
+    assert {"k", "n", "initial_tension", "mmp", "sinkage", "status"} <= set(df.columns)
+    assert df["mmp"].iloc[0] == r.mmp.ravel()[0]
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        (dict(k=1.0), "give k and n"),
+        (dict(k=1.0, n=1.0, terrain=tp.Terrain(k=1.0, n=1.0)), "not both"),
+        (dict(k=[1.0, 2.0], n=[1.0, 2.0, 3.0]), "broadcast"),
+        (dict(k=1.0, n=1.0, upper_spans=[1.0]), "cannot be varied"),
+        (dict(k=1.0, n=1.0, wheel_count=3), "cannot be varied"),
+        (dict(k=1.0, n=1.0, threads=0), "threads"),
+        (dict(k=1.0, n=1.0, geometry="fast"), "geometry"),
+        (dict(k="soft", n=1.0), "k = "),
+    ],
+)
+def test_bad_sweep_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        tp.sweep(T, **kwargs)
