@@ -68,9 +68,8 @@ def main():
         ok = sum(o["success"] for o in sp)
         rows.append((n, len(ks), t_sp, t_tp, dev, ok))
     print("SciPy baseline vs trackpressure (vehicle I, one thread each, same points)")
-    print(
-        f"{'n':>5} {'points':>7} {'SciPy solves/s':>15} {'tp solves/s':>12} {'ratio':>8} {'max |ds/s|':>11} {'SciPy ok':>9}"
-    )
+    head = ("n", "points", "SciPy solves/s", "tp solves/s", "ratio", "max |ds/s|", "SciPy ok")
+    print("{:>5} {:>7} {:>15} {:>12} {:>8} {:>11} {:>9}".format(*head))
     for n, m, t_sp, t_tp, dev, ok in rows:
         print(f"{n:5.2f} {m:7d} {m / t_sp:15.1f} {m / t_tp:12.0f} {t_sp / t_tp:8.0f} {dev:11.1e} {ok:>5d}/{m}")
 
