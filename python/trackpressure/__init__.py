@@ -9,6 +9,7 @@ Bekker terrain ``p = k z^n``, solved in Rust for any n > 0.
 89.4
 """
 
+from .files import VehicleFileError, load_vehicles
 from .model import (
     PAPER_VEHICLES,
     SEGMENTS,
@@ -22,8 +23,16 @@ from .model import (
     solve,
 )
 from .sweep import CONVERGED, INVALID_INPUT, NOT_CONVERGED, SweepResult, sweep
+from .terrains import LIBRARY as TERRAINS
+from .terrains import TerrainFileError, load_terrains, terrain
 
 __all__ = [
+    "TERRAINS",
+    "TerrainFileError",
+    "VehicleFileError",
+    "load_terrains",
+    "load_vehicles",
+    "terrain",
     "CONVERGED",
     "INVALID_INPUT",
     "NOT_CONVERGED",

@@ -1,14 +1,25 @@
-"""The ``trackpressure`` command."""
+"""The ``trackpressure`` command: solve, sweep, vehicles, terrains, paper.
+
+Exit codes: 0 success, 2 bad usage or bad input (message on stderr, no traceback),
+1 solver failure (with the solver's diagnostics).
+"""
 
 from __future__ import annotations
 
 import argparse
+import csv
+import io
 import json
 import math
+import os
 import sys
+import tempfile
 
-from . import _core
+import numpy as np
+
+from .files import VehicleFileError, load_vehicle, load_vehicles
 from .model import PAPER_VEHICLES, ConvergenceError, Terrain, TrackSystem, paper_vehicle, solve
+from .terrains import LIBRARY, TerrainFileError, describe, load_terrains
 
 EXIT_OK, EXIT_SOLVER, EXIT_USAGE = 0, 1, 2
 
@@ -17,14 +28,34 @@ class UsageError(Exception):
     """Bad input on the command line: exit code 2."""
 
 
-def parse_terrain(text: str) -> Terrain:
-    """'k=2000,n=1' or 'kc=0.99,kphi=1528.43,n=1.1'."""
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own usage errors: exit 2, no traceback
+        self.print_usage(sys.stderr)
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        sys.exit(EXIT_USAGE)
+
+
+# ---------------------------------------------------------------- inputs
+
+
+def parse_terrain(text: str, terrain_file: str | None = None) -> Terrain:
+    """A library name, a name in --terrain-file, 'k=2000,n=1' or 'kc=0.99,kphi=1528.43,n=1.1'."""
+    if "=" not in text:
+        if terrain_file is not None:
+            found = load_terrains(terrain_file)
+            if text in found:
+                return found[text]
+        if text in LIBRARY:
+            return LIBRARY[text].terrain()
+        where = f" or in {terrain_file}" if terrain_file else ""
+        raise UsageError(
+            f"terrain {text!r} is unknown: give a library name{where} ({', '.join(sorted(LIBRARY))}), "
+            "k=...,n=... or kc=...,kphi=...,n=..."
+        )
     parts = {}
     for item in text.split(","):
         if "=" not in item:
-            raise UsageError(
-                f"terrain {text!r}: expected key=value pairs such as k=2000,n=1 or kc=5.27,kphi=1515,n=0.7"
-            )
+            raise UsageError(f"terrain {text!r}: expected key=value pairs such as k=2000,n=1")
         key, val = item.split("=", 1)
         try:
             parts[key.strip().lower()] = float(val)
@@ -41,10 +72,214 @@ def parse_terrain(text: str) -> Terrain:
     raise UsageError(f"terrain {text!r}: give k and n, or kc, kphi and n")
 
 
-def load_vehicle(name: str) -> TrackSystem:
-    if name in PAPER_VEHICLES:
-        return paper_vehicle(name)
-    raise UsageError(f"vehicle {name!r} is unknown: give one of {', '.join(PAPER_VEHICLES)}")
+def load_track(spec: str, name: str | None = None) -> TrackSystem:
+    """A paper preset ("I" ... "V") or a vehicle TOML file (with --name for several)."""
+    if spec in PAPER_VEHICLES and not os.path.exists(spec):
+        return paper_vehicle(spec)
+    if spec.endswith(".toml") or os.path.exists(spec):
+        return load_vehicle(spec, name)
+    raise UsageError(f"vehicle {spec!r} is unknown: give one of {', '.join(PAPER_VEHICLES)} or a .toml vehicle file")
+
+
+def parse_range(text: str, what: str) -> np.ndarray:
+    """'a:b:count' (linear), 'a:b:count:log' (log-spaced) or 'v1,v2,...'."""
+    try:
+        if ":" in text:
+            parts = text.split(":")
+            if len(parts) not in (3, 4) or (len(parts) == 4 and parts[3] != "log"):
+                raise ValueError
+            a, b, cnt = float(parts[0]), float(parts[1]), int(parts[2])
+            if cnt < 1:
+                raise ValueError
+            if len(parts) == 4:
+                if a <= 0 or b <= 0:
+                    raise UsageError(f"{what} {text!r}: a log-spaced range needs positive ends")
+                return np.geomspace(a, b, cnt)
+            return np.linspace(a, b, cnt)
+        return np.array([float(v) for v in text.split(",")])
+    except UsageError:
+        raise
+    except ValueError:
+        raise UsageError(f"{what} {text!r}: expected a:b:count, a:b:count:log or v1,v2,...") from None
+
+
+def write_atomic(path: str, data: bytes) -> None:
+    """Write all or nothing: a temporary file beside the target, renamed when complete."""
+    d = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(d):
+        raise UsageError(f"cannot write {path}: folder {d} does not exist")
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".trackpressure-", suffix=".part")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _savefig_atomic(fig, path: str) -> None:
+    buf = io.BytesIO()
+    fig.savefig(buf, format=os.path.splitext(path)[1].lstrip(".") or "png", dpi=110)
+    write_atomic(path, buf.getvalue())
+
+
+def _plot_backend():
+    try:
+        import matplotlib
+    except ImportError:
+        raise UsageError("--plot needs matplotlib: pip install 'trackpressure[plot]'") from None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _jsonable(v):
+    if isinstance(v, float) and not math.isfinite(v):
+        return None if math.isnan(v) else ("inf" if v > 0 else "-inf")
+    if isinstance(v, tuple):
+        return list(v)
+    return v
+
+
+# ---------------------------------------------------------------- commands
+
+
+def cmd_solve(args) -> int:
+    track = load_track(args.vehicle, args.name)
+    terrain = parse_terrain(args.terrain, args.terrain_file)
+    res = solve(track, terrain, geometry=args.geometry)
+    if args.plot:
+        plt = _plot_backend()
+        from .plot import plot_pressure, plot_side_view
+
+        fig = plt.figure(figsize=(11, 8))
+        ax1, ax2 = fig.subplots(2, 1)
+        plot_pressure(res, ax=ax1)
+        plot_side_view(res, exaggeration=args.exaggeration, ax=ax2)
+        _savefig_atomic(fig, args.plot)
+        plt.close(fig)
+    d = {k: _jsonable(v) for k, v in res.as_dict().items()}
+    d.update(k=res.k, n=res.n, geometry=res.geometry, rowland_mmp=res.rowland_mmp)
+    if args.json:
+        print(json.dumps(d, indent=2))
+    elif args.csv:
+        out = io.StringIO()
+        w = csv.DictWriter(out, fieldnames=list(d))
+        w.writeheader()
+        w.writerow({k: ("; ".join(v) if isinstance(v, list) else v) for k, v in d.items()})
+        sys.stdout.write(out.getvalue())
+    else:
+        print(f"vehicle {args.vehicle}" + (f" ({args.name})" if args.name else ""))
+        print(res.summary())
+    return EXIT_OK
+
+
+def cmd_sweep(args) -> int:
+    from .sweep import sweep
+
+    track = load_track(args.vehicle, args.name)
+    terrain = parse_terrain(args.terrain, args.terrain_file) if args.terrain else None
+    if args.k is None and (terrain is None or terrain.k is None and terrain.k_c is None):
+        raise UsageError("give --k or --terrain")
+    axes: dict[str, np.ndarray] = {}
+    if args.k is not None:
+        axes["k"] = parse_range(args.k, "--k")
+    elif terrain is not None:
+        axes["k"] = np.array([terrain.k_for(track.track_width)])
+    if args.n is not None:
+        axes["n"] = parse_range(args.n, "--n")
+    elif terrain is not None:
+        axes["n"] = np.array([terrain.n])
+    else:
+        raise UsageError("give --n or --terrain (for n)")
+    for spec in args.vary or []:
+        if "=" not in spec:
+            raise UsageError(f"--vary {spec!r}: expected field=a:b:count")
+        field, rng = spec.split("=", 1)
+        axes[field.strip()] = parse_range(rng, f"--vary {field}")
+    names = list(axes)
+    grids = np.meshgrid(*axes.values(), indexing="ij")
+    kw = dict(zip(names, grids))
+    res = sweep(
+        track, k=kw.pop("k"), n=kw.pop("n"), geometry=args.geometry, progress=None if args.progress else False, **kw
+    )
+    table = {name: np.ravel(res.inputs[name]) for name in names}
+    from .sweep import OUTPUTS
+
+    for name in OUTPUTS:
+        table[name] = np.ravel(getattr(res, name))
+    table["status"] = np.ravel(res.status)
+    out = args.out
+    if out and out.endswith(".parquet"):
+        try:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+        except ImportError:
+            raise UsageError("writing Parquet needs pyarrow (pip install pyarrow); or give a .csv file") from None
+        buf = pa.BufferOutputStream()
+        pq.write_table(pa.table(table), buf)
+        write_atomic(out, buf.getvalue().to_pybytes())
+    else:
+        text = io.StringIO()
+        w = csv.writer(text)
+        w.writerow(list(table))
+        cols = list(table.values())
+        for i in range(len(cols[0])):
+            w.writerow([repr(float(c[i])) if c.dtype.kind == "f" else int(c[i]) for c in cols])
+        if out:
+            write_atomic(out, text.getvalue().encode())
+        else:
+            sys.stdout.write(text.getvalue())
+    if args.plot:
+        plt = _plot_backend()
+        ks = axes["k"]
+        fig = plt.figure(figsize=(12, 3.8))
+        axs = fig.subplots(1, 3)
+        mmp = res.mmp.reshape(len(ks), -1)
+        mgp = res.mgp.reshape(len(ks), -1)
+        s = res.sinkage.reshape(len(ks), -1)
+        others = mmp.shape[1]
+        for j in range(min(others, 10)):
+            axs[0].plot(ks, mmp[:, j])
+            axs[1].plot(ks, mmp[:, j] / mgp[:, j])
+            axs[2].plot(ks, s[:, j] * 100)
+        for ax, lab in zip(axs, ("MMP (kN/m²)", "MMP / MGP (–)", "maximum sinkage s (cm)")):
+            ax.set_xlabel("terrain stiffness k (kN/m^(n+2))")
+            ax.set_ylabel(lab)
+            ax.grid(alpha=0.3)
+        fig.tight_layout()
+        _savefig_atomic(fig, args.plot)
+        plt.close(fig)
+    bad = int(np.sum(res.status != 0))
+    if out:
+        print(f"wrote {res.size} points to {out}" + (f" ({bad} failed: see the status column)" if bad else ""))
+    return EXIT_OK
+
+
+def cmd_vehicles(args) -> int:
+    found = load_vehicles(args.file) if args.file else {v: paper_vehicle(v) for v in PAPER_VEHICLES}
+    for name, t in found.items():
+        print(f"[{name}]")
+        for key, v in t.to_dict().items():
+            if v is not None:
+                print(f"  {key:22} {v}")
+    return EXIT_OK
+
+
+def cmd_terrains(args) -> int:
+    if args.file:
+        for name, t in load_terrains(args.file).items():
+            k = f"k = {t.k:g}" if t.k is not None else f"k_c = {t.k_c:g}  k_phi = {t.k_phi:g}"
+            print(f"{name:14} n = {t.n:<5g} {k}")
+        return EXIT_OK
+    for e in LIBRARY.values():
+        print(describe(e))
+    print("\nunits: k_c kN/m^(n+1), k_phi kN/m^(n+2); k = k_c / b + k_phi for track width b")
+    print(f"source of every row: {next(iter(LIBRARY.values())).source}")
+    return EXIT_OK
 
 
 def cmd_paper(args) -> int:
@@ -63,29 +298,75 @@ def cmd_paper(args) -> int:
     return EXIT_OK
 
 
-def cmd_solve(args) -> int:
-    track = load_vehicle(args.vehicle)
-    terrain = parse_terrain(args.terrain)
-    res = solve(track, terrain, geometry=args.geometry)
-    if args.json:
-        d = res.as_dict()
-        d["warnings"] = list(d["warnings"])
-        d["k"] = res.k
-        d["n"] = res.n
-        d["rowland_mmp"] = res.rowland_mmp
-        print(json.dumps(d, indent=2, default=lambda v: None if isinstance(v, float) and not math.isfinite(v) else v))
-    else:
-        print(f"vehicle {args.vehicle}")
-        print(res.summary())
-    return EXIT_OK
-
-
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="trackpressure",
         description="Ground pressure under tracked vehicles (Garber & Wong 1981), solved in Rust.",
+        epilog="example: trackpressure solve I --terrain sandy-loam",
     )
-    sub = p.add_subparsers(dest="command", required=True)
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def vehicle_args(sp):
+        sp.add_argument("vehicle", help=f"a paper vehicle ({', '.join(PAPER_VEHICLES)}) or a vehicle .toml file")
+        sp.add_argument("--name", help="which vehicle of a file holding several")
+        sp.add_argument("--terrain-file", metavar="FILE", help="a terrain .toml file to look --terrain names up in")
+        sp.add_argument("--geometry", choices=("exact", "linearized"), default="exact")
+
+    ss = sub.add_parser(
+        "solve",
+        help="solve one vehicle on one terrain",
+        description="Solve one track system on one terrain and print a summary.",
+        epilog="examples:\n  trackpressure solve I --terrain k=2000,n=1\n"
+        "  trackpressure solve my_tank.toml --terrain dry-sand --json\n"
+        "  trackpressure solve II --terrain kc=5.27,kphi=1515.04,n=0.7 --plot pressure.png",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    vehicle_args(ss)
+    ss.add_argument("--terrain", required=True, help="library name, k=...,n=... or kc=...,kphi=...,n=...")
+    fmt = ss.add_mutually_exclusive_group()
+    fmt.add_argument("--json", action="store_true", help="print the outputs as JSON")
+    fmt.add_argument("--csv", action="store_true", help="print the outputs as one CSV row")
+    ss.add_argument("--plot", metavar="FILE.png", help="write the pressure distribution and side view")
+    ss.add_argument("--exaggeration", type=float, default=3.0, help="sinkage scale of the side view (default 3)")
+    ss.set_defaults(func=cmd_solve)
+
+    sw = sub.add_parser(
+        "sweep",
+        help="solve a grid of terrains and designs",
+        description="Solve the outer product of --k, --n and every --vary range; write CSV (or Parquet).",
+        epilog="examples:\n  trackpressure sweep I --k 350:8500:100:log --n 1 --out mmp.csv\n"
+        "  trackpressure sweep II --terrain sandy-loam --vary initial_tension=10:80:8 --out t0.csv\n"
+        "  trackpressure sweep V --k 350:8500:50:log --n 0.5,1,1.5 --plot curves.png --out v.parquet",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    vehicle_args(sw)
+    sw.add_argument("--terrain", help="supplies n (and k) unless --n / --k are given")
+    sw.add_argument("--k", help="k values: a:b:count, a:b:count:log or v1,v2,... (kN/m^(n+2))")
+    sw.add_argument("--n", help="n values, same forms")
+    sw.add_argument("--vary", action="append", metavar="FIELD=RANGE", help="a TrackSystem field and its values")
+    sw.add_argument("--out", metavar="FILE", help="a .csv or .parquet file (default: CSV on stdout)")
+    sw.add_argument("--plot", metavar="FILE.png", help="MMP, MMP/MGP and sinkage against k")
+    sw.add_argument("--progress", action="store_true", help="show a progress bar")
+    sw.set_defaults(func=cmd_sweep)
+
+    sv = sub.add_parser(
+        "vehicles",
+        help="list the preset vehicles (or those of a file)",
+        description="List the paper's five track systems with their parameters, or the vehicles of a file.",
+        epilog="example: trackpressure vehicles my_fleet.toml",
+    )
+    sv.add_argument("file", nargs="?", help="a vehicle .toml file")
+    sv.set_defaults(func=cmd_vehicles)
+
+    st = sub.add_parser(
+        "terrains",
+        help="list the terrain library (or a terrain file)",
+        description="List the built-in Bekker terrain library with sources, or the terrains of a file.",
+        epilog="example: trackpressure terrains --file my_soils.toml",
+    )
+    st.add_argument("--file", help="a terrain .toml file")
+    st.set_defaults(func=cmd_terrains)
+
     sp = sub.add_parser(
         "paper",
         help="reproduce the paper's Table 2, quoted ratios and Figs. 7-10",
@@ -94,17 +375,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sp.add_argument("--out", metavar="DIR", help="write Figs. 7-10 and five side views as PNG files here")
     sp.set_defaults(func=cmd_paper)
-    ss = sub.add_parser(
-        "solve",
-        help="solve one vehicle on one terrain",
-        description="Solve one track system on one terrain and print a summary.",
-        epilog="example: trackpressure solve I --terrain k=2000,n=1",
-    )
-    ss.add_argument("vehicle", help=f"a paper vehicle ({', '.join(PAPER_VEHICLES)})")
-    ss.add_argument("--terrain", required=True, help="k=...,n=... or kc=...,kphi=...,n=...")
-    ss.add_argument("--geometry", choices=("exact", "linearized"), default="exact")
-    ss.add_argument("--json", action="store_true", help="print the outputs as JSON")
-    ss.set_defaults(func=cmd_solve)
     return p
 
 
@@ -113,15 +383,17 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (UsageError, ValueError) as e:
+    except (UsageError, VehicleFileError, TerrainFileError, ValueError, TypeError) as e:
         print(f"trackpressure: error: {e}", file=sys.stderr)
         return EXIT_USAGE
     except ConvergenceError as e:
         print(f"trackpressure: solver failure: {e}", file=sys.stderr)
+        print(f"  residual {e.residual:.3e} after {e.iterations} iterations", file=sys.stderr)
         return EXIT_SOLVER
+    except KeyboardInterrupt:
+        print("trackpressure: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
-
-__all__ = ["main", "_core"]

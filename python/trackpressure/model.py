@@ -104,6 +104,19 @@ class TrackSystem:
         d.pop("track_pitch")
         return d
 
+    @classmethod
+    def from_toml(cls, path: Any, name: str | None = None) -> TrackSystem:
+        """Read a track system from a vehicle file (see ``trackpressure.files``)."""
+        from .files import load_vehicle
+
+        return load_vehicle(path, name)
+
+    def to_toml(self, name: str | None = None) -> str:
+        """This track system as vehicle-file TOML (units in a comment on every line)."""
+        from .files import to_toml
+
+        return to_toml(self, name)
+
     def replace(self, **changes: Any) -> TrackSystem:
         """A copy with some fields changed (validated like a new one)."""
         return dataclasses.replace(self, **changes)

@@ -158,6 +158,8 @@ pub struct Profile {
 
 impl Profile {
     fn push(&mut self, x: f64, z: f64, k: f64, n: f64, seg: Segment) {
+        // positions computed from different axes can tie to within an ulp: keep x sorted
+        let x = self.x.last().map_or(x, |&last| x.max(last));
         self.x.push(x);
         self.z.push(z);
         self.p.push(if z > 0.0 { k * z.powf(n) } else { 0.0 });

@@ -155,30 +155,30 @@ fn rowland_mmp(py: Python<'_>, track: &Bound<'_, PyDict>, track_pitch: f64) -> P
 /// The fields of one of the paper's five track systems ("I" … "V"), angles in degrees.
 #[pyfunction]
 fn paper_vehicle<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict>> {
-    let t = presets::paper_vehicle(name).ok_or_else(|| {
+    let r = presets::paper_row(name).ok_or_else(|| {
         PyValueError::new_err(format!(
             "paper vehicle {name:?} is unknown: must be one of {:?}",
             presets::PAPER_VEHICLES
         ))
     })?;
     let d = PyDict::new(py);
-    d.set_item("weight", t.weight)?;
-    d.set_item("track_width", t.track_width)?;
-    d.set_item("road_wheel_span", t.road_wheel_span)?;
-    d.set_item("road_wheel_radius", t.road_wheel_radius)?;
-    d.set_item("road_wheels", t.road_wheels)?;
-    d.set_item("sprocket_angle_deg", t.sprocket_angle.to_degrees())?;
-    d.set_item("idler_angle_deg", t.idler_angle.to_degrees())?;
-    d.set_item("idler_height", t.idler_height)?;
-    d.set_item("sprocket_radius", t.sprocket_radius)?;
-    d.set_item("idler_radius", t.idler_radius)?;
-    d.set_item("suspension_stiffness", t.suspension_stiffness)?;
-    d.set_item("tensioner_stiffness", t.tensioner_stiffness)?;
-    d.set_item("track_weight", t.track_weight)?;
-    d.set_item("rollers", t.rollers)?;
-    d.set_item("initial_tension", t.initial_tension)?;
+    d.set_item("weight", r.weight)?;
+    d.set_item("track_width", r.track_width)?;
+    d.set_item("road_wheel_span", r.road_wheel_span)?;
+    d.set_item("road_wheel_radius", r.road_wheel_radius)?;
+    d.set_item("road_wheels", r.road_wheels)?;
+    d.set_item("sprocket_angle_deg", r.sprocket_angle_deg)?;
+    d.set_item("idler_angle_deg", r.idler_angle_deg)?;
+    d.set_item("idler_height", r.idler_height)?;
+    d.set_item("sprocket_radius", r.sprocket_radius)?;
+    d.set_item("idler_radius", r.idler_radius)?;
+    d.set_item("suspension_stiffness", r.suspension_stiffness)?;
+    d.set_item("tensioner_stiffness", r.tensioner_stiffness)?;
+    d.set_item("track_weight", r.track_weight)?;
+    d.set_item("rollers", r.rollers)?;
+    d.set_item("initial_tension", r.initial_tension)?;
     d.set_item("upper_spans", py.None())?;
-    d.set_item("track_pitch", presets::paper_track_pitch(name))?;
+    d.set_item("track_pitch", r.track_pitch)?;
     Ok(d)
 }
 
