@@ -5,6 +5,7 @@
 use _core::batch::{solve_batch, BatchInput};
 use _core::presets::paper_vehicle;
 use _core::section::{length_excess, shape_integral, Wheel};
+use _core::sensitivity::sensitivity;
 use _core::solve::{solve_problem, Problem, Start};
 use _core::{Geometry, Terrain};
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -34,6 +35,19 @@ fn solves(c: &mut Criterion) {
     c.bench_function("evaluate system (vehicle I, n=0.8)", |b| {
         b.iter(|| p.evaluate(black_box(&y), Some(sol.state.susp)).unwrap())
     });
+    c.bench_function(
+        "sensitivity with count steps (vehicle I, k=2000, n=0.8)",
+        |b| {
+            b.iter(|| {
+                sensitivity(
+                    black_box(&t),
+                    Terrain { k: 2000.0, n: 0.8 },
+                    Geometry::Exact,
+                )
+                .unwrap()
+            })
+        },
+    );
     c.bench_function("solve cold (vehicle I, k=2000, n=0.8)", |b| {
         b.iter(|| solve_problem(black_box(&p), None).unwrap())
     });
@@ -76,6 +90,7 @@ fn batch(c: &mut Criterion) {
                 k: &kk,
                 n: &nv,
                 geometry: Geometry::Exact,
+                sensitivities: false,
             };
             solve_batch(&input, None)
         })

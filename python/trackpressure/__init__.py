@@ -22,11 +22,14 @@ from .model import (
     rowland_mmp,
     solve,
 )
+from .sensitivity import Sensitivity, sensitivity
 from .sweep import CONVERGED, INVALID_INPUT, NOT_CONVERGED, SweepResult, sweep
 from .terrains import LIBRARY as TERRAINS
 from .terrains import TerrainFileError, load_terrains, terrain
 
 __all__ = [
+    "Sensitivity",
+    "sensitivity",
     "TERRAINS",
     "TerrainFileError",
     "VehicleFileError",

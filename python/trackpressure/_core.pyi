@@ -11,6 +11,7 @@ __all__ = [
     "OUTPUT_COLUMNS",
     "PAPER_VEHICLES",
     "paper_vehicle",
+    "sensitivity",
     "profile",
     "rowland_mmp",
     "sinkage_at_x",
@@ -48,4 +49,6 @@ def solve_batch(
     n: npt.NDArray[np.float64],
     geometry: str = "exact",
     threads: int | None = None,
+    sensitivities: bool = False,
 ) -> dict[str, Any]: ...
+def sensitivity(track: dict[str, Any], k: float, n: float, geometry: str = "exact") -> dict[str, Any]: ...

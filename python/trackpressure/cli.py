@@ -259,6 +259,24 @@ def cmd_sweep(args) -> int:
     return EXIT_OK
 
 
+def cmd_sensitivity(args) -> int:
+    from .sensitivity import sensitivity
+
+    track = load_track(args.vehicle, args.name)
+    terrain = parse_terrain(args.terrain, args.terrain_file)
+    sens = sensitivity(track, terrain, geometry=args.geometry)
+    if args.plot:
+        plt = _plot_backend()
+        from .plot import plot_tornado
+
+        ax = plot_tornado(sens, args.output)
+        _savefig_atomic(ax.figure, args.plot)
+        plt.close(ax.figure)
+    print(f"vehicle {args.vehicle}, terrain {args.terrain}")
+    print(sens.table(args.output))
+    return EXIT_OK
+
+
 def cmd_vehicles(args) -> int:
     found = load_vehicles(args.file) if args.file else {v: paper_vehicle(v) for v in PAPER_VEHICLES}
     for name, t in found.items():
@@ -348,6 +366,20 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--plot", metavar="FILE.png", help="MMP, MMP/MGP and sinkage against k")
     sw.add_argument("--progress", action="store_true", help="show a progress bar")
     sw.set_defaults(func=cmd_sweep)
+
+    se = sub.add_parser(
+        "sensitivity",
+        help="rank the design parameters by their effect on an output",
+        description="Elasticities of an output with respect to every design and terrain parameter.",
+        epilog="examples:\n  trackpressure sensitivity I --terrain k=2000,n=1\n"
+        "  trackpressure sensitivity II --terrain sandy-loam --output sinkage --plot tornado.png",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    vehicle_args(se)
+    se.add_argument("--terrain", required=True, help="library name, k=...,n=... or kc=...,kphi=...,n=...")
+    se.add_argument("--output", default="mmp", help="the output to rank for (default mmp)")
+    se.add_argument("--plot", metavar="FILE.png", help="write a tornado chart")
+    se.set_defaults(func=cmd_sensitivity)
 
     sv = sub.add_parser(
         "vehicles",

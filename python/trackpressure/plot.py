@@ -262,3 +262,20 @@ def plot_side_view(
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), fontsize="small", ncol=5, frameon=False)
     ax.figure.tight_layout()
     return ax
+
+
+def plot_tornado(sens: Any, output: str = "mmp", *, top: int = 12, ax: Any = None) -> Any:
+    """Tornado chart of the elasticities of one output (a :class:`trackpressure.Sensitivity`),
+    the largest on top. Returns the Axes."""
+    rows = [r for r in sens.ranking(output) if math.isfinite(r[1])][:top]
+    ax = _new_ax(ax, figsize=(7, 0.35 * len(rows) + 1.5))
+    names = [r[0] for r in rows][::-1]
+    vals = [r[1] for r in rows][::-1]
+    colors = ["#c0392b" if v > 0 else "#2e86c1" for v in vals]
+    ax.barh(names, vals, color=colors)
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_xlabel(f"elasticity of {output}: (parameter / {output}) d{output}/dparameter (–)")
+    ax.set_title(f"what moves {output}")
+    ax.grid(axis="x", alpha=0.3)
+    ax.figure.tight_layout()
+    return ax

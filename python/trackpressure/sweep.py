@@ -12,6 +12,7 @@ import numpy as np
 
 from . import _core
 from .model import Terrain, TrackSystem
+from .sensitivity import SENS_OUTPUTS
 
 #: Per-point status codes of a sweep.
 CONVERGED, INVALID_INPUT, NOT_CONVERGED = 0, 1, 2
@@ -108,6 +109,7 @@ def sweep(
     terrain: Terrain | Sequence[Terrain] | None = None,
     threads: int | None = None,
     chunk_size: int | None = None,
+    sensitivities: bool = False,
     **vary: Any,
 ) -> SweepResult:
     """Solve many points in the Rust core, in parallel.
@@ -124,6 +126,9 @@ def sweep(
         chunk_size: points per call into the core (progress and Ctrl-C granularity);
             rounded up to a multiple of the core's warm-start line, so results do not
             depend on it.
+        sensitivities: also the derivatives of the outputs of ``trackpressure.sensitivity``
+            with respect to the continuous parameters, per point (``.sensitivities[output][param]``,
+            ``.elasticities[output][param]``, arrays of the sweep's shape), computed in Rust.
         **vary: TrackSystem fields with arrays of values, e.g. ``initial_tension=np.linspace(10, 80, 50)``.
 
     k, n and the varied fields broadcast together by numpy's rules. One bad point never
@@ -181,6 +186,8 @@ def sweep(
     status = np.empty(total, dtype=np.uint8)
     flags = np.empty(total, dtype=np.uint8)
     messages: dict[tuple, str] = {}
+    sens_flat = None
+    sens_params: list[str] | None = None
     bar, callback = _progress_bar(progress, total)
     done = 0
     try:
@@ -211,6 +218,7 @@ def sweep(
                         part(nn),
                         geometry,
                         threads,
+                        sensitivities,
                     )
                     # a chunk shorter than the others (fields all scalars): broadcast
                     width = hi - lo
@@ -223,6 +231,13 @@ def sweep(
                     flags[sl] = np.broadcast_to(out["flags"], (width,))
                     for i, msg in out["messages"]:
                         messages[np.unravel_index(offset + lo + i, shape) if shape else ()] = msg
+                    if sensitivities:
+                        if sens_params is None:
+                            sens_params = list(out["sensitivity_params"])
+                            sens_flat = np.full((total, len(SENS_OUTPUTS), len(sens_params)), np.nan)
+                        if list(out["sensitivity_params"]) == sens_params:
+                            block = out["sensitivities"].reshape(-1, len(SENS_OUTPUTS), len(sens_params))
+                            sens_flat[sl] = np.broadcast_to(block, (width,) + block.shape[1:])
                     done += width
                     if bar is not None:
                         bar.update(width)
@@ -244,7 +259,7 @@ def sweep(
     if terrain_axis:
         idx = np.arange(len(terrains)).reshape((1,) * bool(track_axis) + (len(terrains),) + (1,) * len(inner))
         inputs["terrain_index"] = np.broadcast_to(idx, shape).copy()
-    return SweepResult(
+    res = SweepResult(
         shape,
         columns,
         status.reshape(shape),
@@ -255,3 +270,33 @@ def sweep(
         (terrains if terrain_axis else terrains[0]) if terrain is not None else None,
         geometry,
     )
+    res.sensitivities = res.elasticities = None
+    if sensitivities and sens_flat is not None:
+        res.sensitivities = {
+            o: {p: sens_flat[:, i, j].reshape(shape) for j, p in enumerate(sens_params)}
+            for i, o in enumerate(SENS_OUTPUTS)
+        }
+        res.elasticities = {}
+        for o in SENS_OUTPUTS:
+            y = columns[o]
+            res.elasticities[o] = {}
+            for p, dv in res.sensitivities[o].items():
+                theta = inputs.get(p)
+                if theta is None:
+                    theta = _param_value(tracks, terrains, p, shape, track_axis, terrain_axis)
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    res.elasticities[o][p] = np.where(y != 0, dv * theta / y, np.nan)
+    return res
+
+
+def _param_value(tracks, terrains, p, shape, track_axis, terrain_axis):
+    """The value of a non-varied parameter at every point (from the track of each point)."""
+    if p.startswith("upper_spans["):
+        i = int(p[len("upper_spans[") : -1])
+        vals = [t.upper_spans[i] if t.upper_spans is not None else np.nan for t in tracks]
+    else:
+        vals = [float(getattr(t, p)) for t in tracks]
+    v = np.array(vals)
+    if track_axis:
+        return np.broadcast_to(v.reshape((len(tracks),) + (1,) * (len(shape) - 1)), shape)
+    return np.broadcast_to(v[0], shape)

@@ -77,6 +77,32 @@ impl Field {
             .unwrap_or("?")
     }
 
+    /// Whether the field is a count (road wheels, rollers).
+    pub fn is_count(self) -> bool {
+        matches!(self, Field::RoadWheels | Field::Rollers)
+    }
+
+    /// The value of this field of `t` (angles in degrees).
+    pub fn get(self, t: &TrackSystem) -> f64 {
+        match self {
+            Field::Weight => t.weight,
+            Field::TrackWidth => t.track_width,
+            Field::RoadWheelSpan => t.road_wheel_span,
+            Field::RoadWheelRadius => t.road_wheel_radius,
+            Field::RoadWheels => t.road_wheels as f64,
+            Field::SprocketAngleDeg => t.sprocket_angle.to_degrees(),
+            Field::IdlerAngleDeg => t.idler_angle.to_degrees(),
+            Field::IdlerHeight => t.idler_height,
+            Field::SprocketRadius => t.sprocket_radius,
+            Field::IdlerRadius => t.idler_radius,
+            Field::SuspensionStiffness => t.suspension_stiffness,
+            Field::TensionerStiffness => t.tensioner_stiffness,
+            Field::TrackWeight => t.track_weight,
+            Field::Rollers => t.rollers as f64,
+            Field::InitialTension => t.initial_tension,
+        }
+    }
+
     /// Set this field of `t` to `v` (angles in degrees, counts must be whole numbers).
     pub fn apply(self, t: &mut TrackSystem, v: f64) -> Result<(), Error> {
         let count = |v: f64| -> Result<u32, Error> {
@@ -114,6 +140,9 @@ pub struct BatchInput<'a> {
     pub k: &'a [f64],
     pub n: &'a [f64],
     pub geometry: Geometry,
+    /// Also the derivatives of the outputs with respect to the parameters of the base
+    /// track system (see [`crate::sensitivity`]), per point.
+    pub sensitivities: bool,
 }
 
 impl BatchInput<'_> {
@@ -157,7 +186,7 @@ impl BatchInput<'_> {
 /// One point's outcome.
 #[derive(Debug, Clone)]
 pub enum PointResult {
-    Ok(Box<Outputs>),
+    Ok(Box<Outputs>, Option<Box<nalgebra::DMatrix<f64>>>),
     Invalid(String),
     NotConverged {
         iterations: usize,
@@ -169,7 +198,7 @@ pub enum PointResult {
 impl PointResult {
     pub fn status(&self) -> Status {
         match self {
-            PointResult::Ok(_) => Status::Converged,
+            PointResult::Ok(..) => Status::Converged,
             PointResult::Invalid(_) => Status::InvalidInput,
             PointResult::NotConverged { .. } => Status::NotConverged,
         }
@@ -224,7 +253,13 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
                     jacobian: Some(sol.jacobian),
                 });
                 prev_liftoff = liftoff;
-                out.push(PointResult::Ok(Box::new(Outputs::new(&t, terrain, &sol))));
+                let outputs = Box::new(Outputs::new(&t, terrain, &sol));
+                let sens = if input.sensitivities {
+                    Some(Box::new(point_sensitivities(input, &t, terrain, sol)))
+                } else {
+                    None
+                };
+                out.push(PointResult::Ok(outputs, sens));
             }
             Err(Error::NoConvergence {
                 iterations,
@@ -245,6 +280,29 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
         }
     }
     out
+}
+
+/// The derivative matrix of one point laid out on the base track system's parameters
+/// (NaN where a parameter does not enter this point, e.g. an infinite stiffness).
+fn point_sensitivities(
+    input: &BatchInput,
+    t: &TrackSystem,
+    terrain: Terrain,
+    sol: crate::solve::Solution,
+) -> nalgebra::DMatrix<f64> {
+    let base_params = crate::sensitivity::parameters(input.base);
+    let nout = crate::sensitivity::SENS_OUTPUTS.len();
+    let mut m = nalgebra::DMatrix::from_element(nout, base_params.len(), f64::NAN);
+    if let Ok(s) = crate::sensitivity::sensitivity_at(t, terrain, input.geometry, sol, false) {
+        for (j, p) in base_params.iter().enumerate() {
+            if let Some(jj) = s.params.iter().position(|q| q == p) {
+                for i in 0..nout {
+                    m[(i, j)] = s.derivative[(i, jj)];
+                }
+            }
+        }
+    }
+    m
 }
 
 /// Solve every point; `pool` runs the lines (None: rayon's global pool, which respects
@@ -284,6 +342,7 @@ mod tests {
             k: &ks,
             n: &ns,
             geometry: Geometry::Exact,
+            sensitivities: false,
         };
         let out = solve_batch(&input, None);
         assert_eq!(out.len(), 70);
@@ -292,7 +351,7 @@ mod tests {
             if i == 5 {
                 continue;
             }
-            let PointResult::Ok(o) = r else {
+            let PointResult::Ok(o, _) = r else {
                 panic!("{i}: {r:?}")
             };
             let single =
@@ -320,6 +379,7 @@ mod tests {
             k: &ks,
             n: &[0.9],
             geometry: Geometry::Exact,
+            sensitivities: false,
         };
         let one = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
@@ -332,7 +392,7 @@ mod tests {
         let a = solve_batch(&input, Some(&one));
         let b = solve_batch(&input, Some(&two));
         for (x, y) in a.iter().zip(&b) {
-            let (PointResult::Ok(x), PointResult::Ok(y)) = (x, y) else {
+            let (PointResult::Ok(x, _), PointResult::Ok(y, _)) = (x, y) else {
                 panic!()
             };
             assert_eq!(x.mmp.to_bits(), y.mmp.to_bits());

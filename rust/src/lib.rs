@@ -10,6 +10,7 @@ pub mod presets;
 pub mod profile;
 pub mod quadrature;
 pub mod section;
+pub mod sensitivity;
 pub mod solve;
 pub mod suspension;
 

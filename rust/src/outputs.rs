@@ -1,7 +1,7 @@
 //! What a solve reports (MODEL.md §7), in SI units with kN; angles in radians.
 
 use crate::params::{Terrain, TrackSystem};
-use crate::solve::Solution;
+use crate::solve::{Solution, State};
 
 /// Named outputs of one solve. Field names follow the Python API.
 #[derive(Debug, Clone, PartialEq)]
@@ -67,7 +67,15 @@ const SLOPE_LIMIT_DEG: f64 = 20.0;
 
 impl Outputs {
     pub fn new(track: &TrackSystem, terrain: Terrain, sol: &Solution) -> Self {
-        let st = &sol.state;
+        let mut o = Self::from_state(track, terrain, &sol.state);
+        o.iterations = sol.iterations;
+        o.residual = sol.residual;
+        o.continuation = sol.continuation;
+        o
+    }
+
+    /// The outputs of a state (solver fields zero): also used to differentiate them.
+    pub fn from_state(track: &TrackSystem, terrain: Terrain, st: &State) -> Self {
         let r = track.road_wheel_radius;
         let l = track.half_spacing();
         let b = track.track_width;
@@ -101,9 +109,9 @@ impl Outputs {
             r2: st.r2,
             r3: st.r3,
             length_gain: st.length_gain,
-            iterations: sol.iterations,
-            residual: sol.residual,
-            continuation: sol.continuation,
+            iterations: 0,
+            residual: 0.0,
+            continuation: false,
             flags,
         }
     }

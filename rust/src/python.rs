@@ -281,7 +281,8 @@ fn pool(threads: usize) -> PyResult<std::sync::Arc<rayon::ThreadPool>> {
 /// 1-D arrays (outputs, `status`, `flags`) and `messages`, a list of (index, message) for
 /// the points that failed. Runs on `threads` threads (None: RAYON_NUM_THREADS or all cores).
 #[pyfunction]
-#[pyo3(signature = (track, overrides, k, n, geometry = "exact", threads = None))]
+#[pyo3(signature = (track, overrides, k, n, geometry = "exact", threads = None, sensitivities = false))]
+#[allow(clippy::too_many_arguments)]
 fn solve_batch<'py>(
     py: Python<'py>,
     track: &Bound<'py, PyDict>,
@@ -290,6 +291,7 @@ fn solve_batch<'py>(
     n: PyReadonlyArray1<'py, f64>,
     geometry: &str,
     threads: Option<usize>,
+    sensitivities: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let base = track_from_dict(track)?;
     let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
@@ -314,6 +316,7 @@ fn solve_batch<'py>(
         k: k.as_slice()?,
         n: n.as_slice()?,
         geometry: g,
+        sensitivities,
     };
     let len = input.len();
     for (name, l) in [("k", input.k.len()), ("n", input.n.len())]
@@ -337,10 +340,24 @@ fn solve_batch<'py>(
     let mut status = Vec::with_capacity(len);
     let mut flags = Vec::with_capacity(len);
     let mut messages: Vec<(usize, String)> = Vec::new();
+    let nparams = crate::sensitivity::parameters(&base).len();
+    let nsens = crate::sensitivity::SENS_OUTPUTS.len() * nparams;
+    let mut sens: Vec<f64> = if sensitivities {
+        Vec::with_capacity(len * nsens)
+    } else {
+        Vec::new()
+    };
     for (i, r) in results.iter().enumerate() {
         status.push(r.status() as u8);
+        if sensitivities {
+            match r {
+                // row-major: outputs x parameters
+                PointResult::Ok(_, Some(m)) => sens.extend(m.transpose().iter()),
+                _ => sens.extend(std::iter::repeat_n(f64::NAN, nsens)),
+            }
+        }
         match r {
-            PointResult::Ok(o) => {
+            PointResult::Ok(o, _) => {
                 for (c, v) in cols.iter_mut().zip(o.columns()) {
                     c.push(v);
                 }
@@ -375,6 +392,54 @@ fn solve_batch<'py>(
     d.set_item("status", status.into_pyarray(py))?;
     d.set_item("flags", flags.into_pyarray(py))?;
     d.set_item("messages", messages)?;
+    if sensitivities {
+        d.set_item("sensitivities", sens.into_pyarray(py))?;
+        d.set_item(
+            "sensitivity_params",
+            crate::sensitivity::parameters(&base)
+                .iter()
+                .map(|p| p.name())
+                .collect::<Vec<_>>(),
+        )?;
+    }
+    Ok(d)
+}
+
+/// Sensitivities of one solve: outputs, parameters, their values, the derivative matrix
+/// (outputs x parameters; per degree for angles), and the finite changes for one more
+/// road wheel / roller.
+#[pyfunction]
+#[pyo3(signature = (track, k, n, geometry = "exact"))]
+fn sensitivity<'py>(
+    py: Python<'py>,
+    track: &Bound<'py, PyDict>,
+    k: f64,
+    n: f64,
+    geometry: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let t = track_from_dict(track)?;
+    let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
+    let terrain = Terrain { k, n };
+    let s = py
+        .detach(|| crate::sensitivity::sensitivity(&t, terrain, g))
+        .map_err(|e| to_pyerr(py, e))?;
+    let d = PyDict::new(py);
+    d.set_item("outputs", crate::sensitivity::SENS_OUTPUTS.to_vec())?;
+    d.set_item(
+        "params",
+        s.params.iter().map(|p| p.name()).collect::<Vec<_>>(),
+    )?;
+    d.set_item("param_values", s.param_values.clone().into_pyarray(py))?;
+    d.set_item("values", s.values.clone().into_pyarray(py))?;
+    let rows: Vec<Vec<f64>> = (0..s.derivative.nrows())
+        .map(|i| s.derivative.row(i).iter().copied().collect())
+        .collect();
+    d.set_item("derivative", rows)?;
+    let steps = PyDict::new(py);
+    for (f, ch) in &s.steps {
+        steps.set_item(f.name(), ch.clone())?;
+    }
+    d.set_item("steps", steps)?;
     Ok(d)
 }
 
@@ -389,6 +454,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(profile, m)?)?;
     m.add_function(wrap_pyfunction!(sinkage_at_x, m)?)?;
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
     m.add("BATCH_LINE", LINE)?;
     m.add("OUTPUT_COLUMNS", COLUMN_NAMES.to_vec())?;
     m.add("PAPER_VEHICLES", presets::PAPER_VEHICLES.to_vec())?;

@@ -70,6 +70,8 @@ pub struct Problem<'a> {
     pub geometry: Geometry,
     pub susp: Suspension<'a>,
     l: f64,
+    /// Which meaning the shape unknown has: the signed w of n < 1 (true) or ln(−ln q).
+    liftoff_branch: bool,
 }
 
 impl<'a> Problem<'a> {
@@ -83,11 +85,19 @@ impl<'a> Problem<'a> {
             geometry,
             susp: Suspension::new(track),
             l: track.half_spacing(),
+            liftoff_branch: terrain.n < 1.0,
         })
     }
 
+    /// The same problem with other parameters but the unknowns' meaning kept (for
+    /// differentiating at fixed unknowns across n = 1).
+    pub fn with_branch_of(mut self, other: &Problem) -> Self {
+        self.liftoff_branch = other.liftoff_branch;
+        self
+    }
+
     fn liftoff_capable(&self) -> bool {
-        self.terrain.n < 1.0
+        self.liftoff_branch
     }
 
     /// (s, θ, 1 − θ, ln q, x0) from the unknowns; None if outside the physical domain.
@@ -501,6 +511,7 @@ pub fn solve_from(p: &Problem, starts: &[Start]) -> Result<Solution> {
         geometry: p.geometry,
         susp: p.susp.clone(),
         l: p.l,
+        liftoff_branch: p.liftoff_branch,
     };
     let soft = at_k(k);
     let mut y = None;

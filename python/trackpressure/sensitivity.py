@@ -1,0 +1,129 @@
+"""Which design parameter matters: derivatives and elasticities of the outputs with
+respect to every input, by implicit differentiation of the converged system (Rust core)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _core
+from .model import Terrain, TrackSystem
+
+#: Outputs differentiated (names and units of :func:`trackpressure.solve`'s results).
+SENS_OUTPUTS: tuple[str, ...] = (
+    "sinkage",
+    "min_sinkage",
+    "junction_sinkage",
+    "mmp",
+    "mgp",
+    "horizontal_tension",
+    "track_tension",
+    "suspension_compression",
+    "tensioner_compression",
+    "max_slope_deg",
+    "average_slope_deg",
+)
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """Sensitivities of one solved state.
+
+    Attributes:
+        outputs: the outputs differentiated.
+        parameters: the continuous inputs that enter (TrackSystem fields with finite values,
+            ``upper_spans[i]`` when spans are given, the terrain's ``k`` and ``n``).
+        values: the outputs' values; param_values: the parameters' values (angles in deg).
+        derivative: array (outputs x parameters) of d output / d parameter, in the units
+            of the API (per degree for the angles).
+        elasticity: (parameter / output) * derivative, dimensionless; NaN where the output is 0.
+        steps: {"road_wheels": {output: change}, "rollers": {...}}: the finite change of
+            every output for one more road wheel / roller (None where that is no valid design).
+    """
+
+    outputs: tuple[str, ...]
+    parameters: tuple[str, ...]
+    values: np.ndarray
+    param_values: np.ndarray
+    derivative: np.ndarray
+    steps: dict
+    counts: dict
+
+    @property
+    def elasticity(self) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            e = self.derivative * self.param_values[None, :] / self.values[:, None]
+        e[self.values == 0, :] = np.nan
+        return e
+
+    def d(self, output: str, parameter: str) -> float:
+        """d output / d parameter."""
+        return float(self.derivative[self._oi(output), self._pi(parameter)])
+
+    def e(self, output: str, parameter: str) -> float:
+        """The elasticity (parameter / output) d output / d parameter."""
+        return float(self.elasticity[self._oi(output), self._pi(parameter)])
+
+    def _oi(self, output):
+        if output not in self.outputs:
+            raise ValueError(f"output {output!r} is invalid: must be one of {self.outputs}")
+        return self.outputs.index(output)
+
+    def _pi(self, parameter):
+        if parameter not in self.parameters:
+            raise ValueError(f"parameter {parameter!r} does not enter: the parameters are {self.parameters}")
+        return self.parameters.index(parameter)
+
+    def ranking(self, output: str = "mmp") -> list[tuple[str, float, float]]:
+        """(parameter, elasticity, derivative) sorted by |elasticity|, largest first. The
+        count fields appear with a discrete elasticity (relative change of the output for
+        one more unit) * (count)."""
+        i = self._oi(output)
+        rows = [(p, float(self.elasticity[i, j]), float(self.derivative[i, j])) for j, p in enumerate(self.parameters)]
+        for name, change in self.steps.items():
+            if change is None:
+                rows.append((f"{name} (+1)", math.nan, math.nan))  # not a valid design
+                continue
+            y = float(self.values[i])
+            de = change[output] / y * self.counts[name] if y != 0 else math.nan
+            rows.append((f"{name} (+1)", de, change[output]))
+        return sorted(rows, key=lambda r: -abs(r[1]) if math.isfinite(r[1]) else 0.0)
+
+    def table(self, output: str = "mmp") -> str:
+        """The ranking as text."""
+        lines = [f"sensitivity of {output} = {self.values[self._oi(output)]:.6g}", ""]
+        lines.append(f"{'parameter':28} {'elasticity':>11} {'derivative':>13}")
+        for p, e, d in self.ranking(output):
+            if math.isnan(e) and math.isnan(d):
+                lines.append(f"{p:28} {'n/a':>11} {'(no valid design)':>17}")
+            else:
+                lines.append(f"{p:28} {e:11.4f} {d:13.5g}")
+        lines.append("")
+        lines.append("elasticity = (parameter / output) d output / d parameter; counts: one more unit")
+        return "\n".join(lines)
+
+
+def sensitivity(track: TrackSystem, terrain: Terrain, geometry: str = "exact") -> Sensitivity:
+    """Derivatives of the outputs (see ``SENS_OUTPUTS``) with respect to every continuous
+    input, exact by implicit differentiation of the converged system, plus the finite
+    changes for one more road wheel or roller."""
+    if not isinstance(track, TrackSystem):
+        raise TypeError(f"track must be a trackpressure.TrackSystem, not {type(track).__name__}")
+    if not isinstance(terrain, Terrain):
+        raise TypeError(f"terrain must be a trackpressure.Terrain, not {type(terrain).__name__}")
+    if geometry not in ("exact", "linearized"):
+        raise ValueError(f"geometry = {geometry!r} is invalid: must be one of ('exact', 'linearized')")
+    d = _core.sensitivity(track._core_dict(), terrain.k_for(track.track_width), terrain.n, geometry)
+    outputs = tuple(d["outputs"])
+    steps = {name: (None if ch is None else dict(zip(outputs, ch))) for name, ch in d["steps"].items()}
+    return Sensitivity(
+        outputs=outputs,
+        parameters=tuple(d["params"]),
+        values=np.asarray(d["values"]),
+        param_values=np.asarray(d["param_values"]),
+        derivative=np.asarray(d["derivative"], dtype=float),
+        steps=steps,
+        counts={"road_wheels": track.road_wheels, "rollers": track.rollers},
+    )

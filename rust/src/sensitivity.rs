@@ -1,0 +1,347 @@
+//! Exact sensitivities of the outputs to every input, by implicit differentiation of the
+//! converged system: with F(y, θ) = 0 the residuals (18, 38, 45) in the unknowns y and the
+//! parameters θ, dy/dθ = −F_y⁻¹ F_θ and dg/dθ = g_y dy/dθ + g_θ for every output g(y, θ).
+//! F_y, F_θ, g_y and g_θ are partial derivatives of the residual and output functions at
+//! the converged y (central differences of those functions, no re-solving); the
+//! suspension geometry inside F is solved exactly at each evaluation, so it is
+//! differentiated implicitly too. Count fields (road wheels, rollers) get the finite
+//! change to the next integer (a second solve) instead.
+
+use crate::batch::Field;
+use crate::error::{Error, Result};
+use crate::outputs::{Outputs, COLUMN_NAMES};
+use crate::params::{Geometry, Terrain, TrackSystem};
+use crate::solve::{solve_problem, Problem, Solution, State};
+use nalgebra::{DMatrix, Matrix3, Vector3};
+
+/// The outputs differentiated, by their public names.
+pub const SENS_OUTPUTS: [&str; 11] = [
+    "sinkage",
+    "min_sinkage",
+    "junction_sinkage",
+    "mmp",
+    "mgp",
+    "horizontal_tension",
+    "track_tension",
+    "suspension_compression",
+    "tensioner_compression",
+    "max_slope_deg",
+    "average_slope_deg",
+];
+
+/// A parameter of the sensitivity analysis.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Param {
+    Track(Field),
+    Span(usize),
+    K,
+    N,
+}
+
+impl Param {
+    pub fn name(&self) -> String {
+        match self {
+            Param::Track(f) => f.name().to_string(),
+            Param::Span(i) => format!("upper_spans[{i}]"),
+            Param::K => "k".into(),
+            Param::N => "n".into(),
+        }
+    }
+
+    fn get(&self, t: &TrackSystem, terrain: &Terrain) -> f64 {
+        match self {
+            Param::Track(f) => f.get(t),
+            Param::Span(i) => t.upper_spans.as_ref().map_or(f64::NAN, |s| s[*i]),
+            Param::K => terrain.k,
+            Param::N => terrain.n,
+        }
+    }
+
+    fn set(&self, t: &mut TrackSystem, terrain: &mut Terrain, v: f64) {
+        match self {
+            Param::Track(f) => {
+                let _ = f.apply(t, v);
+            }
+            Param::Span(i) => {
+                if let Some(s) = t.upper_spans.as_mut() {
+                    s[*i] = v;
+                }
+            }
+            Param::K => terrain.k = v,
+            Param::N => terrain.n = v,
+        }
+    }
+}
+
+/// Sensitivities of one solved state.
+#[derive(Debug, Clone)]
+pub struct Sensitivity {
+    /// The base values of the outputs, in the order of [`SENS_OUTPUTS`].
+    pub values: Vec<f64>,
+    /// The continuous parameters (those that enter: finite stiffnesses only).
+    pub params: Vec<Param>,
+    /// Their base values (angles in degrees).
+    pub param_values: Vec<f64>,
+    /// d output / d parameter, outputs × params (per degree for the angles).
+    pub derivative: DMatrix<f64>,
+    /// The count fields and the change of every output from N to N + 1 (None where the
+    /// next integer is not a valid design or does not solve).
+    pub steps: Vec<(Field, Option<Vec<f64>>)>,
+    /// The base solution.
+    pub solution: Solution,
+}
+
+fn output_vector(track: &TrackSystem, terrain: Terrain, st: &State) -> Vec<f64> {
+    let o = Outputs::from_state(track, terrain, st);
+    let cols = o.columns();
+    SENS_OUTPUTS
+        .iter()
+        .map(|name| {
+            let i = COLUMN_NAMES.iter().position(|c| c == name).unwrap_or(0);
+            cols[i]
+        })
+        .collect()
+}
+
+/// The continuous parameters of a track system and terrain.
+pub fn parameters(track: &TrackSystem) -> Vec<Param> {
+    let mut ps: Vec<Param> = Field::ALL
+        .iter()
+        .map(|&(_, f)| f)
+        .filter(|f| !f.is_count())
+        .filter(|f| f.get(track).is_finite())
+        .map(Param::Track)
+        .collect();
+    if let Some(s) = &track.upper_spans {
+        ps.extend((0..s.len()).map(Param::Span));
+    }
+    ps.push(Param::K);
+    ps.push(Param::N);
+    ps
+}
+
+/// Sensitivities of the outputs of `track` on `terrain`.
+pub fn sensitivity(
+    track: &TrackSystem,
+    terrain: Terrain,
+    geometry: Geometry,
+) -> Result<Sensitivity> {
+    let base = Problem::new(track, terrain, geometry)?;
+    let sol = solve_problem(&base, None)?;
+    sensitivity_at(track, terrain, geometry, sol, true)
+}
+
+/// Sensitivities around an already converged solution.
+/// `with_steps`: also the finite changes for one more road wheel / roller (two solves).
+pub fn sensitivity_at(
+    track: &TrackSystem,
+    terrain: Terrain,
+    geometry: Geometry,
+    sol: Solution,
+    with_steps: bool,
+) -> Result<Sensitivity> {
+    let base = Problem::new(track, terrain, geometry)?;
+    let y = sol.unknowns;
+    let g0 = output_vector(track, terrain, &sol.state);
+    let nout = g0.len();
+    let fail = |what: &str| Error::NoConvergence {
+        iterations: sol.iterations,
+        residual: sol.residual,
+        reason: format!("sensitivity: cannot evaluate the system {what}"),
+    };
+    // F_y and g_y by central differences in the unknowns
+    let mut fy = Matrix3::zeros();
+    let mut gy = DMatrix::zeros(nout, 3);
+    for j in 0..3 {
+        let h = 1e-5 * (1.0 + y[j].abs());
+        let mut yp = y;
+        let mut ym = y;
+        yp[j] += h;
+        ym[j] -= h;
+        let sp = base
+            .evaluate(&yp, Some(sol.state.susp))
+            .map_err(|_| fail("near the solution"))?;
+        let sm = base
+            .evaluate(&ym, Some(sol.state.susp))
+            .map_err(|_| fail("near the solution"))?;
+        for i in 0..3 {
+            fy[(i, j)] = (sp.f[i] - sm.f[i]) / (2.0 * h);
+        }
+        let gp = output_vector(track, terrain, &sp);
+        let gm = output_vector(track, terrain, &sm);
+        for i in 0..nout {
+            gy[(i, j)] = (gp[i] - gm[i]) / (2.0 * h);
+        }
+    }
+    let lu = fy.lu();
+    let params = parameters(track);
+    let mut derivative = DMatrix::zeros(nout, params.len());
+    let mut param_values = Vec::with_capacity(params.len());
+    for (j, p) in params.iter().enumerate() {
+        let v = p.get(track, &terrain);
+        param_values.push(v);
+        let mut h = 1e-5 * v.abs().max(1e-3);
+        if *p == Param::N && terrain.n < 1.0 {
+            h = h.min(0.25 * (1.0 - terrain.n)); // stay on this side of n = 1
+        }
+        let eval = |val: f64| -> Result<(State, TrackSystem, Terrain)> {
+            let mut t = track.clone();
+            let mut te = terrain;
+            p.set(&mut t, &mut te, val);
+            let pr = Problem::new(&t, te, geometry)?.with_branch_of(&base);
+            let st = pr
+                .evaluate(&y, Some(sol.state.susp))
+                .map_err(|_| fail(&format!("at {} = {val}", p.name())))?;
+            Ok((st, t, te))
+        };
+        let (sp, tp_, tep) = eval(v + h)?;
+        let (sm, tm, tem) = eval(v - h)?;
+        let ft = Vector3::new(
+            (sp.f[0] - sm.f[0]) / (2.0 * h),
+            (sp.f[1] - sm.f[1]) / (2.0 * h),
+            (sp.f[2] - sm.f[2]) / (2.0 * h),
+        );
+        let dy = lu.solve(&ft).ok_or_else(|| fail("(singular Jacobian)"))? * -1.0;
+        let gp = output_vector(&tp_, tep, &sp);
+        let gm = output_vector(&tm, tem, &sm);
+        for i in 0..nout {
+            let gt = (gp[i] - gm[i]) / (2.0 * h);
+            derivative[(i, j)] = gt + (0..3).map(|c| gy[(i, c)] * dy[c]).sum::<f64>();
+        }
+    }
+    // count fields: the finite change to the next integer
+    let mut steps = Vec::new();
+    let counts: &[Field] = if with_steps {
+        &[Field::RoadWheels, Field::Rollers]
+    } else {
+        &[]
+    };
+    for &f in counts {
+        let mut t = track.clone();
+        let ok = f.apply(&mut t, f.get(track) + 1.0).is_ok();
+        if f == Field::Rollers {
+            // a given set of spans fixes the roller count; one more roller means equal spans
+            t.upper_spans = None;
+        }
+        let change = if ok {
+            crate::solve::solve(&t, terrain, geometry).ok().map(|s| {
+                output_vector(&t, terrain, &s.state)
+                    .iter()
+                    .zip(&g0)
+                    .map(|(a, b)| a - b)
+                    .collect()
+            })
+        } else {
+            None
+        };
+        steps.push((f, change));
+    }
+    Ok(Sensitivity {
+        values: g0,
+        params,
+        param_values,
+        derivative,
+        steps,
+        solution: sol,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets::paper_vehicle;
+
+    /// Every derivative against central differences of full solves.
+    fn check(track: &TrackSystem, terrain: Terrain) {
+        let sens = sensitivity(track, terrain, Geometry::Exact).unwrap();
+        let mut worst: f64 = 0.0;
+        for (j, p) in sens.params.iter().enumerate() {
+            let v = sens.param_values[j];
+            let h = 1e-4 * v.abs().max(1e-2);
+            let solve_at = |val: f64| {
+                let mut t = track.clone();
+                let mut te = terrain;
+                p.set(&mut t, &mut te, val);
+                let s = crate::solve::solve(&t, te, Geometry::Exact).unwrap();
+                output_vector(&t, te, &s.state)
+            };
+            let (gp, gm) = (solve_at(v + h), solve_at(v - h));
+            for i in 0..sens.values.len() {
+                let fd = (gp[i] - gm[i]) / (2.0 * h);
+                let an = sens.derivative[(i, j)];
+                // compare as elasticities (θ/y) dy/dθ: relative 1e-5, and 1e-7 absolute for
+                // effects too small to resolve relatively (and identically zero outputs)
+                let y = sens.values[i].abs();
+                if y == 0.0 {
+                    assert!(
+                        an.abs() <= 1e-12 && fd.abs() <= 1e-9,
+                        "{}: {an} {fd}",
+                        SENS_OUTPUTS[i]
+                    );
+                    continue;
+                }
+                let (ea, ef) = (an * v / y, fd * v / y);
+                let err = (ea - ef).abs();
+                worst = worst.max(err / ef.abs().max(1e-2));
+                assert!(
+                    err <= 1e-5 * ef.abs() + 1e-7,
+                    "d {} / d {}: implicit {an:e} vs solves {fd:e} (elasticities {ea:e} {ef:e})",
+                    SENS_OUTPUTS[i],
+                    p.name()
+                );
+            }
+        }
+        eprintln!("worst relative deviation: {worst:e}");
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences_of_solves() {
+        check(&paper_vehicle("I").unwrap(), Terrain { k: 2000.0, n: 1.0 });
+        check(&paper_vehicle("III").unwrap(), Terrain { k: 900.0, n: 0.7 });
+        check(
+            &paper_vehicle("II").unwrap(),
+            Terrain { k: 20000.0, n: 0.5 },
+        ); // lift-off, fixed tensioner
+        let mut spans = paper_vehicle("V").unwrap();
+        spans.upper_spans = Some(vec![3.1]);
+        check(&spans, Terrain { k: 3000.0, n: 1.3 });
+    }
+
+    #[test]
+    fn signs_for_the_paper_vehicles() {
+        for name in crate::presets::PAPER_VEHICLES {
+            let t = paper_vehicle(name).unwrap();
+            let s = sensitivity(&t, Terrain { k: 2000.0, n: 1.0 }, Geometry::Exact).unwrap();
+            let mmp = SENS_OUTPUTS.iter().position(|&o| o == "mmp").unwrap();
+            let w = s
+                .params
+                .iter()
+                .position(|p| *p == Param::Track(Field::Weight))
+                .unwrap();
+            assert!(s.derivative[(mmp, w)] > 0.0, "{name}");
+            let (f, ch) = &s.steps[0];
+            assert_eq!(*f, Field::RoadWheels);
+            if let Some(ch) = ch {
+                assert!(
+                    ch[mmp] < 0.0,
+                    "{name}: one more road wheel should lower the MMP"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn infinite_stiffness_has_no_derivative() {
+        let t = paper_vehicle("II").unwrap(); // fixed tensioning wheel
+        let s = sensitivity(&t, Terrain { k: 2000.0, n: 1.0 }, Geometry::Exact).unwrap();
+        assert!(!s.params.contains(&Param::Track(Field::TensionerStiffness)));
+        assert!(s.params.contains(&Param::Track(Field::SuspensionStiffness)));
+        let dc = SENS_OUTPUTS
+            .iter()
+            .position(|&o| o == "tensioner_compression")
+            .unwrap();
+        for j in 0..s.params.len() {
+            assert_eq!(s.derivative[(dc, j)], 0.0);
+        }
+    }
+}
