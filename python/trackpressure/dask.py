@@ -1,0 +1,171 @@
+"""Sweeps beyond one machine: the Rust batch engine on a Dask cluster.
+
+Nothing here imports dask until it is used; install the extra with
+``pip install 'trackpressure[dask]'``.
+
+The broadcast grid is cut into chunks of whole warm-start lines (so results are
+bit-for-bit those of a local :func:`trackpressure.sweep`); each chunk is one task that
+rebuilds its own points from the small, un-broadcast input arrays (scattered to the
+workers once) and solves them in Rust with the GIL released. Tasks are pure, so a worker
+lost mid-sweep is simply retried by Dask.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .model import TrackSystem
+from .sweep import _VARIABLE, OUTPUTS, SweepResult, _as_array
+
+#: Default points per task: a few seconds of work on one core.
+DEFAULT_CHUNK_POINTS = 128 * 1024
+
+
+def _chunk_points(chunk_points: int | None) -> int:
+    line = _core.BATCH_LINE
+    c = DEFAULT_CHUNK_POINTS if chunk_points is None else chunk_points
+    if isinstance(c, bool) or not isinstance(c, int) or c < 1:
+        raise ValueError(f"chunk_points = {chunk_points!r} is invalid: must be an integer >= 1")
+    return max(line, -(-c // line) * line)
+
+
+def _solve_chunk(base: dict, arrays: dict, shape: tuple, lo: int, hi: int, geometry: str, threads: int) -> dict:
+    """Solve the points lo..hi of the C-ordered grid `shape` (runs on a worker)."""
+    idx = np.unravel_index(np.arange(lo, hi), shape) if shape else ()
+    pts = {}
+    for name, a in arrays.items():
+        b = np.broadcast_to(a, shape)
+        pts[name] = np.ascontiguousarray(b[idx] if shape else b.reshape(1), dtype=float)
+    k = pts.pop("k")
+    n = pts.pop("n")
+    out = _core.solve_batch(base, pts, k, n, geometry, threads)
+    out["k"] = k
+    out["n"] = n
+    return out
+
+
+def _prepare(track, k, n, geometry, vary):
+    if not isinstance(track, TrackSystem):
+        raise TypeError("the Dask sweep takes one trackpressure.TrackSystem (vary its fields with keywords)")
+    if geometry not in ("exact", "linearized"):
+        raise ValueError(f"geometry = {geometry!r} is invalid: must be one of ('exact', 'linearized')")
+    for name in vary:
+        if name not in _VARIABLE:
+            raise ValueError(f"{name!r} cannot be varied in a sweep: must be one of {_VARIABLE}")
+    arrays = {"k": _as_array("k", k), "n": _as_array("n", n)}
+    arrays.update({name: _as_array(name, v) for name, v in vary.items()})
+    try:
+        shape = tuple(np.broadcast_shapes(*(a.shape for a in arrays.values())))
+    except ValueError:
+        raise ValueError(
+            f"the sweep inputs do not broadcast together: shapes { {m: a.shape for m, a in arrays.items()} }"
+        ) from None
+    return arrays, shape
+
+
+def sweep(
+    track: TrackSystem,
+    k: Any,
+    n: Any,
+    *,
+    client: Any,
+    geometry: str = "exact",
+    chunk_points: int | None = None,
+    threads_per_task: int = 1,
+    **vary: Any,
+) -> SweepResult:
+    """A :func:`trackpressure.sweep` computed on a ``distributed.Client``; gathers the
+    results into the same :class:`~trackpressure.SweepResult` as a local sweep.
+
+    Args:
+        track, k, n, geometry, **vary: as for :func:`trackpressure.sweep`.
+        client: a ``distributed.Client``.
+        chunk_points: points per task (default 131072, seconds of work), rounded up to
+            whole warm-start lines.
+        threads_per_task: Rust threads per task; the default 1 lets Dask's worker threads
+            (one per core by default) provide the parallelism.
+    """
+    arrays, shape = _prepare(track, k, n, geometry, vary)
+    total = int(np.prod(shape, dtype=np.int64))
+    chunk = _chunk_points(chunk_points)
+    base = track._core_dict()
+    # one scatter per array (a scattered dict would use its keys, "k", "n", as the data keys
+    # and collide with a previous call's); unique keys, as a content hash could collide too
+    arrays_f = {name: client.scatter(a, broadcast=True, hash=False) for name, a in arrays.items()}
+    bounds = [(lo, min(total, lo + chunk)) for lo in range(0, total, chunk)]
+    futures = [
+        client.submit(_solve_chunk, base, arrays_f, shape, lo, hi, geometry, threads_per_task, pure=True)
+        for lo, hi in bounds
+    ]
+    cols = {name: np.empty(total) for name in OUTPUTS}
+    status = np.empty(total, dtype=np.uint8)
+    flags = np.empty(total, dtype=np.uint8)
+    messages = {}
+    for (lo, hi), out in zip(bounds, client.gather(futures)):
+        for name in OUTPUTS:
+            cols[name][lo:hi] = out[name]
+        status[lo:hi] = out["status"]
+        flags[lo:hi] = out["flags"]
+        for i, msg in out["messages"]:
+            messages[np.unravel_index(lo + i, shape) if shape else ()] = msg
+    inputs = {name: np.broadcast_to(a, shape).copy() for name, a in arrays.items()}
+    res = SweepResult(
+        shape,
+        {name: c.reshape(shape) for name, c in cols.items()},
+        status.reshape(shape),
+        flags.reshape(shape),
+        messages,
+        inputs,
+        track,
+        None,
+        geometry,
+    )
+    res.sensitivities = res.elasticities = None
+    return res
+
+
+def sweep_lazy(
+    track: TrackSystem,
+    k: Any,
+    n: Any,
+    *,
+    geometry: str = "exact",
+    chunk_points: int | None = None,
+    threads_per_task: int = 1,
+    **vary: Any,
+) -> dict:
+    """The sweep as dask arrays, one per output (plus ``status``), of the broadcast shape,
+    nothing computed yet: reduce them (``.min()``, quantiles, argmin over designs) or store
+    them (``to_zarr``) without materialising the grid. Chunks are blocks of the leading
+    axis holding about ``chunk_points`` points each; runs on whatever scheduler is active
+    (a ``distributed.Client`` when one exists). Values agree with a local sweep to 1e-12
+    (warm-start lines restart at block edges)."""
+    import dask
+    import dask.array as da
+
+    arrays, shape = _prepare(track, k, n, geometry, vary)
+    if not shape:
+        raise ValueError("the lazy sweep needs at least one array input")
+    chunk = _chunk_points(chunk_points)
+    row = int(np.prod(shape[1:], dtype=np.int64))
+    rows_per_block = max(1, chunk // max(row, 1))
+    base = track._core_dict()
+    small = {name: a for name, a in arrays.items()}
+    names = list(OUTPUTS) + ["status"]
+    blocks = {name: [] for name in names}
+    for r0 in range(0, shape[0], rows_per_block):
+        r1 = min(shape[0], r0 + rows_per_block)
+        part = dask.delayed(_solve_chunk, pure=True)(base, small, shape, r0 * row, r1 * row, geometry, threads_per_task)
+        bshape = (r1 - r0,) + tuple(shape[1:])
+        for name in names:
+            dtype = np.uint8 if name == "status" else float
+            item = dask.delayed(_reshaped, pure=True)(part, name, bshape)
+            blocks[name].append(da.from_delayed(item, shape=bshape, dtype=dtype))
+    return {name: da.concatenate(b, axis=0) for name, b in blocks.items()}
+
+
+def _reshaped(out: dict, name: str, shape: tuple) -> np.ndarray:
+    return np.asarray(out[name]).reshape(shape)
