@@ -10,6 +10,7 @@ __all__ = [
     "ConvergenceError",
     "OUTPUT_COLUMNS",
     "PAPER_VEHICLES",
+    "SENS_OUTPUTS",
     "paper_vehicle",
     "sensitivity",
     "profile",
@@ -24,6 +25,7 @@ __all__ = [
 PAPER_VEHICLES: list[str]
 BATCH_LINE: int
 OUTPUT_COLUMNS: list[str]
+SENS_OUTPUTS: list[str]
 
 class ConvergenceError(RuntimeError):
     """The solver did not converge; `residual` and `iterations` say how far it got."""

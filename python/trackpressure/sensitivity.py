@@ -12,19 +12,7 @@ from . import _core
 from .model import Terrain, TrackSystem
 
 #: Outputs differentiated (names and units of :func:`trackpressure.solve`'s results).
-SENS_OUTPUTS: tuple[str, ...] = (
-    "sinkage",
-    "min_sinkage",
-    "junction_sinkage",
-    "mmp",
-    "mgp",
-    "horizontal_tension",
-    "track_tension",
-    "suspension_compression",
-    "tensioner_compression",
-    "max_slope_deg",
-    "average_slope_deg",
-)
+SENS_OUTPUTS: tuple[str, ...] = tuple(_core.SENS_OUTPUTS)
 
 
 @dataclass(frozen=True)

@@ -107,6 +107,19 @@ fn outputs_to_dict<'py>(py: Python<'py>, o: &Outputs, r: f64) -> PyResult<Bound<
     Ok(d)
 }
 
+/// The core inputs of one solve from its Python arguments.
+fn inputs(
+    py: Python<'_>,
+    track: &Bound<'_, PyDict>,
+    k: f64,
+    n: f64,
+    geometry: &str,
+) -> PyResult<(TrackSystem, Terrain, Geometry)> {
+    let t = track_from_dict(track)?;
+    let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
+    Ok((t, Terrain { k, n }, g))
+}
+
 /// Check a track system dict; raises ValueError naming the bad field.
 #[pyfunction]
 fn validate_track(py: Python<'_>, track: &Bound<'_, PyDict>) -> PyResult<()> {
@@ -130,9 +143,7 @@ fn solve<'py>(
     n: f64,
     geometry: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let t = track_from_dict(track)?;
-    let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
-    let terrain = Terrain { k, n };
+    let (t, terrain, g) = inputs(py, track, k, n, geometry)?;
     let out = py
         .detach(|| crate::solve::solve(&t, terrain, g).map(|sol| Outputs::new(&t, terrain, &sol)));
     let out = out.map_err(|e| to_pyerr(py, e))?;
@@ -417,9 +428,7 @@ fn sensitivity<'py>(
     n: f64,
     geometry: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let t = track_from_dict(track)?;
-    let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
-    let terrain = Terrain { k, n };
+    let (t, terrain, g) = inputs(py, track, k, n, geometry)?;
     let s = py
         .detach(|| crate::sensitivity::sensitivity(&t, terrain, g))
         .map_err(|e| to_pyerr(py, e))?;
@@ -457,6 +466,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
     m.add("BATCH_LINE", LINE)?;
     m.add("OUTPUT_COLUMNS", COLUMN_NAMES.to_vec())?;
+    m.add("SENS_OUTPUTS", crate::sensitivity::SENS_OUTPUTS.to_vec())?;
     m.add("PAPER_VEHICLES", presets::PAPER_VEHICLES.to_vec())?;
     Ok(())
 }
