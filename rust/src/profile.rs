@@ -100,10 +100,13 @@ impl Curve {
             }
             let d = f * self.slope(z);
             let mut next = z - d;
-            if !(next > lo && next < hi) {
+            let newton_step = next > lo && next < hi;
+            if !newton_step {
                 next = 0.5 * (lo + hi);
             }
-            if (next - z).abs() <= 1e-15 * z || hi - lo <= 1e-15 * hi {
+            // Newton converges quadratically: a Newton correction below 1e-8 leaves an
+            // error ~1e-16, so the corrected value needs no further evaluation
+            if (newton_step && d.abs() <= 1e-8 * z) || hi - lo <= 1e-15 * hi {
                 return next;
             }
             z = next;
@@ -184,7 +187,7 @@ pub fn half_period(c: &Curve, pts: usize) -> Vec<(f64, f64, Segment)> {
     for i in 0..n_flat {
         out.push((c.x0 * i as f64 / (n_flat - 1) as f64, 0.0, Segment::Flat));
     }
-    let mut guess = None;
+    let mut prev: Option<(f64, f64)> = None; // (ξ, z) of the previous point
     for i in 0..n_terr {
         let xi = if i == n_terr - 1 {
             c.x_c
@@ -196,9 +199,15 @@ pub fn half_period(c: &Curve, pts: usize) -> Vec<(f64, f64, Segment)> {
         } else if i == n_terr - 1 {
             c.z_c
         } else {
+            // second-order Taylor step from the previous point: z' from eq. (8), z'' = k z^n / H
+            let closed_form = c.n == 1.0 && c.z_m > 0.0;
+            let guess = prev.filter(|_| !closed_form).map(|(xp, zp)| {
+                let d = xi - xp;
+                zp + c.slope(zp) * d + 0.5 * c.k * zp.powf(c.n) / c.h * d * d
+            });
             c.z_of_xi(xi, guess)
         };
-        guess = Some(z);
+        prev = Some((xi, z));
         out.push((xi, z, Segment::Terrain));
     }
     for i in 0..n_wheel {
