@@ -5,6 +5,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import trackpressure as tp
@@ -203,3 +204,14 @@ def test_cli_solver_failure_exit_1(tmp_path):
     assert "residual" in p.stderr and "Traceback" not in p.stderr
     assert not (tmp_path / "never.png").exists()
     assert "iterations" in p.stderr and "uniform-pressure sinkage" in p.stderr
+
+
+def test_cli_sweep_writes_parquet(tmp_path):
+    import pyarrow.parquet as pq
+
+    out = tmp_path / "s.parquet"
+    p = run("sweep", "III", "--k", "400:4000:3:log", "--n", "1", "--out", out)
+    assert p.returncode == 0, p.stderr
+    table = pq.read_table(out).to_pydict()
+    want = tp.sweep(tp.paper_vehicle("III"), k=np.geomspace(400, 4000, 3), n=1.0)
+    assert table["mmp"] == list(want.mmp) and table["status"] == [0, 0, 0]
