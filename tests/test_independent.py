@@ -47,18 +47,26 @@ def test_residuals_of_reference_vanish_at_solution(name, k, n):
     assert out["H"] == pytest.approx(r.horizontal_tension, rel=1e-10)
 
 
-@pytest.mark.parametrize("name,k,n", POINTS[:5])
+@pytest.mark.parametrize("name,k,n", POINTS)
 def test_reference_solver_finds_same_root(name, k, n):
-    """SciPy's root finder, started 5-10 % away, lands on the same solution to 1e-8."""
+    """SciPy's root finder, started 5-10 % away, lands on the same solution: every quantity
+    agrees to 1e-9 (in practice ~1e-13), including the lift-off and z_m/z_c ~ 1e-8 points."""
     r = _solve(name, k, n)
     p = ref.params_from_track(r.track)
-    guess = (r.sinkage * 1.07, math.radians(r.junction_angle_deg) * 0.93, r.min_sinkage * 0.9)
-    out = ref.solve(p, k, n, guess)
+    phic = math.radians(r.junction_angle_deg)
+    if r.liftoff_half_length > 0:
+        out = ref.solve(p, k, n, (r.sinkage * 1.05, phic * 0.95, r.liftoff_half_length * 0.9), liftoff=True)
+        assert out["x0"] == pytest.approx(r.liftoff_half_length, rel=1e-9)
+    else:
+        out = ref.solve(p, k, n, (r.sinkage * 1.07, phic * 0.93, r.min_sinkage * 0.9))
+        assert out["z_m"] == pytest.approx(r.min_sinkage, rel=1e-9)
     assert out["success"], out
-    assert out["s"] == pytest.approx(r.sinkage, rel=1e-8)
-    assert out["z_m"] == pytest.approx(r.min_sinkage, rel=1e-7)
-    assert out["H"] == pytest.approx(r.horizontal_tension, rel=1e-8)
-    assert out["T0s"] == pytest.approx(r.track_tension, rel=1e-8)
+    assert out["s"] == pytest.approx(r.sinkage, rel=1e-9)
+    assert out["z_c"] == pytest.approx(r.junction_sinkage, rel=1e-9)
+    assert out["H"] == pytest.approx(r.horizontal_tension, rel=1e-9)
+    assert out["T0s"] == pytest.approx(r.track_tension, rel=1e-9)
+    assert out["da"] == pytest.approx(r.suspension_compression, rel=1e-9)
+    assert math.degrees(out["beta"]) == pytest.approx(r.idler_angle_deg, rel=1e-9)
 
 
 def _shape_ode(r, k, n):
