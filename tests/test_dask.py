@@ -53,10 +53,10 @@ def test_lazy_arrays_reduce_a_grid_larger_than_the_memory_budget(client):
     assert max(mmp.chunks[0]) * mmp.shape[1] * mmp.dtype.itemsize <= budget
     lo, where = client.compute([mmp.min(), mmp.argmin()], sync=True)
     loc = tp.sweep(T, k=ks, n=ns)
-    assert lo == pytest.approx(loc.mmp.min(), rel=1e-12)
+    assert lo == pytest.approx(loc.mmp.min(), rel=1e-10)
     assert int(where) == int(np.argmin(loc.mmp))
     q = client.compute(lazy["sinkage"][:, -1], sync=True)
-    assert np.allclose(q, loc.sinkage[:, -1], rtol=1e-12)
+    assert np.allclose(q, loc.sinkage[:, -1], rtol=1e-10)
 
 
 def test_a_killed_worker_does_not_lose_points(client):

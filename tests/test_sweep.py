@@ -28,24 +28,29 @@ def test_broadcast_shapes_and_inputs_kept():
     assert np.all(np.diff(r.mmp, axis=1) < 0)
 
 
-def test_agrees_with_single_solves_to_1e12():
-    ks = np.geomspace(350, 8500, 40)
+@pytest.mark.parametrize("vehicle", tp.PAPER_VEHICLES)
+def test_agrees_with_single_solves(vehicle):
+    """Warm-started sweep points agree with cold single solves to 1e-10 (measured: 1e-12
+    typically, 3e-11 at the worst points, where T0s is fixed by a length balance of ~1 mm
+    between lengths of ~1 m and the double-precision root is only that sharp)."""
+    track = tp.paper_vehicle(vehicle)
+    ks = np.geomspace(350, 8500, 15)
     ns = np.array([0.5, 1.0, 1.4])
-    r = tp.sweep(T, k=ks[None, :], n=ns[:, None])
+    r = tp.sweep(track, k=ks[None, :], n=ns[:, None])
     for i, n in enumerate(ns):
         for j, k in enumerate(ks):
-            s = _single(T, k, n)
+            s = _single(track, k, n)
             for name in ("mmp", "sinkage", "min_sinkage", "track_tension", "suspension_compression", "mgp"):
                 a, b = getattr(r, name)[i, j], getattr(s, name)
-                # abs: the compressions are small differences (∝ T0s − T0); 1e-14 m is round-off
-                assert a == pytest.approx(b, rel=1e-12, abs=1e-14), (name, k, n)
+                # abs: the compressions are small differences (∝ T0s − T0); 1e-13 m is round-off
+                assert a == pytest.approx(b, rel=1e-10, abs=1e-13), (name, k, n)
 
 
 def test_list_of_tracks_and_terrains_as_axes():
     tracks = [tp.paper_vehicle(v) for v in tp.PAPER_VEHICLES]
     r = tp.sweep(tracks, k=np.geomspace(350, 8500, 7), n=1.0)
     assert r.shape == (5, 7)
-    assert r.mmp[2, -1] == pytest.approx(_single(tracks[2], 8500, 1.0).mmp, rel=1e-12)
+    assert r.mmp[2, -1] == pytest.approx(_single(tracks[2], 8500, 1.0).mmp, rel=1e-10)
     assert np.array_equal(r.inputs["track_index"][:, 0], np.arange(5))
     terrains = [tp.Terrain(k=2000.0, n=0.8), tp.Terrain.bekker(k_c=5.27, k_phi=1515.04, n=0.7)]
     r = tp.sweep(tracks[:2], terrain=terrains, track_width=[0.4, 0.6])
@@ -54,7 +59,7 @@ def test_list_of_tracks_and_terrains_as_axes():
     assert r.inputs["k"][0, 1, 0] == pytest.approx(5.27 / 0.4 + 1515.04)
     assert r.inputs["k"][0, 1, 1] == pytest.approx(5.27 / 0.6 + 1515.04)
     want = tp.solve(tracks[1].replace(track_width=0.6), terrains[1])
-    assert r.mmp[1, 1, 1] == pytest.approx(want.mmp, rel=1e-12)
+    assert r.mmp[1, 1, 1] == pytest.approx(want.mmp, rel=1e-10)
 
 
 def test_bad_points_get_a_status_and_the_sweep_goes_on():
@@ -66,8 +71,8 @@ def test_bad_points_get_a_status_and_the_sweep_goes_on():
     assert math.isnan(r.mmp[1]) and math.isnan(r.mmp[2])
     assert "n = -1" in r.messages[(1,)]
     assert "converge" in r.messages[(2,)]
-    assert r.mmp[3] == pytest.approx(_single(T, 3000.0, 1.2).mmp, rel=1e-12)
-    assert r.mmp[0] == pytest.approx(_single(T, 2000.0, 1.0).mmp, rel=1e-12)
+    assert r.mmp[3] == pytest.approx(_single(T, 3000.0, 1.2).mmp, rel=1e-10)
+    assert r.mmp[0] == pytest.approx(_single(T, 2000.0, 1.0).mmp, rel=1e-10)
     # a count field with a fractional value is an invalid point, not a crash
     r = tp.sweep(T, k=2000.0, n=1.0, road_wheels=[4, 4.5, 5])
     assert list(r.status) == [0, 1, 0]

@@ -141,8 +141,8 @@ def sweep_lazy(
     nothing computed yet: reduce them (``.min()``, quantiles, argmin over designs) or store
     them (``to_zarr``) without materialising the grid. Chunks are blocks of the leading
     axis holding about ``chunk_points`` points each; runs on whatever scheduler is active
-    (a ``distributed.Client`` when one exists). Values agree with a local sweep to 1e-12
-    (warm-start lines restart at block edges)."""
+    (a ``distributed.Client`` when one exists). Values agree with a local sweep to ~1e-11
+    (warm-start lines restart at block edges; see README, Sweeps)."""
     import dask
     import dask.array as da
 

@@ -207,9 +207,9 @@ impl PointResult {
 
 fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointResult> {
     let mut out = Vec::with_capacity(range.len());
-    // the last two solutions of the line (unknowns and Jacobian), reset at a failure or
+    // the last three solutions of the line (unknowns and Jacobian), reset at a failure or
     // when the shape variable changes meaning (n crossing 1)
-    let mut prev: Vec<Start> = Vec::with_capacity(2);
+    let mut prev: Vec<Start> = Vec::with_capacity(3);
     let mut prev_liftoff = false;
     for i in range {
         let (t, terrain) = match input.point(i) {
@@ -232,20 +232,27 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
         if liftoff != prev_liftoff {
             prev.clear();
         }
-        // secant predictor from the last two points, then the last point itself
+        // polynomial predictor through the last three (or two) points, then the last
+        // point itself: along a sweep the unknowns vary smoothly, and a start closer by
+        // O(Δ³) saves quasi-Newton steps
         let mut starts = Vec::with_capacity(2);
-        if let [a, b] = prev[..] {
-            starts.push(Start {
+        match prev[..] {
+            [a, b, c] => starts.push(Start {
+                y: c.y * 3.0 - b.y * 3.0 + a.y,
+                jacobian: c.jacobian,
+            }),
+            [a, b] => starts.push(Start {
                 y: b.y * 2.0 - a.y,
                 jacobian: b.jacobian,
-            });
+            }),
+            _ => {}
         }
         if let Some(&b) = prev.last() {
             starts.push(b);
         }
         match solve_from(&p, &starts) {
             Ok(sol) => {
-                if prev.len() == 2 {
+                if prev.len() == 3 {
                     prev.remove(0);
                 }
                 prev.push(Start {

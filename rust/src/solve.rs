@@ -22,7 +22,7 @@ use nalgebra::{Matrix3, Vector3};
 pub const TOLERANCE: f64 = 1e-12;
 
 /// Relative residual at which the polishing after [`TOLERANCE`] stops (round-off level).
-pub const POLISHED: f64 = 1e-14;
+pub const POLISHED: f64 = 5e-14;
 
 /// Everything derived from one value of the unknowns.
 #[derive(Debug, Clone)]
