@@ -70,6 +70,12 @@ pub fn gl12() -> &'static GaussLegendre {
     R.get_or_init(|| GaussLegendre::new(12))
 }
 
+/// 16-point Gauss–Legendre on [0, 1].
+pub fn gl16() -> &'static GaussLegendre {
+    static R: OnceLock<GaussLegendre> = OnceLock::new();
+    R.get_or_init(|| GaussLegendre::new(16))
+}
+
 /// 20-point Gauss–Legendre on [0, 1].
 pub fn gl20() -> &'static GaussLegendre {
     static R: OnceLock<GaussLegendre> = OnceLock::new();

@@ -4,7 +4,7 @@
 //! Everything is written in the ratio q = z_m / z_c ∈ [0, 1), passed as `lq = ln q`
 //! (`-inf` for q = 0, the lift-off regime of n < 1), so that z_m ≪ z_c loses no accuracy.
 
-use crate::quadrature::{gl10, gl12, gl20, tanh_sinh, GaussLegendre, TanhSinh};
+use crate::quadrature::{gl10, gl12, gl16, tanh_sinh, GaussLegendre, TanhSinh};
 
 /// exprel(x) = (e^x − 1)/x, with exprel(0) = 1.
 #[inline]
@@ -43,9 +43,17 @@ fn d_ratio(np1: f64, y: f64) -> f64 {
 
 /// ∫_1^{1+ym} (v^{n+1} − 1)^{-1/2} dv, with v = 1 + ym t² removing the end-point singularity.
 fn j_near(np1: f64, ym: f64) -> f64 {
-    let g = gl12();
+    j_near_with(np1, ym, gl16(), 1)
+}
+
+/// [`j_near`] with a given rule on `panels` equal panels.
+fn j_near_with(np1: f64, ym: f64, g: &GaussLegendre, panels: usize) -> f64 {
     let f = |t: f64| 1.0 / d_ratio(np1, ym * t * t).sqrt();
-    2.0 * ym.sqrt() * (g.integrate(0.0, 0.5, f) + g.integrate(0.5, 1.0, f))
+    let h = 1.0 / panels as f64;
+    let sum: f64 = (0..panels)
+        .map(|i| g.integrate(i as f64 * h, (i + 1) as f64 * h, f))
+        .sum();
+    2.0 * ym.sqrt() * sum
 }
 
 const V0: f64 = 4.0;
@@ -187,8 +195,36 @@ impl Wheel {
     }
 
     /// ∫_0^{φ_s} z^n cos φ dφ (eq. 42 / (b k r)).
+    ///
+    /// For s < r, with σ = σ_s x: z = s (1 − x²) and the integral is
+    /// s^n σ_s ∫_0^1 (1 − x²)^n h(σ_s² x²) dx, h(u) = 2(1 − 2u)/sqrt(1 − u); h's power
+    /// series against the moments M_j = ∫_0^1 (1 − x²)^n x^{2j} dx (a Beta-function
+    /// recurrence) gives it exactly, without quadrature. For s ≥ r, tanh–sinh.
     pub fn k3(&self, n: f64) -> f64 {
-        self.k3_with(n, tanh_sinh())
+        if self.s >= self.r {
+            return self.k3_with(n, tanh_sinh());
+        }
+        let u = self.sigma_s * self.sigma_s; // = s / (2r) < 1/2
+                                             // M_0 = (√π / 2) Γ(n+1) / Γ(n+3/2)
+        let mut m = 0.5
+            * std::f64::consts::PI.sqrt()
+            * (libm::lgamma(n + 1.0) - libm::lgamma(n + 1.5)).exp();
+        let mut c = 1.0; // c_j of (1 - u)^{-1/2} = Σ c_j u^j
+        let mut up = 1.0; // u^j
+        let mut sum = 2.0 * m; // j = 0: a_0 = 2
+        for j in 1..400 {
+            let jf = j as f64;
+            let c_prev = c;
+            c *= (2.0 * jf - 1.0) / (2.0 * jf);
+            m *= (2.0 * jf - 1.0) / (2.0 * jf + 2.0 * n + 1.0);
+            up *= u;
+            let term = 2.0 * (c - 2.0 * c_prev) * up * m;
+            sum += term;
+            if term.abs() <= 1e-17 * sum.abs() {
+                break;
+            }
+        }
+        self.s.powf(n) * self.sigma_s * sum
     }
 
     /// [`Wheel::k3`] with a given rule.
@@ -200,7 +236,7 @@ impl Wheel {
 
     /// ∫_0^{φ_c} z^n cos φ dφ (eq. 40 / (b k r)), given k3 = [`Wheel::k3`].
     pub fn k2(&self, n: f64, phi_c: f64, k3: f64) -> f64 {
-        self.k2_with(n, phi_c, k3, gl20(), tanh_sinh())
+        self.k2_with(n, phi_c, k3, gl12(), tanh_sinh())
     }
 
     /// [`Wheel::k2`] with given rules.
@@ -257,6 +293,18 @@ mod tests {
             let lim = shape_integral(n, f64::NEG_INFINITY);
             let near = shape_integral(n, -700.0);
             assert!((near - lim).abs() < 1e-6 * lim, "{n}: {near} vs {lim}");
+        }
+    }
+
+    #[test]
+    fn near_part_of_the_shape_integral_is_converged() {
+        let fine = GaussLegendre::new(30);
+        for &n in &[0.2, 0.5, 0.9, 1.0, 1.5, 2.0, 3.0] {
+            for &ym in &[1e-6, 1e-3, 0.1, 0.5, 1.0, 2.0, 3.0] {
+                let a = j_near(n + 1.0, ym);
+                let b = j_near_with(n + 1.0, ym, &fine, 4);
+                assert!((a / b - 1.0).abs() < 1e-14, "n={n} ym={ym}: {a} vs {b}");
+            }
         }
     }
 
