@@ -76,12 +76,6 @@ pub fn gl16() -> &'static GaussLegendre {
     R.get_or_init(|| GaussLegendre::new(16))
 }
 
-/// 20-point Gauss–Legendre on [0, 1].
-pub fn gl20() -> &'static GaussLegendre {
-    static R: OnceLock<GaussLegendre> = OnceLock::new();
-    R.get_or_init(|| GaussLegendre::new(20))
-}
-
 /// Tanh–sinh rule on [0, 1]; each node carries its distance to both ends, computed
 /// without cancellation, so integrands singular at an end point can be evaluated exactly.
 pub struct TanhSinh {

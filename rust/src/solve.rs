@@ -314,7 +314,6 @@ impl<'a> Problem<'a> {
                 Err(e) => return Err((0, worst_of(&st), e)),
             },
         };
-        let mut evals = 0usize;
         for it in 0..max_iter {
             let worst = worst_of(&st);
             let fv = Vector3::new(st.f[0], st.f[1], st.f[2]);
@@ -334,7 +333,6 @@ impl<'a> Problem<'a> {
                 let tries = if worst < TOLERANCE { 1 } else { 40 };
                 for _ in 0..tries {
                     let yt = y + dy * lam;
-                    evals += 1;
                     if let Ok(s) = self.evaluate(&yt, Some(st.susp)) {
                         let m = merit(&s);
                         if m < (1.0 - 1e-4 * lam) * m0 || (lam < 1e-3 && m < m0) {
@@ -400,7 +398,6 @@ impl<'a> Problem<'a> {
                     }
                 }
             }
-            let _ = evals;
         }
         let worst = worst_of(&st);
         if worst < 1e-10 {
