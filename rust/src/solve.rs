@@ -22,7 +22,7 @@ use nalgebra::{Matrix3, Vector3};
 pub const TOLERANCE: f64 = 1e-12;
 
 /// Relative residual at which the polishing after [`TOLERANCE`] stops (round-off level).
-pub const POLISHED: f64 = 5e-14;
+pub const POLISHED: f64 = 1e-13;
 
 /// Everything derived from one value of the unknowns.
 #[derive(Debug, Clone)]
@@ -479,13 +479,14 @@ pub fn solve_problem(p: &Problem, start: Option<Start>) -> Result<Solution> {
 pub fn solve_from(p: &Problem, starts: &[Start]) -> Result<Solution> {
     let mut total_iter = 0;
     let mut last_err = (0usize, f64::INFINITY, String::new());
-    let mut tries: Vec<(Start, usize)> = starts.iter().map(|&s| (s, 15)).collect();
-    tries.extend(
+    // the generic starting points are only worked out when the given ones fail
+    let given = starts.iter().map(|&s| (s, 15));
+    let generic = std::iter::once(()).flat_map(|_| {
         p.starting_points()
             .into_iter()
-            .map(|y| (Start { y, jacobian: None }, 60)),
-    );
-    for (s0, max_iter) in tries {
+            .map(|y| (Start { y, jacobian: None }, 60))
+    });
+    for (s0, max_iter) in given.chain(generic) {
         match p.newton(s0.y, s0.jacobian, max_iter) {
             Ok((y, st, it, jac)) => return Ok(finish(y, st, total_iter + it, jac, false)),
             Err(e) => {
