@@ -77,12 +77,15 @@ def main():
     kk = np.geomspace(350, 8500, 1000)
     nn = np.linspace(0.3, 1.6, 100)
     tp.sweep(track, k=kk[:64], n=1.0)  # warm up the thread pool
-    t0 = time.perf_counter()
-    big = tp.sweep(track, k=kk[None, :], n=nn[:, None])
-    dt = time.perf_counter() - t0
+    runs = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        big = tp.sweep(track, k=kk[None, :], n=nn[:, None])
+        runs.append(time.perf_counter() - t0)
+    best, med = min(runs), statistics.median(runs)
     print(
-        f"\ntarget grid 1000 k x 100 n, {os.cpu_count()} cores: {big.size / dt:,.0f} solves/s "
-        f"({dt:.2f} s, {int(big.converged.sum())}/{big.size} converged)"
+        f"\ntarget grid 1000 k x 100 n, {os.cpu_count()} cores, 5 runs: best {big.size / best:,.0f} solves/s, "
+        f"median {big.size / med:,.0f} ({int(big.converged.sum())}/{big.size} converged)"
     )
 
     # one solve from Python
