@@ -215,3 +215,8 @@ def test_cli_sweep_writes_parquet(tmp_path):
     table = pq.read_table(out).to_pydict()
     want = tp.sweep(tp.paper_vehicle("III"), k=np.geomspace(400, 4000, 3), n=1.0)
     assert table["mmp"] == list(want.mmp) and table["status"] == [0, 0, 0]
+
+
+def test_version():
+    p = run("--version")
+    assert p.returncode == 0 and p.stdout.strip() == f"trackpressure {tp.__version__}"

@@ -322,6 +322,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Ground pressure under tracked vehicles (Garber & Wong 1981), solved in Rust.",
         epilog="example: trackpressure solve I --terrain sandy-loam",
     )
+    from . import __version__
+
+    p.add_argument("--version", action="version", version=f"trackpressure {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def vehicle_args(sp):
