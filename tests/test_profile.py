@@ -94,7 +94,7 @@ def test_sampled_profile_integrates_to_weight_n1():
     assert 2 * r.track.track_width * total == pytest.approx(r.track.weight, rel=1e-6)
 
 
-def test_profile_cost_is_per_point_not_per_solve():
+def test_profile_size_and_argument_check():
     r = _solve("I", 2000.0, 1.3)
     pr = r.profile(points_per_span=2000)
     assert len(pr.x) > 2000 * (r.track.road_wheels - 1)

@@ -3,7 +3,6 @@ in the text, Figs. 7-10) from the five track systems of Table 1."""
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass
 
@@ -135,7 +134,3 @@ def write_figures(out_dir: str, dpi: int = 110) -> list[str]:
         ax = plot_side_view(_mmp(name, 2000.0), exaggeration=3.0)
         save(ax.figure, f"side_view_{name}.png")
     return paths
-
-
-def max_abs_deviation(rows) -> float:
-    return max(abs(c.deviation_pct) for c in rows if math.isfinite(c.deviation_pct))
