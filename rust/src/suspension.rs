@@ -66,15 +66,21 @@ pub fn catenary_length(t: &TrackSystem, tension: f64, lambda: f64) -> f64 {
 
 /// The m + 1 upper-run spans λ_i (given, or the default of MODEL.md §4).
 pub fn upper_spans(t: &TrackSystem) -> Vec<f64> {
+    let d0 = t.idler_height + t.idler_radius - t.sprocket_radius;
+    spans_with(
+        t,
+        idler_distance(t, t.idler_height, t.idler_angle),
+        sprocket_distance(t, d0, t.sprocket_angle),
+    )
+}
+
+/// [`upper_spans`] given the hard-ground distances c(a0, β0) and e(d0, α0).
+fn spans_with(t: &TrackSystem, c0: f64, e0: f64) -> Vec<f64> {
     match &t.upper_spans {
         Some(v) => v.clone(),
         None => {
-            let d0 = t.idler_height + t.idler_radius - t.sprocket_radius;
-            let total = t.road_wheel_span
-                + idler_distance(t, t.idler_height, t.idler_angle)
-                + sprocket_distance(t, d0, t.sprocket_angle);
             let m1 = t.rollers as usize + 1;
-            vec![total / m1 as f64; m1]
+            vec![(t.road_wheel_span + c0 + e0) / m1 as f64; m1]
         }
     }
 }
@@ -122,13 +128,15 @@ pub struct Suspension<'a> {
 impl<'a> Suspension<'a> {
     pub fn new(t: &'a TrackSystem) -> Self {
         let d0 = t.idler_height + t.idler_radius - t.sprocket_radius;
-        let spans = upper_spans(t);
+        let c0 = idler_distance(t, t.idler_height, t.idler_angle);
+        let e0 = sprocket_distance(t, d0, t.sprocket_angle);
+        let spans = spans_with(t, c0, e0);
         let ef0 = length_ef(t, &spans, t.initial_tension, 0.0);
         Suspension {
             t,
             d0,
-            c0: idler_distance(t, t.idler_height, t.idler_angle),
-            e0: sprocket_distance(t, d0, t.sprocket_angle),
+            c0,
+            e0,
             s0: t.sprocket_angle.sin() + t.idler_angle.sin(),
             cb0: 1.0 + t.idler_angle.cos(),
             inv_ks: 1.0 / t.suspension_stiffness,
