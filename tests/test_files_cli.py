@@ -149,7 +149,9 @@ def test_python_dash_m_and_console_script_agree():
 
 def _neg_stiffness(tmp_path):
     f = tmp_path / "neg.toml"
-    f.write_text(tp.paper_vehicle("I").to_toml().replace("initial_tension = 44.0", "initial_tension = -1.0"))
+    f.write_text(
+        tp.paper_vehicle("I").to_toml().replace("suspension_stiffness = 1500.0", "suspension_stiffness = -1500.0")
+    )
     return f
 
 
@@ -158,7 +160,7 @@ def _neg_stiffness(tmp_path):
     [
         (lambda d: ["solve", d / "broken.toml", "--terrain", "k=1,n=1"], "not valid TOML"),
         (lambda d: ["solve", d / "unknown.toml", "--terrain", "k=1,n=1"], "unknown key"),
-        (lambda d: ["solve", _neg_stiffness(d), "--terrain", "k=1000,n=1"], "initial_tension"),
+        (lambda d: ["solve", _neg_stiffness(d), "--terrain", "k=1000,n=1"], "suspension_stiffness = -1500"),
         (lambda d: ["solve", d / "one_wheel.toml", "--terrain", "k=1000,n=1"], "road_wheels"),
         (lambda d: ["solve", "I", "--terrain", "mud-of-mordor"], "unknown"),
         (lambda d: ["solve", "I", "--terrain", "k=0,n=1"], "k = 0"),

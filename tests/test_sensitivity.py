@@ -75,6 +75,10 @@ def test_signs_for_the_paper_vehicles(name):
         assert l_next <= track.road_wheel_radius
     else:
         assert step["mmp"] < 0
+    # one fewer road wheel is a valid design for all five, and raises the MMP
+    assert s.steps_down["road_wheels"]["mmp"] > 0
+    label, e, d = next(r for r in s.ranking("mmp") if r[0].startswith("road_wheels"))
+    assert d < 0 and e < 0 and label.endswith("(+1)" if step is not None else "(-1)")
 
 
 def test_parameters_that_do_not_enter():

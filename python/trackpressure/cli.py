@@ -204,7 +204,7 @@ def cmd_sweep(args) -> int:
     grids = np.meshgrid(*axes.values(), indexing="ij")
     kw = dict(zip(names, grids))
     res = sweep(
-        track, k=kw.pop("k"), n=kw.pop("n"), geometry=args.geometry, progress=None if args.progress else False, **kw
+        track, k=kw.pop("k"), n=kw.pop("n"), geometry=args.geometry, progress=True if args.progress else None, **kw
     )
     table = {name: np.ravel(res.inputs[name]) for name in names}
     from .sweep import OUTPUTS
@@ -367,7 +367,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--vary", action="append", metavar="FIELD=RANGE", help="a TrackSystem field and its values")
     sw.add_argument("--out", metavar="FILE", help="a .csv or .parquet file (default: CSV on stdout)")
     sw.add_argument("--plot", metavar="FILE.png", help="MMP, MMP/MGP and sinkage against k")
-    sw.add_argument("--progress", action="store_true", help="show a progress bar")
+    sw.add_argument(
+        "--progress", action="store_true", help="always show a progress bar (default: for long sweeps on a terminal)"
+    )
     sw.set_defaults(func=cmd_sweep)
 
     se = sub.add_parser(

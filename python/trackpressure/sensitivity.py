@@ -28,7 +28,9 @@ class Sensitivity:
             of the API (per degree for the angles).
         elasticity: (parameter / output) * derivative, dimensionless; NaN where the output is 0.
         steps: {"road_wheels": {output: change}, "rollers": {...}}: the finite change of
-            every output for one more road wheel / roller (None where that is no valid design).
+            every output for one more road wheel / roller (None where that is no valid design,
+            e.g. wheels that would overlap on the same span).
+        steps_down: the same for one fewer.
     """
 
     outputs: tuple[str, ...]
@@ -37,6 +39,7 @@ class Sensitivity:
     param_values: np.ndarray
     derivative: np.ndarray
     steps: dict
+    steps_down: dict
     counts: dict
 
     @property
@@ -67,16 +70,22 @@ class Sensitivity:
     def ranking(self, output: str = "mmp") -> list[tuple[str, float, float]]:
         """(parameter, elasticity, derivative) sorted by |elasticity|, largest first. The
         count fields appear with a discrete elasticity (relative change of the output for
-        one more unit) * (count)."""
+        one more unit, or minus that for one fewer where one more is no valid design) * (count)."""
         i = self._oi(output)
         rows = [(p, float(self.elasticity[i, j]), float(self.derivative[i, j])) for j, p in enumerate(self.parameters)]
-        for name, change in self.steps.items():
-            if change is None:
-                rows.append((f"{name} (+1)", math.nan, math.nan))  # not a valid design
+        y = float(self.values[i])
+        for name in self.steps:
+            up, down = self.steps[name], self.steps_down.get(name)
+            # one more where that is a valid design, else one fewer (as a change per +1)
+            if up is not None:
+                label, change = f"{name} (+1)", up[output]
+            elif down is not None:
+                label, change = f"{name} (-1)", -down[output]
+            else:
+                rows.append((f"{name} (+1)", math.nan, math.nan))  # no valid neighbour
                 continue
-            y = float(self.values[i])
-            de = change[output] / y * self.counts[name] if y != 0 else math.nan
-            rows.append((f"{name} (+1)", de, change[output]))
+            de = change / y * self.counts[name] if y != 0 else math.nan
+            rows.append((label, de, change))
         return sorted(rows, key=lambda r: -abs(r[1]) if math.isfinite(r[1]) else 0.0)
 
     def table(self, output: str = "mmp") -> str:
@@ -105,7 +114,11 @@ def sensitivity(track: TrackSystem, terrain: Terrain, geometry: str = "exact") -
         raise ValueError(f"geometry = {geometry!r} is invalid: must be one of ('exact', 'linearized')")
     d = _core.sensitivity(track._core_dict(), terrain.k_for(track.track_width), terrain.n, geometry)
     outputs = tuple(d["outputs"])
-    steps = {name: (None if ch is None else dict(zip(outputs, ch))) for name, ch in d["steps"].items()}
+
+    def per_output(table):
+        return {name: (None if ch is None else dict(zip(outputs, ch))) for name, ch in table.items()}
+
+    steps, steps_down = per_output(d["steps"]), per_output(d["steps_down"])
     return Sensitivity(
         outputs=outputs,
         parameters=tuple(d["params"]),
@@ -113,5 +126,6 @@ def sensitivity(track: TrackSystem, terrain: Terrain, geometry: str = "exact") -
         param_values=np.asarray(d["param_values"]),
         derivative=np.asarray(d["derivative"], dtype=float),
         steps=steps,
+        steps_down=steps_down,
         counts={"road_wheels": track.road_wheels, "rollers": track.rollers},
     )

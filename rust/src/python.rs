@@ -444,11 +444,14 @@ fn sensitivity<'py>(
         .map(|i| s.derivative.row(i).iter().copied().collect())
         .collect();
     d.set_item("derivative", rows)?;
-    let steps = PyDict::new(py);
-    for (f, ch) in &s.steps {
-        steps.set_item(f.name(), ch.clone())?;
+    let up = PyDict::new(py);
+    let down = PyDict::new(py);
+    for st in &s.steps {
+        up.set_item(st.field.name(), st.up.clone())?;
+        down.set_item(st.field.name(), st.down.clone())?;
     }
-    d.set_item("steps", steps)?;
+    d.set_item("steps", up)?;
+    d.set_item("steps_down", down)?;
     Ok(d)
 }
 

@@ -73,6 +73,16 @@ impl Param {
     }
 }
 
+/// The finite changes of the outputs for one more / one fewer of a count field.
+#[derive(Debug, Clone)]
+pub struct CountStep {
+    pub field: Field,
+    /// y(N + 1) − y(N), per output.
+    pub up: Option<Vec<f64>>,
+    /// y(N − 1) − y(N), per output.
+    pub down: Option<Vec<f64>>,
+}
+
 /// Sensitivities of one solved state.
 #[derive(Debug, Clone)]
 pub struct Sensitivity {
@@ -84,9 +94,9 @@ pub struct Sensitivity {
     pub param_values: Vec<f64>,
     /// d output / d parameter, outputs × params (per degree for the angles).
     pub derivative: DMatrix<f64>,
-    /// The count fields and the change of every output from N to N + 1 (None where the
-    /// next integer is not a valid design or does not solve).
-    pub steps: Vec<(Field, Option<Vec<f64>>)>,
+    /// The count fields and the change of every output from N to N + 1 and to N − 1
+    /// (None where that count is not a valid design or does not solve).
+    pub steps: Vec<CountStep>,
     /// The base solution.
     pub solution: Solution,
 }
@@ -209,32 +219,41 @@ pub fn sensitivity_at(
             derivative[(i, j)] = gt + (0..3).map(|c| gy[(i, c)] * dy[c]).sum::<f64>();
         }
     }
-    // count fields: the finite change to the next integer
+    // count fields: the finite change to the next integer above and below
     let mut steps = Vec::new();
     let counts: &[Field] = if with_steps {
         &[Field::RoadWheels, Field::Rollers]
     } else {
         &[]
     };
-    for &f in counts {
+    let start = crate::solve::Start {
+        y: sol.unknowns,
+        jacobian: None,
+    };
+    let change_at = |f: Field, delta: f64| -> Option<Vec<f64>> {
         let mut t = track.clone();
-        let ok = f.apply(&mut t, f.get(track) + 1.0).is_ok();
+        f.apply(&mut t, f.get(track) + delta).ok()?;
         if f == Field::Rollers {
-            // a given set of spans fixes the roller count; one more roller means equal spans
+            // a given set of spans fixes the roller count; another count means equal spans
             t.upper_spans = None;
         }
-        let change = if ok {
-            crate::solve::solve(&t, terrain, geometry).ok().map(|s| {
-                output_vector(&t, terrain, &s.state)
-                    .iter()
-                    .zip(&g0)
-                    .map(|(a, b)| a - b)
-                    .collect()
-            })
-        } else {
-            None
-        };
-        steps.push((f, change));
+        // warm start from the base solution: the shape changes little
+        let p = Problem::new(&t, terrain, geometry).ok()?;
+        let s = solve_problem(&p, Some(start)).ok()?;
+        Some(
+            output_vector(&t, terrain, &s.state)
+                .iter()
+                .zip(&g0)
+                .map(|(a, b)| a - b)
+                .collect(),
+        )
+    };
+    for &f in counts {
+        steps.push(CountStep {
+            field: f,
+            up: change_at(f, 1.0),
+            down: change_at(f, -1.0),
+        });
     }
     Ok(Sensitivity {
         values: g0,
@@ -319,14 +338,22 @@ mod tests {
                 .position(|p| *p == Param::Track(Field::Weight))
                 .unwrap();
             assert!(s.derivative[(mmp, w)] > 0.0, "{name}");
-            let (f, ch) = &s.steps[0];
-            assert_eq!(*f, Field::RoadWheels);
-            if let Some(ch) = ch {
+            let st = &s.steps[0];
+            assert_eq!(st.field, Field::RoadWheels);
+            if let Some(up) = &st.up {
                 assert!(
-                    ch[mmp] < 0.0,
+                    up[mmp] < 0.0,
                     "{name}: one more road wheel should lower the MMP"
                 );
             }
+            let down = st
+                .down
+                .as_ref()
+                .expect("one fewer road wheel is a valid design here");
+            assert!(
+                down[mmp] > 0.0,
+                "{name}: one fewer road wheel should raise the MMP"
+            );
         }
     }
 
