@@ -222,3 +222,12 @@ def test_cli_sweep_writes_parquet(tmp_path):
 def test_version():
     p = run("--version")
     assert p.returncode == 0 and p.stdout.strip() == f"trackpressure {tp.__version__}"
+
+
+def test_closed_pipe_is_not_a_traceback():
+    """`trackpressure ... | head -1` ends quietly when head stops reading."""
+    for sub in ("solve I --terrain dry-sand --json", "sweep I --k 350:8500:4000 --n 1"):
+        cmd = f"'{sys.executable}' -m trackpressure {sub} | head -1"
+        p = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=300)
+        assert p.stdout.strip()
+        assert "Traceback" not in p.stderr and "Error" not in p.stderr, p.stderr
