@@ -33,7 +33,14 @@ fn solves(c: &mut Criterion) {
     let sol = solve_problem(&p, None).unwrap();
     let y = sol.unknowns;
     c.bench_function("problem setup (validate + hard-ground geometry)", |b| {
-        b.iter(|| Problem::new(black_box(&t), Terrain { k: 2000.0, n: 0.8 }, Geometry::Exact).unwrap())
+        b.iter(|| {
+            Problem::new(
+                black_box(&t),
+                Terrain { k: 2000.0, n: 0.8 },
+                Geometry::Exact,
+            )
+            .unwrap()
+        })
     });
     c.bench_function("evaluate system (vehicle I, n=0.8)", |b| {
         b.iter(|| p.evaluate(black_box(&y), Some(sol.state.susp)).unwrap())
