@@ -68,6 +68,28 @@ def test_side_view_draws_the_track_system():
     plt.close(ax.figure)
     with pytest.raises(ValueError, match="exaggeration"):
         plot.plot_side_view(r, exaggeration=0)
+    with pytest.raises(ValueError, match="idler_end"):
+        plot.plot_side_view(r, idler_end="top")
+
+
+@pytest.mark.parametrize("end", ["front", "rear"])
+def test_side_view_puts_the_tensioning_wheel_at_the_chosen_end(end):
+    t = tp.paper_vehicle("III")
+    r = tp.solve(t, tp.Terrain(k=2000.0, n=1.0))
+    ax = plot.plot_side_view(r, idler_end=end)
+
+    def data_x(label):
+        patch = next(p for p in ax.patches if p.get_label() == label)
+        return (patch.get_data_transform() - ax.transData).transform([patch.center])[0][0]
+
+    idler, sprocket = data_x("tensioning wheel"), data_x("sprocket")
+    if end == "front":
+        assert idler < 0 < t.road_wheel_span < sprocket
+    else:
+        assert sprocket < 0 < t.road_wheel_span < idler
+    lo, hi = ax.get_xlim()
+    assert lo < min(idler, sprocket) and hi > max(idler, sprocket)
+    plt.close(ax.figure)
 
 
 def test_paper_command_writes_everything_and_matches(tmp_path):

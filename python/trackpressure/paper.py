@@ -20,6 +20,9 @@ TABLE2 = {
     "V": (39.4, 119.1, 89.7),
 }
 
+#: Where the tensioning wheel sits on each of the paper's vehicles (captions of its Fig. 6).
+IDLER_END = {"I": "front", "II": "front", "III": "rear", "IV": "rear", "V": "front"}
+
 #: k values of the paper's Fig. 7 (kN/m³).
 FIG7_K = (350.0, 650.0, 2000.0, 5000.0, 8500.0)
 
@@ -131,6 +134,6 @@ def write_figures(out_dir: str, dpi: int = 110) -> list[str]:
         fig, _ = plot_vs_k(tracks, ks, 1.0, quantities=(q,))
         save(fig, fname)
     for name in PAPER_VEHICLES:
-        ax = plot_side_view(_mmp(name, 2000.0), exaggeration=3.0)
+        ax = plot_side_view(_mmp(name, 2000.0), exaggeration=3.0, idler_end=IDLER_END[name])
         save(ax.figure, f"side_view_{name}.png")
     return paths

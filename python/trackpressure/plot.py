@@ -163,15 +163,20 @@ def plot_side_view(
     ax: Any = None,
     show_pressure: bool = True,
     pressure_scale: float | None = None,
+    idler_end: str = "front",
 ) -> Any:
-    """The track system to scale, loaded on the terrain: road wheels, sprocket (rear),
-    tensioning wheel (front), supporting rollers, the track with its deflection (sinkages
-    multiplied by ``exaggeration``), the terrain surface and the pressure drawn under it.
+    """The track system to scale, loaded on the terrain: road wheels, sprocket, tensioning
+    wheel (at the front or the rear end, ``idler_end``; the model is the same either way),
+    supporting rollers, the track with its deflection (sinkages multiplied by
+    ``exaggeration``), the terrain surface and the pressure drawn under it.
 
     Returns: the Axes.
     """
     if not (exaggeration > 0 and math.isfinite(exaggeration)):
         raise ValueError(f"exaggeration = {exaggeration!r} is invalid: must be a finite number > 0")
+    if idler_end not in ("front", "rear"):
+        raise ValueError(f"idler_end = {idler_end!r} is invalid: must be 'front' or 'rear'")
+    first = (len(ax.lines), len(ax.patches), len(ax.collections), len(ax.texts)) if ax is not None else (0, 0, 0, 0)
     plt = _plt()
     t = result.track
     ax = _new_ax(ax, figsize=(11, 4.2))
@@ -253,6 +258,21 @@ def plot_side_view(
             fontsize="small",
             color="#7b241c",
         )
+    if idler_end == "rear":
+        # mirror everything drawn here about the middle of the wheel span: x -> L - x
+        from matplotlib.transforms import Affine2D
+
+        mirror = Affine2D().scale(-1, 1).translate(L, 0) + ax.transData
+        for line in list(ax.lines)[first[0] :]:
+            if line.get_transform() == ax.transData:  # not the axhline (axes coordinates in x)
+                line.set_transform(mirror)
+        for artists, start in ((ax.patches, first[1]), (ax.collections, first[2])):
+            for a in list(artists)[start:]:
+                a.set_transform(mirror)
+        for t in list(ax.texts)[first[3] :]:
+            x, y = t.xy
+            t.xy = (L - x, y)
+        x_lo, x_hi = L - x_hi, L - x_lo
     ax.set_aspect("equal")
     ax.set_xlim(x_lo, x_hi)
     ax.set_xlabel("x (m) from the front road-wheel axis")
