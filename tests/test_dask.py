@@ -2,6 +2,7 @@
 
 import os
 import threading
+import time
 
 import distributed  # noqa: E402  (the [test] extra installs it)
 import numpy as np
@@ -61,19 +62,26 @@ def test_lazy_arrays_reduce_a_grid_larger_than_the_memory_budget(client):
 
 def test_a_killed_worker_does_not_lose_points(client):
     ks = np.geomspace(350, 8500, 2000)[None, :]
-    ns = np.linspace(0.3, 1.6, 30)[:, None]
+    ns = np.linspace(0.3, 1.6, 100)[:, None]  # 200 000 points: about a second on two workers
     victim = sorted(client.scheduler_info()["workers"])[0]
+    killed_at = []
 
     def kill():
+        killed_at.append(time.perf_counter())
         try:
             client.run(os._exit, 1, workers=[victim])
         except Exception:
             pass  # the worker dies before it can answer
 
-    timer = threading.Timer(0.4, kill)
+    timer = threading.Timer(0.15, kill)
     timer.start()
     r = tpd.sweep(T, ks, ns, client=client, chunk_points=2048)
+    finished_at = time.perf_counter()
     timer.join()
+    assert killed_at and killed_at[0] < finished_at  # it died mid-sweep
+    deadline = time.time() + 30
+    while victim in client.scheduler_info()["workers"] and time.time() < deadline:
+        time.sleep(0.1)
     assert victim not in client.scheduler_info()["workers"]  # it did die (and was replaced)
     loc = tp.sweep(T, k=ks, n=ns)
     assert np.all(r.converged)
