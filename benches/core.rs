@@ -102,7 +102,7 @@ fn batch(c: &mut Criterion) {
                 geometry: Geometry::Exact,
                 sensitivities: false,
             };
-            solve_batch(&input, None)
+            solve_batch(&input, None).unwrap()
         })
     });
     g.finish();

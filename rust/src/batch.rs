@@ -155,6 +155,24 @@ impl BatchInput<'_> {
         p
     }
 
+    /// Check that every per-point input has the batch length or length 1; the length.
+    pub fn checked_len(&self) -> Result<usize, Error> {
+        let len = self.len();
+        let inputs = [("k", self.k.len()), ("n", self.n.len())]
+            .into_iter()
+            .chain(self.overrides.iter().map(|(f, v)| (f.name(), v.len())));
+        for (name, l) in inputs {
+            if l != len && l != 1 {
+                return Err(Error::invalid(
+                    name,
+                    format!("{l} values"),
+                    &format!("{len} values or 1"),
+                ));
+            }
+        }
+        Ok(len)
+    }
+
     /// Whether there are no points.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
@@ -211,6 +229,11 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
     // when the shape variable changes meaning (n crossing 1)
     let mut prev: Vec<Start> = Vec::with_capacity(3);
     let mut prev_liftoff = false;
+    let base_params = if input.sensitivities {
+        crate::sensitivity::parameters(input.base)
+    } else {
+        Vec::new()
+    };
     for i in range {
         let (t, terrain) = match input.point(i) {
             Ok(pt) => pt,
@@ -228,7 +251,7 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
                 continue;
             }
         };
-        let liftoff = terrain.n < 1.0;
+        let liftoff = p.liftoff_capable();
         if liftoff != prev_liftoff {
             prev.clear();
         }
@@ -262,7 +285,7 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
                 prev_liftoff = liftoff;
                 let outputs = Box::new(Outputs::new(&t, terrain, &sol));
                 let sens = if input.sensitivities {
-                    Some(Box::new(point_sensitivities(input, &t, terrain, sol)))
+                    Some(Box::new(point_sensitivities(&base_params, &p, sol)))
                 } else {
                     None
                 };
@@ -292,17 +315,15 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
 /// The derivative matrix of one point laid out on the base track system's parameters
 /// (NaN where a parameter does not enter this point, e.g. an infinite stiffness).
 fn point_sensitivities(
-    input: &BatchInput,
-    t: &TrackSystem,
-    terrain: Terrain,
+    base_params: &[crate::sensitivity::Param],
+    p: &Problem,
     sol: crate::solve::Solution,
 ) -> nalgebra::DMatrix<f64> {
-    let base_params = crate::sensitivity::parameters(input.base);
     let nout = crate::sensitivity::SENS_OUTPUTS.len();
     let mut m = nalgebra::DMatrix::from_element(nout, base_params.len(), f64::NAN);
-    if let Ok(s) = crate::sensitivity::sensitivity_at(t, terrain, input.geometry, sol, false) {
-        for (j, p) in base_params.iter().enumerate() {
-            if let Some(jj) = s.params.iter().position(|q| q == p) {
+    if let Ok(s) = crate::sensitivity::sensitivity_at(p, sol, false) {
+        for (j, bp) in base_params.iter().enumerate() {
+            if let Some(jj) = s.params.iter().position(|q| q == bp) {
                 for i in 0..nout {
                     m[(i, j)] = s.derivative[(i, jj)];
                 }
@@ -314,8 +335,13 @@ fn point_sensitivities(
 
 /// Solve every point; `pool` runs the lines (None: rayon's global pool, which respects
 /// RAYON_NUM_THREADS).
-pub fn solve_batch(input: &BatchInput, pool: Option<&rayon::ThreadPool>) -> Vec<PointResult> {
-    let p = input.len();
+///
+/// Fails only when the inputs do not have one common length (see [`BatchInput::checked_len`]).
+pub fn solve_batch(
+    input: &BatchInput,
+    pool: Option<&rayon::ThreadPool>,
+) -> Result<Vec<PointResult>, Error> {
+    let p = input.checked_len()?;
     let lines: Vec<std::ops::Range<usize>> = (0..p.div_ceil(LINE))
         .map(|j| j * LINE..((j + 1) * LINE).min(p))
         .collect();
@@ -325,10 +351,10 @@ pub fn solve_batch(input: &BatchInput, pool: Option<&rayon::ThreadPool>) -> Vec<
             .flat_map_iter(|r| solve_line(input, r.clone()))
             .collect()
     };
-    match pool {
+    Ok(match pool {
         Some(pool) => pool.install(run),
         None => run(),
-    }
+    })
 }
 
 #[cfg(test)]
@@ -351,7 +377,7 @@ mod tests {
             geometry: Geometry::Exact,
             sensitivities: false,
         };
-        let out = solve_batch(&input, None);
+        let out = solve_batch(&input, None).unwrap();
         assert_eq!(out.len(), 70);
         assert_eq!(out[5].status(), Status::InvalidInput);
         for (i, r) in out.iter().enumerate() {
@@ -376,6 +402,23 @@ mod tests {
     }
 
     #[test]
+    fn inputs_of_different_lengths_are_refused_not_indexed() {
+        let t = paper_vehicle("I").unwrap();
+        let input = BatchInput {
+            base: &t,
+            overrides: vec![(Field::Weight, &[500.0, 510.0, 520.0])],
+            k: &[1000.0, 2000.0],
+            n: &[1.0],
+            geometry: Geometry::Exact,
+            sensitivities: false,
+        };
+        match solve_batch(&input, None) {
+            Err(crate::Error::InvalidParameter { name, .. }) => assert_eq!(name, "k"),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
     fn thread_count_does_not_change_results() {
         let t = paper_vehicle("II").unwrap();
         let ks: Vec<f64> = (0..100).map(|i| 350.0 + 80.0 * i as f64).collect();
@@ -396,8 +439,8 @@ mod tests {
             .num_threads(2)
             .build()
             .unwrap();
-        let a = solve_batch(&input, Some(&one));
-        let b = solve_batch(&input, Some(&two));
+        let a = solve_batch(&input, Some(&one)).unwrap();
+        let b = solve_batch(&input, Some(&two)).unwrap();
         for (x, y) in a.iter().zip(&b) {
             let (PointResult::Ok(x, _), PointResult::Ok(y, _)) = (x, y) else {
                 panic!()

@@ -329,30 +329,22 @@ fn solve_batch<'py>(
         geometry: g,
         sensitivities,
     };
-    let len = input.len();
-    for (name, l) in [("k", input.k.len()), ("n", input.n.len())]
-        .into_iter()
-        .chain(input.overrides.iter().map(|(f, v)| (f.name(), v.len())))
-    {
-        if l != len && l != 1 {
-            return Err(PyValueError::new_err(format!(
-                "{name} has {l} values: must have {len} or 1"
-            )));
-        }
-    }
+    let len = input.checked_len().map_err(|e| to_pyerr(py, e))?;
     if threads == Some(0) {
         return Err(PyValueError::new_err(
             "threads = 0 is invalid: must be >= 1 or None",
         ));
     }
     let pool = threads.map(pool).transpose()?;
-    let results = py.detach(|| core_batch(&input, pool.as_deref()));
+    let results = py
+        .detach(|| core_batch(&input, pool.as_deref()))
+        .map_err(|e| to_pyerr(py, e))?;
     let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(len); COLUMN_NAMES.len()];
     let mut status = Vec::with_capacity(len);
     let mut flags = Vec::with_capacity(len);
     let mut messages: Vec<(usize, String)> = Vec::new();
-    let nparams = crate::sensitivity::parameters(&base).len();
-    let nsens = crate::sensitivity::SENS_OUTPUTS.len() * nparams;
+    let params = crate::sensitivity::parameters(&base);
+    let nsens = crate::sensitivity::SENS_OUTPUTS.len() * params.len();
     let mut sens: Vec<f64> = if sensitivities {
         Vec::with_capacity(len * nsens)
     } else {
@@ -407,10 +399,7 @@ fn solve_batch<'py>(
         d.set_item("sensitivities", sens.into_pyarray(py))?;
         d.set_item(
             "sensitivity_params",
-            crate::sensitivity::parameters(&base)
-                .iter()
-                .map(|p| p.name())
-                .collect::<Vec<_>>(),
+            params.iter().map(|p| p.name()).collect::<Vec<_>>(),
         )?;
     }
     Ok(d)

@@ -101,16 +101,25 @@ pub struct Sensitivity {
     pub solution: Solution,
 }
 
+/// Where each of [`SENS_OUTPUTS`] stands in [`COLUMN_NAMES`], looked up once.
+fn output_columns() -> &'static [usize] {
+    static IDX: std::sync::OnceLock<Vec<usize>> = std::sync::OnceLock::new();
+    IDX.get_or_init(|| {
+        SENS_OUTPUTS
+            .iter()
+            .map(|name| {
+                COLUMN_NAMES
+                    .iter()
+                    .position(|c| c == name)
+                    .expect("every sensitivity output is a column")
+            })
+            .collect()
+    })
+}
+
 fn output_vector(track: &TrackSystem, terrain: Terrain, st: &State) -> Vec<f64> {
-    let o = Outputs::from_state(track, terrain, st);
-    let cols = o.columns();
-    SENS_OUTPUTS
-        .iter()
-        .map(|name| {
-            let i = COLUMN_NAMES.iter().position(|c| c == name).unwrap_or(0);
-            cols[i]
-        })
-        .collect()
+    let cols = Outputs::from_state(track, terrain, st).columns();
+    output_columns().iter().map(|&i| cols[i]).collect()
 }
 
 /// The continuous parameters of a track system and terrain.
@@ -138,19 +147,13 @@ pub fn sensitivity(
 ) -> Result<Sensitivity> {
     let base = Problem::new(track, terrain, geometry)?;
     let sol = solve_problem(&base, None)?;
-    sensitivity_at(track, terrain, geometry, sol, true)
+    sensitivity_at(&base, sol, true)
 }
 
 /// Sensitivities around an already converged solution.
 /// `with_steps`: also the finite changes for one more road wheel / roller (two solves).
-pub fn sensitivity_at(
-    track: &TrackSystem,
-    terrain: Terrain,
-    geometry: Geometry,
-    sol: Solution,
-    with_steps: bool,
-) -> Result<Sensitivity> {
-    let base = Problem::new(track, terrain, geometry)?;
+pub fn sensitivity_at(base: &Problem, sol: Solution, with_steps: bool) -> Result<Sensitivity> {
+    let (track, terrain, geometry) = (base.track, base.terrain, base.geometry);
     let y = sol.unknowns;
     let g0 = output_vector(track, terrain, &sol.state);
     let nout = g0.len();
@@ -191,14 +194,14 @@ pub fn sensitivity_at(
         let v = p.get(track, &terrain);
         param_values.push(v);
         let mut h = 1e-5 * v.abs().max(1e-3);
-        if *p == Param::N && terrain.n < 1.0 {
+        if *p == Param::N && base.liftoff_capable() {
             h = h.min(0.25 * (1.0 - terrain.n)); // stay on this side of n = 1
         }
         let eval = |val: f64| -> Result<(State, TrackSystem, Terrain)> {
             let mut t = track.clone();
             let mut te = terrain;
             p.set(&mut t, &mut te, val);
-            let pr = Problem::new(&t, te, geometry)?.with_branch_of(&base);
+            let pr = Problem::new(&t, te, geometry)?.with_branch_of(base);
             let st = pr
                 .evaluate(&y, Some(sol.state.susp))
                 .map_err(|_| fail(&format!("at {} = {val}", p.name())))?;

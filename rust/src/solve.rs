@@ -8,9 +8,9 @@
 //!   matters for n close to 1 where w = q^{(1−n)/2} is close to 1 for every q.
 //!
 //! H follows from (20); the residuals are (18), (38) and (45). Every iterate is physical by
-//! construction. Newton's method with a finite-difference Jacobian and a backtracking line
-//! search converges from a generic start over most of the domain; where it does not, a
-//! continuation in k from soft terrain takes over.
+//! construction. A quasi-Newton iteration (finite-difference Jacobian, Broyden updates,
+//! backtracking line search) converges from generic starts over the whole domain tested;
+//! where it does not, a continuation in k from soft terrain takes over.
 
 use crate::error::{Error, Result};
 use crate::params::{Geometry, Terrain, TrackSystem};
@@ -63,6 +63,13 @@ pub struct State {
     pub rel: [f64; 3],
 }
 
+impl State {
+    /// The largest relative residual of (18), (38), (45).
+    pub fn residual(&self) -> f64 {
+        self.rel.iter().cloned().fold(0.0, f64::max)
+    }
+}
+
 /// The problem: track system, terrain, geometry and the precomputed hard-ground quantities.
 pub struct Problem<'a> {
     pub track: &'a TrackSystem,
@@ -96,7 +103,9 @@ impl<'a> Problem<'a> {
         self
     }
 
-    fn liftoff_capable(&self) -> bool {
+    /// Whether the shape unknown is the signed w of n < 1 (lift-off possible) rather than
+    /// ln(−ln q); warm starts and derivatives must stay on one branch.
+    pub fn liftoff_capable(&self) -> bool {
         self.liftoff_branch
     }
 
@@ -306,7 +315,7 @@ impl<'a> Problem<'a> {
             }
         };
         let merit = |s: &State| s.f.iter().map(|v| v * v).sum::<f64>();
-        let worst_of = |s: &State| s.rel.iter().cloned().fold(0.0, f64::max);
+        let worst_of = State::residual;
         let (mut jac, mut fresh) = match j0 {
             Some(j) => (j, false),
             None => match self.jacobian(&y, &st) {
@@ -457,7 +466,7 @@ fn finish(
     jac: Matrix3<f64>,
     continuation: bool,
 ) -> Solution {
-    let residual = st.rel.iter().cloned().fold(0.0, f64::max);
+    let residual = st.residual();
     Solution {
         state: st,
         unknowns: y,
