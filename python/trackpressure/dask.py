@@ -18,18 +18,22 @@ import numpy as np
 
 from . import _core
 from .model import TrackSystem
-from .sweep import _VARIABLE, OUTPUTS, SweepResult, _as_array
+from .sweep import (
+    OUTPUTS,
+    SweepResult,
+    _as_array,
+    _broadcast_shape,
+    _check_geometry_and_fields,
+    _Collector,
+    _whole_lines,
+)
 
 #: Default points per task: a few seconds of work on one core.
 DEFAULT_CHUNK_POINTS = 128 * 1024
 
 
 def _chunk_points(chunk_points: int | None) -> int:
-    line = _core.BATCH_LINE
-    c = DEFAULT_CHUNK_POINTS if chunk_points is None else chunk_points
-    if isinstance(c, bool) or not isinstance(c, int) or c < 1:
-        raise ValueError(f"chunk_points = {chunk_points!r} is invalid: must be an integer >= 1")
-    return max(line, -(-c // line) * line)
+    return _whole_lines(chunk_points, DEFAULT_CHUNK_POINTS, "chunk_points")
 
 
 def _solve_chunk(base: dict, arrays: dict, shape: tuple, lo: int, hi: int, geometry: str, threads: int) -> dict:
@@ -41,29 +45,16 @@ def _solve_chunk(base: dict, arrays: dict, shape: tuple, lo: int, hi: int, geome
         pts[name] = np.ascontiguousarray(b[idx] if shape else b.reshape(1), dtype=float)
     k = pts.pop("k")
     n = pts.pop("n")
-    out = _core.solve_batch(base, pts, k, n, geometry, threads)
-    out["k"] = k
-    out["n"] = n
-    return out
+    return _core.solve_batch(base, pts, k, n, geometry, threads)
 
 
 def _prepare(track, k, n, geometry, vary):
     if not isinstance(track, TrackSystem):
         raise TypeError("the Dask sweep takes one trackpressure.TrackSystem (vary its fields with keywords)")
-    if geometry not in ("exact", "linearized"):
-        raise ValueError(f"geometry = {geometry!r} is invalid: must be one of ('exact', 'linearized')")
-    for name in vary:
-        if name not in _VARIABLE:
-            raise ValueError(f"{name!r} cannot be varied in a sweep: must be one of {_VARIABLE}")
+    _check_geometry_and_fields(geometry, vary)
     arrays = {"k": _as_array("k", k), "n": _as_array("n", n)}
     arrays.update({name: _as_array(name, v) for name, v in vary.items()})
-    try:
-        shape = tuple(np.broadcast_shapes(*(a.shape for a in arrays.values())))
-    except ValueError:
-        raise ValueError(
-            f"the sweep inputs do not broadcast together: shapes { {m: a.shape for m, a in arrays.items()} }"
-        ) from None
-    return arrays, shape
+    return arrays, _broadcast_shape(arrays)
 
 
 def sweep(
@@ -100,31 +91,11 @@ def sweep(
         client.submit(_solve_chunk, base, arrays_f, shape, lo, hi, geometry, threads_per_task, pure=True)
         for lo, hi in bounds
     ]
-    cols = {name: np.empty(total) for name in OUTPUTS}
-    status = np.empty(total, dtype=np.uint8)
-    flags = np.empty(total, dtype=np.uint8)
-    messages = {}
+    collected = _Collector(total, shape)
     for (lo, hi), out in zip(bounds, client.gather(futures)):
-        for name in OUTPUTS:
-            cols[name][lo:hi] = out[name]
-        status[lo:hi] = out["status"]
-        flags[lo:hi] = out["flags"]
-        for i, msg in out["messages"]:
-            messages[np.unravel_index(lo + i, shape) if shape else ()] = msg
+        collected.add(lo, hi - lo, out)
     inputs = {name: np.broadcast_to(a, shape).copy() for name, a in arrays.items()}
-    res = SweepResult(
-        shape,
-        {name: c.reshape(shape) for name, c in cols.items()},
-        status.reshape(shape),
-        flags.reshape(shape),
-        messages,
-        inputs,
-        track,
-        None,
-        geometry,
-    )
-    res.sensitivities = res.elasticities = None
-    return res
+    return collected.result(inputs, track, None, geometry)
 
 
 def sweep_lazy(

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import os
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -49,6 +48,10 @@ class SweepResult:
         self.tracks = tracks
         self.terrains = terrains
         self.geometry = geometry
+        #: with ``sensitivities=True``: {output: {parameter: array}} of derivatives and of
+        #: elasticities; None otherwise
+        self.sensitivities: dict | None = None
+        self.elasticities: dict | None = None
 
     @property
     def converged(self) -> np.ndarray:
@@ -97,6 +100,78 @@ def _progress_bar(progress, total):
     except ImportError:
         return None, None
     return tqdm(total=total, unit="solve", unit_scale=True, desc="trackpressure sweep"), None
+
+
+def _check_geometry_and_fields(geometry: str, vary: dict) -> None:
+    if geometry not in ("exact", "linearized"):
+        raise ValueError(f"geometry = {geometry!r} is invalid: must be one of ('exact', 'linearized')")
+    for name in vary:
+        if name not in _VARIABLE:
+            raise ValueError(f"{name!r} cannot be varied in a sweep: must be one of {_VARIABLE}")
+
+
+def _broadcast_shape(arrays: dict) -> tuple:
+    try:
+        return tuple(np.broadcast_shapes(*(a.shape for a in arrays.values()))) if arrays else ()
+    except ValueError:
+        shapes = {name: a.shape for name, a in arrays.items()}
+        raise ValueError(f"the sweep inputs do not broadcast together: shapes {shapes}") from None
+
+
+def _whole_lines(value: Any, default: int, name: str) -> int:
+    """Points per call into the core, rounded up to whole warm-start lines (so that the
+    results do not depend on it)."""
+    c = default if value is None else value
+    if isinstance(c, bool) or not isinstance(c, int) or c < 1:
+        raise ValueError(f"{name} = {value!r} is invalid: must be an integer >= 1")
+    line = _core.BATCH_LINE
+    return max(line, -(-c // line) * line)
+
+
+class _Collector:
+    """Flat output arrays of a sweep, filled chunk by chunk from the core's answers."""
+
+    def __init__(self, total: int, shape: tuple):
+        self.shape = shape
+        self.cols = {name: np.empty(total) for name in OUTPUTS}
+        self.status = np.empty(total, dtype=np.uint8)
+        self.flags = np.empty(total, dtype=np.uint8)
+        self.messages: dict[tuple, str] = {}
+        self.sens = None
+        self.sens_params: list[str] | None = None
+
+    def add(self, lo: int, width: int, out: dict) -> None:
+        """The core's answer for the flat points lo .. lo + width (a length-1 answer, when
+        every input was a scalar, is broadcast)."""
+        sl = slice(lo, lo + width)
+        for name in OUTPUTS:
+            self.cols[name][sl] = np.broadcast_to(out[name], (width,))
+        self.status[sl] = np.broadcast_to(out["status"], (width,))
+        self.flags[sl] = np.broadcast_to(out["flags"], (width,))
+        for i, msg in out["messages"]:
+            self.messages[np.unravel_index(lo + i, self.shape) if self.shape else ()] = msg
+        if "sensitivities" in out:
+            params = list(out["sensitivity_params"])
+            if self.sens_params is None:
+                self.sens_params = params
+                self.sens = np.full((len(self.status), len(SENS_OUTPUTS), len(params)), np.nan)
+            if params == self.sens_params:
+                block = out["sensitivities"].reshape(-1, len(SENS_OUTPUTS), len(params))
+                self.sens[sl] = np.broadcast_to(block, (width,) + block.shape[1:])
+
+    def result(self, inputs, tracks, terrains, geometry) -> SweepResult:
+        shape = self.shape
+        return SweepResult(
+            shape,
+            {name: c.reshape(shape) for name, c in self.cols.items()},
+            self.status.reshape(shape),
+            self.flags.reshape(shape),
+            self.messages,
+            inputs,
+            tracks,
+            terrains,
+            geometry,
+        )
 
 
 def sweep(
@@ -150,44 +225,25 @@ def sweep(
             raise ValueError("give k and n (or terrain=...)")
         terrain_axis = False
         terrains = [None]
-    if geometry not in ("exact", "linearized"):
-        raise ValueError(f"geometry = {geometry!r} is invalid: must be one of ('exact', 'linearized')")
-    for name in vary:
-        if name not in _VARIABLE:
-            raise ValueError(f"{name!r} cannot be varied in a sweep: must be one of {_VARIABLE}")
+    _check_geometry_and_fields(geometry, vary)
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
         raise ValueError(f"threads = {threads!r} is invalid: must be an integer >= 1 or None")
-    if threads is None and os.environ.get("RAYON_NUM_THREADS"):
-        threads = None  # the core's global pool reads RAYON_NUM_THREADS itself
 
     arrays = {name: _as_array(name, v) for name, v in vary.items()}
     if terrain is None:
         arrays = {"k": _as_array("k", k), "n": _as_array("n", n), **arrays}
-    try:
-        inner = np.broadcast_shapes(*(a.shape for a in arrays.values())) if arrays else ()
-    except ValueError:
-        shapes = {name: a.shape for name, a in arrays.items()}
-        raise ValueError(f"the sweep inputs do not broadcast together: shapes {shapes}") from None
+    inner = _broadcast_shape(arrays)
     lead = ((len(tracks),) if track_axis else ()) + ((len(terrains),) if terrain_axis else ())
     shape = lead + inner
     m = int(np.prod(inner, dtype=np.int64))
     total = m * len(tracks) * len(terrains)
 
-    line = _core.BATCH_LINE
-    chunk = chunk_size if chunk_size is not None else 16 * 1024
-    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
-        raise ValueError(f"chunk_size = {chunk_size!r} is invalid: must be an integer >= 1")
-    chunk = max(line, -(-chunk // line) * line)
+    chunk = _whole_lines(chunk_size, 16 * 1024, "chunk_size")
 
     flat = {name: np.ascontiguousarray(np.broadcast_to(a, inner).ravel()) for name, a in arrays.items()}
-    cols = {name: np.empty(total) for name in OUTPUTS}
+    collected = _Collector(total, shape)
     k_used = np.empty(total)
     n_used = np.empty(total)
-    status = np.empty(total, dtype=np.uint8)
-    flags = np.empty(total, dtype=np.uint8)
-    messages: dict[tuple, str] = {}
-    sens_flat = None
-    sens_params: list[str] | None = None
     bar, callback = _progress_bar(progress, total)
     done = 0
     try:
@@ -220,24 +276,11 @@ def sweep(
                         threads,
                         sensitivities,
                     )
-                    # a chunk shorter than the others (fields all scalars): broadcast
                     width = hi - lo
+                    collected.add(offset + lo, width, out)
                     sl = slice(offset + lo, offset + hi)
-                    for name in OUTPUTS:
-                        cols[name][sl] = np.broadcast_to(out[name], (width,))
                     k_used[sl] = np.broadcast_to(part(kk), (width,))
                     n_used[sl] = np.broadcast_to(part(nn), (width,))
-                    status[sl] = np.broadcast_to(out["status"], (width,))
-                    flags[sl] = np.broadcast_to(out["flags"], (width,))
-                    for i, msg in out["messages"]:
-                        messages[np.unravel_index(offset + lo + i, shape) if shape else ()] = msg
-                    if sensitivities:
-                        if sens_params is None:
-                            sens_params = list(out["sensitivity_params"])
-                            sens_flat = np.full((total, len(SENS_OUTPUTS), len(sens_params)), np.nan)
-                        if list(out["sensitivity_params"]) == sens_params:
-                            block = out["sensitivities"].reshape(-1, len(SENS_OUTPUTS), len(sens_params))
-                            sens_flat[sl] = np.broadcast_to(block, (width,) + block.shape[1:])
                     done += width
                     if bar is not None:
                         bar.update(width)
@@ -247,7 +290,6 @@ def sweep(
         if bar is not None:
             bar.close()
 
-    columns = {name: c.reshape(shape) for name, c in cols.items()}
     inputs = {"k": k_used.reshape(shape), "n": n_used.reshape(shape)}
     for name, a in arrays.items():
         if name not in inputs:
@@ -259,18 +301,13 @@ def sweep(
     if terrain_axis:
         idx = np.arange(len(terrains)).reshape((1,) * bool(track_axis) + (len(terrains),) + (1,) * len(inner))
         inputs["terrain_index"] = np.broadcast_to(idx, shape).copy()
-    res = SweepResult(
-        shape,
-        columns,
-        status.reshape(shape),
-        flags.reshape(shape),
-        messages,
+    res = collected.result(
         inputs,
         tracks if track_axis else tracks[0],
         (terrains if terrain_axis else terrains[0]) if terrain is not None else None,
         geometry,
     )
-    res.sensitivities = res.elasticities = None
+    sens_flat, sens_params = collected.sens, collected.sens_params
     if sensitivities and sens_flat is not None:
         res.sensitivities = {
             o: {p: sens_flat[:, i, j].reshape(shape) for j, p in enumerate(sens_params)}
@@ -278,18 +315,18 @@ def sweep(
         }
         res.elasticities = {}
         for o in SENS_OUTPUTS:
-            y = columns[o]
+            y = getattr(res, o)
             res.elasticities[o] = {}
             for p, dv in res.sensitivities[o].items():
                 theta = inputs.get(p)
                 if theta is None:
-                    theta = _param_value(tracks, terrains, p, shape, track_axis, terrain_axis)
+                    theta = _param_value(tracks, p, shape, track_axis)
                 with np.errstate(divide="ignore", invalid="ignore"):
                     res.elasticities[o][p] = np.where(y != 0, dv * theta / y, np.nan)
     return res
 
 
-def _param_value(tracks, terrains, p, shape, track_axis, terrain_axis):
+def _param_value(tracks, p, shape, track_axis):
     """The value of a non-varied parameter at every point (from the track of each point)."""
     if p.startswith("upper_spans["):
         i = int(p[len("upper_spans[") : -1])
