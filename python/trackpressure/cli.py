@@ -235,22 +235,18 @@ def cmd_sweep(args) -> int:
             sys.stdout.write(text.getvalue())
     if args.plot:
         plt = _plot_backend()
+        from .plot import plot_curves_vs_k
+
         ks = axes["k"]
-        fig = plt.figure(figsize=(12, 3.8))
-        axs = fig.subplots(1, 3)
-        mmp = res.mmp.reshape(len(ks), -1)
-        mgp = res.mgp.reshape(len(ks), -1)
-        s = res.sinkage.reshape(len(ks), -1)
-        others = mmp.shape[1]
-        for j in range(min(others, 10)):
-            axs[0].plot(ks, mmp[:, j])
-            axs[1].plot(ks, mmp[:, j] / mgp[:, j])
-            axs[2].plot(ks, s[:, j] * 100)
-        for ax, lab in zip(axs, ("MMP (kN/m²)", "MMP / MGP (–)", "maximum sinkage s (cm)")):
-            ax.set_xlabel("terrain stiffness k (kN/m^(n+2))")
-            ax.set_ylabel(lab)
-            ax.grid(alpha=0.3)
-        fig.tight_layout()
+        # one curve per combination of the other axes (the first ten)
+        mmp, mgp, sink = (getattr(res, q).reshape(len(ks), -1) for q in ("mmp", "mgp", "sinkage"))
+        others = [name for name in names if name != "k"]
+        curves = {}
+        for j in range(min(mmp.shape[1], 10)):
+            point = np.unravel_index(j, tuple(len(axes[o]) for o in others)) if others else ()
+            label = ", ".join(f"{o}={axes[o][i]:g}" for o, i in zip(others, point)) or "sweep"
+            curves[label] = (mmp[:, j], mgp[:, j], sink[:, j])
+        fig, _ = plot_curves_vs_k(ks, curves)
         _savefig_atomic(fig, args.plot)
         plt.close(fig)
     bad = int(np.sum(res.status != 0))

@@ -76,13 +76,12 @@ def quoted_ratios() -> list[Comparison]:
 
 def slope_and_monotonicity(num: int = 40) -> tuple[float, bool]:
     """Largest average slope (deg) of the five over k = 350-8500, and whether MMP rises with k."""
-    ks = np.geomspace(350.0, 8500.0, num)
-    worst, rising = 0.0, True
-    for name in PAPER_VEHICLES:
-        res = [_mmp(name, float(k)) for k in ks]
-        worst = max(worst, max(r.average_slope_deg for r in res))
-        rising &= all(b.mmp > a.mmp for a, b in zip(res, res[1:]))
-    return worst, rising
+    from .sweep import sweep
+
+    res = sweep([paper_vehicle(v) for v in PAPER_VEHICLES], k=np.geomspace(350.0, 8500.0, num), n=1.0)
+    if not res.converged.all():
+        raise RuntimeError(f"the paper's sweep did not converge everywhere: {res.messages}")
+    return float(res.average_slope_deg.max()), bool(np.all(np.diff(res.mmp, axis=1) > 0))
 
 
 def format_report(rows_exact, rows_lin, ratios, slope, rising) -> str:

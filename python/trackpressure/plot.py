@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .model import Result, Terrain, TrackSystem, solve
+from .model import Result, TrackSystem
 
 
 def _plt():
@@ -77,10 +77,42 @@ def plot_pressure(
 
 
 _QUANTITIES = {
-    "mmp": ("MMP (kN/m²)", "mean maximum pressure", lambda r: r.mmp),
-    "mmp/mgp": ("MMP / MGP (–)", "non-uniformity of the pressure", lambda r: r.mmp / r.mgp),
-    "sinkage": ("maximum sinkage s (cm)", "maximum sinkage", lambda r: r.sinkage * 100),
+    "mmp": ("MMP (kN/m²)", "mean maximum pressure", lambda mmp, mgp, s: mmp),
+    "mmp/mgp": ("MMP / MGP (–)", "non-uniformity of the pressure", lambda mmp, mgp, s: mmp / mgp),
+    "sinkage": ("maximum sinkage s (cm)", "maximum sinkage", lambda mmp, mgp, s: s * 100),
 }
+
+
+def plot_curves_vs_k(
+    k_values: Any,
+    curves: Mapping[str, tuple[Any, Any, Any]],
+    *,
+    quantities: Sequence[str] = ("mmp", "mmp/mgp", "sinkage"),
+    k_unit: str = "kN/m^(n+2)",
+    fig: Any = None,
+) -> tuple[Any, Any]:
+    """Panels of MMP, MMP/MGP and sinkage against k from computed values: ``curves`` maps a
+    label to arrays (mmp, mgp, sinkage) over ``k_values``. Returns (Figure, Axes array)."""
+    for q in quantities:
+        if q not in _QUANTITIES:
+            raise ValueError(f"quantity {q!r} is invalid: must be one of {tuple(_QUANTITIES)}")
+    if fig is None:
+        fig = _plt().figure(figsize=(4.2 * len(quantities), 3.8))
+    axes = np.atleast_1d(fig.subplots(1, len(quantities)))
+    ks = np.asarray(k_values, dtype=float)
+    for label, (mmp, mgp, sink) in curves.items():
+        mmp, mgp, sink = (np.asarray(v, dtype=float) for v in (mmp, mgp, sink))
+        for ax, q in zip(axes, quantities):
+            ax.plot(ks, _QUANTITIES[q][2](mmp, mgp, sink), label=label)
+    for ax, q in zip(axes, quantities):
+        ylab, title, _ = _QUANTITIES[q]
+        ax.set_xlabel(f"terrain stiffness k ({k_unit})")
+        ax.set_ylabel(ylab)
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+    fig.tight_layout()
+    return fig, axes
 
 
 def plot_vs_k(
@@ -92,7 +124,8 @@ def plot_vs_k(
     geometry: str = "exact",
     fig: Any = None,
 ) -> tuple[Any, Any]:
-    """MMP, MMP/MGP and maximum sinkage against k for several vehicles (Figs. 8, 9, 10).
+    """MMP, MMP/MGP and maximum sinkage against k for several vehicles (Figs. 8, 9, 10),
+    solved in one sweep.
 
     Args:
         tracks: name -> track system (one line each).
@@ -102,28 +135,15 @@ def plot_vs_k(
 
     Returns: (Figure, array of Axes, one per quantity).
     """
-    for q in quantities:
+    from .sweep import sweep
+
+    for q in quantities:  # before any work
         if q not in _QUANTITIES:
             raise ValueError(f"quantity {q!r} is invalid: must be one of {tuple(_QUANTITIES)}")
-    plt = _plt()
-    if fig is None:
-        fig = plt.figure(figsize=(4.2 * len(quantities), 3.8))
-    axes = np.atleast_1d(fig.subplots(1, len(quantities)))
     ks = np.asarray(k_values, dtype=float)
-    for name, track in tracks.items():
-        res = [solve(track, Terrain(k=float(k), n=n), geometry=geometry) for k in ks]
-        for ax, q in zip(axes, quantities):
-            ax.plot(ks, [_QUANTITIES[q][2](r) for r in res], label=name)
-    unit = f"kN/m^{n + 2:g}"
-    for ax, q in zip(axes, quantities):
-        ylab, title, _ = _QUANTITIES[q]
-        ax.set_xlabel(f"terrain stiffness k ({unit})")
-        ax.set_ylabel(ylab)
-        ax.set_title(title)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize="small")
-    fig.tight_layout()
-    return fig, axes
+    res = sweep(list(tracks.values()), k=ks, n=n, geometry=geometry)
+    curves = {name: (res.mmp[i], res.mgp[i], res.sinkage[i]) for i, name in enumerate(tracks)}
+    return plot_curves_vs_k(ks, curves, quantities=quantities, k_unit=f"kN/m^{n + 2:g}", fig=fig)
 
 
 def _belt_tangent(a, ra, b, rb):
