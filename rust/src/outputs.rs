@@ -135,63 +135,53 @@ impl Outputs {
     }
 }
 
-/// Names of the numeric outputs in [`Outputs::columns`] (the Python API's, angles in degrees).
-pub const COLUMN_NAMES: [&str; 24] = [
-    "sinkage",
-    "min_sinkage",
-    "junction_sinkage",
-    "junction_angle_deg",
-    "junction_x",
-    "outer_contact_angle_deg",
-    "horizontal_tension",
-    "track_tension",
-    "suspension_compression",
-    "tensioner_compression",
-    "sprocket_angle_deg",
-    "idler_angle_deg",
-    "liftoff_half_length",
-    "mmp",
-    "mgp",
-    "ngp",
-    "max_slope_deg",
-    "average_slope_deg",
-    "R1",
-    "R2",
-    "R3",
-    "length_gain",
-    "iterations",
-    "residual",
+/// The numeric outputs, one (public name, getter) pair each: names and values come from
+/// the same table, so they cannot drift apart. Angles in degrees, as in the Python API.
+#[allow(clippy::type_complexity)]
+const COLUMNS: [(&str, fn(&Outputs) -> f64); 24] = [
+    ("sinkage", |o| o.sinkage),
+    ("min_sinkage", |o| o.min_sinkage),
+    ("junction_sinkage", |o| o.junction_sinkage),
+    ("junction_angle_deg", |o| o.junction_angle.to_degrees()),
+    ("junction_x", |o| o.junction_x),
+    ("outer_contact_angle_deg", |o| {
+        o.outer_contact_angle.to_degrees()
+    }),
+    ("horizontal_tension", |o| o.horizontal_tension),
+    ("track_tension", |o| o.track_tension),
+    ("suspension_compression", |o| o.suspension_compression),
+    ("tensioner_compression", |o| o.tensioner_compression),
+    ("sprocket_angle_deg", |o| o.sprocket_angle.to_degrees()),
+    ("idler_angle_deg", |o| o.idler_angle.to_degrees()),
+    ("liftoff_half_length", |o| o.liftoff_half_length),
+    ("mmp", |o| o.mmp),
+    ("mgp", |o| o.mgp),
+    ("ngp", |o| o.ngp),
+    ("max_slope_deg", |o| o.max_slope.to_degrees()),
+    ("average_slope_deg", |o| o.average_slope.to_degrees()),
+    ("R1", |o| o.r1),
+    ("R2", |o| o.r2),
+    ("R3", |o| o.r3),
+    ("length_gain", |o| o.length_gain),
+    ("iterations", |o| o.iterations as f64),
+    ("residual", |o| o.residual),
 ];
+
+/// Names of the numeric outputs in [`Outputs::columns`] (the Python API's, angles in degrees).
+pub const COLUMN_NAMES: [&str; 24] = {
+    let mut names = [""; 24];
+    let mut i = 0;
+    while i < 24 {
+        names[i] = COLUMNS[i].0;
+        i += 1;
+    }
+    names
+};
 
 impl Outputs {
     /// The numeric outputs in the order of [`COLUMN_NAMES`], angles in degrees.
     pub fn columns(&self) -> [f64; 24] {
-        [
-            self.sinkage,
-            self.min_sinkage,
-            self.junction_sinkage,
-            self.junction_angle.to_degrees(),
-            self.junction_x,
-            self.outer_contact_angle.to_degrees(),
-            self.horizontal_tension,
-            self.track_tension,
-            self.suspension_compression,
-            self.tensioner_compression,
-            self.sprocket_angle.to_degrees(),
-            self.idler_angle.to_degrees(),
-            self.liftoff_half_length,
-            self.mmp,
-            self.mgp,
-            self.ngp,
-            self.max_slope.to_degrees(),
-            self.average_slope.to_degrees(),
-            self.r1,
-            self.r2,
-            self.r3,
-            self.length_gain,
-            self.iterations as f64,
-            self.residual,
-        ]
+        COLUMNS.map(|(_, get)| get(self))
     }
 }
 
