@@ -20,16 +20,16 @@ const TABLE2: [(&str, f64, f64, f64); 5] = [
     ("V", 39.4, 119.1, 89.7),
 ];
 
-#[test]
-fn table2_exact_within_half_percent() {
+/// Every MMP of Table 2 within `tol` (relative) with the given geometry.
+fn check_table2(geometry: Geometry, tol: f64) {
     for (name, soft, firm, _) in TABLE2 {
         let t = paper_vehicle(name).unwrap();
         for (k, want) in [(350.0, soft), (8500.0, firm)] {
-            let o = run(&t, k, 1.0, Geometry::Exact);
+            let o = run(&t, k, 1.0, geometry);
             let dev = (o.mmp / want - 1.0).abs();
             assert!(
-                dev < 0.005,
-                "{name} k={k}: MMP {} vs {want} ({:.2} %)",
+                dev < tol,
+                "{name} k={k} {geometry:?}: MMP {} vs {want} ({:.2} %)",
                 o.mmp,
                 dev * 100.0
             );
@@ -38,20 +38,13 @@ fn table2_exact_within_half_percent() {
 }
 
 #[test]
+fn table2_exact_within_half_percent() {
+    check_table2(Geometry::Exact, 0.005);
+}
+
+#[test]
 fn table2_linearized_within_one_percent() {
-    for (name, soft, firm, _) in TABLE2 {
-        let t = paper_vehicle(name).unwrap();
-        for (k, want) in [(350.0, soft), (8500.0, firm)] {
-            let o = run(&t, k, 1.0, Geometry::Linearized);
-            let dev = (o.mmp / want - 1.0).abs();
-            assert!(
-                dev < 0.01,
-                "{name} k={k}: MMP {} vs {want} ({:.2} %)",
-                o.mmp,
-                dev * 100.0
-            );
-        }
-    }
+    check_table2(Geometry::Linearized, 0.01);
 }
 
 #[test]
