@@ -1,4 +1,5 @@
-//! Criterion benchmarks of the core: the integrals, one evaluation of the system, a cold
+//! Criterion benchmarks of the core: the integrals, one evaluation of the system (with and
+//! without its Jacobian), a cold
 //! solve, a solve along a continuation (warm start from the neighbouring k), and a batch.
 //! Run: cargo bench --bench core
 
@@ -46,6 +47,15 @@ fn solves(c: &mut Criterion) {
         b.iter(|| p.evaluate(black_box(&y), Some(sol.state.susp)).unwrap())
     });
     c.bench_function(
+        "evaluate system and analytic Jacobian (vehicle I, n=0.8)",
+        |b| {
+            b.iter(|| {
+                p.evaluate_with_jacobian(black_box(&y), Some(sol.state.susp))
+                    .unwrap()
+            })
+        },
+    );
+    c.bench_function(
         "sensitivity with count steps (vehicle I, k=2000, n=0.8)",
         |b| {
             b.iter(|| {
@@ -63,16 +73,7 @@ fn solves(c: &mut Criterion) {
     });
     let p2 = Problem::new(&t, Terrain { k: 2010.0, n: 0.8 }, Geometry::Exact).unwrap();
     c.bench_function("solve warm from k=2000 (k=2010, n=0.8)", |b| {
-        b.iter(|| {
-            solve_problem(
-                black_box(&p2),
-                Some(Start {
-                    y,
-                    jacobian: Some(sol.jacobian),
-                }),
-            )
-            .unwrap()
-        })
+        b.iter(|| solve_problem(black_box(&p2), Some(Start { y })).unwrap())
     });
 }
 

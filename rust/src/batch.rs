@@ -225,7 +225,7 @@ impl PointResult {
 
 fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointResult> {
     let mut out = Vec::with_capacity(range.len());
-    // the last three solutions of the line (unknowns and Jacobian), reset at a failure or
+    // the unknowns of the last three solutions of the line, reset at a failure or
     // when the shape variable changes meaning (n crossing 1)
     let mut prev: Vec<Start> = Vec::with_capacity(3);
     let mut prev_liftoff = false;
@@ -257,17 +257,13 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
         }
         // polynomial predictor through the last three (or two) points, then the last
         // point itself: along a sweep the unknowns vary smoothly, and a start closer by
-        // O(Δ³) saves quasi-Newton steps
+        // O(Δ³) saves Newton steps
         let mut starts = Vec::with_capacity(2);
         match prev[..] {
             [a, b, c] => starts.push(Start {
                 y: c.y * 3.0 - b.y * 3.0 + a.y,
-                jacobian: c.jacobian,
             }),
-            [a, b] => starts.push(Start {
-                y: b.y * 2.0 - a.y,
-                jacobian: b.jacobian,
-            }),
+            [a, b] => starts.push(Start { y: b.y * 2.0 - a.y }),
             _ => {}
         }
         if let Some(&b) = prev.last() {
@@ -278,10 +274,7 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
                 if prev.len() == 3 {
                     prev.remove(0);
                 }
-                prev.push(Start {
-                    y: sol.unknowns,
-                    jacobian: Some(sol.jacobian),
-                });
+                prev.push(Start { y: sol.unknowns });
                 prev_liftoff = liftoff;
                 let outputs = Box::new(Outputs::new(&t, terrain, &sol));
                 let sens = if input.sensitivities {

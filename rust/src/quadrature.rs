@@ -56,6 +56,25 @@ impl GaussLegendre {
         }
         s * h
     }
+
+    /// ∫_a^b of N integrands evaluated together (sharing their costly parts).
+    #[inline]
+    pub fn integrate_n<const N: usize>(
+        &self,
+        a: f64,
+        b: f64,
+        mut f: impl FnMut(f64) -> [f64; N],
+    ) -> [f64; N] {
+        let h = b - a;
+        let mut s = [0.0; N];
+        for (xi, wi) in self.x.iter().zip(&self.w) {
+            let v = f(a + h * xi);
+            for (acc, vi) in s.iter_mut().zip(v) {
+                *acc += wi * vi;
+            }
+        }
+        s.map(|v| v * h)
+    }
 }
 
 /// 10-point Gauss–Legendre on [0, 1].
@@ -116,6 +135,27 @@ impl TanhSinh {
             s += w * f(xx, da, db);
         }
         s * h
+    }
+
+    /// ∫_a^b of N integrands f(x, x − a, b − x) evaluated together.
+    #[inline]
+    pub fn integrate_n<const N: usize>(
+        &self,
+        a: f64,
+        b: f64,
+        mut f: impl FnMut(f64, f64, f64) -> [f64; N],
+    ) -> [f64; N] {
+        let h = b - a;
+        let mut s = [0.0; N];
+        for &(x, xc, w) in &self.nodes {
+            let da = h * x;
+            let db = h * xc;
+            let xx = if x < 0.5 { a + da } else { b - db };
+            for (acc, vi) in s.iter_mut().zip(f(xx, da, db)) {
+                *acc += w * vi;
+            }
+        }
+        s.map(|v| v * h)
     }
 }
 

@@ -106,17 +106,36 @@ fn p_of(np1: f64, q: f64, qn1: f64, u: f64, delta: f64) -> f64 {
     }
 }
 
+/// ∂I/∂ln q of the shape integral, given I = [`shape_integral`]`(n, lq)`:
+/// I = q^{(1−n)/2} J(1/q) with J(X) = ∫_1^X (v^{n+1} − 1)^{-1/2} dv, so
+/// ∂I/∂ln q = (1−n)/2 · I − (1 − q^{n+1})^{-1/2} (zero at q = 0, where I is constant).
+pub fn shape_integral_dlq(n: f64, lq: f64, i_shape: f64) -> f64 {
+    if lq == f64::NEG_INFINITY {
+        return 0.0;
+    }
+    0.5 * (1.0 - n) * i_shape - 1.0 / (-((n + 1.0) * lq).exp_m1()).sqrt()
+}
+
 /// The length excess integral Ê(q, n, c) = ∫_q^1 sqrt(P)/(sqrt(P + c²) + c) du with
 /// P = u^{n+1} − q^{n+1}; the track arc length of portion 1 exceeds its chord x_c by
 /// z_c Ê (the integrand is sqrt(1 + y²) − y of eq. 38, y = sqrt((n+1)H/2k) F).
 pub fn length_excess(n: f64, lq: f64, c: f64) -> f64 {
+    length_excess_d(n, lq, c)[0]
+}
+
+/// [Ê, ∂Ê/∂ln q, ∂Ê/∂c] of [`length_excess`], on the same nodes.
+///
+/// With g(P) = sqrt(P)/(S + c), S = sqrt(P + c²): ∂g/∂P = c / (2 sqrt(P) S (S + c)) and
+/// ∂g/∂c = −sqrt(P) / (S (S + c)); the lower limit contributes nothing (g(0) = 0), so
+/// ∂Ê/∂ln q = −(n+1) q^{n+1} ∫ ∂g/∂P du.
+pub fn length_excess_d(n: f64, lq: f64, c: f64) -> [f64; 3] {
     // below t = 10^(-16/(n+3)) the integrand (~ t^(n+2)) carries < 1e-16 of the total
     // (coarser panels when c is large: the near singularity at P = −c² is then far away)
     let ratio = if c < 2.0 { 2.0 } else { 4.0 };
     length_excess_with(n, lq, c, gl10(), ratio, 10f64.powf(-16.0 / (n + 3.0)))
 }
 
-/// [`length_excess`] with a given rule, panel ratio and smallest panel.
+/// [`length_excess_d`] with a given rule, panel ratio and smallest panel.
 pub fn length_excess_with(
     n: f64,
     lq: f64,
@@ -124,7 +143,7 @@ pub fn length_excess_with(
     g: &GaussLegendre,
     ratio: f64,
     floor: f64,
-) -> f64 {
+) -> [f64; 3] {
     let np1 = n + 1.0;
     let q = lq.exp();
     let qn1 = (np1 * lq).exp();
@@ -133,19 +152,33 @@ pub fn length_excess_with(
         let delta = omq * t * t;
         let u = q + delta;
         let p = p_of(np1, q, qn1, u, delta);
-        2.0 * omq * t * p.sqrt() / ((p + c * c).sqrt() + c)
+        let sp = p.sqrt();
+        let big_s = (p + c * c).sqrt();
+        let w = 2.0 * omq * t / (big_s + c);
+        [w * sp, w * 0.5 * c / (sp * big_s), -w * sp / big_s]
     };
     // geometric panels in t from the boundary-layer width sqrt(q / (1 − q)) up, or from
     // where P ~ c² (the integrand's near singularity at P = −c²) if that is lower
     let mut a = 0.0;
     let mut tau = (q / omq).sqrt().min(0.5 * c.powf(1.0 / np1)).max(floor);
-    let mut total = 0.0;
+    let mut total = [0.0; 3];
+    let mut add = |v: [f64; 3]| {
+        for (t, x) in total.iter_mut().zip(v) {
+            *t += x;
+        }
+    };
     while tau < 1.0 {
-        total += g.integrate(a, tau, f);
+        add(g.integrate_n(a, tau, f));
         a = tau;
         tau *= ratio;
     }
-    total + g.integrate(a, 1.0, f)
+    add(g.integrate_n(a, 1.0, f));
+    let d_lq = if qn1 > 0.0 {
+        -np1 * qn1 * total[1]
+    } else {
+        0.0
+    };
+    [total[0], d_lq, total[2]]
 }
 
 /// Road-wheel geometry at sinkage s: φ_s (eq. 43), and the wheel integrals of eqs 40–42
@@ -201,8 +234,16 @@ impl Wheel {
     /// series against the moments M_j = ∫_0^1 (1 − x²)^n x^{2j} dx (a Beta-function
     /// recurrence) gives it exactly, without quadrature. For s ≥ r, tanh–sinh.
     pub fn k3(&self, n: f64) -> f64 {
+        self.k3_d(n).0
+    }
+
+    /// ([`Wheel::k3`], ∂/∂s). The upper limit φ_s moves with s but z(φ_s) = 0, so
+    /// ∂K3/∂s = n ∫_0^{φ_s} z^{n−1} cos φ dφ; from the series, with u = s/(2r):
+    /// K3 = s^n u^{1/2} S(u) and ∂K3/∂s = n K3 / s + s^n (S / (2 u^{1/2}) + u^{1/2} S′) / (2r).
+    pub fn k3_d(&self, n: f64) -> (f64, f64) {
         if self.s >= self.r {
-            return self.k3_with(n, tanh_sinh());
+            let [k3, dk] = self.k3_with(n, tanh_sinh());
+            return (k3, n * dk);
         }
         let u = self.sigma_s * self.sigma_s; // = s / (2r) < 1/2
                                              // M_0 = (√π / 2) Γ(n+1) / Γ(n+3/2)
@@ -212,6 +253,7 @@ impl Wheel {
         let mut c = 1.0; // c_j of (1 - u)^{-1/2} = Σ c_j u^j
         let mut up = 1.0; // u^j
         let mut sum = 2.0 * m; // j = 0: a_0 = 2
+        let mut dsum = 0.0; // u S'(u)
         for j in 1..400 {
             let jf = j as f64;
             let c_prev = c;
@@ -220,37 +262,71 @@ impl Wheel {
             up *= u;
             let term = 2.0 * (c - 2.0 * c_prev) * up * m;
             sum += term;
+            dsum += jf * term;
             if term.abs() <= 1e-17 * sum.abs() {
                 break;
             }
         }
-        self.s.powf(n) * self.sigma_s * sum
+        let sn = self.s.powf(n);
+        let k3 = sn * self.sigma_s * sum;
+        let dk3 = n * k3 / self.s + sn * (0.5 * sum + dsum) / (self.sigma_s * 2.0 * self.r);
+        (k3, dk3)
     }
 
-    /// [`Wheel::k3`] with a given rule.
-    pub fn k3_with(&self, n: f64, ts: &TanhSinh) -> f64 {
-        ts.integrate(0.0, self.sigma_s, |sig, _, db| {
-            self.integrand(n, sig, self.z_from_end(db))
+    /// [∫_0^{φ_s} z^n cos φ dφ, ∫_0^{φ_s} z^{n−1} cos φ dφ] with a given rule.
+    pub fn k3_with(&self, n: f64, ts: &TanhSinh) -> [f64; 2] {
+        ts.integrate_n(0.0, self.sigma_s, |sig, _, db| {
+            let z = self.z_from_end(db);
+            let v = self.integrand(n, sig, z);
+            [v, v / z]
         })
     }
 
     /// ∫_0^{φ_c} z^n cos φ dφ (eq. 40 / (b k r)), given k3 = [`Wheel::k3`].
     pub fn k2(&self, n: f64, phi_c: f64, k3: f64) -> f64 {
-        self.k2_with(n, phi_c, k3, gl12(), tanh_sinh())
+        self.k2_d(n, phi_c, (k3, 0.0)).0
     }
 
-    /// [`Wheel::k2`] with given rules.
-    pub fn k2_with(&self, n: f64, phi_c: f64, k3: f64, g: &GaussLegendre, ts: &TanhSinh) -> f64 {
+    /// ([`Wheel::k2`], ∂/∂s at fixed φ_c) given ([`Wheel::k3`], ∂/∂s):
+    /// ∂K2/∂s = n ∫_0^{φ_c} z^{n−1} cos φ dφ (∂K2/∂φ_c = z_c^n cos φ_c needs no integral).
+    pub fn k2_d(&self, n: f64, phi_c: f64, k3: (f64, f64)) -> (f64, f64) {
+        let [k2, dk2] = self.k2_with(n, phi_c, k3, gl12(), tanh_sinh());
+        (k2, dk2)
+    }
+
+    /// [`Wheel::k2_d`] with given rules.
+    pub fn k2_with(
+        &self,
+        n: f64,
+        phi_c: f64,
+        k3: (f64, f64),
+        g: &GaussLegendre,
+        ts: &TanhSinh,
+    ) -> [f64; 2] {
         let sigma_c = (0.5 * phi_c).sin();
         if phi_c <= 0.5 * self.phi_s {
-            g.integrate(0.0, sigma_c, |sig| {
-                self.integrand(n, sig, self.z_from_end(self.sigma_s - sig))
-            })
-        } else {
-            let rem = ts.integrate(sigma_c, self.sigma_s, |sig, _, db| {
-                self.integrand(n, sig, self.z_from_end(db))
+            let [v, dv] = g.integrate_n(0.0, sigma_c, |sig| {
+                let z = self.z_from_end(self.sigma_s - sig);
+                let v = self.integrand(n, sig, z);
+                [v, v / z]
             });
-            k3 - rem
+            [v, n * dv]
+        } else {
+            // n ∫_{φc}^{φs} z^{n−1} cos φ dφ = (cot φ_c z_c^n − ∫_{φc}^{φs} z^n / sin²φ dφ) / r
+            // by parts (z′ = −r sin φ; the end term vanishes at φ_s), which keeps the
+            // integrand as regular as z^n where z → 0
+            let [rem, by_parts] = ts.integrate_n(sigma_c, self.sigma_s, |sig, _, db| {
+                let s2 = sig * sig;
+                let zn = self.z_from_end(db).powf(n);
+                let dphi = 2.0 / (1.0 - s2).sqrt();
+                [
+                    zn * (1.0 - 2.0 * s2) * dphi,
+                    zn * dphi / (4.0 * s2 * (1.0 - s2)),
+                ]
+            });
+            let zcn = self.z_from_end(self.sigma_s - sigma_c).powf(n);
+            let drem = (zcn / phi_c.tan() - by_parts) / self.r;
+            [k3.0 - rem, k3.1 - drem]
         }
     }
 }
@@ -325,7 +401,7 @@ mod tests {
                 // c = sqrt(1 − q^(n+1)) / tan φ_c: 0.3 is a 73° junction, far steeper than any solution
                 for &c in &[0.3, 1.0, 3.0, 10.0, 40.0] {
                     let fast = length_excess(n, lq, c);
-                    let fine = length_excess_with(n, lq, c, &fine_gl, 1.5, 1e-12);
+                    let fine = length_excess_with(n, lq, c, &fine_gl, 1.5, 1e-12)[0];
                     let rel = (fast / fine - 1.0).abs();
                     worst = worst.max(rel);
                     assert!(
@@ -343,14 +419,14 @@ mod tests {
             ] {
                 let w = Wheel::new(r, s);
                 let k3 = w.k3(n);
-                let k3f = w.k3_with(n, &fine_ts);
+                let k3f = w.k3_with(n, &fine_ts)[0];
                 assert!(
                     (k3 / k3f - 1.0).abs() < 1e-12,
                     "k3 n={n} s={s}: {k3} vs {k3f}"
                 );
                 for &th in &[0.05, 0.3, 0.5, 0.51, 0.8, 0.99, 0.99999] {
                     let k2 = w.k2(n, th * w.phi_s, k3);
-                    let k2f = w.k2_with(n, th * w.phi_s, k3f, &fine_gl, &fine_ts);
+                    let k2f = w.k2_with(n, th * w.phi_s, (k3f, 0.0), &fine_gl, &fine_ts)[0];
                     let rel = (k2 / k2f - 1.0).abs();
                     worst = worst.max(rel);
                     assert!(
@@ -361,6 +437,57 @@ mod tests {
             }
         }
         eprintln!("worst relative deviation of the fast rules: {worst:e}");
+    }
+
+    /// The derivatives of the integrals against central differences of the values.
+    #[test]
+    fn integral_derivatives_match_finite_differences() {
+        let close = |a: f64, b: f64, scale: f64, what: &str| {
+            assert!((a - b).abs() <= 1e-6 * scale, "{what}: {a} vs {b}");
+        };
+        for &n in &[0.3, 0.7, 1.0, 1.6] {
+            for &lq in &[-0.05, -0.7, -3.0, -12.0] {
+                let i = shape_integral(n, lq);
+                let h = 1e-5;
+                let fd = (shape_integral(n, lq + h) - shape_integral(n, lq - h)) / (2.0 * h);
+                let an = shape_integral_dlq(n, lq, i);
+                close(an, fd, an.abs().max(1e-3 * i), &format!("dI n={n} lq={lq}"));
+                for &c in &[0.5, 3.0, 20.0] {
+                    let [e, de_lq, de_c] = length_excess_d(n, lq, c);
+                    let fd_lq =
+                        (length_excess(n, lq + h, c) - length_excess(n, lq - h, c)) / (2.0 * h);
+                    let hc = 1e-5 * c;
+                    let fd_c =
+                        (length_excess(n, lq, c + hc) - length_excess(n, lq, c - hc)) / (2.0 * hc);
+                    close(
+                        de_lq,
+                        fd_lq,
+                        e.max(de_lq.abs()),
+                        &format!("dE/dlq n={n} lq={lq} c={c}"),
+                    );
+                    close(
+                        de_c,
+                        fd_c,
+                        (e / c).max(de_c.abs()),
+                        &format!("dE/dc n={n} lq={lq} c={c}"),
+                    );
+                }
+            }
+            for &(r, s) in &[(0.35, 0.01), (0.35, 0.1), (0.3, 0.32)] {
+                let hs = 1e-6 * s;
+                let w = Wheel::new(r, s);
+                let (wp, wm) = (Wheel::new(r, s + hs), Wheel::new(r, s - hs));
+                let k3 = w.k3_d(n);
+                let fd = (wp.k3(n) - wm.k3(n)) / (2.0 * hs);
+                close(k3.1, fd, k3.1.abs(), &format!("dK3/ds n={n} s={s}"));
+                for &th in &[0.2, 0.5, 0.8] {
+                    let phi = th * w.phi_s;
+                    let (_, dk2) = w.k2_d(n, phi, k3);
+                    let fd = (wp.k2(n, phi, wp.k3(n)) - wm.k2(n, phi, wm.k3(n))) / (2.0 * hs);
+                    close(dk2, fd, dk2.abs(), &format!("dK2/ds n={n} s={s} th={th}"));
+                }
+            }
+        }
     }
 
     #[test]

@@ -229,10 +229,7 @@ pub fn sensitivity_at(base: &Problem, sol: Solution, with_steps: bool) -> Result
     } else {
         &[]
     };
-    let start = crate::solve::Start {
-        y: sol.unknowns,
-        jacobian: None,
-    };
+    let start = crate::solve::Start { y: sol.unknowns };
     let change_at = |f: Field, delta: f64| -> Option<Vec<f64>> {
         let mut t = track.clone();
         f.apply(&mut t, f.get(track) + delta).ok()?;

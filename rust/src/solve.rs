@@ -8,13 +8,13 @@
 //!   matters for n close to 1 where w = q^{(1−n)/2} is close to 1 for every q.
 //!
 //! H follows from (20); the residuals are (18), (38) and (45). Every iterate is physical by
-//! construction. A quasi-Newton iteration (finite-difference Jacobian, Broyden updates,
-//! backtracking line search) converges from generic starts over the whole domain tested;
+//! construction. Newton's iteration (analytic Jacobian, backtracking line search)
+//! converges from generic starts over the whole domain tested;
 //! where it does not, a continuation in k from soft terrain takes over.
 
 use crate::error::{Error, Result};
 use crate::params::{Geometry, Terrain, TrackSystem};
-use crate::section::{length_excess, shape_integral, x_minus_sin, Wheel};
+use crate::section::{length_excess_d, shape_integral, shape_integral_dlq, x_minus_sin, Wheel};
 use crate::suspension::{Suspension, SuspensionState};
 use nalgebra::{Matrix3, Vector3};
 
@@ -137,6 +137,39 @@ impl<'a> Problem<'a> {
 
     /// Evaluate the system at y.
     pub fn evaluate(&self, y: &Vector3<f64>, start: Option<SuspensionState>) -> Result<State> {
+        self.evaluate_impl(y, start, false).map(|(st, _)| st)
+    }
+
+    /// Evaluate the system and its Jacobian ∂f/∂y (analytic: the derivatives of the
+    /// integrals come from the same quadrature nodes, the suspension's by implicit
+    /// differentiation), falling back to differences where the analytic one is not finite.
+    pub fn evaluate_with_jacobian(
+        &self,
+        y: &Vector3<f64>,
+        start: Option<SuspensionState>,
+    ) -> Result<(State, Matrix3<f64>)> {
+        let (st, jac) = self.evaluate_impl(y, start, true)?;
+        match jac {
+            Some(j) if j.iter().all(|v| v.is_finite()) => Ok((st, j)),
+            _ => {
+                let j = self
+                    .jacobian(y, &st)
+                    .map_err(|reason| Error::NoConvergence {
+                        iterations: 0,
+                        residual: st.residual(),
+                        reason,
+                    })?;
+                Ok((st, j))
+            }
+        }
+    }
+
+    fn evaluate_impl(
+        &self,
+        y: &Vector3<f64>,
+        start: Option<SuspensionState>,
+        want_jacobian: bool,
+    ) -> Result<(State, Option<Matrix3<f64>>)> {
         let bad = |why: &str| Error::NoConvergence {
             iterations: 0,
             residual: f64::NAN,
@@ -160,6 +193,7 @@ impl<'a> Problem<'a> {
             (s - r) + r * phi_c.cos()
         };
         let q = lq.exp();
+        let qn1 = (np1 * lq).exp(); // q^{n+1}
         let omq = -(np1 * lq).exp_m1(); // 1 − q^{n+1}
         let tan_c = phi_c.tan();
         let h = 2.0 * k * z_c.powf(np1) * omq / (np1 * tan_c * tan_c);
@@ -167,23 +201,23 @@ impl<'a> Problem<'a> {
         let x_curve = z_c * omq.sqrt() * i_shape / tan_c;
         let x_c = self.l - r * phi_c.sin();
         let f18 = (x_c - x0 - x_curve) / self.l;
-        let t0s = h / phi_c.cos();
+        let cos_c = phi_c.cos();
+        let t0s = h / cos_c;
         let susp = self.susp.solve(t0s, self.geometry, start)?;
         let take_up = self.susp.take_up(t0s, &susp);
         let c = omq.sqrt() / tan_c;
-        let e = z_c * length_excess(n, lq, c);
+        let [e_hat, e_lq, e_c] = length_excess_d(n, lq, c);
+        let e = z_c * e_hat;
         let gain = 2.0 * nm1 * (e + r * x_minus_sin(phi_c));
-        let k3 = wheel.k3(n);
-        let k2 = wheel.k2(n, phi_c, k3);
+        let k3 = wheel.k3_d(n);
+        let k2 = wheel.k2_d(n, phi_c, k3);
         let r1 = b * h * tan_c;
-        let r2 = b * k * r * k2;
-        let r3 = b * k * r * k3;
+        let r2 = b * k * r * k2.0;
+        let r3 = b * k * r * k3.0;
         let load = 4.0 * (nm1 * (r1 + r2) + r3);
-        let f = [
-            f18,
-            (gain - take_up) / t.road_wheel_span,
-            (load - t.weight) / t.weight,
-        ];
+        let big_l = t.road_wheel_span;
+        let w = t.weight;
+        let f = [f18, (gain - take_up) / big_l, (load - w) / w];
         let rel = [
             f18.abs(),
             (gain - take_up).abs() / gain.abs().max(take_up.abs()).max(1e-300),
@@ -192,26 +226,101 @@ impl<'a> Problem<'a> {
         if !(f.iter().all(|v| v.is_finite())) {
             return Err(bad("non-finite residual"));
         }
-        Ok(State {
-            s,
-            phi_s,
-            phi_c,
-            ln_q: lq,
-            z_m: z_c * q,
-            z_c,
-            x0,
-            x_c,
-            h,
-            t0s,
-            susp,
-            r1,
-            r2,
-            r3,
-            length_gain: gain,
-            length_take_up: take_up,
-            f,
-            rel,
-        })
+        let jac = if want_jacobian {
+            // partial derivatives in the physical variables (s, φ_c, ln q, x0) ...
+            let sec2 = 1.0 + tan_c * tan_c;
+            let (dz_s, dz_phi) = (1.0, -r * phi_c.sin());
+            let domq = -np1 * qn1; // ∂(1 − q^{n+1})/∂ln q
+            let dh = [
+                h * np1 / z_c * dz_s,
+                h * (np1 / z_c * dz_phi - 2.0 * sec2 / tan_c),
+                h * domq / omq,
+            ];
+            let di = shape_integral_dlq(n, lq, i_shape);
+            let dxcurve = [
+                x_curve / z_c * dz_s,
+                x_curve * (dz_phi / z_c - sec2 / tan_c),
+                z_c / tan_c * (0.5 * domq / omq.sqrt() * i_shape + omq.sqrt() * di),
+            ];
+            let dt0s = [dh[0] / cos_c, dh[1] / cos_c + t0s * tan_c, dh[2] / cos_c];
+            let slope = self.susp.take_up_slope(t0s, self.geometry, &susp)?;
+            let dc = [0.0, -c * sec2 / tan_c, 0.5 * c * domq / omq];
+            let de = [
+                e_hat * dz_s,
+                e_hat * dz_phi + z_c * e_c * dc[1],
+                z_c * (e_lq + e_c * dc[2]),
+            ];
+            let dgain = [
+                2.0 * nm1 * de[0],
+                2.0 * nm1 * (de[1] + r * (1.0 - cos_c)),
+                2.0 * nm1 * de[2],
+            ];
+            let zcn = z_c.powf(n);
+            let dr1 = [
+                b * dh[0] * tan_c,
+                b * (dh[1] * tan_c + h * sec2),
+                b * dh[2] * tan_c,
+            ];
+            let dr2 = [b * k * r * k2.1, b * k * r * zcn * cos_c, 0.0];
+            let dr3 = [b * k * r * k3.1, 0.0, 0.0];
+            let mut dp = Matrix3::zeros(); // rows: residuals; columns: s, φ_c, ln q
+            for jj in 0..3 {
+                dp[(0, jj)] = -dxcurve[jj] / self.l;
+                dp[(1, jj)] = (dgain[jj] - slope * dt0s[jj]) / big_l;
+                dp[(2, jj)] = 4.0 * (nm1 * (dr1[jj] + dr2[jj]) + dr3[jj]) / w;
+            }
+            dp[(0, 1)] -= r * cos_c / self.l;
+            // ... and the physical variables in the unknowns y
+            let dphis_ds = if s < r { 1.0 / (r * phi_s.sin()) } else { 0.0 };
+            let (dlq_dv, dx0_dv) = self.shape_derivatives(y[2]);
+            let mut dy = Matrix3::zeros();
+            dy[(0, 0)] = s;
+            dy[(1, 0)] = theta * dphis_ds * s;
+            dy[(1, 1)] = phi_s * theta * omt;
+            dy[(2, 2)] = if lq == f64::NEG_INFINITY { 0.0 } else { dlq_dv };
+            let mut j = dp * dy;
+            // x0 enters (18) only
+            j[(0, 2)] -= dx0_dv / self.l;
+            Some(j)
+        } else {
+            None
+        };
+        Ok((
+            State {
+                s,
+                phi_s,
+                phi_c,
+                ln_q: lq,
+                z_m: z_c * q,
+                z_c,
+                x0,
+                x_c,
+                h,
+                t0s,
+                susp,
+                r1,
+                r2,
+                r3,
+                length_gain: gain,
+                length_take_up: take_up,
+                f,
+                rel,
+            },
+            jac,
+        ))
+    }
+
+    /// (d ln q / dv, d x0 / dv) for the shape unknown v (see [`Problem::decode`]).
+    fn shape_derivatives(&self, v: f64) -> (f64, f64) {
+        if !self.liftoff_capable() {
+            (-v.exp(), 0.0)
+        } else if v > 0.0 {
+            // ln q = 2/(1−n) ln(1 − e^{−v})
+            (2.0 / (1.0 - self.terrain.n) / v.exp_m1(), 0.0)
+        } else {
+            // x0 = (e^{−v} − 1) l
+            (0.0, -(-v).exp() * self.l)
+        }
     }
 
     /// Generic starting points, tried in turn: the uniform-pressure sinkage and a
@@ -268,7 +377,8 @@ impl<'a> Problem<'a> {
         )
     }
 
-    /// Forward-difference Jacobian of the scaled residuals at (y, st).
+    /// Forward-difference Jacobian of the scaled residuals at (y, st): the fallback where
+    /// the analytic one is not finite.
     fn jacobian(&self, y: &Vector3<f64>, st: &State) -> std::result::Result<Matrix3<f64>, String> {
         let mut jac = Matrix3::zeros();
         for j in 0..3 {
@@ -292,19 +402,13 @@ impl<'a> Problem<'a> {
         Ok(jac)
     }
 
-    /// Quasi-Newton iteration from y0: a finite-difference Jacobian (or the given one),
-    /// Broyden updates after full steps, a fresh Jacobian when a step fails, and a
-    /// backtracking line search on the sum of squared scaled residuals. Once the residual
-    /// is below [`TOLERANCE`] it goes on while the residual still shrinks, so that the
-    /// root is reached to round-off and different starts give the same digits.
-    pub fn newton(
-        &self,
-        y0: Vector3<f64>,
-        j0: Option<Matrix3<f64>>,
-        max_iter: usize,
-    ) -> NewtonResult {
+    /// Newton's iteration from y0 with the analytic Jacobian and a backtracking line search
+    /// on the sum of squared scaled residuals. Once the residual is below [`TOLERANCE`] it
+    /// goes on while the residual still shrinks, so that the root is reached to round-off
+    /// and different starts give the same digits.
+    pub fn newton(&self, y0: Vector3<f64>, max_iter: usize) -> NewtonResult {
         let mut y = y0;
-        let mut st = match self.evaluate(&y, None) {
+        let (mut st, mut jac) = match self.evaluate_with_jacobian(&y, None) {
             Ok(s) => s,
             Err(e) => {
                 return Err((
@@ -315,100 +419,62 @@ impl<'a> Problem<'a> {
             }
         };
         let merit = |s: &State| s.f.iter().map(|v| v * v).sum::<f64>();
-        let worst_of = State::residual;
-        let (mut jac, mut fresh) = match j0 {
-            Some(j) => (j, false),
-            None => match self.jacobian(&y, &st) {
-                Ok(j) => (j, true),
-                Err(e) => return Err((0, worst_of(&st), e)),
-            },
-        };
         for it in 0..max_iter {
-            let worst = worst_of(&st);
+            let worst = st.residual();
             let fv = Vector3::new(st.f[0], st.f[1], st.f[2]);
-            let step = jac.lu().solve(&fv).map(|d| -d);
-            let mut accepted = None;
-            if let Some(mut dy) = step {
-                let caps = [1.0, 3.0, 2.0];
-                let mut scale: f64 = 1.0;
-                for i in 0..3 {
-                    if dy[i].abs() > caps[i] {
-                        scale = scale.min(caps[i] / dy[i].abs());
-                    }
+            let Some(mut dy) = jac.lu().solve(&fv).map(|d| -d) else {
+                if worst < 1e-10 {
+                    return Ok((y, st, it, jac));
                 }
-                dy *= scale;
-                let m0 = merit(&st);
-                let mut lam = 1.0;
-                let tries = if worst < TOLERANCE { 1 } else { 40 };
-                for _ in 0..tries {
-                    let yt = y + dy * lam;
-                    if let Ok(s) = self.evaluate(&yt, Some(st.susp)) {
-                        let m = merit(&s);
-                        if m < (1.0 - 1e-4 * lam) * m0 || (lam < 1e-3 && m < m0) {
-                            accepted = Some((yt, s, lam));
-                            break;
-                        }
-                    }
-                    lam *= 0.5;
+                return Err((it, worst, "singular Jacobian".into()));
+            };
+            let caps = [1.0, 3.0, 2.0];
+            let mut scale: f64 = 1.0;
+            for i in 0..3 {
+                if dy[i].abs() > caps[i] {
+                    scale = scale.min(caps[i] / dy[i].abs());
                 }
             }
-            match accepted {
-                Some((yt, s, lam)) => {
-                    let dyv = yt - y;
-                    let df = Vector3::new(s.f[0] - st.f[0], s.f[1] - st.f[1], s.f[2] - st.f[2]);
-                    let tiny = dyv.amax() < 1e-15;
-                    let shrink = merit(&s) < 0.25 * merit(&st);
-                    y = yt;
-                    st = s;
-                    let worst = worst_of(&st);
-                    if worst < TOLERANCE && (!shrink || tiny || worst < POLISHED) {
-                        return Ok((y, st, it + 1, jac));
-                    }
-                    if tiny {
-                        if worst < 1e-10 {
-                            return Ok((y, st, it + 1, jac));
-                        }
-                        return Err((it + 1, worst, "stagnated".into()));
-                    }
-                    if lam == 1.0 {
-                        // Broyden's rank-one update
-                        let denom = dyv.dot(&dyv);
-                        if denom > 0.0 {
-                            jac += (df - jac * dyv) * dyv.transpose() / denom;
-                        }
-                        fresh = false;
-                    } else {
-                        match self.jacobian(&y, &st) {
-                            Ok(j) => {
-                                jac = j;
-                                fresh = true;
-                            }
-                            Err(e) => return Err((it + 1, worst, e)),
-                        }
+            dy *= scale;
+            let m0 = merit(&st);
+            let mut lam = 1.0;
+            let tries = if worst < TOLERANCE { 1 } else { 40 };
+            let mut accepted = None;
+            for _ in 0..tries {
+                let yt = y + dy * lam;
+                if let Ok((s, j)) = self.evaluate_with_jacobian(&yt, Some(st.susp)) {
+                    let m = merit(&s);
+                    if m < (1.0 - 1e-4 * lam) * m0 || (lam < 1e-3 && m < m0) {
+                        accepted = Some((yt, s, j));
+                        break;
                     }
                 }
-                None => {
-                    if worst < TOLERANCE {
-                        // at round-off the merit cannot decrease any more
-                        return Ok((y, st, it, jac));
-                    }
-                    if fresh {
-                        if worst < 1e-10 {
-                            return Ok((y, st, it, jac));
-                        }
-                        return Err((it, worst, "line search failed".into()));
-                    }
-                    match self.jacobian(&y, &st) {
-                        Ok(j) => {
-                            jac = j;
-                            fresh = true;
-                        }
-                        Err(e) => return Err((it, worst, e)),
-                    }
+                lam *= 0.5;
+            }
+            let Some((yt, s, j)) = accepted else {
+                // at round-off the merit cannot decrease any more
+                if worst < 1e-10 {
+                    return Ok((y, st, it, jac));
                 }
+                return Err((it, worst, "line search failed".into()));
+            };
+            let tiny = (yt - y).amax() < 1e-15;
+            let shrink = merit(&s) < 0.25 * merit(&st);
+            y = yt;
+            st = s;
+            jac = j;
+            let worst = st.residual();
+            if worst < TOLERANCE && (!shrink || tiny || worst < POLISHED) {
+                return Ok((y, st, it + 1, jac));
+            }
+            if tiny {
+                if worst < 1e-10 {
+                    return Ok((y, st, it + 1, jac));
+                }
+                return Err((it + 1, worst, "stagnated".into()));
             }
         }
-        let worst = worst_of(&st);
+        let worst = st.residual();
         if worst < 1e-10 {
             return Ok((y, st, max_iter, jac));
         }
@@ -446,11 +512,10 @@ pub struct Solution {
     pub continuation: bool,
 }
 
-/// A starting point: unknowns and, optionally, a Jacobian to start the quasi-Newton from.
+/// A starting point: the unknowns of a nearby solution (or a prediction from several).
 #[derive(Debug, Clone, Copy)]
 pub struct Start {
     pub y: Vector3<f64>,
-    pub jacobian: Option<Matrix3<f64>>,
 }
 
 /// Solve one track system on one terrain, from no starting point.
@@ -490,13 +555,10 @@ pub fn solve_from(p: &Problem, starts: &[Start]) -> Result<Solution> {
     let mut last_err = (0usize, f64::INFINITY, String::new());
     // the generic starting points are only worked out when the given ones fail
     let given = starts.iter().map(|&s| (s, 15));
-    let generic = std::iter::once(()).flat_map(|_| {
-        p.starting_points()
-            .into_iter()
-            .map(|y| (Start { y, jacobian: None }, 60))
-    });
+    let generic = std::iter::once(())
+        .flat_map(|_| p.starting_points().into_iter().map(|y| (Start { y }, 60)));
     for (s0, max_iter) in given.chain(generic) {
-        match p.newton(s0.y, s0.jacobian, max_iter) {
+        match p.newton(s0.y, max_iter) {
             Ok((y, st, it, jac)) => return Ok(finish(y, st, total_iter + it, jac, false)),
             Err(e) => {
                 total_iter += e.0;
@@ -523,7 +585,7 @@ pub fn solve_from(p: &Problem, starts: &[Start]) -> Result<Solution> {
     let soft = at_k(k);
     let mut y = None;
     for y0 in soft.starting_points() {
-        match soft.newton(y0, None, 80) {
+        match soft.newton(y0, 80) {
             Ok((ys, _, it, _)) => {
                 total_iter += it;
                 y = Some(ys);
@@ -553,7 +615,7 @@ pub fn solve_from(p: &Problem, starts: &[Start]) -> Result<Solution> {
         } else {
             (k / ratio).max(k_target)
         };
-        match at_k(k_next).newton(y, None, 40) {
+        match at_k(k_next).newton(y, 40) {
             Ok((yn, _, it, _)) => {
                 total_iter += it;
                 y = yn;
@@ -581,7 +643,7 @@ pub fn solve_from(p: &Problem, starts: &[Start]) -> Result<Solution> {
             });
         }
     }
-    match p.newton(y, None, 40) {
+    match p.newton(y, 40) {
         Ok((y, st, it, jac)) => Ok(finish(y, st, total_iter + it, jac, true)),
         Err(e) => Err(Error::NoConvergence {
             iterations: total_iter + e.0,

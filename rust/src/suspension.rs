@@ -64,6 +64,26 @@ pub fn catenary_length(t: &TrackSystem, tension: f64, lambda: f64) -> f64 {
     lambda * sinhc(t.track_weight * lambda / (2.0 * t.track_width * tension))
 }
 
+/// ∂/∂T of [`catenary_length`]: (λ/T)(sinh x − x cosh x)/x with x = ρλ/(2bT).
+#[inline]
+fn catenary_length_dtension(t: &TrackSystem, tension: f64, lambda: f64) -> f64 {
+    let x = t.track_weight * lambda / (2.0 * t.track_width * tension);
+    let g = if x.abs() < 0.1 {
+        // −x²/3 − x⁴/30 − x⁶/840 − x⁸/45360
+        let x2 = x * x;
+        -x2 * (1.0 / 3.0 + x2 * (1.0 / 30.0 + x2 * (1.0 / 840.0 + x2 / 45_360.0)))
+    } else {
+        (x.sinh() - x * x.cosh()) / x
+    };
+    lambda / tension * g
+}
+
+/// ∂/∂λ of [`catenary_length`]: cosh(ρλ/(2bT)).
+#[inline]
+fn catenary_length_dspan(t: &TrackSystem, tension: f64, lambda: f64) -> f64 {
+    (t.track_weight * lambda / (2.0 * t.track_width * tension)).cosh()
+}
+
 /// The m + 1 upper-run spans λ_i (given, or the default of MODEL.md §4).
 pub fn upper_spans(t: &TrackSystem) -> Vec<f64> {
     let d0 = t.idler_height + t.idler_radius - t.sprocket_radius;
@@ -289,9 +309,91 @@ impl<'a> Suspension<'a> {
         dae + dfj + def
     }
 
+    /// d(take-up)/dT0s along the solution x(T0s) of the geometry (for Newton's Jacobian).
+    ///
+    /// Exact geometry: dx/dT0s = −G_x⁻¹ G_T by implicit differentiation of (22, 23, 31, 32)
+    /// at the converged state x; linearized: a central difference (the state is explicit).
+    pub fn take_up_slope(&self, t0s: f64, geometry: Geometry, x: &SuspensionState) -> Result<f64> {
+        let t = self.t;
+        if geometry == Geometry::Linearized {
+            let h = 1e-6 * t0s;
+            let at = |tt: f64| -> Result<f64> {
+                let xs = self.solve(tt, geometry, None)?;
+                Ok(self.take_up(tt, &xs))
+            };
+            return Ok((at(t0s + h)? - at(t0s - h)?) / (2.0 * h));
+        }
+        let b = t.track_width;
+        let (_, j) = self.system(t0s, x);
+        let g_t = Vector4::new(
+            -self.inv_ks * b * (x.alpha.sin() + x.beta.sin()),
+            -self.inv_kt * b * (1.0 + x.beta.cos()),
+            0.0,
+            0.0,
+        );
+        let dx = j.lu().solve(&g_t).ok_or_else(|| Error::NoConvergence {
+            iterations: 0,
+            residual: f64::NAN,
+            reason: format!("suspension geometry at track tension {t0s} kN/m: singular Jacobian"),
+        })? * -1.0;
+        let (dda, ddc, dalpha, dbeta) = (dx[0], dx[1], dx[2], dx[3]);
+        let r = t.road_wheel_radius;
+        let a = t.idler_height - x.da;
+        let d = self.d0 - x.da;
+        let (sa, ca) = x.alpha.sin_cos();
+        let (sb, cb) = x.beta.sin_cos();
+        let (di, ds) = (r - t.idler_radius, r - t.sprocket_radius);
+        // AE(a, β), FJ(d, α) with a = a0 − Δa, d = d0 − Δa (eqs 25, 26)
+        let ae_beta = -(di + a * cb) / (sb * sb) + di;
+        let fj_alpha = -(ds + d * ca) / (sa * sa) + ds;
+        let d_ae = -dda / sb + ae_beta * dbeta;
+        let d_fj = -dda / sa + fj_alpha * dalpha;
+        // EF(T, Δc) (eq. 35): the last span is λ_m − Δc
+        let last = self.spans.len() - 1;
+        let ef_t: f64 = self
+            .spans
+            .iter()
+            .enumerate()
+            .map(|(i, &lam)| {
+                catenary_length_dtension(t, t0s, if i == last { lam - x.dc } else { lam })
+            })
+            .sum();
+        let d_ef = ef_t - catenary_length_dspan(t, t0s, self.spans[last] - x.dc) * ddc;
+        Ok(-(d_ae + d_fj + d_ef))
+    }
+
     /// Residuals of (22), (23), (31), (32) (for checks).
     pub fn residuals(&self, t0s: f64, x: &SuspensionState) -> [f64; 4] {
         let (f, _) = self.system(t0s, x);
         [f[0], f[1], f[2], f[3]]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets::paper_vehicle;
+
+    /// The implicit derivative of the take-up against differences of full geometry solves.
+    #[test]
+    fn take_up_slope_matches_finite_differences() {
+        for name in ["I", "II", "III", "IV", "V"] {
+            let mut t = paper_vehicle(name).unwrap();
+            t.track_weight = 2.0; // a visible sag, so that the catenary terms count
+            let s = Suspension::new(&t);
+            for geometry in [Geometry::Exact, Geometry::Linearized] {
+                for &t0s in &[0.5 * t.initial_tension, 2.0 * t.initial_tension, 80.0] {
+                    let x = s.solve(t0s, geometry, None).unwrap();
+                    let slope = s.take_up_slope(t0s, geometry, &x).unwrap();
+                    let h = 1e-4 * t0s;
+                    let at = |tt: f64| s.take_up(tt, &s.solve(tt, geometry, None).unwrap());
+                    let fd = (at(t0s + h) - at(t0s - h)) / (2.0 * h);
+                    assert!(
+                        (slope - fd).abs() < 1e-6 * fd.abs(),
+                        "{name} {geometry:?} T={t0s}: {slope} vs {fd}"
+                    );
+                }
+            }
+        }
     }
 }

@@ -382,3 +382,56 @@ fn unknowns_of_a_state_reproduce_it() {
         assert!((st.x0 - sol.state.x0).abs() < 1e-12);
     }
 }
+
+/// The analytic Jacobian against central differences of the residuals, at solutions and
+/// away from them, over vehicles, n (both branches, lift-off included), k and geometries.
+#[test]
+fn analytic_jacobian_matches_central_differences() {
+    let mut worst: f64 = 0.0;
+    let (mut count, mut liftoff) = (0, 0);
+    for name in ["I", "II", "III", "IV", "V"] {
+        let t = paper_vehicle(name).unwrap();
+        let pbar = t.nominal_pressure();
+        for &n in &[0.3, 0.7, 0.95, 1.0, 1.3, 2.0] {
+            for &zbar in &[0.003, 0.03, 0.15] {
+                let k = pbar / f64::powf(zbar, n);
+                for geometry in [Geometry::Exact, Geometry::Linearized] {
+                    let p = crate::solve::Problem::new(&t, Terrain { k, n }, geometry).unwrap();
+                    let sol = crate::solve::solve_problem(&p, None).unwrap();
+                    for shift in [[0.0, 0.0, 0.0], [0.05, -0.2, 0.3], [-0.1, 0.3, -0.4]] {
+                        let y = sol.unknowns + nalgebra::Vector3::from(shift);
+                        let Ok((st, jac)) = p.evaluate_with_jacobian(&y, Some(sol.state.susp))
+                        else {
+                            continue;
+                        };
+                        liftoff += usize::from(st.x0 > 0.0);
+                        for j in 0..3 {
+                            let h = 1e-6 * (1.0 + y[j].abs());
+                            let (mut yp, mut ym) = (y, y);
+                            yp[j] += h;
+                            ym[j] -= h;
+                            let fp = p.evaluate(&yp, Some(st.susp)).unwrap().f;
+                            let fm = p.evaluate(&ym, Some(st.susp)).unwrap().f;
+                            for i in 0..3 {
+                                let fd = (fp[i] - fm[i]) / (2.0 * h);
+                                // relative to the row's size: entries near 0 are judged by it
+                                let row = (0..3).map(|c| jac[(i, c)].abs()).fold(0.0, f64::max);
+                                let dev = (jac[(i, j)] - fd).abs() / row;
+                                worst = worst.max(dev);
+                                count += 1;
+                                assert!(
+                                    dev < 1e-6,
+                                    "{name} n={n} zbar={zbar} {geometry:?} shift={shift:?} \
+                                     J[{i},{j}] = {} vs {fd}",
+                                    jac[(i, j)]
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("analytic Jacobian: {count} entries ({liftoff} points lifted off), worst deviation {worst:e}");
+    assert!(liftoff > 0, "the lift-off branch was not exercised");
+}
