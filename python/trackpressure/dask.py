@@ -139,4 +139,5 @@ def sweep_lazy(
 
 
 def _reshaped(out: dict, name: str, shape: tuple) -> np.ndarray:
-    return np.asarray(out[name]).reshape(shape)
+    column = out["status"] if name == "status" else out["table"][OUTPUTS.index(name)]
+    return np.asarray(column).reshape(shape)

@@ -133,7 +133,7 @@ class _Collector:
 
     def __init__(self, total: int, shape: tuple):
         self.shape = shape
-        self.cols = {name: np.empty(total) for name in OUTPUTS}
+        self.table = np.empty((len(OUTPUTS), total))
         self.status = np.empty(total, dtype=np.uint8)
         self.flags = np.empty(total, dtype=np.uint8)
         self.messages: dict[tuple, str] = {}
@@ -142,12 +142,11 @@ class _Collector:
 
     def add(self, lo: int, width: int, out: dict) -> None:
         """The core's answer for the flat points lo .. lo + width (a length-1 answer, when
-        every input was a scalar, is broadcast)."""
+        every input was a scalar, broadcasts)."""
         sl = slice(lo, lo + width)
-        for name in OUTPUTS:
-            self.cols[name][sl] = np.broadcast_to(out[name], (width,))
-        self.status[sl] = np.broadcast_to(out["status"], (width,))
-        self.flags[sl] = np.broadcast_to(out["flags"], (width,))
+        self.table[:, sl] = out["table"]
+        self.status[sl] = out["status"]
+        self.flags[sl] = out["flags"]
         for i, msg in out["messages"]:
             self.messages[np.unravel_index(lo + i, self.shape) if self.shape else ()] = msg
         if "sensitivities" in out:
@@ -163,7 +162,7 @@ class _Collector:
         shape = self.shape
         return SweepResult(
             shape,
-            {name: c.reshape(shape) for name, c in self.cols.items()},
+            {name: c.reshape(shape) for name, c in zip(OUTPUTS, self.table)},
             self.status.reshape(shape),
             self.flags.reshape(shape),
             self.messages,
@@ -279,8 +278,8 @@ def sweep(
                     width = hi - lo
                     collected.add(offset + lo, width, out)
                     sl = slice(offset + lo, offset + hi)
-                    k_used[sl] = np.broadcast_to(part(kk), (width,))
-                    n_used[sl] = np.broadcast_to(part(nn), (width,))
+                    k_used[sl] = part(kk)
+                    n_used[sl] = part(nn)
                     done += width
                     if bar is not None:
                         bar.update(width)

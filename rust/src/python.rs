@@ -9,7 +9,7 @@ use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::presets;
 use crate::profile::{profile as core_profile, sinkage_at, Curve};
 use crate::section::Wheel;
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -288,9 +288,9 @@ fn pool(threads: usize) -> PyResult<std::sync::Arc<rayon::ThreadPool>> {
 }
 
 /// Solve many points: `overrides` maps TrackSystem field names to per-point values (1-D
-/// float arrays of the batch length, or length 1); `k`, `n` likewise. Returns a dict of
-/// 1-D arrays (outputs, `status`, `flags`) and `messages`, a list of (index, message) for
-/// the points that failed. Runs on `threads` threads (None: RAYON_NUM_THREADS or all cores).
+/// float arrays of the batch length, or length 1); `k`, `n` likewise. Returns a dict with
+/// `table`, a (len(OUTPUT_COLUMNS), points) float array, 1-D `status` and `flags`, and
+/// `messages`, a list of (index, message) for the points that failed. Runs on `threads` threads (None: RAYON_NUM_THREADS or all cores).
 #[pyfunction]
 #[pyo3(signature = (track, overrides, k, n, geometry = "exact", threads = None, sensitivities = false))]
 #[allow(clippy::too_many_arguments)]
@@ -339,7 +339,9 @@ fn solve_batch<'py>(
     let results = py
         .detach(|| core_batch(&input, pool.as_deref()))
         .map_err(|e| to_pyerr(py, e))?;
-    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(len); COLUMN_NAMES.len()];
+    // one (columns x points) table: one allocation and one copy on the Python side
+    let ncol = COLUMN_NAMES.len();
+    let mut table = vec![f64::NAN; ncol * len];
     let mut status = Vec::with_capacity(len);
     let mut flags = Vec::with_capacity(len);
     let mut messages: Vec<(usize, String)> = Vec::new();
@@ -359,15 +361,15 @@ fn solve_batch<'py>(
                 _ => sens.extend(std::iter::repeat_n(f64::NAN, nsens)),
             }
         }
+        let mut set = |c: usize, v: f64| table[c * len + i] = v;
         match r {
             PointResult::Ok(o, _) => {
-                for (c, v) in cols.iter_mut().zip(o.columns()) {
-                    c.push(v);
+                for (c, v) in o.columns().into_iter().enumerate() {
+                    set(c, v);
                 }
                 flags.push(o.flags);
             }
             PointResult::Invalid(m) => {
-                cols.iter_mut().for_each(|c| c.push(f64::NAN));
                 flags.push(0);
                 messages.push((i, m.clone()));
             }
@@ -376,12 +378,12 @@ fn solve_batch<'py>(
                 residual,
                 reason,
             } => {
-                for (c, name) in cols.iter_mut().zip(COLUMN_NAMES) {
-                    c.push(match name {
-                        "iterations" => *iterations as f64,
-                        "residual" => *residual,
-                        _ => f64::NAN,
-                    });
+                for (c, name) in COLUMN_NAMES.iter().enumerate() {
+                    match *name {
+                        "iterations" => set(c, *iterations as f64),
+                        "residual" => set(c, *residual),
+                        _ => {}
+                    }
                 }
                 flags.push(0);
                 messages.push((i, format!("did not converge: {reason}")));
@@ -389,9 +391,8 @@ fn solve_batch<'py>(
         }
     }
     let d = PyDict::new(py);
-    for (name, c) in COLUMN_NAMES.iter().zip(cols) {
-        d.set_item(*name, c.into_pyarray(py))?;
-    }
+    let table = PyArray1::from_vec(py, table).reshape([ncol, len])?;
+    d.set_item("table", table)?;
     d.set_item("status", status.into_pyarray(py))?;
     d.set_item("flags", flags.into_pyarray(py))?;
     d.set_item("messages", messages)?;
