@@ -1,6 +1,6 @@
 //! Criterion benchmarks of the core: the integrals, one evaluation of the system (with and
-//! without its Jacobian), a cold
-//! solve, a solve along a continuation (warm start from the neighbouring k), and a batch.
+//! without its Jacobian), a cold solve, a solve along a continuation (warm start from the
+//! neighbouring k), and a batch.
 //! Run: cargo bench --bench core
 
 use _core::batch::{solve_batch, BatchInput};
@@ -50,7 +50,7 @@ fn solves(c: &mut Criterion) {
         "evaluate system and analytic Jacobian (vehicle I, n=0.8)",
         |b| {
             b.iter(|| {
-                p.evaluate_with_jacobian(black_box(&y), Some(sol.state.susp))
+                p.evaluate_with_jacobian(black_box(&y), Some(&sol.state))
                     .unwrap()
             })
         },

@@ -95,14 +95,22 @@ pub fn shape_integral(n: f64, lq: f64) -> f64 {
     total
 }
 
+/// x^a for x > 0 as exp(a ln x): about half the cost of `powf`, and as accurate here,
+/// where |a ln x| is of order one (the error is that of the exponent, ~1e-16 relative).
+#[inline]
+pub fn pow_pos(x: f64, a: f64) -> f64 {
+    (a * x.ln()).exp()
+}
+
 /// u^{n+1} − q^{n+1} at u = q + δ, without cancellation.
 #[inline]
 fn p_of(np1: f64, q: f64, qn1: f64, u: f64, delta: f64) -> f64 {
     if delta > q {
         // u > 2q: the plain difference loses at most a couple of bits
-        u.powf(np1) - qn1
+        pow_pos(u, np1) - qn1
     } else {
-        u.powf(np1) * (-(-np1 * (delta / q).ln_1p()).exp_m1())
+        // q^{n+1} ((1 + δ/q)^{n+1} − 1)
+        qn1 * (np1 * (delta / q).ln_1p()).exp_m1()
     }
 }
 
@@ -129,13 +137,69 @@ pub fn length_excess(n: f64, lq: f64, c: f64) -> f64 {
 /// ∂g/∂c = −sqrt(P) / (S (S + c)); the lower limit contributes nothing (g(0) = 0), so
 /// ∂Ê/∂ln q = −(n+1) q^{n+1} ∫ ∂g/∂P du.
 pub fn length_excess_d(n: f64, lq: f64, c: f64) -> [f64; 3] {
+    if let Some([e, e_c]) = length_excess_on_surface(n, lq, c) {
+        return [e, 0.0, e_c];
+    }
+    let [e, e_lq, e_c, _] = span_quadrature(n, lq, c);
+    [e, e_lq, e_c]
+}
+
+/// The integrals of a span, I = [`shape_integral`] and [Ê, ∂Ê/∂ln q, ∂Ê/∂c] of
+/// [`length_excess_d`]: [I, Ê, ∂Ê/∂ln q, ∂Ê/∂c].
+///
+/// For q ≥ 1/4 the nodes of Ê carry I as well (1/sqrt(P) is then smooth on both panels,
+/// whose first ends at the boundary-layer width sqrt(q/(1−q)) ≥ 0.58), which saves a
+/// second set of nodes; below, I has a boundary layer the panels of Ê do not resolve
+/// and comes from [`shape_integral`].
+pub fn span_integrals(n: f64, lq: f64, c: f64) -> [f64; 4] {
+    if let Some([e, e_c]) = length_excess_on_surface(n, lq, c) {
+        return [shape_integral(n, lq), e, 0.0, e_c];
+    }
+    let [e, e_lq, e_c, i] = span_quadrature(n, lq, c);
+    let i = if lq >= -2.0 * std::f64::consts::LN_2 {
+        i
+    } else {
+        shape_integral(n, lq)
+    };
+    [i, e, e_lq, e_c]
+}
+
+/// [Ê, ∂Ê/∂c] at q = 0 (the track lies on the surface between wheels, n < 1) for c ≥ 3/2,
+/// in closed form: with P = u^{2α}, α = (n+1)/2, the integrand is (S − c)/sqrt(P) =
+/// c Σ_{m≥1} C(1/2, m) (P/c²)^m / sqrt(P), so Ê = Σ_{m≥1} C(1/2, m) c^{1−2m} / (α(2m−1) + 1),
+/// a series in 1/c² ≤ 4/9. None where it does not apply.
+fn length_excess_on_surface(n: f64, lq: f64, c: f64) -> Option<[f64; 2]> {
+    if lq != f64::NEG_INFINITY || c < 1.5 {
+        return None;
+    }
+    let alpha = 0.5 * (n + 1.0);
+    let y = 1.0 / (c * c);
+    let mut b = 0.5; // C(1/2, m)
+    let mut cp = 1.0 / c; // c^{1−2m}
+    let (mut e, mut e_c) = (0.0, 0.0);
+    for m in 1..400 {
+        let mf = m as f64;
+        let term = b * cp / (alpha * (2.0 * mf - 1.0) + 1.0);
+        e += term;
+        e_c += (1.0 - 2.0 * mf) * term / c;
+        if term.abs() <= 1e-17 * e.abs() {
+            break;
+        }
+        b *= (0.5 - mf) / (mf + 1.0);
+        cp *= y;
+    }
+    Some([e, e_c])
+}
+
+/// [Ê, ∂Ê/∂ln q, ∂Ê/∂c, I on the same nodes (valid for q ≥ 1/4 only)].
+fn span_quadrature(n: f64, lq: f64, c: f64) -> [f64; 4] {
     // below t = 10^(-16/(n+3)) the integrand (~ t^(n+2)) carries < 1e-16 of the total
     // (coarser panels when c is large: the near singularity at P = −c² is then far away)
     let ratio = if c < 2.0 { 2.0 } else { 4.0 };
     length_excess_with(n, lq, c, gl10(), ratio, 10f64.powf(-16.0 / (n + 3.0)))
 }
 
-/// [`length_excess_d`] with a given rule, panel ratio and smallest panel.
+/// [`span_quadrature`] with a given rule, panel ratio and smallest panel.
 pub fn length_excess_with(
     n: f64,
     lq: f64,
@@ -143,7 +207,7 @@ pub fn length_excess_with(
     g: &GaussLegendre,
     ratio: f64,
     floor: f64,
-) -> [f64; 3] {
+) -> [f64; 4] {
     let np1 = n + 1.0;
     let q = lq.exp();
     let qn1 = (np1 * lq).exp();
@@ -154,15 +218,22 @@ pub fn length_excess_with(
         let p = p_of(np1, q, qn1, u, delta);
         let sp = p.sqrt();
         let big_s = (p + c * c).sqrt();
-        let w = 2.0 * omq * t / (big_s + c);
-        [w * sp, w * 0.5 * c / (sp * big_s), -w * sp / big_s]
+        let dt = 2.0 * omq * t; // du/dt
+        let w = dt / (big_s + c);
+        let inv_sp = 1.0 / sp;
+        [
+            w * sp,
+            w * 0.5 * c * inv_sp / big_s,
+            -w * sp / big_s,
+            dt * inv_sp,
+        ]
     };
     // geometric panels in t from the boundary-layer width sqrt(q / (1 − q)) up, or from
     // where P ~ c² (the integrand's near singularity at P = −c²) if that is lower
     let mut a = 0.0;
     let mut tau = (q / omq).sqrt().min(0.5 * c.powf(1.0 / np1)).max(floor);
-    let mut total = [0.0; 3];
-    let mut add = |v: [f64; 3]| {
+    let mut total = [0.0; 4];
+    let mut add = |v: [f64; 4]| {
         for (t, x) in total.iter_mut().zip(v) {
             *t += x;
         }
@@ -178,7 +249,7 @@ pub fn length_excess_with(
     } else {
         0.0
     };
-    [total[0], d_lq, total[2]]
+    [total[0], d_lq, total[2], total[3]]
 }
 
 /// Road-wheel geometry at sinkage s: φ_s (eq. 43), and the wheel integrals of eqs 40–42
@@ -224,7 +295,7 @@ impl Wheel {
     #[inline]
     fn integrand(&self, n: f64, sigma: f64, z: f64) -> f64 {
         let s2 = sigma * sigma;
-        z.powf(n) * (1.0 - 2.0 * s2) * 2.0 / (1.0 - s2).sqrt()
+        pow_pos(z, n) * (1.0 - 2.0 * s2) * 2.0 / (1.0 - s2).sqrt()
     }
 
     /// ∫_0^{φ_s} z^n cos φ dφ (eq. 42 / (b k r)).
@@ -317,7 +388,7 @@ impl Wheel {
             // integrand as regular as z^n where z → 0
             let [rem, by_parts] = ts.integrate_n(sigma_c, self.sigma_s, |sig, _, db| {
                 let s2 = sig * sig;
-                let zn = self.z_from_end(db).powf(n);
+                let zn = pow_pos(self.z_from_end(db), n);
                 let dphi = 2.0 / (1.0 - s2).sqrt();
                 [
                     zn * (1.0 - 2.0 * s2) * dphi,
@@ -437,6 +508,25 @@ mod tests {
             }
         }
         eprintln!("worst relative deviation of the fast rules: {worst:e}");
+    }
+
+    /// I on the nodes of Ê (q ≥ 1/4) against the exact [`shape_integral`].
+    #[test]
+    fn shape_integral_on_the_length_excess_nodes() {
+        let mut worst: f64 = 0.0;
+        for &n in &[0.2, 0.5, 0.9, 1.0, 1.3, 2.0, 3.0] {
+            for &q in &[0.25, 0.3, 0.5, 0.8, 0.95, 0.999, 0.999_999] {
+                for &c in &[0.3, 1.0, 2.0, 5.0, 40.0] {
+                    let lq = f64::ln(q);
+                    let shared = span_integrals(n, lq, c)[0];
+                    let exact = shape_integral(n, lq);
+                    let rel = (shared / exact - 1.0).abs();
+                    worst = worst.max(rel);
+                    assert!(rel < 1e-13, "n={n} q={q} c={c}: {shared} vs {exact}");
+                }
+            }
+        }
+        eprintln!("I on shared nodes: worst {worst:e}");
     }
 
     /// The derivatives of the integrals against central differences of the values.

@@ -14,7 +14,7 @@
 
 use crate::error::{Error, Result};
 use crate::params::{Geometry, Terrain, TrackSystem};
-use crate::section::{length_excess_d, shape_integral, shape_integral_dlq, x_minus_sin, Wheel};
+use crate::section::{shape_integral_dlq, span_integrals, x_minus_sin, Wheel};
 use crate::suspension::{Suspension, SuspensionState};
 use nalgebra::{Matrix3, Vector3};
 
@@ -49,6 +49,9 @@ pub struct State {
     pub t0s: f64,
     /// Suspension state (Δa, Δc, α, β).
     pub susp: SuspensionState,
+    /// d(Δa, Δc, α, β)/dT0s where the Jacobian was computed (exact geometry), else zero:
+    /// predicts the suspension state of the next iterate.
+    pub susp_rate: [f64; 4],
     /// R1, R2, R3 reactions, kN.
     pub r1: f64,
     pub r2: f64,
@@ -137,7 +140,8 @@ impl<'a> Problem<'a> {
 
     /// Evaluate the system at y.
     pub fn evaluate(&self, y: &Vector3<f64>, start: Option<SuspensionState>) -> Result<State> {
-        self.evaluate_impl(y, start, false).map(|(st, _)| st)
+        self.evaluate_impl(y, start.map(Seed::at), false)
+            .map(|(st, _)| st)
     }
 
     /// Evaluate the system and its Jacobian ∂f/∂y (analytic: the derivatives of the
@@ -146,9 +150,9 @@ impl<'a> Problem<'a> {
     pub fn evaluate_with_jacobian(
         &self,
         y: &Vector3<f64>,
-        start: Option<SuspensionState>,
+        near: Option<&State>,
     ) -> Result<(State, Matrix3<f64>)> {
-        let (st, jac) = self.evaluate_impl(y, start, true)?;
+        let (st, jac) = self.evaluate_impl(y, near.map(Seed::from_state), true)?;
         match jac {
             Some(j) if j.iter().all(|v| v.is_finite()) => Ok((st, j)),
             _ => {
@@ -167,7 +171,7 @@ impl<'a> Problem<'a> {
     fn evaluate_impl(
         &self,
         y: &Vector3<f64>,
-        start: Option<SuspensionState>,
+        seed: Option<Seed>,
         want_jacobian: bool,
     ) -> Result<(State, Option<Matrix3<f64>>)> {
         let bad = |why: &str| Error::NoConvergence {
@@ -197,16 +201,17 @@ impl<'a> Problem<'a> {
         let omq = -(np1 * lq).exp_m1(); // 1 − q^{n+1}
         let tan_c = phi_c.tan();
         let h = 2.0 * k * z_c.powf(np1) * omq / (np1 * tan_c * tan_c);
-        let i_shape = shape_integral(n, lq);
+        let c = omq.sqrt() / tan_c;
+        let [i_shape, e_hat, e_lq, e_c] = span_integrals(n, lq, c);
         let x_curve = z_c * omq.sqrt() * i_shape / tan_c;
         let x_c = self.l - r * phi_c.sin();
         let f18 = (x_c - x0 - x_curve) / self.l;
         let cos_c = phi_c.cos();
         let t0s = h / cos_c;
-        let susp = self.susp.solve(t0s, self.geometry, start)?;
+        let susp = self
+            .susp
+            .solve(t0s, self.geometry, seed.map(|s| s.guess(t0s)))?;
         let take_up = self.susp.take_up(t0s, &susp);
-        let c = omq.sqrt() / tan_c;
-        let [e_hat, e_lq, e_c] = length_excess_d(n, lq, c);
         let e = z_c * e_hat;
         let gain = 2.0 * nm1 * (e + r * x_minus_sin(phi_c));
         let k3 = wheel.k3_d(n);
@@ -226,6 +231,7 @@ impl<'a> Problem<'a> {
         if !(f.iter().all(|v| v.is_finite())) {
             return Err(bad("non-finite residual"));
         }
+        let mut susp_rate = [0.0; 4];
         let jac = if want_jacobian {
             // partial derivatives in the physical variables (s, φ_c, ln q, x0) ...
             let sec2 = 1.0 + tan_c * tan_c;
@@ -243,7 +249,8 @@ impl<'a> Problem<'a> {
                 z_c / tan_c * (0.5 * domq / omq.sqrt() * i_shape + omq.sqrt() * di),
             ];
             let dt0s = [dh[0] / cos_c, dh[1] / cos_c + t0s * tan_c, dh[2] / cos_c];
-            let slope = self.susp.take_up_slope(t0s, self.geometry, &susp)?;
+            let (slope, rate) = self.susp.take_up_slope(t0s, self.geometry, &susp)?;
+            susp_rate = rate;
             let dc = [0.0, -c * sec2 / tan_c, 0.5 * c * domq / omq];
             let de = [
                 e_hat * dz_s,
@@ -298,6 +305,7 @@ impl<'a> Problem<'a> {
                 h,
                 t0s,
                 susp,
+                susp_rate,
                 r1,
                 r2,
                 r3,
@@ -442,7 +450,7 @@ impl<'a> Problem<'a> {
             let mut accepted = None;
             for _ in 0..tries {
                 let yt = y + dy * lam;
-                if let Ok((s, j)) = self.evaluate_with_jacobian(&yt, Some(st.susp)) {
+                if let Ok((s, j)) = self.evaluate_with_jacobian(&yt, Some(&st)) {
                     let m = merit(&s);
                     if m < (1.0 - 1e-4 * lam) * m0 || (lam < 1e-3 && m < m0) {
                         accepted = Some((yt, s, j));
@@ -479,6 +487,46 @@ impl<'a> Problem<'a> {
             return Ok((y, st, max_iter, jac));
         }
         Err((max_iter, worst, "iteration limit".into()))
+    }
+}
+
+/// Where the suspension solve starts: a nearby state, moved along dx/dT0s when known.
+#[derive(Debug, Clone, Copy)]
+struct Seed {
+    x: SuspensionState,
+    t0s: f64,
+    rate: [f64; 4],
+}
+
+impl Seed {
+    fn at(x: SuspensionState) -> Self {
+        Seed {
+            x,
+            t0s: f64::NAN,
+            rate: [0.0; 4],
+        }
+    }
+
+    fn from_state(st: &State) -> Self {
+        Seed {
+            x: st.susp,
+            t0s: st.t0s,
+            rate: st.susp_rate,
+        }
+    }
+
+    /// The first-order prediction at t0s (the nearby state itself without a rate).
+    fn guess(&self, t0s: f64) -> SuspensionState {
+        let dt = t0s - self.t0s;
+        if !dt.is_finite() || self.rate == [0.0; 4] {
+            return self.x;
+        }
+        SuspensionState {
+            da: self.x.da + self.rate[0] * dt,
+            dc: self.x.dc + self.rate[1] * dt,
+            alpha: self.x.alpha + self.rate[2] * dt,
+            beta: self.x.beta + self.rate[3] * dt,
+        }
     }
 }
 

@@ -2,7 +2,6 @@
 
 use crate::error::{Error, Result};
 use crate::params::{Geometry, TrackSystem};
-use nalgebra::{Matrix4, Vector4};
 
 /// c(a, β): horizontal distance road-wheel centre → tensioning-wheel centre (eq. 27).
 #[inline]
@@ -14,20 +13,6 @@ pub fn idler_distance(t: &TrackSystem, a: f64, beta: f64) -> f64 {
 #[inline]
 pub fn sprocket_distance(t: &TrackSystem, d: f64, alpha: f64) -> f64 {
     d / alpha.tan() + (t.road_wheel_radius - t.sprocket_radius) / alpha.sin()
-}
-
-/// ∂c/∂β.
-#[inline]
-fn idler_distance_dbeta(t: &TrackSystem, a: f64, beta: f64) -> f64 {
-    let sb = beta.sin();
-    -(a + (t.road_wheel_radius - t.idler_radius) * beta.cos()) / (sb * sb)
-}
-
-/// ∂e/∂α.
-#[inline]
-fn sprocket_distance_dalpha(t: &TrackSystem, d: f64, alpha: f64) -> f64 {
-    let sa = alpha.sin();
-    -(d + (t.road_wheel_radius - t.sprocket_radius) * alpha.cos()) / (sa * sa)
 }
 
 /// AE(a, β): track length from the bottom of the end road wheel to the top of the
@@ -115,6 +100,55 @@ pub fn length_ef(t: &TrackSystem, spans: &[f64], tension: f64, dc: f64) -> f64 {
         .sum()
 }
 
+/// The Jacobian of (22, 23, 31, 32) in (Δa, Δc, α, β): ones on the diagonal of the
+/// spring rows, the rest zero except these entries, so it is solved by elimination.
+#[derive(Debug, Clone, Copy)]
+struct GeometryJacobian {
+    j02: f64,
+    j03: f64,
+    j13: f64,
+    j20: f64,
+    j23: f64,
+    j30: f64,
+    j32: f64,
+}
+
+impl GeometryJacobian {
+    /// x with J x = f: x0, x1 from the spring rows, then a 2×2 system in (x2, x3).
+    fn solve(&self, f: [f64; 4]) -> Option<[f64; 4]> {
+        let GeometryJacobian {
+            j02,
+            j03,
+            j13,
+            j20,
+            j23,
+            j30,
+            j32,
+        } = *self;
+        let (a11, a12, b1) = (-j20 * j02, j23 - j13 - j20 * j03, f[2] - j20 * f[0] - f[1]);
+        let (a21, a22, b2) = (j32 - j30 * j02, -j30 * j03, f[3] - j30 * f[0]);
+        let det = a11 * a22 - a12 * a21;
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let x2 = (b1 * a22 - a12 * b2) / det;
+        let x3 = (a11 * b2 - a21 * b1) / det;
+        Some([f[0] - j02 * x2 - j03 * x3, f[1] - j13 * x3, x2, x3])
+    }
+
+    #[cfg(test)]
+    fn dense(&self) -> nalgebra::Matrix4<f64> {
+        #[rustfmt::skip]
+        let m = nalgebra::Matrix4::new(
+            1.0, 0.0, self.j02, self.j03,
+            0.0, 1.0, 0.0, self.j13,
+            self.j20, 1.0, 0.0, self.j23,
+            self.j30, 0.0, self.j32, 0.0,
+        );
+        m
+    }
+}
+
 /// The loaded state of the suspension for a given span tension T0s.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SuspensionState {
@@ -179,7 +213,7 @@ impl<'a> Suspension<'a> {
     }
 
     /// Residuals of (22), (23), (31), (32) and their Jacobian in (Δa, Δc, α, β).
-    fn system(&self, t0s: f64, x: &SuspensionState) -> (Vector4<f64>, Matrix4<f64>) {
+    fn system(&self, t0s: f64, x: &SuspensionState) -> ([f64; 4], GeometryJacobian) {
         let t = self.t;
         let b = t.track_width;
         let t0 = t.initial_tension;
@@ -187,19 +221,26 @@ impl<'a> Suspension<'a> {
         let d = self.d0 - x.da;
         let (sa, ca) = x.alpha.sin_cos();
         let (sb, cb) = x.beta.sin_cos();
-        let f = Vector4::new(
+        let r = t.road_wheel_radius;
+        let (di, ds) = (r - t.idler_radius, r - t.sprocket_radius);
+        // c(a, β) and e(d, α) of eqs 27, 28 and their angle derivatives
+        let c = (a * cb + di) / sb;
+        let e = (d * ca + ds) / sa;
+        let f = [
             x.da - self.inv_ks * b * (t0s * (sa + sb) - t0 * self.s0),
             x.dc - self.inv_kt * b * (t0s * (1.0 + cb) - t0 * self.cb0),
-            x.dc - self.c0 + idler_distance(t, a, x.beta),
-            sprocket_distance(t, d, x.alpha) - self.e0,
-        );
-        #[rustfmt::skip]
-        let j = Matrix4::new(
-            1.0, 0.0, -self.inv_ks * b * t0s * ca, -self.inv_ks * b * t0s * cb,
-            0.0, 1.0, 0.0, self.inv_kt * b * t0s * sb,
-            -1.0 / x.beta.tan(), 1.0, 0.0, idler_distance_dbeta(t, a, x.beta),
-            -1.0 / x.alpha.tan(), 0.0, sprocket_distance_dalpha(t, d, x.alpha), 0.0,
-        );
+            x.dc - self.c0 + c,
+            e - self.e0,
+        ];
+        let j = GeometryJacobian {
+            j02: -self.inv_ks * b * t0s * ca,
+            j03: -self.inv_ks * b * t0s * cb,
+            j13: self.inv_kt * b * t0s * sb,
+            j20: -cb / sb,
+            j23: -(a + di * cb) / (sb * sb),
+            j30: -ca / sa,
+            j32: -(d + ds * ca) / (sa * sa),
+        };
         (f, j)
     }
 
@@ -229,10 +270,7 @@ impl<'a> Suspension<'a> {
                 // one Newton step from the hard-ground state = first order in δα, δβ, Δa
                 let x0 = self.hard_ground();
                 let (f, j) = self.system(t0s, &x0);
-                let dx = j
-                    .lu()
-                    .solve(&f)
-                    .ok_or_else(|| fail("singular linearization"))?;
+                let dx = j.solve(f).ok_or_else(|| fail("singular linearization"))?;
                 let alpha = x0.alpha - dx[2];
                 let beta = x0.beta - dx[3];
                 let t = self.t;
@@ -253,10 +291,13 @@ impl<'a> Suspension<'a> {
                 }
             }
             Geometry::Exact => {
-                let mut x = start.unwrap_or_else(|| self.hard_ground());
+                let mut x = match start {
+                    Some(s) if valid(&s) => s,
+                    _ => self.hard_ground(),
+                };
                 for _ in 0..60 {
                     let (f, j) = self.system(t0s, &x);
-                    let dx = j.lu().solve(&f).ok_or_else(|| fail("singular Jacobian"))?;
+                    let dx = j.solve(f).ok_or_else(|| fail("singular Jacobian"))?;
                     let mut lam = 1.0;
                     let mut next;
                     loop {
@@ -278,18 +319,9 @@ impl<'a> Suspension<'a> {
                         + dx[2].abs()
                         + dx[3].abs();
                     x = next;
-                    if step * lam < 1e-15 {
-                        return Ok(x);
-                    }
-                    if step < 1e-11 {
-                        // quadratic convergence: one more step reaches round-off
-                        let (f, j) = self.system(t0s, &x);
-                        if let Some(dx) = j.lu().solve(&f) {
-                            x.da -= dx[0];
-                            x.dc -= dx[1];
-                            x.alpha -= dx[2];
-                            x.beta -= dx[3];
-                        }
+                    // a full step this small leaves an error of order step² (quadratic
+                    // convergence): round-off
+                    if step * lam < 1e-15 || (lam == 1.0 && step < 1e-9) {
                         return Ok(x);
                     }
                 }
@@ -309,11 +341,17 @@ impl<'a> Suspension<'a> {
         dae + dfj + def
     }
 
-    /// d(take-up)/dT0s along the solution x(T0s) of the geometry (for Newton's Jacobian).
+    /// d(take-up)/dT0s along the solution x(T0s) of the geometry (for Newton's Jacobian),
+    /// and dx/dT0s (for the exact geometry; zero for the linearized one).
     ///
     /// Exact geometry: dx/dT0s = −G_x⁻¹ G_T by implicit differentiation of (22, 23, 31, 32)
     /// at the converged state x; linearized: a central difference (the state is explicit).
-    pub fn take_up_slope(&self, t0s: f64, geometry: Geometry, x: &SuspensionState) -> Result<f64> {
+    pub fn take_up_slope(
+        &self,
+        t0s: f64,
+        geometry: Geometry,
+        x: &SuspensionState,
+    ) -> Result<(f64, [f64; 4])> {
         let t = self.t;
         if geometry == Geometry::Linearized {
             let h = 1e-6 * t0s;
@@ -321,22 +359,22 @@ impl<'a> Suspension<'a> {
                 let xs = self.solve(tt, geometry, None)?;
                 Ok(self.take_up(tt, &xs))
             };
-            return Ok((at(t0s + h)? - at(t0s - h)?) / (2.0 * h));
+            return Ok(((at(t0s + h)? - at(t0s - h)?) / (2.0 * h), [0.0; 4]));
         }
         let b = t.track_width;
         let (_, j) = self.system(t0s, x);
-        let g_t = Vector4::new(
+        let g_t = [
             -self.inv_ks * b * (x.alpha.sin() + x.beta.sin()),
             -self.inv_kt * b * (1.0 + x.beta.cos()),
             0.0,
             0.0,
-        );
-        let dx = j.lu().solve(&g_t).ok_or_else(|| Error::NoConvergence {
+        ];
+        let dx = j.solve(g_t).ok_or_else(|| Error::NoConvergence {
             iterations: 0,
             residual: f64::NAN,
             reason: format!("suspension geometry at track tension {t0s} kN/m: singular Jacobian"),
-        })? * -1.0;
-        let (dda, ddc, dalpha, dbeta) = (dx[0], dx[1], dx[2], dx[3]);
+        })?;
+        let (dda, ddc, dalpha, dbeta) = (-dx[0], -dx[1], -dx[2], -dx[3]);
         let r = t.road_wheel_radius;
         let a = t.idler_height - x.da;
         let d = self.d0 - x.da;
@@ -359,13 +397,12 @@ impl<'a> Suspension<'a> {
             })
             .sum();
         let d_ef = ef_t - catenary_length_dspan(t, t0s, self.spans[last] - x.dc) * ddc;
-        Ok(-(d_ae + d_fj + d_ef))
+        Ok((-(d_ae + d_fj + d_ef), [dda, ddc, dalpha, dbeta]))
     }
 
     /// Residuals of (22), (23), (31), (32) (for checks).
     pub fn residuals(&self, t0s: f64, x: &SuspensionState) -> [f64; 4] {
-        let (f, _) = self.system(t0s, x);
-        [f[0], f[1], f[2], f[3]]
+        self.system(t0s, x).0
     }
 }
 
@@ -373,6 +410,55 @@ impl<'a> Suspension<'a> {
 mod tests {
     use super::*;
     use crate::presets::paper_vehicle;
+
+    /// The elimination solve against LU of the dense matrix, and the Jacobian against
+    /// differences of the residuals.
+    #[test]
+    fn geometry_jacobian_solve_and_entries() {
+        for name in ["I", "II", "III", "IV", "V"] {
+            let t = paper_vehicle(name).unwrap();
+            let s = Suspension::new(&t);
+            let x = SuspensionState {
+                da: 0.01,
+                dc: 0.02,
+                alpha: t.sprocket_angle * 0.9,
+                beta: t.idler_angle * 1.1,
+            };
+            let t0s = 1.5 * t.initial_tension;
+            let (f, j) = s.system(t0s, &x);
+            let fast = j.solve(f).unwrap();
+            let dense = j.dense().lu().solve(&nalgebra::Vector4::from(f)).unwrap();
+            for i in 0..4 {
+                assert!(
+                    (fast[i] - dense[i]).abs() < 1e-12 * (1.0 + dense[i].abs()),
+                    "{name}"
+                );
+            }
+            let m = j.dense();
+            for col in 0..4 {
+                let h = 1e-6;
+                let shift = |d: f64| {
+                    let mut y = [x.da, x.dc, x.alpha, x.beta];
+                    y[col] += d;
+                    let st = SuspensionState {
+                        da: y[0],
+                        dc: y[1],
+                        alpha: y[2],
+                        beta: y[3],
+                    };
+                    s.system(t0s, &st).0
+                };
+                let (fp, fm) = (shift(h), shift(-h));
+                for row in 0..4 {
+                    let fd = (fp[row] - fm[row]) / (2.0 * h);
+                    assert!(
+                        (m[(row, col)] - fd).abs() < 1e-7 * (1.0 + fd.abs()),
+                        "{name} J[{row},{col}]"
+                    );
+                }
+            }
+        }
+    }
 
     /// The implicit derivative of the take-up against differences of full geometry solves.
     #[test]
@@ -384,7 +470,7 @@ mod tests {
             for geometry in [Geometry::Exact, Geometry::Linearized] {
                 for &t0s in &[0.5 * t.initial_tension, 2.0 * t.initial_tension, 80.0] {
                     let x = s.solve(t0s, geometry, None).unwrap();
-                    let slope = s.take_up_slope(t0s, geometry, &x).unwrap();
+                    let (slope, rate) = s.take_up_slope(t0s, geometry, &x).unwrap();
                     let h = 1e-4 * t0s;
                     let at = |tt: f64| s.take_up(tt, &s.solve(tt, geometry, None).unwrap());
                     let fd = (at(t0s + h) - at(t0s - h)) / (2.0 * h);
@@ -392,6 +478,22 @@ mod tests {
                         (slope - fd).abs() < 1e-6 * fd.abs(),
                         "{name} {geometry:?} T={t0s}: {slope} vs {fd}"
                     );
+                    if geometry == Geometry::Exact {
+                        let (xp, xm) = (
+                            s.solve(t0s + h, geometry, None).unwrap(),
+                            s.solve(t0s - h, geometry, None).unwrap(),
+                        );
+                        let fd_alpha = (xp.alpha - xm.alpha) / (2.0 * h);
+                        let fd_da = (xp.da - xm.da) / (2.0 * h);
+                        assert!(
+                            (rate[2] - fd_alpha).abs() < 1e-6 * fd_alpha.abs().max(1e-9),
+                            "{name}"
+                        );
+                        assert!(
+                            (rate[0] - fd_da).abs() < 1e-6 * fd_da.abs().max(1e-9),
+                            "{name}"
+                        );
+                    }
                 }
             }
         }

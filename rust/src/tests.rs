@@ -400,8 +400,7 @@ fn analytic_jacobian_matches_central_differences() {
                     let sol = crate::solve::solve_problem(&p, None).unwrap();
                     for shift in [[0.0, 0.0, 0.0], [0.05, -0.2, 0.3], [-0.1, 0.3, -0.4]] {
                         let y = sol.unknowns + nalgebra::Vector3::from(shift);
-                        let Ok((st, jac)) = p.evaluate_with_jacobian(&y, Some(sol.state.susp))
-                        else {
+                        let Ok((st, jac)) = p.evaluate_with_jacobian(&y, Some(&sol.state)) else {
                             continue;
                         };
                         liftoff += usize::from(st.x0 > 0.0);
