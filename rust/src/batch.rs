@@ -9,6 +9,7 @@ use crate::error::Error;
 use crate::outputs::Outputs;
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::solve::{solve_from, Problem, Start};
+use nalgebra::Vector3;
 use rayon::prelude::*;
 
 /// Points per line (warm-start chain). Callers chunking a sweep must use multiples of it.
@@ -186,18 +187,21 @@ impl BatchInput<'_> {
         }
     }
 
-    fn point(&self, i: usize) -> Result<(TrackSystem, Terrain), Error> {
+    /// The track system of point i (the base with its overrides).
+    fn track(&self, i: usize) -> Result<TrackSystem, Error> {
         let mut t = self.base.clone();
         for (f, v) in &self.overrides {
             f.apply(&mut t, Self::at(v, i))?;
         }
-        Ok((
-            t,
-            Terrain {
-                k: Self::at(self.k, i),
-                n: Self::at(self.n, i),
-            },
-        ))
+        Ok(t)
+    }
+
+    /// The terrain of point i.
+    fn terrain(&self, i: usize) -> Terrain {
+        Terrain {
+            k: Self::at(self.k, i),
+            n: Self::at(self.n, i),
+        }
     }
 }
 
@@ -223,86 +227,157 @@ impl PointResult {
     }
 }
 
+/// Warm starts along a line: polynomial extrapolation through the last solutions (the
+/// unknowns vary smoothly along a sweep; one of degree p is off by O(Δ^{p+1})), of the
+/// degree that predicted the last point best, then the last point itself.
+#[derive(Default)]
+struct Predictor {
+    /// the last solutions, newest last
+    hist: Vec<Vector3<f64>>,
+    /// the degree to use next
+    degree: usize,
+    /// whether the solutions are on the lift-off branch of the shape unknown (n < 1)
+    liftoff: bool,
+}
+
+impl Predictor {
+    const MAX_DEGREE: usize = 7;
+
+    /// Extrapolation of degree p to the next point from the last p + 1 solutions
+    /// (binomial weights: equally spaced points).
+    fn predict(&self, p: usize) -> Option<Vector3<f64>> {
+        let h = &self.hist;
+        if h.len() < p + 1 {
+            return None;
+        }
+        let mut y = Vector3::zeros();
+        let mut c = 1.0; // C(p+1, j)
+        for j in 1..=p + 1 {
+            c *= (p + 2 - j) as f64 / j as f64;
+            let sign = if j % 2 == 1 { 1.0 } else { -1.0 };
+            y += h[h.len() - j] * (sign * c);
+        }
+        Some(y)
+    }
+
+    fn starts(&self) -> Vec<Start> {
+        let mut starts = Vec::with_capacity(2);
+        if self.degree > 0 {
+            if let Some(y) = self.predict(self.degree) {
+                starts.push(Start { y });
+            }
+        }
+        if let Some(&y) = self.hist.last() {
+            starts.push(Start { y });
+        }
+        starts
+    }
+
+    /// Record a solution, and choose the degree that would have predicted it best.
+    fn push(&mut self, y: Vector3<f64>) {
+        let mut best = (f64::INFINITY, 0);
+        for p in 1..=Self::MAX_DEGREE {
+            if let Some(pred) = self.predict(p) {
+                let err = (pred - y).amax();
+                if err <= best.0 {
+                    best = (err, p);
+                }
+            }
+        }
+        self.degree = best.1.max(usize::from(!self.hist.is_empty()));
+        if self.hist.len() == Self::MAX_DEGREE + 1 {
+            self.hist.remove(0);
+        }
+        self.hist.push(y);
+    }
+
+    fn clear(&mut self) {
+        self.hist.clear();
+        self.degree = 0;
+    }
+}
+
 fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointResult> {
     let mut out = Vec::with_capacity(range.len());
-    // the unknowns of the last three solutions of the line, reset at a failure or
-    // when the shape variable changes meaning (n crossing 1)
-    let mut prev: Vec<Start> = Vec::with_capacity(3);
-    let mut prev_liftoff = false;
+    // the unknowns of the last solutions of the line, reset at a failure or when the
+    // shape variable changes meaning (n crossing 1)
+    let mut prev = Predictor::default();
     let base_params = if input.sensitivities {
         crate::sensitivity::parameters(input.base)
     } else {
         Vec::new()
     };
+    // sweeps over terrains alone share one problem set-up (validation, hard ground)
+    let mut shared = if input.overrides.is_empty() {
+        let first = input.terrain(range.start);
+        Some(Problem::new(input.base, first, input.geometry))
+    } else {
+        None
+    };
     for i in range {
-        let (t, terrain) = match input.point(i) {
-            Ok(pt) => pt,
-            Err(e) => {
-                out.push(PointResult::Invalid(e.to_string()));
-                prev.clear();
-                continue;
+        let terrain = input.terrain(i);
+        let result = match &mut shared {
+            Some(Ok(p)) => match p.set_terrain(terrain) {
+                Ok(()) => solve_point(input, p, &mut prev, &base_params),
+                Err(e) => PointResult::Invalid(e.to_string()),
+            },
+            Some(Err(_)) => {
+                // the base track system or the first terrain is invalid: judge each point
+                match Problem::new(input.base, terrain, input.geometry) {
+                    Ok(p) => solve_point(input, &p, &mut prev, &base_params),
+                    Err(e) => PointResult::Invalid(e.to_string()),
+                }
             }
+            None => match input.track(i) {
+                Ok(t) => match Problem::new(&t, terrain, input.geometry) {
+                    Ok(p) => solve_point(input, &p, &mut prev, &base_params),
+                    Err(e) => PointResult::Invalid(e.to_string()),
+                },
+                Err(e) => PointResult::Invalid(e.to_string()),
+            },
         };
-        let p = match Problem::new(&t, terrain, input.geometry) {
-            Ok(p) => p,
-            Err(e) => {
-                out.push(PointResult::Invalid(e.to_string()));
-                prev.clear();
-                continue;
-            }
-        };
-        let liftoff = p.liftoff_capable();
-        if liftoff != prev_liftoff {
+        if !matches!(result, PointResult::Ok(..)) {
             prev.clear();
         }
-        // polynomial predictor through the last three (or two) points, then the last
-        // point itself: along a sweep the unknowns vary smoothly, and a start closer by
-        // O(Δ³) saves Newton steps
-        let mut starts = Vec::with_capacity(2);
-        match prev[..] {
-            [a, b, c] => starts.push(Start {
-                y: c.y * 3.0 - b.y * 3.0 + a.y,
-            }),
-            [a, b] => starts.push(Start { y: b.y * 2.0 - a.y }),
-            _ => {}
-        }
-        if let Some(&b) = prev.last() {
-            starts.push(b);
-        }
-        match solve_from(&p, &starts) {
-            Ok(sol) => {
-                if prev.len() == 3 {
-                    prev.remove(0);
-                }
-                prev.push(Start { y: sol.unknowns });
-                prev_liftoff = liftoff;
-                let outputs = Box::new(Outputs::new(&t, terrain, &sol));
-                let sens = if input.sensitivities {
-                    Some(Box::new(point_sensitivities(&base_params, &p, sol)))
-                } else {
-                    None
-                };
-                out.push(PointResult::Ok(outputs, sens));
-            }
-            Err(Error::NoConvergence {
-                iterations,
-                residual,
-                reason,
-            }) => {
-                prev.clear();
-                out.push(PointResult::NotConverged {
-                    iterations,
-                    residual,
-                    reason,
-                });
-            }
-            Err(e) => {
-                prev.clear();
-                out.push(PointResult::Invalid(e.to_string()));
-            }
-        }
+        out.push(result);
     }
     out
+}
+
+/// Solve one point of a line from the predictor's starts, and record its solution.
+fn solve_point(
+    input: &BatchInput,
+    p: &Problem,
+    prev: &mut Predictor,
+    base_params: &[crate::sensitivity::Param],
+) -> PointResult {
+    let liftoff = p.liftoff_capable();
+    if liftoff != prev.liftoff {
+        prev.clear();
+    }
+    match solve_from(p, &prev.starts()) {
+        Ok(sol) => {
+            prev.push(sol.unknowns);
+            prev.liftoff = liftoff;
+            let outputs = Box::new(Outputs::new(p.track, p.terrain, &sol));
+            let sens = if input.sensitivities {
+                Some(Box::new(point_sensitivities(base_params, p, sol)))
+            } else {
+                None
+            };
+            PointResult::Ok(outputs, sens)
+        }
+        Err(Error::NoConvergence {
+            iterations,
+            residual,
+            reason,
+        }) => PointResult::NotConverged {
+            iterations,
+            residual,
+            reason,
+        },
+        Err(e) => PointResult::Invalid(e.to_string()),
+    }
 }
 
 /// The derivative matrix of one point laid out on the base track system's parameters

@@ -193,6 +193,11 @@ fn length_excess_on_surface(n: f64, lq: f64, c: f64) -> Option<[f64; 2]> {
 
 /// [Ê, ∂Ê/∂ln q, ∂Ê/∂c, I on the same nodes (valid for q ≥ 1/4 only)].
 fn span_quadrature(n: f64, lq: f64, c: f64) -> [f64; 4] {
+    // q ≥ 1/4, c ≥ 2: the nearest singularities (u = 0 at t = ±i sqrt(q/(1−q)), P = −c²)
+    // are far enough from [0, 1] for one 16-point panel
+    if lq >= -2.0 * std::f64::consts::LN_2 && c >= 2.0 {
+        return length_excess_with(n, lq, c, gl16(), 2.0, 1.0);
+    }
     // below t = 10^(-16/(n+3)) the integrand (~ t^(n+2)) carries < 1e-16 of the total
     // (coarser panels when c is large: the near singularity at P = −c² is then far away)
     let ratio = if c < 2.0 { 2.0 } else { 4.0 };
@@ -463,14 +468,14 @@ mod tests {
         let mut worst: f64 = 0.0;
         for &n in &[0.2, 0.35, 0.5, 0.7, 0.9, 0.99, 1.0, 1.3, 1.6, 2.0] {
             let mut lqs = vec![
-                -1e-4, -0.01, -0.1, -0.5, -1.0, -3.0, -8.0, -20.0, -45.0, -100.0, -700.0,
+                -1e-4, -0.01, -0.1, -0.5, -1.0, -1.386, -3.0, -8.0, -20.0, -45.0, -100.0, -700.0,
             ];
             if n < 1.0 {
                 lqs.push(f64::NEG_INFINITY);
             }
             for &lq in &lqs {
                 // c = sqrt(1 − q^(n+1)) / tan φ_c: 0.3 is a 73° junction, far steeper than any solution
-                for &c in &[0.3, 1.0, 3.0, 10.0, 40.0] {
+                for &c in &[0.3, 1.0, 2.0, 3.0, 10.0, 40.0] {
                     let fast = length_excess(n, lq, c);
                     let fine = length_excess_with(n, lq, c, &fine_gl, 1.5, 1e-12)[0];
                     let rel = (fast / fine - 1.0).abs();

@@ -99,6 +99,15 @@ impl<'a> Problem<'a> {
         })
     }
 
+    /// The same track system on another terrain (validated), keeping the hard-ground
+    /// set-up: a sweep over terrains alone builds it once.
+    pub fn set_terrain(&mut self, terrain: Terrain) -> Result<()> {
+        terrain.validate()?;
+        self.terrain = terrain;
+        self.liftoff_branch = terrain.n < 1.0;
+        Ok(())
+    }
+
     /// The same problem with other parameters but the unknowns' meaning kept (for
     /// differentiating at fixed unknowns across n = 1).
     pub fn with_branch_of(mut self, other: &Problem) -> Self {
@@ -427,6 +436,10 @@ impl<'a> Problem<'a> {
             }
         };
         let merit = |s: &State| s.f.iter().map(|v| v * v).sum::<f64>();
+        if st.residual() < POLISHED {
+            // a start at the root to round-off (a good prediction along a fine sweep)
+            return Ok((y, st, 0, jac));
+        }
         for it in 0..max_iter {
             let worst = st.residual();
             let fv = Vector3::new(st.f[0], st.f[1], st.f[2]);

@@ -177,6 +177,8 @@ pub struct Suspension<'a> {
     pub ae0: f64,
     pub fj0: f64,
     pub ef0: f64,
+    /// Whether the spans before the last are all equal.
+    equal_head: bool,
 }
 
 impl<'a> Suspension<'a> {
@@ -186,6 +188,7 @@ impl<'a> Suspension<'a> {
         let e0 = sprocket_distance(t, d0, t.sprocket_angle);
         let spans = spans_with(t, c0, e0);
         let ef0 = length_ef(t, &spans, t.initial_tension, 0.0);
+        let equal_head = spans[..spans.len() - 1].windows(2).all(|w| w[0] == w[1]);
         Suspension {
             t,
             d0,
@@ -199,6 +202,18 @@ impl<'a> Suspension<'a> {
             ae0: length_ae(t, t.idler_height, t.idler_angle),
             fj0: length_fj(t, d0, t.sprocket_angle),
             ef0,
+            equal_head,
+        }
+    }
+
+    /// Σ f(λ_i) over the upper-run spans with the last shortened by `dc` (eq. 35); equal
+    /// spans before the last (the default) are counted, not summed one by one.
+    fn over_spans(&self, dc: f64, f: impl Fn(f64) -> f64) -> f64 {
+        let (head, last) = self.spans.split_at(self.spans.len() - 1);
+        let tail = f(last[0] - dc);
+        match head.first() {
+            Some(&lam) if self.equal_head => head.len() as f64 * f(lam) + tail,
+            _ => head.iter().map(|&lam| f(lam)).sum::<f64>() + tail,
         }
     }
 
@@ -337,7 +352,7 @@ impl<'a> Suspension<'a> {
         let d = self.d0 - x.da;
         let dae = self.ae0 - length_ae(t, a, x.beta);
         let dfj = self.fj0 - length_fj(t, d, x.alpha);
-        let def = self.ef0 - length_ef(t, &self.spans, t0s, x.dc);
+        let def = self.ef0 - self.over_spans(x.dc, |lam| catenary_length(t, t0s, lam));
         dae + dfj + def
     }
 
@@ -387,15 +402,8 @@ impl<'a> Suspension<'a> {
         let d_ae = -dda / sb + ae_beta * dbeta;
         let d_fj = -dda / sa + fj_alpha * dalpha;
         // EF(T, Δc) (eq. 35): the last span is λ_m − Δc
+        let ef_t = self.over_spans(x.dc, |lam| catenary_length_dtension(t, t0s, lam));
         let last = self.spans.len() - 1;
-        let ef_t: f64 = self
-            .spans
-            .iter()
-            .enumerate()
-            .map(|(i, &lam)| {
-                catenary_length_dtension(t, t0s, if i == last { lam - x.dc } else { lam })
-            })
-            .sum();
         let d_ef = ef_t - catenary_length_dspan(t, t0s, self.spans[last] - x.dc) * ddc;
         Ok((-(d_ae + d_fj + d_ef), [dda, ddc, dalpha, dbeta]))
     }
