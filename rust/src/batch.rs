@@ -469,6 +469,72 @@ mod tests {
         }
     }
 
+    /// Extrapolation of degree p is exact on polynomials of degree p, and the predictor
+    /// moves to the degree that predicted best.
+    #[test]
+    fn predictor_extrapolates_polynomials_exactly() {
+        for p in 1..=Predictor::MAX_DEGREE {
+            let poly = |x: f64| -> Vector3<f64> {
+                Vector3::new(x.powi(p as i32), 1.0 - x, 3.0 - 2.0 * x.powi(p as i32))
+            };
+            let mut pr = Predictor::default();
+            for i in 0..=p {
+                pr.push(poly(i as f64 * 0.1));
+            }
+            let got = pr.predict(p).unwrap();
+            let want = poly((p + 1) as f64 * 0.1);
+            assert!((got - want).amax() < 1e-12, "degree {p}: {got} vs {want}");
+        }
+        // a cubic: from degree 3 on the prediction is exact, and the choice settles there
+        let mut pr = Predictor::default();
+        for i in 0..10 {
+            let x = i as f64;
+            pr.push(Vector3::new(x * x * x, x, 1.0));
+        }
+        assert!(pr.degree >= 3, "{}", pr.degree);
+        pr.clear();
+        assert!(pr.starts().is_empty());
+    }
+
+    /// A terrain-only sweep whose first terrain is invalid still solves the other points,
+    /// and an invalid track system marks every point.
+    #[test]
+    fn shared_setup_handles_invalid_points() {
+        let t = paper_vehicle("I").unwrap();
+        let ks = [-5.0, 1000.0, 2000.0, f64::NAN, 3000.0];
+        let input = BatchInput {
+            base: &t,
+            overrides: vec![],
+            k: &ks,
+            n: &[1.0],
+            geometry: Geometry::Exact,
+            sensitivities: false,
+        };
+        let st: Vec<Status> = solve_batch(&input, None)
+            .unwrap()
+            .iter()
+            .map(PointResult::status)
+            .collect();
+        use Status::*;
+        assert_eq!(
+            st,
+            [InvalidInput, Converged, Converged, InvalidInput, Converged]
+        );
+        let mut bad = t.clone();
+        bad.weight = -1.0;
+        let input = BatchInput {
+            base: &bad,
+            ..input
+        };
+        let out = solve_batch(&input, None).unwrap();
+        for r in &out {
+            match r {
+                PointResult::Invalid(m) => assert!(m.contains("weight"), "{m}"),
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+
     #[test]
     fn inputs_of_different_lengths_are_refused_not_indexed() {
         let t = paper_vehicle("I").unwrap();

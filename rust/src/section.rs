@@ -66,6 +66,15 @@ const V0: f64 = 4.0;
 /// (1 − v^{−(n+1)})^{−1/2} integrated term by term in closed form. Exact for every q,
 /// including q → 0 (where I → 2/(1−n) for n < 1 and diverges for n ≥ 1).
 pub fn shape_integral(n: f64, lq: f64) -> f64 {
+    if n == 1.0 {
+        // arccosh(1/q) = ln((1 + sqrt(1 − q²)) / q)
+        return -lq + (-(2.0 * lq).exp_m1()).sqrt().ln_1p();
+    }
+    shape_integral_any(n, lq)
+}
+
+/// [`shape_integral`] without the closed form of n = 1.
+fn shape_integral_any(n: f64, lq: f64) -> f64 {
     let np1 = n + 1.0;
     if lq == f64::NEG_INFINITY {
         return 2.0 / (1.0 - n);
@@ -317,6 +326,9 @@ impl Wheel {
     /// ∂K3/∂s = n ∫_0^{φ_s} z^{n−1} cos φ dφ; from the series, with u = s/(2r):
     /// K3 = s^n u^{1/2} S(u) and ∂K3/∂s = n K3 / s + s^n (S / (2 u^{1/2}) + u^{1/2} S′) / (2r).
     pub fn k3_d(&self, n: f64) -> (f64, f64) {
+        if n == 1.0 {
+            return self.linear(self.phi_s);
+        }
         if self.s >= self.r {
             let [k3, dk] = self.k3_with(n, tanh_sinh());
             return (k3, n * dk);
@@ -349,6 +361,15 @@ impl Wheel {
         (k3, dk3)
     }
 
+    /// n = 1 in closed form: ∫_0^φ z cos φ dφ = r(φ/2 + sin 2φ / 4) + (s − r) sin φ, written
+    /// r (4 (φ − sin φ) − (2φ − sin 2φ)) / 4 + s sin φ so that small angles lose nothing;
+    /// ∂/∂s = sin φ.
+    fn linear(&self, phi: f64) -> (f64, f64) {
+        let sp = phi.sin();
+        let k = 0.25 * self.r * (4.0 * x_minus_sin(phi) - x_minus_sin(2.0 * phi)) + self.s * sp;
+        (k, sp)
+    }
+
     /// [∫_0^{φ_s} z^n cos φ dφ, ∫_0^{φ_s} z^{n−1} cos φ dφ] with a given rule.
     pub fn k3_with(&self, n: f64, ts: &TanhSinh) -> [f64; 2] {
         ts.integrate_n(0.0, self.sigma_s, |sig, _, db| {
@@ -366,6 +387,9 @@ impl Wheel {
     /// ([`Wheel::k2`], ∂/∂s at fixed φ_c) given ([`Wheel::k3`], ∂/∂s):
     /// ∂K2/∂s = n ∫_0^{φ_c} z^{n−1} cos φ dφ (∂K2/∂φ_c = z_c^n cos φ_c needs no integral).
     pub fn k2_d(&self, n: f64, phi_c: f64, k3: (f64, f64)) -> (f64, f64) {
+        if n == 1.0 {
+            return self.linear(phi_c);
+        }
         let [k2, dk2] = self.k2_with(n, phi_c, k3, gl12(), tanh_sinh());
         (k2, dk2)
     }
@@ -587,14 +611,34 @@ mod tests {
 
     #[test]
     fn wheel_integrals_closed_form_n1() {
-        // n = 1: ∫_0^φ (r cos φ − r + s) cos φ dφ = r(φ/2 + sin 2φ/4) + (s − r) sin φ
-        let w = Wheel::new(0.35, 0.02);
-        let cf = |p: f64| 0.35 * (p / 2.0 + (2.0 * p).sin() / 4.0) + (0.02 - 0.35) * p.sin();
-        let k3 = w.k3(1.0);
-        assert_relative_eq!(k3, cf(w.phi_s), max_relative = 1e-12);
-        for &th in &[0.2, 0.5, 0.7, 0.99] {
-            let k2 = w.k2(1.0, th * w.phi_s, k3);
-            assert_relative_eq!(k2, cf(th * w.phi_s), max_relative = 1e-11);
+        // n = 1: ∫_0^φ (r cos φ − r + s) cos φ dφ = r(φ/2 + sin 2φ/4) + (s − r) sin φ, used
+        // by k2/k3 at n = 1; against that formula as printed and the general rules
+        let fine_gl = GaussLegendre::new(30);
+        let fine_ts = TanhSinh::new(0.025, 4.5);
+        for &(r, s) in &[(0.35, 0.02), (0.35, 0.0005), (0.3, 0.2), (0.3, 0.33)] {
+            let w = Wheel::new(r, s);
+            let cf = |p: f64| r * (p / 2.0 + (2.0 * p).sin() / 4.0) + (s - r) * p.sin();
+            let k3 = w.k3_d(1.0);
+            let k3_rule = w.k3_with(1.0, &fine_ts);
+            assert_relative_eq!(k3.0, cf(w.phi_s), max_relative = 1e-9);
+            assert_relative_eq!(k3.0, k3_rule[0], max_relative = 1e-13);
+            assert_relative_eq!(k3.1, k3_rule[1], max_relative = 1e-10);
+            for &th in &[0.2, 0.5, 0.7, 0.99] {
+                let phi = th * w.phi_s;
+                let k2 = w.k2_d(1.0, phi, k3);
+                let k2_rule = w.k2_with(1.0, phi, (k3_rule[0], k3_rule[1]), &fine_gl, &fine_ts);
+                assert_relative_eq!(k2.0, k2_rule[0], max_relative = 1e-12);
+                assert_relative_eq!(k2.1, k2_rule[1], max_relative = 1e-9);
+            }
+        }
+        // and I(q, 1) against the general method
+        for &q in &[0.999, 0.9, 0.5, 0.2, 0.05, 1e-3, 1e-9, 1e-15, 1e-40] {
+            let lq = f64::ln(q);
+            assert_relative_eq!(
+                shape_integral(1.0, lq),
+                shape_integral_any(1.0, lq),
+                max_relative = 1e-13
+            );
         }
     }
 }
