@@ -3,11 +3,14 @@
 The baseline is tests/reference.py: scipy.optimize.root (MINPACK hybrd) on eqs 18/38/45,
 scipy.integrate.quad for the improper integrals, fsolve for the exact geometry — warm-
 started along the sweep from the previous point, as a user of SciPy would. Both solve the
-same points of vehicle I (k log-spaced 350-8500, n = 1.0 and 1.3); the SciPy solutions are
-checked against ours. Then trackpressure alone on the issue's target grid (1000 k x 100 n),
-with both cores, and the median time of one tp.solve call from Python.
+same points of vehicle I, one thread each: the k axis of the issue's target grid (1000
+values log-spaced over 350-8500) at a few n, and a coarse 60-point axis where warm starts
+help less; the SciPy solutions are checked against ours. Then trackpressure alone on the
+whole target grid (1000 k x 100 n) with both cores, and the median time of one tp.solve
+call from Python. trackpressure times are medians of repeated runs (the machine is noisy);
+SciPy's is one run (seconds long).
 
-Run: python benches/bench_scipy.py [--points 40]
+Run: python benches/bench_scipy.py [--points 1000] [--n 1.0 1.3]
 """
 
 from __future__ import annotations
@@ -47,31 +50,45 @@ def scipy_sweep(track, ks, n):
     return out
 
 
+def compare(track, ks, n, reps=15):
+    """(SciPy s, trackpressure s, max |ds/s|, SciPy successes) on the points ks at n."""
+    t0 = time.perf_counter()
+    sp = scipy_sweep(track, ks, n)
+    t_sp = time.perf_counter() - t0
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        ours = tp.sweep(track, k=ks, n=n, threads=1)
+        times.append(time.perf_counter() - t0)
+    dev = max(abs(o["s"] / s - 1) for o, s in zip(sp, ours.sinkage) if o["success"])
+    return t_sp, statistics.median(times), dev, sum(o["success"] for o in sp)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--points", type=int, default=60, help="points per n for the SciPy comparison")
+    ap.add_argument("--points", type=int, default=1000, help="k values of the fine axis (the target grid's)")
+    ap.add_argument(
+        "--n",
+        type=float,
+        nargs="+",
+        default=[1.0, 1.3],
+        help="values of n compared (the baseline has no lift-off branch: n >= 1)",
+    )
     args = ap.parse_args()
     warnings.simplefilter("ignore")  # quad's accuracy warnings in the baseline
     track = tp.paper_vehicle("I")
-    ks = np.geomspace(350, 8500, args.points)
     rows = []
-    for n in (1.0, 1.3):
-        t0 = time.perf_counter()
-        sp = scipy_sweep(track, ks, n)
-        t_sp = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        reps = 20
-        for _ in range(reps):
-            ours = tp.sweep(track, k=ks, n=n, threads=1)
-        t_tp = (time.perf_counter() - t0) / reps
-        dev = max(abs(o["s"] / s - 1) for o, s in zip(sp, ours.sinkage) if o["success"])
-        ok = sum(o["success"] for o in sp)
-        rows.append((n, len(ks), t_sp, t_tp, dev, ok))
-    print("SciPy baseline vs trackpressure (vehicle I, one thread each, same points)")
-    head = ("n", "points", "SciPy solves/s", "tp solves/s", "ratio", "max |ds/s|", "SciPy ok")
-    print("{:>5} {:>7} {:>15} {:>12} {:>8} {:>11} {:>9}".format(*head))
-    for n, m, t_sp, t_tp, dev, ok in rows:
-        print(f"{n:5.2f} {m:7d} {m / t_sp:15.1f} {m / t_tp:12.0f} {t_sp / t_tp:8.0f} {dev:11.1e} {ok:>5d}/{m}")
+    for label, m in (("target k axis", args.points), ("coarse axis", 60)):
+        ks = np.geomspace(350, 8500, m)
+        for n in args.n:
+            rows.append((label, n, m, *compare(track, ks, n)))
+    print("SciPy baseline vs trackpressure (vehicle I, k log-spaced 350-8500, one thread each, same points)")
+    head = ("axis", "n", "points", "SciPy solves/s", "tp solves/s", "ratio", "max |ds/s|", "SciPy ok")
+    print("{:>14} {:>5} {:>7} {:>15} {:>12} {:>8} {:>11} {:>9}".format(*head))
+    for label, n, m, t_sp, t_tp, dev, ok in rows:
+        print(
+            f"{label:>14} {n:5.2f} {m:7d} {m / t_sp:15.1f} {m / t_tp:12.0f} {t_sp / t_tp:8.0f} {dev:11.1e} {ok:>5d}/{m}"
+        )
 
     # the target grid, all cores
     kk = np.geomspace(350, 8500, 1000)

@@ -30,20 +30,22 @@ def test_broadcast_shapes_and_inputs_kept():
 
 @pytest.mark.parametrize("vehicle", tp.PAPER_VEHICLES)
 def test_agrees_with_single_solves(vehicle):
-    """Warm-started sweep points agree with cold single solves to 1e-10 (measured: 1e-12
-    typically, 3e-11 at the worst points, where T0s is fixed by a length balance of ~1 mm
-    between lengths of ~1 m and the double-precision root is only that sharp)."""
+    """Warm-started sweep points agree with cold single solves to 1e-12 in the main outputs
+    (both are Newton iterations polished to round-off; measured ~1e-13), and to 1e-11 in
+    the quantities that are small differences: z_m = q z_c, and the compressions ∝ T0s − T0
+    (measured up to 3e-12)."""
     track = tp.paper_vehicle(vehicle)
     ks = np.geomspace(350, 8500, 15)
     ns = np.array([0.5, 1.0, 1.4])
     r = tp.sweep(track, k=ks[None, :], n=ns[:, None])
+    tolerance = {"mmp": 1e-12, "sinkage": 1e-12, "track_tension": 1e-12, "mgp": 1e-12}
     for i, n in enumerate(ns):
         for j, k in enumerate(ks):
             s = _single(track, k, n)
             for name in ("mmp", "sinkage", "min_sinkage", "track_tension", "suspension_compression", "mgp"):
                 a, b = getattr(r, name)[i, j], getattr(s, name)
-                # abs: the compressions are small differences (∝ T0s − T0); 1e-13 m is round-off
-                assert a == pytest.approx(b, rel=1e-10, abs=1e-13), (name, k, n)
+                # abs: 1e-14 m of a compression or of z_m is round-off
+                assert a == pytest.approx(b, rel=tolerance.get(name, 1e-11), abs=1e-14), (name, k, n)
 
 
 def test_list_of_tracks_and_terrains_as_axes():
