@@ -1,0 +1,41 @@
+//! A fixed amount of sweep work for profilers: vehicle I over `points` values of k
+//! (350-8500, log-spaced) at one n, `reps` times, on one thread. Instruction counts are
+//! stable where timings are not (this machine has no hardware counters):
+//!
+//! ```text
+//! cargo build --release --example profile_sweep
+//! valgrind --tool=callgrind target/release/examples/profile_sweep 1.3 1000 2
+//! ```
+//!
+//! Arguments: n points reps (defaults 1.0 1000 2).
+
+use _core::batch::{solve_batch, BatchInput};
+use _core::presets::paper_vehicle;
+use _core::Geometry;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let arg = |i: usize, default: &str| args.get(i).cloned().unwrap_or(default.to_string());
+    let n: f64 = arg(1, "1.0").parse().expect("n: a number");
+    let m: usize = arg(2, "1000").parse().expect("points: a whole number >= 2");
+    let reps: usize = arg(3, "2").parse().expect("reps: a whole number");
+    let t = paper_vehicle("I").expect("vehicle I");
+    let ks: Vec<f64> = (0..m)
+        .map(|i| 350.0 * (8500.0f64 / 350.0).powf(i as f64 / (m - 1) as f64))
+        .collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a thread pool");
+    let input = BatchInput {
+        base: &t,
+        overrides: vec![],
+        k: &ks,
+        n: &[n],
+        geometry: Geometry::Exact,
+        sensitivities: false,
+    };
+    for _ in 0..reps {
+        std::hint::black_box(solve_batch(&input, Some(&pool)).expect("a batch"));
+    }
+}
