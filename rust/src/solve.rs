@@ -534,11 +534,18 @@ impl Seed {
         if !dt.is_finite() || self.rate == [0.0; 4] {
             return self.x;
         }
-        SuspensionState {
+        let g = SuspensionState {
             da: self.x.da + self.rate[0] * dt,
             dc: self.x.dc + self.rate[1] * dt,
             alpha: self.x.alpha + self.rate[2] * dt,
             beta: self.x.beta + self.rate[3] * dt,
+        };
+        // a prediction past the angles' range falls back to the nearby state itself
+        let in_range = |a: f64| a > 0.0 && a < std::f64::consts::FRAC_PI_2;
+        if in_range(g.alpha) && in_range(g.beta) {
+            g
+        } else {
+            self.x
         }
     }
 }
