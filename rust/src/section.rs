@@ -146,31 +146,30 @@ pub fn length_excess(n: f64, lq: f64, c: f64) -> f64 {
 /// ∂g/∂c = −sqrt(P) / (S (S + c)); the lower limit contributes nothing (g(0) = 0), so
 /// ∂Ê/∂ln q = −(n+1) q^{n+1} ∫ ∂g/∂P du.
 pub fn length_excess_d(n: f64, lq: f64, c: f64) -> [f64; 3] {
-    if let Some([e, e_c]) = length_excess_on_surface(n, lq, c) {
-        return [e, 0.0, e_c];
-    }
-    let [e, e_lq, e_c, _] = span_quadrature(n, lq, c);
-    [e, e_lq, e_c]
+    excess_and_shape(n, lq, c).0
 }
 
 /// The integrals of a span, I = [`shape_integral`] and [Ê, ∂Ê/∂ln q, ∂Ê/∂c] of
 /// [`length_excess_d`]: [I, Ê, ∂Ê/∂ln q, ∂Ê/∂c].
-///
-/// For q ≥ 1/4 the nodes of Ê carry I as well (1/sqrt(P) is then smooth on both panels,
-/// whose first ends at the boundary-layer width sqrt(q/(1−q)) ≥ 0.58), which saves a
-/// second set of nodes; below, I has a boundary layer the panels of Ê do not resolve
-/// and comes from [`shape_integral`].
 pub fn span_integrals(n: f64, lq: f64, c: f64) -> [f64; 4] {
+    let ([e, e_lq, e_c], i) = excess_and_shape(n, lq, c);
+    [i.unwrap_or_else(|| shape_integral(n, lq)), e, e_lq, e_c]
+}
+
+/// q from which I rides on the nodes of Ê: 1/sqrt(P) is then smooth on them (the
+/// boundary-layer width sqrt(q/(1−q)) is ≥ 0.58); below, I has a boundary layer those
+/// nodes do not resolve and comes from [`shape_integral`].
+const Q_SHARED_NODES: f64 = 0.25;
+
+/// [Ê, ∂Ê/∂ln q, ∂Ê/∂c], and I where it comes on the shared nodes (None: I needs its
+/// own evaluation).
+fn excess_and_shape(n: f64, lq: f64, c: f64) -> ([f64; 3], Option<f64>) {
     if let Some([e, e_c]) = length_excess_on_surface(n, lq, c) {
-        return [shape_integral(n, lq), e, 0.0, e_c];
+        return ([e, 0.0, e_c], None);
     }
     let [e, e_lq, e_c, i] = span_quadrature(n, lq, c);
-    let i = if lq >= -2.0 * std::f64::consts::LN_2 {
-        i
-    } else {
-        shape_integral(n, lq)
-    };
-    [i, e, e_lq, e_c]
+    let shared = lq >= Q_SHARED_NODES.ln();
+    ([e, e_lq, e_c], shared.then_some(i))
 }
 
 /// [Ê, ∂Ê/∂c] at q = 0 (the track lies on the surface between wheels, n < 1) for c ≥ 3/2,
@@ -200,11 +199,11 @@ fn length_excess_on_surface(n: f64, lq: f64, c: f64) -> Option<[f64; 2]> {
     Some([e, e_c])
 }
 
-/// [Ê, ∂Ê/∂ln q, ∂Ê/∂c, I on the same nodes (valid for q ≥ 1/4 only)].
+/// [Ê, ∂Ê/∂ln q, ∂Ê/∂c, I on the same nodes (valid for q ≥ [`Q_SHARED_NODES`] only)].
 fn span_quadrature(n: f64, lq: f64, c: f64) -> [f64; 4] {
     // q ≥ 1/4, c ≥ 2: the nearest singularities (u = 0 at t = ±i sqrt(q/(1−q)), P = −c²)
     // are far enough from [0, 1] for one 16-point panel
-    if lq >= -2.0 * std::f64::consts::LN_2 && c >= 2.0 {
+    if lq >= Q_SHARED_NODES.ln() && c >= 2.0 {
         return length_excess_with(n, lq, c, gl16(), 2.0, 1.0);
     }
     // below t = 10^(-16/(n+3)) the integrand (~ t^(n+2)) carries < 1e-16 of the total

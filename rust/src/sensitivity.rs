@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::outputs::{Outputs, COLUMN_NAMES};
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::solve::{solve_problem, Problem, Solution, State};
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::{DMatrix, Vector3};
 
 /// The outputs differentiated, by their public names.
 pub const SENS_OUTPUTS: [&str; 11] = [
@@ -162,8 +162,8 @@ pub fn sensitivity_at(base: &Problem, sol: Solution, with_steps: bool) -> Result
         residual: sol.residual,
         reason: format!("sensitivity: cannot evaluate the system {what}"),
     };
-    // F_y and g_y by central differences in the unknowns
-    let mut fy = Matrix3::zeros();
+    // F_y is Newton's (analytic) Jacobian at the solution; g_y by central differences
+    let fy = sol.jacobian;
     let mut gy = DMatrix::zeros(nout, 3);
     for j in 0..3 {
         let h = 1e-5 * (1.0 + y[j].abs());
@@ -177,9 +177,6 @@ pub fn sensitivity_at(base: &Problem, sol: Solution, with_steps: bool) -> Result
         let sm = base
             .evaluate(&ym, Some(sol.state.susp))
             .map_err(|_| fail("near the solution"))?;
-        for i in 0..3 {
-            fy[(i, j)] = (sp.f[i] - sm.f[i]) / (2.0 * h);
-        }
         let gp = output_vector(track, terrain, &sp);
         let gm = output_vector(track, terrain, &sm);
         for i in 0..nout {

@@ -209,10 +209,11 @@ impl<'a> Problem<'a> {
         let qn1 = (np1 * lq).exp(); // q^{n+1}
         let omq = -(np1 * lq).exp_m1(); // 1 − q^{n+1}
         let tan_c = phi_c.tan();
-        let h = 2.0 * k * z_c.powf(np1) * omq / (np1 * tan_c * tan_c);
+        let zcn = z_c.powf(n); // z_c^n
+        let h = 2.0 * k * zcn * z_c * omq / (np1 * tan_c * tan_c);
         let c = omq.sqrt() / tan_c;
         let [i_shape, e_hat, e_lq, e_c] = span_integrals(n, lq, c);
-        let x_curve = z_c * omq.sqrt() * i_shape / tan_c;
+        let x_curve = z_c * c * i_shape;
         let x_c = self.l - r * phi_c.sin();
         let f18 = (x_c - x0 - x_curve) / self.l;
         let cos_c = phi_c.cos();
@@ -271,7 +272,6 @@ impl<'a> Problem<'a> {
                 2.0 * nm1 * (de[1] + r * (1.0 - cos_c)),
                 2.0 * nm1 * de[2],
             ];
-            let zcn = z_c.powf(n);
             let dr1 = [
                 b * dh[0] * tan_c,
                 b * (dh[1] * tan_c + h * sec2),
@@ -571,7 +571,7 @@ pub struct Solution {
     pub state: State,
     /// The unknowns y = (ln s, logit θ, v) at the solution.
     pub unknowns: Vector3<f64>,
-    /// The Jacobian of the scaled residuals in y at (or next to) the solution.
+    /// The Jacobian of the scaled residuals in y at the solution.
     pub jacobian: Matrix3<f64>,
     pub iterations: usize,
     /// Largest relative residual of (18), (38), (45).

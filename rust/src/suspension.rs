@@ -6,13 +6,28 @@ use crate::params::{Geometry, TrackSystem};
 /// c(a, β): horizontal distance road-wheel centre → tensioning-wheel centre (eq. 27).
 #[inline]
 pub fn idler_distance(t: &TrackSystem, a: f64, beta: f64) -> f64 {
-    a / beta.tan() + (t.road_wheel_radius - t.idler_radius) / beta.sin()
+    let (sb, cb) = beta.sin_cos();
+    wheel_distance(a, t.road_wheel_radius - t.idler_radius, sb, cb)
 }
 
 /// e(d, α): horizontal distance road-wheel centre → sprocket centre (eq. 28).
 #[inline]
 pub fn sprocket_distance(t: &TrackSystem, d: f64, alpha: f64) -> f64 {
-    d / alpha.tan() + (t.road_wheel_radius - t.sprocket_radius) / alpha.sin()
+    let (sa, ca) = alpha.sin_cos();
+    wheel_distance(d, t.road_wheel_radius - t.sprocket_radius, sa, ca)
+}
+
+/// h / tan θ + δ / sin θ, the form of eqs 27 and 28 (h the height, δ the radius
+/// difference), given sin θ and cos θ.
+#[inline]
+fn wheel_distance(h: f64, delta: f64, sin: f64, cos: f64) -> f64 {
+    (h * cos + delta) / sin
+}
+
+/// ∂/∂θ of [`wheel_distance`]: −(h + δ cos θ) / sin²θ.
+#[inline]
+fn wheel_distance_dangle(h: f64, delta: f64, sin: f64, cos: f64) -> f64 {
+    -(h + delta * cos) / (sin * sin)
 }
 
 /// AE(a, β): track length from the bottom of the end road wheel to the top of the
@@ -238,23 +253,20 @@ impl<'a> Suspension<'a> {
         let (sb, cb) = x.beta.sin_cos();
         let r = t.road_wheel_radius;
         let (di, ds) = (r - t.idler_radius, r - t.sprocket_radius);
-        // c(a, β) and e(d, α) of eqs 27, 28 and their angle derivatives
-        let c = (a * cb + di) / sb;
-        let e = (d * ca + ds) / sa;
         let f = [
             x.da - self.inv_ks * b * (t0s * (sa + sb) - t0 * self.s0),
             x.dc - self.inv_kt * b * (t0s * (1.0 + cb) - t0 * self.cb0),
-            x.dc - self.c0 + c,
-            e - self.e0,
+            x.dc - self.c0 + wheel_distance(a, di, sb, cb),
+            wheel_distance(d, ds, sa, ca) - self.e0,
         ];
         let j = GeometryJacobian {
             j02: -self.inv_ks * b * t0s * ca,
             j03: -self.inv_ks * b * t0s * cb,
             j13: self.inv_kt * b * t0s * sb,
             j20: -cb / sb,
-            j23: -(a + di * cb) / (sb * sb),
+            j23: wheel_distance_dangle(a, di, sb, cb),
             j30: -ca / sa,
-            j32: -(d + ds * ca) / (sa * sa),
+            j32: wheel_distance_dangle(d, ds, sa, ca),
         };
         (f, j)
     }
@@ -378,9 +390,11 @@ impl<'a> Suspension<'a> {
         }
         let b = t.track_width;
         let (_, j) = self.system(t0s, x);
+        let (sa, ca) = x.alpha.sin_cos();
+        let (sb, cb) = x.beta.sin_cos();
         let g_t = [
-            -self.inv_ks * b * (x.alpha.sin() + x.beta.sin()),
-            -self.inv_kt * b * (1.0 + x.beta.cos()),
+            -self.inv_ks * b * (sa + sb),
+            -self.inv_kt * b * (1.0 + cb),
             0.0,
             0.0,
         ];
@@ -393,12 +407,11 @@ impl<'a> Suspension<'a> {
         let r = t.road_wheel_radius;
         let a = t.idler_height - x.da;
         let d = self.d0 - x.da;
-        let (sa, ca) = x.alpha.sin_cos();
-        let (sb, cb) = x.beta.sin_cos();
         let (di, ds) = (r - t.idler_radius, r - t.sprocket_radius);
         // AE(a, β), FJ(d, α) with a = a0 − Δa, d = d0 − Δa (eqs 25, 26)
-        let ae_beta = -(di + a * cb) / (sb * sb) + di;
-        let fj_alpha = -(ds + d * ca) / (sa * sa) + ds;
+        // (their first terms are wheel_distance with the roles of h and δ exchanged)
+        let ae_beta = wheel_distance_dangle(di, a, sb, cb) + di;
+        let fj_alpha = wheel_distance_dangle(ds, d, sa, ca) + ds;
         let d_ae = -dda / sb + ae_beta * dbeta;
         let d_fj = -dda / sa + fj_alpha * dalpha;
         // EF(T, Δc) (eq. 35): the last span is λ_m − Δc
