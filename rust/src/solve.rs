@@ -16,13 +16,36 @@ use crate::error::{Error, Result};
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::section::{shape_integral_dlq, span_integrals, x_minus_sin, Wheel};
 use crate::suspension::{Suspension, SuspensionState};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Relative residual at which a solve counts as converged.
 pub const TOLERANCE: f64 = 1e-12;
 
-/// Relative residual at which the polishing after [`TOLERANCE`] stops (round-off level).
+/// Relative residual at which the polishing after [`TOLERANCE`] stops (round-off level),
+/// or the residual's own round-off level where that is larger (see [`State::noise`]).
 pub const POLISHED: f64 = 1e-13;
+
+/// Largest Newton step (in the unknowns y) taken to first order, by the state's tangent,
+/// instead of a new evaluation: what first order leaves out is of order |Δy|² ≤ 1e-18.
+pub const LINEAR_STEP: f64 = 1e-9;
+
+/// The fields of a [`State`] that follow the unknowns smoothly (see [`State::linear`]).
+pub const LINEAR_FIELDS: usize = 19;
+
+/// The Jacobian of the residuals and the state's tangent at an evaluated point.
+type Linearization = (Matrix3<f64>, Tangent);
+
+/// ∂(the fields of [`State::linear`])/∂y at an evaluated point, kept as its factors (the
+/// product is only formed for the step it is used for).
+#[derive(Debug, Clone)]
+pub struct Tangent {
+    /// ∂fields/∂(s, φ_c, ln q)
+    physical: SMatrix<f64, LINEAR_FIELDS, 3>,
+    /// ∂(s, φ_c, ln q)/∂y
+    chain: Matrix3<f64>,
+    /// ∂x0/∂y₂ (lift-off)
+    dx0_dv: f64,
+}
 
 /// Everything derived from one value of the unknowns.
 #[derive(Debug, Clone)]
@@ -49,8 +72,8 @@ pub struct State {
     pub t0s: f64,
     /// Suspension state (Δa, Δc, α, β).
     pub susp: SuspensionState,
-    /// d(Δa, Δc, α, β)/dT0s where the Jacobian was computed (exact geometry), else zero:
-    /// predicts the suspension state of the next iterate.
+    /// d(Δa, Δc, α, β)/dT0s where the Jacobian was computed, else zero: predicts the
+    /// suspension state of the next iterate and moves it along the state's tangent.
     pub susp_rate: [f64; 4],
     /// R1, R2, R3 reactions, kN.
     pub r1: f64,
@@ -64,12 +87,85 @@ pub struct State {
     pub f: [f64; 3],
     /// Relative residuals: (18) relative to l, (38) relative to the length change, (45) to W.
     pub rel: [f64; 3],
+    /// Round-off level of the relative residual of (38): the take-up is a difference of
+    /// lengths of order AE + FJ + EF, so relative to a small length change it is only
+    /// known to ε (AE + FJ + EF) / |change| (up to ~1e-11 on firm ground at small n).
+    pub noise: f64,
 }
 
 impl State {
     /// The largest relative residual of (18), (38), (45).
     pub fn residual(&self) -> f64 {
         self.rel.iter().cloned().fold(0.0, f64::max)
+    }
+
+    /// Whether the residuals are at round-off: below [`POLISHED`], that of (38) below half
+    /// [`State::noise`] where that is larger (half: a point inside the noise, where the
+    /// outputs that are small differences, Δa and Δc, still agree between solves to ~5e-12).
+    /// Newton stops there (a further step would only follow the noise).
+    pub fn polished(&self) -> bool {
+        let [r18, r38, r45] = self.rel;
+        r18 < POLISHED && r45 < POLISHED && r38 < POLISHED.max(0.5 * self.noise)
+    }
+
+    /// The fields that follow the unknowns smoothly, in the order of a [`Tangent`]'s rows.
+    pub fn linear(&self) -> SVector<f64, LINEAR_FIELDS> {
+        let x = &self.susp;
+        SVector::from([
+            self.s,
+            self.phi_s,
+            self.phi_c,
+            self.ln_q,
+            self.z_m,
+            self.z_c,
+            self.x0,
+            self.x_c,
+            self.h,
+            self.t0s,
+            x.da,
+            x.dc,
+            x.alpha,
+            x.beta,
+            self.r1,
+            self.r2,
+            self.r3,
+            self.length_gain,
+            self.length_take_up,
+        ])
+    }
+
+    /// The state moved by dy to first order along its tangent. The residuals stay those
+    /// measured here (the moved state's own are of second order in dy).
+    pub fn moved(&self, tangent: &Tangent, dy: &Vector3<f64>) -> Option<State> {
+        let mut v = self.linear() + tangent.physical * (tangent.chain * dy);
+        v[6] += tangent.dx0_dv * dy[2];
+        if !v.iter().all(|x| !x.is_nan()) {
+            return None;
+        }
+        Some(State {
+            s: v[0],
+            phi_s: v[1],
+            phi_c: v[2],
+            ln_q: v[3],
+            z_m: v[4],
+            z_c: v[5],
+            x0: v[6],
+            x_c: v[7],
+            h: v[8],
+            t0s: v[9],
+            susp: SuspensionState {
+                da: v[10],
+                dc: v[11],
+                alpha: v[12],
+                beta: v[13],
+            },
+            r1: v[14],
+            r2: v[15],
+            r3: v[16],
+            length_gain: v[17],
+            length_take_up: v[18],
+            ..self.clone()
+        })
     }
 }
 
@@ -161,9 +257,19 @@ impl<'a> Problem<'a> {
         y: &Vector3<f64>,
         near: Option<&State>,
     ) -> Result<(State, Matrix3<f64>)> {
-        let (st, jac) = self.evaluate_impl(y, near.map(Seed::from_state), true)?;
-        match jac {
-            Some(j) if j.iter().all(|v| v.is_finite()) => Ok((st, j)),
+        self.evaluate_linearized(y, near).map(|(st, j, _)| (st, j))
+    }
+
+    /// [`Problem::evaluate_with_jacobian`] and the state's tangent (None where the
+    /// Jacobian came from differences).
+    pub(crate) fn evaluate_linearized(
+        &self,
+        y: &Vector3<f64>,
+        near: Option<&State>,
+    ) -> Result<(State, Matrix3<f64>, Option<Tangent>)> {
+        let (st, lin) = self.evaluate_impl(y, near.map(Seed::from_state), true)?;
+        match lin {
+            Some((j, t)) if j.iter().all(|v| v.is_finite()) => Ok((st, j, Some(t))),
             _ => {
                 let j = self
                     .jacobian(y, &st)
@@ -172,7 +278,7 @@ impl<'a> Problem<'a> {
                         residual: st.residual(),
                         reason,
                     })?;
-                Ok((st, j))
+                Ok((st, j, None))
             }
         }
     }
@@ -182,7 +288,7 @@ impl<'a> Problem<'a> {
         y: &Vector3<f64>,
         seed: Option<Seed>,
         want_jacobian: bool,
-    ) -> Result<(State, Option<Matrix3<f64>>)> {
+    ) -> Result<(State, Option<Linearization>)> {
         let bad = |why: &str| Error::NoConvergence {
             iterations: 0,
             residual: f64::NAN,
@@ -233,11 +339,9 @@ impl<'a> Problem<'a> {
         let big_l = t.road_wheel_span;
         let w = t.weight;
         let f = [f18, (gain - take_up) / big_l, (load - w) / w];
-        let rel = [
-            f18.abs(),
-            (gain - take_up).abs() / gain.abs().max(take_up.abs()).max(1e-300),
-            f[2].abs(),
-        ];
+        let change = gain.abs().max(take_up.abs()).max(1e-300);
+        let rel = [f18.abs(), (gain - take_up).abs() / change, f[2].abs()];
+        let noise = f64::EPSILON * self.susp.take_up_scale() / change;
         if !(f.iter().all(|v| v.is_finite())) {
             return Err(bad("non-finite residual"));
         }
@@ -297,7 +401,37 @@ impl<'a> Problem<'a> {
             let mut j = dp * dy;
             // x0 enters (18) only
             j[(0, 2)] -= dx0_dv / self.l;
-            Some(j)
+            // the state's fields in the physical variables, then in y
+            let z_m = z_c * q;
+            let mut tp = SMatrix::<f64, LINEAR_FIELDS, 3>::zeros();
+            let mut row = |i: usize, v: [f64; 3]| {
+                for (jj, x) in v.into_iter().enumerate() {
+                    tp[(i, jj)] = x;
+                }
+            };
+            row(0, [1.0, 0.0, 0.0]);
+            row(1, [dphis_ds, 0.0, 0.0]);
+            row(2, [0.0, 1.0, 0.0]);
+            row(3, [0.0, 0.0, 1.0]);
+            row(4, [q * dz_s, q * dz_phi, z_m]);
+            row(5, [dz_s, dz_phi, 0.0]);
+            row(7, [0.0, -r * cos_c, 0.0]);
+            row(8, dh);
+            row(9, dt0s);
+            for (i, rt) in rate.iter().enumerate() {
+                row(10 + i, dt0s.map(|d| rt * d));
+            }
+            row(14, dr1);
+            row(15, dr2);
+            row(16, dr3);
+            row(17, dgain);
+            row(18, dt0s.map(|d| slope * d));
+            let tangent = Tangent {
+                physical: tp,
+                chain: dy,
+                dx0_dv,
+            };
+            Some((j, tangent))
         } else {
             None
         };
@@ -322,6 +456,7 @@ impl<'a> Problem<'a> {
                 length_take_up: take_up,
                 f,
                 rel,
+                noise,
             },
             jac,
         ))
@@ -425,7 +560,7 @@ impl<'a> Problem<'a> {
     /// and different starts give the same digits.
     pub fn newton(&self, y0: Vector3<f64>, max_iter: usize) -> NewtonResult {
         let mut y = y0;
-        let (mut st, mut jac) = match self.evaluate_with_jacobian(&y, None) {
+        let (mut st, mut jac, mut tangent) = match self.evaluate_linearized(&y, None) {
             Ok(s) => s,
             Err(e) => {
                 return Err((
@@ -436,7 +571,7 @@ impl<'a> Problem<'a> {
             }
         };
         let merit = |s: &State| s.f.iter().map(|v| v * v).sum::<f64>();
-        if st.residual() < POLISHED {
+        if st.polished() {
             // a start at the root to round-off (a good prediction along a fine sweep)
             return Ok((y, st, 0, jac));
         }
@@ -449,6 +584,16 @@ impl<'a> Problem<'a> {
                 }
                 return Err((it, worst, "singular Jacobian".into()));
             };
+            if worst < TOLERANCE {
+                if let Some(t) = &tangent {
+                    if self.moves_linearly(&st, &y, &dy) {
+                        // the last step to round-off, to first order (see [`LINEAR_STEP`])
+                        if let Some(moved) = st.moved(t, &dy) {
+                            return Ok((y + dy, moved, it + 1, jac));
+                        }
+                    }
+                }
+            }
             let caps = [1.0, 3.0, 2.0];
             let mut scale: f64 = 1.0;
             for i in 0..3 {
@@ -463,16 +608,16 @@ impl<'a> Problem<'a> {
             let mut accepted = None;
             for _ in 0..tries {
                 let yt = y + dy * lam;
-                if let Ok((s, j)) = self.evaluate_with_jacobian(&yt, Some(&st)) {
-                    let m = merit(&s);
+                if let Ok(trial) = self.evaluate_linearized(&yt, Some(&st)) {
+                    let m = merit(&trial.0);
                     if m < (1.0 - 1e-4 * lam) * m0 || (lam < 1e-3 && m < m0) {
-                        accepted = Some((yt, s, j));
+                        accepted = Some((yt, trial));
                         break;
                     }
                 }
                 lam *= 0.5;
             }
-            let Some((yt, s, j)) = accepted else {
+            let Some((yt, (s, j, t))) = accepted else {
                 // at round-off the merit cannot decrease any more
                 if worst < 1e-10 {
                     return Ok((y, st, it, jac));
@@ -484,8 +629,9 @@ impl<'a> Problem<'a> {
             y = yt;
             st = s;
             jac = j;
+            tangent = t;
             let worst = st.residual();
-            if worst < TOLERANCE && (!shrink || tiny || worst < POLISHED) {
+            if st.polished() || (worst < TOLERANCE && (!shrink || tiny)) {
                 return Ok((y, st, it + 1, jac));
             }
             if tiny {
@@ -500,6 +646,17 @@ impl<'a> Problem<'a> {
             return Ok((y, st, max_iter, jac));
         }
         Err((max_iter, worst, "iteration limit".into()))
+    }
+
+    /// Whether the Newton step dy from (y, st) may be taken to first order: small enough
+    /// (|dy| ≤ [`LINEAR_STEP`]) and inside one smooth piece of the state (the same side of
+    /// s = r and of the lift-off switch v = 0 of n < 1).
+    fn moves_linearly(&self, st: &State, y: &Vector3<f64>, dy: &Vector3<f64>) -> bool {
+        let r = self.track.road_wheel_radius;
+        let s1 = (y[0] + dy[0]).exp();
+        let same_wheel = (st.s < r) == (s1 < r);
+        let same_shape = !self.liftoff_capable() || (y[2] > 0.0) == (y[2] + dy[2] > 0.0);
+        dy.amax() <= LINEAR_STEP && same_wheel && same_shape
     }
 }
 

@@ -358,6 +358,12 @@ impl<'a> Suspension<'a> {
     }
 
     /// The shortening ΔAE + ΔFJ + ΔEF of the track outside the wheel span (eqs 24, 29, 30, 36).
+    /// The size of the lengths the take-up is a difference of (AE + FJ + EF on hard
+    /// ground): the take-up is known to about ε times this.
+    pub fn take_up_scale(&self) -> f64 {
+        self.ae0.abs() + self.fj0.abs() + self.ef0.abs()
+    }
+
     pub fn take_up(&self, t0s: f64, x: &SuspensionState) -> f64 {
         let t = self.t;
         let a = t.idler_height - x.da;
@@ -381,12 +387,21 @@ impl<'a> Suspension<'a> {
     ) -> Result<(f64, [f64; 4])> {
         let t = self.t;
         if geometry == Geometry::Linearized {
+            // central differences (the linearized state is explicit in T0s)
             let h = 1e-6 * t0s;
-            let at = |tt: f64| -> Result<f64> {
+            let at = |tt: f64| -> Result<(f64, SuspensionState)> {
                 let xs = self.solve(tt, geometry, None)?;
-                Ok(self.take_up(tt, &xs))
+                Ok((self.take_up(tt, &xs), xs))
             };
-            return Ok(((at(t0s + h)? - at(t0s - h)?) / (2.0 * h), [0.0; 4]));
+            let ((up, xp), (um, xm)) = (at(t0s + h)?, at(t0s - h)?);
+            let d = |a: f64, b: f64| (a - b) / (2.0 * h);
+            let rate = [
+                d(xp.da, xm.da),
+                d(xp.dc, xm.dc),
+                d(xp.alpha, xm.alpha),
+                d(xp.beta, xm.beta),
+            ];
+            return Ok((d(up, um), rate));
         }
         let b = t.track_width;
         let (_, j) = self.system(t0s, x);
