@@ -228,7 +228,12 @@ pub fn length_excess_with(
     let f = |t: f64| {
         let delta = omq * t * t;
         let u = q + delta;
-        let p = p_of(np1, q, qn1, u, delta);
+        // n = 1: u² − q² = δ (u + q), without transcendental functions
+        let p = if n == 1.0 {
+            delta * (u + q)
+        } else {
+            p_of(np1, q, qn1, u, delta)
+        };
         let sp = p.sqrt();
         let big_s = (p + c * c).sqrt();
         let dt = 2.0 * omq * t; // du/dt
@@ -434,6 +439,20 @@ impl Wheel {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    /// n = 1 forms P = u² − q² without powers: the general rule next to n = 1 agrees.
+    #[test]
+    fn length_excess_n1_matches_the_general_rule() {
+        for &lq in &[-1e-3, -0.1, -1.0, -3.0, -20.0] {
+            for &c in &[0.3, 1.0, 2.5, 10.0] {
+                let [e1, e1q, e1c, i1] = span_quadrature(1.0, lq, c);
+                let [e, eq, ec, i] = span_quadrature(1.0 + 1e-13, lq, c);
+                for (a, b) in [(e1, e), (e1q, eq), (e1c, ec), (i1, i)] {
+                    assert!((a / b - 1.0).abs() < 1e-11, "lq={lq} c={c}: {a} vs {b}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn shape_integral_n1_is_arccosh() {
