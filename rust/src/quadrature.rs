@@ -77,6 +77,12 @@ impl GaussLegendre {
     }
 }
 
+/// 8-point Gauss–Legendre on [0, 1].
+pub fn gl8() -> &'static GaussLegendre {
+    static R: OnceLock<GaussLegendre> = OnceLock::new();
+    R.get_or_init(|| GaussLegendre::new(8))
+}
+
 /// 10-point Gauss–Legendre on [0, 1].
 pub fn gl10() -> &'static GaussLegendre {
     static R: OnceLock<GaussLegendre> = OnceLock::new();

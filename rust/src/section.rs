@@ -4,7 +4,7 @@
 //! Everything is written in the ratio q = z_m / z_c ∈ [0, 1), passed as `lq = ln q`
 //! (`-inf` for q = 0, the lift-off regime of n < 1), so that z_m ≪ z_c loses no accuracy.
 
-use crate::quadrature::{gl10, gl12, gl16, tanh_sinh, GaussLegendre, TanhSinh};
+use crate::quadrature::{gl10, gl12, gl16, gl8, tanh_sinh, GaussLegendre, TanhSinh};
 
 /// exprel(x) = (e^x − 1)/x, with exprel(0) = 1.
 #[inline]
@@ -201,8 +201,21 @@ fn length_excess_on_surface(n: f64, lq: f64, c: f64) -> Option<[f64; 2]> {
 
 /// [Ê, ∂Ê/∂ln q, ∂Ê/∂c, I on the same nodes (valid for q ≥ [`Q_SHARED_NODES`] only)].
 fn span_quadrature(n: f64, lq: f64, c: f64) -> [f64; 4] {
-    // q ≥ 1/4, c ≥ 2: the nearest singularities (u = 0 at t = ±i sqrt(q/(1−q)), P = −c²)
-    // are far enough from [0, 1] for one 16-point panel
+    // one panel where the nearest singularities (u = 0 at t = ±i sqrt(q/(1−q)), P = −c²)
+    // are far enough from [0, 1]; the rules and their ranges from a scan against a 40-point
+    // rule with panels over 0.05 ≤ n ≤ 4, 1 ≤ c ≤ 60: worst 1e-14 (8 points, q ≥ 0.9),
+    // 3e-15 (10, q ≥ 0.8), 6e-15 (12, q ≥ 0.65); 16 points for q ≥ 1/4 once c ≥ 2
+    if c >= 1.0 {
+        // (ln q from which the rule applies: ln 0.9, ln 0.8, ln 0.65)
+        let single = [
+            (-0.105_360_515_657_826_3, gl8()),
+            (-0.223_143_551_314_209_7, gl10()),
+            (-0.430_782_916_092_454_2, gl12()),
+        ];
+        if let Some(&(_, g)) = single.iter().find(|(lq0, _)| lq >= *lq0) {
+            return length_excess_with(n, lq, c, g, 2.0, 1.0);
+        }
+    }
     if lq >= Q_SHARED_NODES.ln() && c >= 2.0 {
         return length_excess_with(n, lq, c, gl16(), 2.0, 1.0);
     }
@@ -510,14 +523,15 @@ mod tests {
         let mut worst: f64 = 0.0;
         for &n in &[0.2, 0.35, 0.5, 0.7, 0.9, 0.99, 1.0, 1.3, 1.6, 2.0] {
             let mut lqs = vec![
-                -1e-4, -0.01, -0.1, -0.5, -1.0, -1.386, -3.0, -8.0, -20.0, -45.0, -100.0, -700.0,
+                -1e-4, -0.01, -0.1, -0.106, -0.2, -0.224, -0.4, -0.431, -0.5, -1.0, -1.386, -3.0,
+                -8.0, -20.0, -45.0, -100.0, -700.0,
             ];
             if n < 1.0 {
                 lqs.push(f64::NEG_INFINITY);
             }
             for &lq in &lqs {
                 // c = sqrt(1 − q^(n+1)) / tan φ_c: 0.3 is a 73° junction, far steeper than any solution
-                for &c in &[0.3, 1.0, 2.0, 3.0, 10.0, 40.0] {
+                for &c in &[0.3, 0.99, 1.0, 1.2, 1.7, 2.0, 3.0, 10.0, 40.0] {
                     let fast = length_excess(n, lq, c);
                     let fine = length_excess_with(n, lq, c, &fine_gl, 1.5, 1e-12)[0];
                     let rel = (fast / fine - 1.0).abs();
@@ -562,8 +576,10 @@ mod tests {
     fn shape_integral_on_the_length_excess_nodes() {
         let mut worst: f64 = 0.0;
         for &n in &[0.2, 0.5, 0.9, 1.0, 1.3, 2.0, 3.0] {
-            for &q in &[0.25, 0.3, 0.5, 0.8, 0.95, 0.999, 0.999_999] {
-                for &c in &[0.3, 1.0, 2.0, 5.0, 40.0] {
+            for &q in &[
+                0.25, 0.3, 0.5, 0.62, 0.66, 0.79, 0.8, 0.81, 0.89, 0.91, 0.95, 0.999, 0.999_999,
+            ] {
+                for &c in &[0.3, 1.0, 1.2, 2.0, 5.0, 40.0] {
                     let lq = f64::ln(q);
                     let shared = span_integrals(n, lq, c)[0];
                     let exact = shape_integral(n, lq);
@@ -583,13 +599,13 @@ mod tests {
             assert!((a - b).abs() <= 1e-6 * scale, "{what}: {a} vs {b}");
         };
         for &n in &[0.3, 0.7, 1.0, 1.6] {
-            for &lq in &[-0.05, -0.7, -3.0, -12.0] {
+            for &lq in &[-0.05, -0.15, -0.3, -0.7, -3.0, -12.0] {
                 let i = shape_integral(n, lq);
                 let h = 1e-5;
                 let fd = (shape_integral(n, lq + h) - shape_integral(n, lq - h)) / (2.0 * h);
                 let an = shape_integral_dlq(n, lq, i);
                 close(an, fd, an.abs().max(1e-3 * i), &format!("dI n={n} lq={lq}"));
-                for &c in &[0.5, 3.0, 20.0] {
+                for &c in &[0.5, 1.3, 3.0, 20.0] {
                     let [e, de_lq, de_c] = length_excess_d(n, lq, c);
                     let fd_lq =
                         (length_excess(n, lq + h, c) - length_excess(n, lq - h, c)) / (2.0 * h);
