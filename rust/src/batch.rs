@@ -293,9 +293,9 @@ fn least_squares_extrapolation(d: usize, w: usize) -> Vec<f64> {
 }
 
 impl Predictor {
-    const MAX_DEGREE: usize = 7;
+    const MAX_DEGREE: usize = 5;
     /// least-squares rules (degree, points)
-    const FITS: &'static [(usize, usize)] = &[(5, 12), (6, 14), (5, 16), (7, 16)];
+    const FITS: &'static [(usize, usize)] = &[(5, 12), (7, 16)];
     /// the longest history any rule uses
     const HISTORY: usize = 16;
 
