@@ -473,6 +473,12 @@ pub fn solve_batch(
             .collect()
     };
     Ok(match pool {
+        // one thread: on the caller's (the lines are independent, so the results are the
+        // same; this saves handing the work to a pool thread and waiting for it)
+        Some(pool) if pool.current_num_threads() == 1 => lines
+            .iter()
+            .flat_map(|r| solve_line(input, r.clone()))
+            .collect(),
         Some(pool) => pool.install(run),
         None => run(),
     })
