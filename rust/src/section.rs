@@ -407,8 +407,88 @@ impl Wheel {
         if n == 1.0 {
             return self.linear(phi_c);
         }
+        if self.s < self.r {
+            return self.k2_series(n, phi_c, k3);
+        }
         let [k2, dk2] = self.k2_with(n, phi_c, k3, gl12(), tanh_sinh());
         (k2, dk2)
+    }
+
+    /// [`Wheel::k2_d`] for s < r by power series, no transcendental function per term.
+    ///
+    /// With σ = σ_s x, a = σ_s² = s/(2r) < 1/2 and h(u) = 2(1 − 2u)/sqrt(1 − u):
+    /// ∫_0^{φ_c} z^m cos φ dφ = s^m σ_s ∫_0^{x_c} (1 − x²)^m h(a x²) dx, x_c = sin(φ_c/2)/σ_s,
+    /// for m = n (K2) and m = n − 1 (∂K2/∂s / n).
+    /// * x_c² ≤ 1/2: the integrand is a power series in y = x² (radius 1, from (1 − y)^m):
+    ///   (1 − y)^{n−1} (1 − a y)^{−1/2} = Σ g_j y^j by the recurrence its logarithmic
+    ///   derivative gives, times 2(1 − 2ay), and times (1 − y) once more for m = n;
+    ///   integrated term by term, Σ c_j x_c^{2j+1}/(2j+1).
+    /// * x_c² > 1/2: K2 = K3 − ∫_{x_c}^1, and with w = 1 − x² the remainder is
+    ///   ∫_0^{w_c} w^m Q(w) dw, Q(w) = (1 − 2a + 2aw)/(sqrt(1 − a + aw) sqrt(1 − w)) =
+    ///   Σ q_j w^j (radius 1, positive terms), = Σ q_j w_c^{m+j+1}/(m+j+1).
+    ///
+    /// Either way the ratio of the series is at most 1/2: ≤ 60 terms to 1e-17.
+    fn k2_series(&self, n: f64, phi_c: f64, k3: (f64, f64)) -> (f64, f64) {
+        let a = self.sigma_s * self.sigma_s;
+        let sigma_c = (0.5 * phi_c).sin();
+        let xc2 = (sigma_c / self.sigma_s).powi(2);
+        let sn1 = pow_pos(self.s, n - 1.0); // s^{n−1}
+        let scale = sn1 * self.sigma_s;
+        const MAX_TERMS: usize = 200;
+        if xc2 <= 0.5 {
+            let m = n - 1.0;
+            let xc = xc2.sqrt();
+            // g_j of (1 − y)^m (1 − a y)^{−1/2}
+            let (mut g_prev, mut g) = (0.0, 1.0);
+            let mut e_prev = 0.0; // e_{j−1}, e_j = 2(g_j − 2a g_{j−1})
+            let mut xp = xc; // x_c^{2j+1}
+            let (mut i_n, mut i_m) = (0.0, 0.0);
+            for j in 0..MAX_TERMS {
+                let jf = j as f64;
+                let e = 2.0 * (g - 2.0 * a * g_prev);
+                let d = e - e_prev; // coefficients of (1 − y) times the series
+                let w = xp / (2.0 * jf + 1.0);
+                let (tn, tm) = (d * w, e * w);
+                i_n += tn;
+                i_m += tm;
+                if j > 2 && tn.abs() <= 1e-17 * i_n.abs() && tm.abs() <= 1e-17 * i_m.abs() {
+                    break;
+                }
+                let g_next = (((1.0 + a) * jf - m + 0.5 * a) * g
+                    + (m * a - 0.5 * a - a * (jf - 1.0)) * g_prev)
+                    / (jf + 1.0);
+                g_prev = g;
+                g = g_next;
+                e_prev = e;
+                xp *= xc2;
+            }
+            (self.s * scale * i_n, n * scale * i_m)
+        } else {
+            // (1 − x_c² carries the rounding of σ_s, relatively ~1e-16/w_c: K2 near φ_s is
+            // that ill-conditioned in φ_s − φ_c for any method, and φ_c ≤ 0.9 φ_s in practice)
+            let wc = 1.0 - xc2;
+            let beta = a / (1.0 - a);
+            // p_j of (1 + βw)^{−1/2} (1 − w)^{−1/2} (1 − a)^{−1/2}; q_j = (1−2a) p_j + 2a p_{j−1}
+            let (mut p_prev, mut p) = (0.0, 1.0 / (1.0 - a).sqrt());
+            let mut wp = pow_pos(wc, n); // w_c^{n+j}
+            let (mut r_n, mut r_m) = (0.0, 0.0);
+            for j in 0..MAX_TERMS {
+                let jf = j as f64;
+                let q = (1.0 - 2.0 * a) * p + 2.0 * a * p_prev;
+                let tm = q * wp / (n + jf);
+                let tn = q * wp * wc / (n + jf + 1.0);
+                r_n += tn;
+                r_m += tm;
+                if tn <= 1e-17 * r_n && tm <= 1e-17 * r_m {
+                    break;
+                }
+                let p_next = ((1.0 - beta) * (jf + 0.5) * p + beta * jf * p_prev) / (jf + 1.0);
+                p_prev = p;
+                p = p_next;
+                wp *= wc;
+            }
+            (k3.0 - self.s * scale * r_n, k3.1 - n * scale * r_m)
+        }
     }
 
     /// [`Wheel::k2_d`] with given rules.
@@ -569,6 +649,55 @@ mod tests {
             }
         }
         eprintln!("worst relative deviation of the fast rules: {worst:e}");
+    }
+
+    /// The series of K2 and ∂K2/∂s (s < r) against fine quadrature of the integrals, on
+    /// both sides of the switch at x_c² = 1/2 and over n on both sides of 1.
+    #[test]
+    fn k2_series_matches_quadrature() {
+        let fine_gl = GaussLegendre::new(30);
+        let fine_ts = TanhSinh::new(0.025, 4.5);
+        let mut worst: f64 = 0.0;
+        for &n in &[0.05, 0.2, 0.5, 0.8, 0.99, 1.01, 1.3, 1.6, 2.5, 4.0] {
+            for &(r, s) in &[
+                (0.35, 1e-4),
+                (0.35, 0.01),
+                (0.3, 0.1),
+                (0.3, 0.2),
+                (0.3, 0.299),
+            ] {
+                let w = Wheel::new(r, s);
+                let k3 = w.k3_d(n);
+                // (not closer to φ_s: there the integrals are ill-conditioned in φ_s − φ_c,
+                // for the reference as for the series)
+                let sw = std::f64::consts::FRAC_1_SQRT_2; // the switch: x_c² = 1/2
+                for &th in &[
+                    1e-3,
+                    0.1,
+                    0.4,
+                    0.7,
+                    sw - 1e-6,
+                    sw + 1e-6,
+                    0.75,
+                    0.9,
+                    0.99,
+                    0.999,
+                ] {
+                    let phi = 2.0 * (th * (0.5 * w.phi_s).sin()).asin(); // x_c = th
+                    let (k2, dk2) = w.k2_d(n, phi, k3);
+                    let [k2f, dk2f] = w.k2_with(n, phi, k3, &fine_gl, &fine_ts);
+                    for (a, b, what) in [(k2, k2f, "K2"), (dk2, dk2f, "dK2/ds")] {
+                        let rel = (a / b - 1.0).abs();
+                        worst = worst.max(rel);
+                        assert!(
+                            rel < 1e-12,
+                            "{what} n={n} s={s} x_c={th}: {a} vs {b} ({rel:e})"
+                        );
+                    }
+                }
+            }
+        }
+        eprintln!("K2 series vs quadrature: worst {worst:e}");
     }
 
     /// I on the nodes of Ê (q ≥ 1/4) against the exact [`shape_integral`].
