@@ -100,9 +100,7 @@ class TrackSystem:
         _core.validate_track(self._core_dict())
 
     def _core_dict(self) -> dict:
-        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
-        d.pop("track_pitch")
-        return d
+        return {name: getattr(self, name) for name in _CORE_FIELDS}
 
     @classmethod
     def from_toml(cls, path: Any, name: str | None = None) -> TrackSystem:
@@ -183,6 +181,9 @@ class Terrain:
             )
         return k
 
+
+#: the fields the core reads (track_pitch only sizes the plotted links)
+_CORE_FIELDS = tuple(f.name for f in dataclasses.fields(TrackSystem) if f.name != "track_pitch")
 
 _GEOMETRIES = ("exact", "linearized")
 

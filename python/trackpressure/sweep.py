@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -39,8 +40,7 @@ class SweepResult:
     def __init__(self, shape, columns, status, flags, messages, inputs, tracks, terrains, geometry):
         self.shape = shape
         self._columns = columns
-        for name, arr in columns.items():
-            setattr(self, name, arr)
+        self.__dict__.update(columns)
         self.status = status
         self.warning_flags = flags
         self.messages = messages
@@ -162,7 +162,7 @@ class _Collector:
         shape = self.shape
         return SweepResult(
             shape,
-            {name: c.reshape(shape) for name, c in zip(OUTPUTS, self.table)},
+            dict(zip(OUTPUTS, self.table.reshape((len(OUTPUTS),) + shape))),
             self.status.reshape(shape),
             self.flags.reshape(shape),
             self.messages,
@@ -234,12 +234,12 @@ def sweep(
     inner = _broadcast_shape(arrays)
     lead = ((len(tracks),) if track_axis else ()) + ((len(terrains),) if terrain_axis else ())
     shape = lead + inner
-    m = int(np.prod(inner, dtype=np.int64))
+    m = math.prod(inner)
     total = m * len(tracks) * len(terrains)
 
     chunk = _whole_lines(chunk_size, 16 * 1024, "chunk_size")
 
-    flat = {name: np.ascontiguousarray(np.broadcast_to(a, inner).ravel()) for name, a in arrays.items()}
+    flat = {name: np.ascontiguousarray(np.broadcast_to(a, inner)).reshape(-1) for name, a in arrays.items()}
     collected = _Collector(total, shape)
     k_used = np.empty(total)
     n_used = np.empty(total)
