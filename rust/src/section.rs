@@ -31,6 +31,36 @@ pub fn x_minus_sin(x: f64) -> f64 {
     }
 }
 
+/// Terms the power series below may take (they stop at 1e-17 long before: ≤ ~60).
+const SERIES_TERMS: usize = 400;
+
+/// 1/(i + 1), so that the series multiply where they would divide.
+const RECIP: [f64; 2 * SERIES_TERMS + 2] = {
+    let mut a = [0.0; 2 * SERIES_TERMS + 2];
+    let mut i = 0;
+    while i < a.len() {
+        a[i] = 1.0 / (i as f64 + 1.0);
+        i += 1;
+    }
+    a
+};
+
+/// Coefficients a_j of h(u) = 2(1 − 2u)/sqrt(1 − u) = Σ a_j u^j: a_j = 2(c_j − 2c_{j−1}) with
+/// c_j = c_{j−1}(2j − 1)/(2j) those of (1 − u)^{−1/2}.
+const H_COEFFS: [f64; SERIES_TERMS] = {
+    let mut a = [0.0; SERIES_TERMS];
+    a[0] = 2.0;
+    let mut c = 1.0;
+    let mut j = 1;
+    while j < SERIES_TERMS {
+        let c_prev = c;
+        c *= (2.0 * j as f64 - 1.0) / (2.0 * j as f64);
+        a[j] = 2.0 * (c - 2.0 * c_prev);
+        j += 1;
+    }
+    a
+};
+
 /// (v^{n+1} − 1)/(v − 1) at v = 1 + y, without cancellation.
 #[inline]
 fn d_ratio(np1: f64, y: f64) -> f64 {
@@ -262,7 +292,11 @@ pub fn length_excess_with(
     // geometric panels in t from the boundary-layer width sqrt(q / (1 − q)) up, or from
     // where P ~ c² (the integrand's near singularity at P = −c²) if that is lower
     let mut a = 0.0;
-    let mut tau = (q / omq).sqrt().min(0.5 * c.powf(1.0 / np1)).max(floor);
+    let mut tau = if floor < 1.0 {
+        (q / omq).sqrt().min(0.5 * c.powf(1.0 / np1)).max(floor)
+    } else {
+        1.0 // one panel
+    };
     let mut total = [0.0; 4];
     let mut add = |v: [f64; 4]| {
         for (t, x) in total.iter_mut().zip(v) {
@@ -355,17 +389,14 @@ impl Wheel {
         let mut m = 0.5
             * std::f64::consts::PI.sqrt()
             * (libm::lgamma(n + 1.0) - libm::lgamma(n + 1.5)).exp();
-        let mut c = 1.0; // c_j of (1 - u)^{-1/2} = Σ c_j u^j
         let mut up = 1.0; // u^j
-        let mut sum = 2.0 * m; // j = 0: a_0 = 2
+        let mut sum = H_COEFFS[0] * m;
         let mut dsum = 0.0; // u S'(u)
-        for j in 1..400 {
+        for (j, &a_j) in H_COEFFS.iter().enumerate().skip(1) {
             let jf = j as f64;
-            let c_prev = c;
-            c *= (2.0 * jf - 1.0) / (2.0 * jf);
             m *= (2.0 * jf - 1.0) / (2.0 * jf + 2.0 * n + 1.0);
             up *= u;
-            let term = 2.0 * (c - 2.0 * c_prev) * up * m;
+            let term = a_j * up * m;
             sum += term;
             dsum += jf * term;
             if term.abs() <= 1e-17 * sum.abs() {
@@ -434,7 +465,6 @@ impl Wheel {
         let xc2 = (sigma_c / self.sigma_s).powi(2);
         let sn1 = pow_pos(self.s, n - 1.0); // s^{n−1}
         let scale = sn1 * self.sigma_s;
-        const MAX_TERMS: usize = 200;
         if xc2 <= 0.5 {
             let m = n - 1.0;
             let xc = xc2.sqrt();
@@ -443,11 +473,11 @@ impl Wheel {
             let mut e_prev = 0.0; // e_{j−1}, e_j = 2(g_j − 2a g_{j−1})
             let mut xp = xc; // x_c^{2j+1}
             let (mut i_n, mut i_m) = (0.0, 0.0);
-            for j in 0..MAX_TERMS {
+            for j in 0..SERIES_TERMS {
                 let jf = j as f64;
                 let e = 2.0 * (g - 2.0 * a * g_prev);
                 let d = e - e_prev; // coefficients of (1 − y) times the series
-                let w = xp / (2.0 * jf + 1.0);
+                let w = xp * RECIP[2 * j];
                 let (tn, tm) = (d * w, e * w);
                 i_n += tn;
                 i_m += tm;
@@ -456,7 +486,7 @@ impl Wheel {
                 }
                 let g_next = (((1.0 + a) * jf - m + 0.5 * a) * g
                     + (m * a - 0.5 * a - a * (jf - 1.0)) * g_prev)
-                    / (jf + 1.0);
+                    * RECIP[j];
                 g_prev = g;
                 g = g_next;
                 e_prev = e;
@@ -472,17 +502,20 @@ impl Wheel {
             let (mut p_prev, mut p) = (0.0, 1.0 / (1.0 - a).sqrt());
             let mut wp = pow_pos(wc, n); // w_c^{n+j}
             let (mut r_n, mut r_m) = (0.0, 0.0);
-            for j in 0..MAX_TERMS {
+            let mut inv = 1.0 / n; // 1/(n + j)
+            for (j, &recip) in RECIP.iter().enumerate().take(SERIES_TERMS) {
                 let jf = j as f64;
                 let q = (1.0 - 2.0 * a) * p + 2.0 * a * p_prev;
-                let tm = q * wp / (n + jf);
-                let tn = q * wp * wc / (n + jf + 1.0);
+                let inv_next = 1.0 / (n + jf + 1.0);
+                let tm = q * wp * inv;
+                let tn = q * wp * wc * inv_next;
+                inv = inv_next;
                 r_n += tn;
                 r_m += tm;
                 if tn <= 1e-17 * r_n && tm <= 1e-17 * r_m {
                     break;
                 }
-                let p_next = ((1.0 - beta) * (jf + 0.5) * p + beta * jf * p_prev) / (jf + 1.0);
+                let p_next = ((1.0 - beta) * (jf + 0.5) * p + beta * jf * p_prev) * recip;
                 p_prev = p;
                 p = p_next;
                 wp *= wc;
