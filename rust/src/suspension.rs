@@ -357,13 +357,13 @@ impl<'a> Suspension<'a> {
         }
     }
 
-    /// The shortening ΔAE + ΔFJ + ΔEF of the track outside the wheel span (eqs 24, 29, 30, 36).
     /// The size of the lengths the take-up is a difference of (AE + FJ + EF on hard
     /// ground): the take-up is known to about ε times this.
     pub fn take_up_scale(&self) -> f64 {
         self.ae0.abs() + self.fj0.abs() + self.ef0.abs()
     }
 
+    /// The shortening ΔAE + ΔFJ + ΔEF of the track outside the wheel span (eqs 24, 29, 30, 36).
     pub fn take_up(&self, t0s: f64, x: &SuspensionState) -> f64 {
         let t = self.t;
         let a = t.idler_height - x.da;
