@@ -15,7 +15,7 @@
 use crate::error::{Error, Result};
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::section::{shape_integral_dlq, span_integrals, x_minus_sin, Wheel};
-use crate::suspension::{Suspension, SuspensionState};
+use crate::suspension::{Suspension, SuspensionState, Trig};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Relative residual at which a solve counts as converged.
@@ -327,7 +327,8 @@ impl<'a> Problem<'a> {
         let susp = self
             .susp
             .solve(t0s, self.geometry, seed.map(|s| s.guess(t0s)))?;
-        let take_up = self.susp.take_up(t0s, &susp);
+        let trig = Trig::of(&susp);
+        let take_up = self.susp.take_up_trig(t0s, &susp, &trig);
         let e = z_c * e_hat;
         let gain = 2.0 * nm1 * (e + r * x_minus_sin(phi_c));
         let k3 = wheel.k3_d(n);
@@ -363,7 +364,9 @@ impl<'a> Problem<'a> {
                 z_c / tan_c * (0.5 * domq / omq.sqrt() * i_shape + omq.sqrt() * di),
             ];
             let dt0s = [dh[0] / cos_c, dh[1] / cos_c + t0s * tan_c, dh[2] / cos_c];
-            let (slope, rate) = self.susp.take_up_slope(t0s, self.geometry, &susp)?;
+            let (slope, rate) = self
+                .susp
+                .take_up_slope_trig(t0s, self.geometry, &susp, &trig)?;
             susp_rate = rate;
             let dc = [0.0, -c * sec2 / tan_c, 0.5 * c * domq / omq];
             let de = [

@@ -34,17 +34,49 @@ fn wheel_distance_dangle(h: f64, delta: f64, sin: f64, cos: f64) -> f64 {
 /// tensioning wheel (eq. 25).
 #[inline]
 pub fn length_ae(t: &TrackSystem, a: f64, beta: f64) -> f64 {
+    let (sb, cb) = beta.sin_cos();
+    length_ae_trig(t, a, beta, sb, cb)
+}
+
+/// [`length_ae`] given sin β and cos β.
+#[inline]
+fn length_ae_trig(t: &TrackSystem, a: f64, beta: f64, sb: f64, cb: f64) -> f64 {
     let r = t.road_wheel_radius;
     let rt = t.idler_radius;
-    (a + (r - rt) * beta.cos()) / beta.sin() + r * beta + rt * (std::f64::consts::PI - beta)
+    (a + (r - rt) * cb) / sb + r * beta + rt * (std::f64::consts::PI - beta)
 }
 
 /// FJ(d, α): the same on the sprocket side (eq. 26).
 #[inline]
 pub fn length_fj(t: &TrackSystem, d: f64, alpha: f64) -> f64 {
+    let (sa, ca) = alpha.sin_cos();
+    length_fj_trig(t, d, alpha, sa, ca)
+}
+
+/// [`length_fj`] given sin α and cos α.
+#[inline]
+fn length_fj_trig(t: &TrackSystem, d: f64, alpha: f64, sa: f64, ca: f64) -> f64 {
     let r = t.road_wheel_radius;
     let rs = t.sprocket_radius;
-    (d + (r - rs) * alpha.cos()) / alpha.sin() + r * alpha + rs * (std::f64::consts::PI - alpha)
+    (d + (r - rs) * ca) / sa + r * alpha + rs * (std::f64::consts::PI - alpha)
+}
+
+/// sin and cos of a suspension state's angles α and β, worked out once for the take-up,
+/// its slope and the geometry's Jacobian at that state.
+#[derive(Debug, Clone, Copy)]
+pub struct Trig {
+    sa: f64,
+    ca: f64,
+    sb: f64,
+    cb: f64,
+}
+
+impl Trig {
+    pub fn of(x: &SuspensionState) -> Self {
+        let (sa, ca) = x.alpha.sin_cos();
+        let (sb, cb) = x.beta.sin_cos();
+        Trig { sa, ca, sb, cb }
+    }
 }
 
 /// sinh(x)/x.
@@ -244,13 +276,22 @@ impl<'a> Suspension<'a> {
 
     /// Residuals of (22), (23), (31), (32) and their Jacobian in (Δa, Δc, α, β).
     fn system(&self, t0s: f64, x: &SuspensionState) -> ([f64; 4], GeometryJacobian) {
+        self.system_trig(t0s, x, &Trig::of(x))
+    }
+
+    /// [`Suspension::system`] given the angles' sines and cosines.
+    fn system_trig(
+        &self,
+        t0s: f64,
+        x: &SuspensionState,
+        trig: &Trig,
+    ) -> ([f64; 4], GeometryJacobian) {
         let t = self.t;
         let b = t.track_width;
         let t0 = t.initial_tension;
         let a = t.idler_height - x.da;
         let d = self.d0 - x.da;
-        let (sa, ca) = x.alpha.sin_cos();
-        let (sb, cb) = x.beta.sin_cos();
+        let Trig { sa, ca, sb, cb } = *trig;
         let r = t.road_wheel_radius;
         let (di, ds) = (r - t.idler_radius, r - t.sprocket_radius);
         let f = [
@@ -365,11 +406,16 @@ impl<'a> Suspension<'a> {
 
     /// The shortening ΔAE + ΔFJ + ΔEF of the track outside the wheel span (eqs 24, 29, 30, 36).
     pub fn take_up(&self, t0s: f64, x: &SuspensionState) -> f64 {
+        self.take_up_trig(t0s, x, &Trig::of(x))
+    }
+
+    /// [`Suspension::take_up`] given the angles' sines and cosines.
+    pub fn take_up_trig(&self, t0s: f64, x: &SuspensionState, trig: &Trig) -> f64 {
         let t = self.t;
         let a = t.idler_height - x.da;
         let d = self.d0 - x.da;
-        let dae = self.ae0 - length_ae(t, a, x.beta);
-        let dfj = self.fj0 - length_fj(t, d, x.alpha);
+        let dae = self.ae0 - length_ae_trig(t, a, x.beta, trig.sb, trig.cb);
+        let dfj = self.fj0 - length_fj_trig(t, d, x.alpha, trig.sa, trig.ca);
         let def = self.ef0 - self.over_spans(x.dc, |lam| catenary_length(t, t0s, lam));
         dae + dfj + def
     }
@@ -384,6 +430,17 @@ impl<'a> Suspension<'a> {
         t0s: f64,
         geometry: Geometry,
         x: &SuspensionState,
+    ) -> Result<(f64, [f64; 4])> {
+        self.take_up_slope_trig(t0s, geometry, x, &Trig::of(x))
+    }
+
+    /// [`Suspension::take_up_slope`] given the angles' sines and cosines.
+    pub fn take_up_slope_trig(
+        &self,
+        t0s: f64,
+        geometry: Geometry,
+        x: &SuspensionState,
+        trig: &Trig,
     ) -> Result<(f64, [f64; 4])> {
         let t = self.t;
         if geometry == Geometry::Linearized {
@@ -404,9 +461,8 @@ impl<'a> Suspension<'a> {
             return Ok((d(up, um), rate));
         }
         let b = t.track_width;
-        let (_, j) = self.system(t0s, x);
-        let (sa, ca) = x.alpha.sin_cos();
-        let (sb, cb) = x.beta.sin_cos();
+        let (_, j) = self.system_trig(t0s, x, trig);
+        let Trig { sa, ca, sb, cb } = *trig;
         let g_t = [
             -self.inv_ks * b * (sa + sb),
             -self.inv_kt * b * (1.0 + cb),
