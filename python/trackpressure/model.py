@@ -212,6 +212,11 @@ class Result:
 
     Lengths m, tensions kN/m (per unit track width), pressures kN/m², angles degrees,
     reactions kN (per track: R1, R2 per half-period between wheels, R3 outside an end wheel).
+
+    ``residual`` is the largest relative residual of eqs (18), (38), (45) at the solver's
+    last evaluation: below 1e-12, or at the round-off level of (38) where that is larger
+    (firm ground at small n); a last Newton step of at most 1e-9 in the unknowns may follow
+    it to first order.
     """
 
     sinkage: float

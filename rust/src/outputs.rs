@@ -50,7 +50,8 @@ pub struct Outputs {
     pub length_gain: f64,
     /// Newton iterations (all attempts).
     pub iterations: usize,
-    /// Largest relative residual of eqs (18), (38), (45).
+    /// Largest relative residual of eqs (18), (38), (45) at the solver's last evaluation
+    /// (a last step to round-off may follow it to first order, see [`crate::solve::LINEAR_STEP`]).
     pub residual: f64,
     /// Whether a continuation in k was needed.
     pub continuation: bool,

@@ -734,7 +734,8 @@ pub struct Solution {
     /// The Jacobian of the scaled residuals in y at the solution.
     pub jacobian: Matrix3<f64>,
     pub iterations: usize,
-    /// Largest relative residual of (18), (38), (45).
+    /// Largest relative residual of (18), (38), (45), measured at the last evaluation (the
+    /// state may be that point moved by a last Newton step to first order, see [`State::moved`]).
     pub residual: f64,
     /// Whether a continuation in k was needed.
     pub continuation: bool,
