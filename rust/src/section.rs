@@ -198,7 +198,8 @@ fn excess_and_shape(n: f64, lq: f64, c: f64) -> ([f64; 3], Option<f64>) {
         return ([e, 0.0, e_c], None);
     }
     let [e, e_lq, e_c, i] = span_quadrature(n, lq, c);
-    let shared = lq >= Q_SHARED_NODES.ln();
+    // (for n > 4 the panels of Ê are not sized for 1/sqrt(P): I on its own)
+    let shared = lq >= Q_SHARED_NODES.ln() && n <= 4.0;
     ([e, e_lq, e_c], shared.then_some(i))
 }
 
@@ -235,24 +236,41 @@ fn span_quadrature(n: f64, lq: f64, c: f64) -> [f64; 4] {
     // are far enough from [0, 1]; the rules and their ranges from a scan against a 40-point
     // rule with panels over 0.05 ≤ n ≤ 4, 1 ≤ c ≤ 60: worst 1e-14 (8 points, q ≥ 0.9),
     // 3e-15 (10, q ≥ 0.8), 6e-15 (12, q ≥ 0.65); 16 points for q ≥ 1/4 once c ≥ 2
-    if c >= 1.0 {
-        // (ln q from which the rule applies: ln 0.9, ln 0.8, ln 0.65)
-        let single = [
-            (-0.105_360_515_657_826_3, gl8()),
-            (-0.223_143_551_314_209_7, gl10()),
-            (-0.430_782_916_092_454_2, gl12()),
-        ];
-        if let Some(&(_, g)) = single.iter().find(|(lq0, _)| lq >= *lq0) {
-            return length_excess_with(n, lq, c, g, 2.0, 1.0);
+    if n <= 4.0 {
+        if c >= 1.0 {
+            // (ln q from which the rule applies: ln 0.9, ln 0.8, ln 0.65)
+            let single = [
+                (-0.105_360_515_657_826_3, gl8()),
+                (-0.223_143_551_314_209_7, gl10()),
+                (-0.430_782_916_092_454_2, gl12()),
+            ];
+            if let Some(&(_, g)) = single.iter().find(|(lq0, _)| lq >= *lq0) {
+                return length_excess_with(n, lq, c, g, 2.0, 1.0);
+            }
+        }
+        if lq >= Q_SHARED_NODES.ln() && c >= 2.0 {
+            return length_excess_with(n, lq, c, gl16(), 2.0, 1.0);
         }
     }
-    if lq >= Q_SHARED_NODES.ln() && c >= 2.0 {
-        return length_excess_with(n, lq, c, gl16(), 2.0, 1.0);
+    // Geometric panels from the boundary layer up (below t = 10^(-16/(n+3)) the integrand,
+    // ~ t^(n+2), carries < 1e-16 of the total): coarser when c is large (the singularity
+    // at P = −c² is then far away), finer for n > 1, where that singularity, at
+    // t ≈ c^{1/(n+1)} e^{iπ/(2(n+1))}, comes closer to the real axis. Ratios and rules from
+    // a scan against a 40-point rule with panels of ratio 1.1 over 1 ≤ n ≤ 10, q ≥ 1e-17,
+    // 0.3 ≤ c ≤ 100: worst 4e-14 (10 points up to n = 4, 16 beyond)
+    let base: f64 = if c < 2.0 { 2.0 } else { 4.0 };
+    let floor = 10f64.powf(-16.0 / (n + 3.0));
+    if n <= 1.0 {
+        return length_excess_with(n, lq, c, gl10(), base, floor);
     }
-    // below t = 10^(-16/(n+3)) the integrand (~ t^(n+2)) carries < 1e-16 of the total
-    // (coarser panels when c is large: the near singularity at P = −c² is then far away)
-    let ratio = if c < 2.0 { 2.0 } else { 4.0 };
-    length_excess_with(n, lq, c, gl10(), ratio, 10f64.powf(-16.0 / (n + 3.0)))
+    let (k, g) = if n <= 4.0 {
+        ([0.8, 1.5], gl10())
+    } else {
+        ([1.5, 3.0], gl16())
+    };
+    let k = if c < 2.0 { k[0] } else { k[1] };
+    let ratio = base.min(1.0 + k * (std::f64::consts::FRAC_PI_2 / (n + 1.0)).sin());
+    length_excess_with(n, lq, c, g, ratio, floor)
 }
 
 /// [`span_quadrature`] with a given rule, panel ratio and smallest panel.
@@ -573,8 +591,15 @@ mod tests {
             for &c in &[0.3, 1.0, 2.5, 10.0] {
                 let [e1, e1q, e1c, i1] = span_quadrature(1.0, lq, c);
                 let [e, eq, ec, i] = span_quadrature(1.0 + 1e-13, lq, c);
-                for (a, b) in [(e1, e), (e1q, eq), (e1c, ec), (i1, i)] {
-                    assert!((a / b - 1.0).abs() < 1e-11, "lq={lq} c={c}: {a} vs {b}");
+                // (the derivatives relative to Ê's size: ∂Ê/∂ln q ~ q² vanishes with q;
+                // I is only meant on these nodes for q ≥ 1/4)
+                let i_meant = lq >= Q_SHARED_NODES.ln();
+                let (i1, i) = if i_meant { (i1, i) } else { (1.0, 1.0) };
+                for (a, b, scale) in [(e1, e, e), (e1q, eq, e), (e1c, ec, e), (i1, i, i)] {
+                    assert!(
+                        (a - b).abs() < 1e-11 * scale.max(b.abs()),
+                        "lq={lq} c={c}: {a} vs {b}"
+                    );
                 }
             }
         }
@@ -634,7 +659,9 @@ mod tests {
         let fine_gl = GaussLegendre::new(30);
         let fine_ts = TanhSinh::new(0.025, 4.5);
         let mut worst: f64 = 0.0;
-        for &n in &[0.2, 0.35, 0.5, 0.7, 0.9, 0.99, 1.0, 1.3, 1.6, 2.0] {
+        for &n in &[
+            0.05, 0.2, 0.35, 0.5, 0.7, 0.9, 0.99, 1.0, 1.01, 1.3, 1.6, 2.0, 4.0,
+        ] {
             let mut lqs = vec![
                 -1e-4, -0.01, -0.1, -0.106, -0.2, -0.224, -0.4, -0.431, -0.5, -1.0, -1.386, -3.0,
                 -8.0, -20.0, -45.0, -100.0, -700.0,
@@ -656,9 +683,11 @@ mod tests {
                 }
             }
             for &(r, s) in &[
+                (0.35, 1e-4),
                 (0.35, 0.001),
                 (0.35, 0.03),
                 (0.3, 0.2),
+                (0.3, 0.299),
                 (0.3, 0.3),
                 (0.3, 0.45),
             ] {
@@ -669,75 +698,47 @@ mod tests {
                     (k3 / k3f - 1.0).abs() < 1e-12,
                     "k3 n={n} s={s}: {k3} vs {k3f}"
                 );
-                for &th in &[0.05, 0.3, 0.5, 0.51, 0.8, 0.99, 0.99999] {
-                    let k2 = w.k2(n, th * w.phi_s, k3);
-                    let k2f = w.k2_with(n, th * w.phi_s, (k3f, 0.0), &fine_gl, &fine_ts)[0];
-                    let rel = (k2 / k2f - 1.0).abs();
-                    worst = worst.max(rel);
-                    assert!(
-                        rel < 1e-12,
-                        "k2 n={n} s={s} th={th}: {k2} vs {k2f} ({rel:e})"
-                    );
+                // K2 and ∂K2/∂s at x_c = sin(φ_c/2)/sin(φ_s/2): the series of s < r switch at
+                // x_c² = 1/2; not closer to φ_s than x_c = 0.999, where the integrals are
+                // ill-conditioned in φ_s − φ_c (for the reference as for the series)
+                let sw = std::f64::consts::FRAC_1_SQRT_2;
+                // (both from the same K3: its own check is above, its derivative's by
+                // differences below)
+                let k3d = w.k3_d(n);
+                for &xc in &[
+                    1e-3,
+                    0.05,
+                    0.3,
+                    0.5,
+                    sw - 1e-6,
+                    sw + 1e-6,
+                    0.8,
+                    0.9,
+                    0.99,
+                    0.999,
+                ] {
+                    let phi = 2.0 * (xc * (0.5 * w.phi_s).sin()).asin();
+                    let (k2, dk2) = w.k2_d(n, phi, k3d);
+                    let [k2f, dk2f] = w.k2_with(n, phi, k3d, &fine_gl, &fine_ts);
+                    for (a, b, what) in [(k2, k2f, "K2"), (dk2, dk2f, "dK2/ds")] {
+                        let rel = (a / b - 1.0).abs();
+                        worst = worst.max(rel);
+                        assert!(
+                            rel < 1e-12,
+                            "{what} n={n} s={s} x_c={xc}: {a} vs {b} ({rel:e})"
+                        );
+                    }
                 }
             }
         }
         eprintln!("worst relative deviation of the fast rules: {worst:e}");
     }
 
-    /// The series of K2 and ∂K2/∂s (s < r) against fine quadrature of the integrals, on
-    /// both sides of the switch at x_c² = 1/2 and over n on both sides of 1.
-    #[test]
-    fn k2_series_matches_quadrature() {
-        let fine_gl = GaussLegendre::new(30);
-        let fine_ts = TanhSinh::new(0.025, 4.5);
-        let mut worst: f64 = 0.0;
-        for &n in &[0.05, 0.2, 0.5, 0.8, 0.99, 1.01, 1.3, 1.6, 2.5, 4.0] {
-            for &(r, s) in &[
-                (0.35, 1e-4),
-                (0.35, 0.01),
-                (0.3, 0.1),
-                (0.3, 0.2),
-                (0.3, 0.299),
-            ] {
-                let w = Wheel::new(r, s);
-                let k3 = w.k3_d(n);
-                // (not closer to φ_s: there the integrals are ill-conditioned in φ_s − φ_c,
-                // for the reference as for the series)
-                let sw = std::f64::consts::FRAC_1_SQRT_2; // the switch: x_c² = 1/2
-                for &th in &[
-                    1e-3,
-                    0.1,
-                    0.4,
-                    0.7,
-                    sw - 1e-6,
-                    sw + 1e-6,
-                    0.75,
-                    0.9,
-                    0.99,
-                    0.999,
-                ] {
-                    let phi = 2.0 * (th * (0.5 * w.phi_s).sin()).asin(); // x_c = th
-                    let (k2, dk2) = w.k2_d(n, phi, k3);
-                    let [k2f, dk2f] = w.k2_with(n, phi, k3, &fine_gl, &fine_ts);
-                    for (a, b, what) in [(k2, k2f, "K2"), (dk2, dk2f, "dK2/ds")] {
-                        let rel = (a / b - 1.0).abs();
-                        worst = worst.max(rel);
-                        assert!(
-                            rel < 1e-12,
-                            "{what} n={n} s={s} x_c={th}: {a} vs {b} ({rel:e})"
-                        );
-                    }
-                }
-            }
-        }
-        eprintln!("K2 series vs quadrature: worst {worst:e}");
-    }
-
     /// I on the nodes of Ê (q ≥ 1/4) against the exact [`shape_integral`].
     #[test]
     fn shape_integral_on_the_length_excess_nodes() {
         let mut worst: f64 = 0.0;
-        for &n in &[0.2, 0.5, 0.9, 1.0, 1.3, 2.0, 3.0] {
+        for &n in &[0.2, 0.5, 0.9, 1.0, 1.3, 2.0, 3.0, 6.0, 10.0] {
             for &q in &[
                 0.25, 0.3, 0.5, 0.62, 0.66, 0.79, 0.8, 0.81, 0.89, 0.91, 0.95, 0.999, 0.999_999,
             ] {
