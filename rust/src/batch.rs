@@ -230,8 +230,8 @@ impl PointResult {
 /// Warm starts along a line: polynomial extrapolation through the last solutions (the
 /// unknowns vary smoothly along a sweep). The rules are exact extrapolation of degree p
 /// through the last p + 1 solutions (off by O(Δ^{p+1})) and least-squares fits of degree d
-/// to the last w > d + 1 (which amplify the round-off in the solutions less: a degree-5
-/// exact rule multiplies it by up to 63, a degree-5 fit to 12 points by about 5); the rule
+/// to the last w > d + 1 (which amplify the round-off in the solutions less: Σ|weights| is
+/// 63 for the exact rule of degree 5, 11.7 for the fit of degree 5 to 12 points); the rule
 /// that predicted the last point best is used next, then the last point itself.
 #[derive(Default)]
 struct Predictor {

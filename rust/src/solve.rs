@@ -139,7 +139,7 @@ impl State {
     pub fn moved(&self, tangent: &Tangent, dy: &Vector3<f64>) -> Option<State> {
         let mut v = self.linear() + tangent.physical * (tangent.chain * dy);
         v[6] += tangent.dx0_dv * dy[2];
-        if !v.iter().all(|x| !x.is_nan()) {
+        if v.iter().any(|x| x.is_nan()) {
             return None;
         }
         Some(State {
@@ -560,7 +560,9 @@ impl<'a> Problem<'a> {
     /// Newton's iteration from y0 with the analytic Jacobian and a backtracking line search
     /// on the sum of squared scaled residuals. Once the residual is below [`TOLERANCE`] it
     /// goes on while the residual still shrinks, so that the root is reached to round-off
-    /// and different starts give the same digits.
+    /// and different starts give the same digits; it stops at round-off
+    /// ([`State::polished`]), and a last step of at most [`LINEAR_STEP`] is taken along
+    /// the state's tangent instead of by a new evaluation.
     pub fn newton(&self, y0: Vector3<f64>, max_iter: usize) -> NewtonResult {
         let mut y = y0;
         let (mut st, mut jac, mut tangent) = match self.evaluate_linearized(&y, None) {
@@ -731,7 +733,8 @@ pub struct Solution {
     pub state: State,
     /// The unknowns y = (ln s, logit θ, v) at the solution.
     pub unknowns: Vector3<f64>,
-    /// The Jacobian of the scaled residuals in y at the solution.
+    /// The Jacobian of the scaled residuals in y at the last evaluation (the solution, or
+    /// the point a last first-order step of at most [`LINEAR_STEP`] started from).
     pub jacobian: Matrix3<f64>,
     pub iterations: usize,
     /// Largest relative residual of (18), (38), (45), measured at the last evaluation (the
