@@ -609,7 +609,12 @@ impl<'a> Problem<'a> {
             dy *= scale;
             let m0 = merit(&st);
             let mut lam = 1.0;
-            let tries = if worst < TOLERANCE { 1 } else { 40 };
+            // at the residual's round-off level a step is tried once, not searched along
+            let tries = if worst < TOLERANCE.max(2.0 * st.noise) {
+                1
+            } else {
+                40
+            };
             let mut accepted = None;
             for _ in 0..tries {
                 let yt = y + dy * lam;
