@@ -1,5 +1,5 @@
-//! A fixed amount of sweep work for profilers: vehicle I over `points` values of k
-//! (350-8500, log-spaced) at one n, `reps` times, on one thread. Instruction counts are
+//! A fixed amount of sweep work for profilers: a paper vehicle (I) over `points` values of
+//! k (350-8500, log-spaced) at one n, `reps` times, on one thread. Instruction counts are
 //! stable where timings are not (this machine has no hardware counters):
 //!
 //! ```text
@@ -7,7 +7,7 @@
 //! valgrind --tool=callgrind target/release/examples/profile_sweep 1.3 1000 2
 //! ```
 //!
-//! Arguments: n points reps (defaults 1.0 1000 2).
+//! Arguments: n points reps [vehicle k_lo k_hi] (defaults 1.0 1000 2 I 350 8500).
 
 use _core::batch::{solve_batch, BatchInput};
 use _core::presets::paper_vehicle;
@@ -19,9 +19,11 @@ fn main() {
     let n: f64 = arg(1, "1.0").parse().expect("n: a number");
     let m: usize = arg(2, "1000").parse().expect("points: a whole number >= 2");
     let reps: usize = arg(3, "2").parse().expect("reps: a whole number");
-    let t = paper_vehicle("I").expect("vehicle I");
+    let t = paper_vehicle(&arg(4, "I")).expect("vehicle: one of I ... V");
+    let k_lo: f64 = arg(5, "350").parse().expect("k_lo: a number");
+    let k_hi: f64 = arg(6, "8500").parse().expect("k_hi: a number");
     let ks: Vec<f64> = (0..m)
-        .map(|i| 350.0 * (8500.0f64 / 350.0).powf(i as f64 / (m - 1) as f64))
+        .map(|i| k_lo * (k_hi / k_lo).powf(i as f64 / (m - 1) as f64))
         .collect();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
