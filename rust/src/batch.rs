@@ -472,13 +472,17 @@ pub fn solve_batch(
             .flat_map_iter(|r| solve_line(input, r.clone()))
             .collect()
     };
-    Ok(match pool {
-        // one thread: on the caller's (the lines are independent, so the results are the
-        // same; this saves handing the work to a pool thread and waiting for it)
-        Some(pool) if pool.current_num_threads() == 1 => lines
+    // one thread (this pool's, or the global one's: RAYON_NUM_THREADS=1): on the caller's,
+    // which saves handing the work to a pool thread and waiting for it (the lines are
+    // independent, so the results are the same)
+    let threads = pool.map_or_else(rayon::current_num_threads, |p| p.current_num_threads());
+    if threads == 1 {
+        return Ok(lines
             .iter()
             .flat_map(|r| solve_line(input, r.clone()))
-            .collect(),
+            .collect());
+    }
+    Ok(match pool {
         Some(pool) => pool.install(run),
         None => run(),
     })

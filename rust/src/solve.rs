@@ -22,7 +22,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 pub const TOLERANCE: f64 = 1e-12;
 
 /// Relative residual at which the polishing after [`TOLERANCE`] stops (round-off level),
-/// or the residual's own round-off level where that is larger (see [`State::noise`]).
+/// or the residual's own round-off level where that is larger (see [`Problem::noise`]).
 pub const POLISHED: f64 = 1e-13;
 
 /// Largest Newton step (in the unknowns y) taken to first order, by the state's tangent,
@@ -87,25 +87,17 @@ pub struct State {
     pub f: [f64; 3],
     /// Relative residuals: (18) relative to l, (38) relative to the length change, (45) to W.
     pub rel: [f64; 3],
-    /// Round-off level of the relative residual of (38): the take-up is a difference of
-    /// lengths of order AE + FJ + EF, so relative to a small length change it is only
-    /// known to ε (AE + FJ + EF) / |change| (up to ~1e-11 on firm ground at small n).
-    pub noise: f64,
+}
+
+/// The size of the length change that the residual of (38) is relative to.
+fn length_change(gain: f64, take_up: f64) -> f64 {
+    gain.abs().max(take_up.abs()).max(1e-300)
 }
 
 impl State {
     /// The largest relative residual of (18), (38), (45).
     pub fn residual(&self) -> f64 {
         self.rel.iter().cloned().fold(0.0, f64::max)
-    }
-
-    /// Whether the residuals are at round-off: below [`POLISHED`], that of (38) below half
-    /// [`State::noise`] where that is larger (half: a point inside the noise, where the
-    /// outputs that are small differences, Δa and Δc, still agree between solves to ~5e-12).
-    /// Newton stops there (a further step would only follow the noise).
-    pub fn polished(&self) -> bool {
-        let [r18, r38, r45] = self.rel;
-        r18 < POLISHED && r45 < POLISHED && r38 < POLISHED.max(0.5 * self.noise)
     }
 
     /// The fields that follow the unknowns smoothly, in the order of a [`Tangent`]'s rows.
@@ -209,6 +201,22 @@ impl<'a> Problem<'a> {
     pub fn with_branch_of(mut self, other: &Problem) -> Self {
         self.liftoff_branch = other.liftoff_branch;
         self
+    }
+
+    /// Round-off level of the relative residual of (38) at a state: the take-up is a
+    /// difference of lengths of order AE + FJ + EF, so relative to a small length change it
+    /// is only known to ε (AE + FJ + EF) / |change| (up to ~1e-11 on firm ground at small n).
+    pub fn noise(&self, st: &State) -> f64 {
+        f64::EPSILON * self.susp.take_up_scale() / length_change(st.length_gain, st.length_take_up)
+    }
+
+    /// Whether the residuals of a state are at round-off: below [`POLISHED`], that of (38)
+    /// below half [`Problem::noise`] where that is larger (half: a point inside the noise,
+    /// where the outputs that are small differences, Δa and Δc, still agree between solves
+    /// to ~5e-12). Newton stops there (a further step would only follow the noise).
+    pub fn polished(&self, st: &State) -> bool {
+        let [r18, r38, r45] = st.rel;
+        r18 < POLISHED && r45 < POLISHED && r38 < POLISHED.max(0.5 * self.noise(st))
     }
 
     /// Whether the shape unknown is the signed w of n < 1 (lift-off possible) rather than
@@ -340,9 +348,8 @@ impl<'a> Problem<'a> {
         let big_l = t.road_wheel_span;
         let w = t.weight;
         let f = [f18, (gain - take_up) / big_l, (load - w) / w];
-        let change = gain.abs().max(take_up.abs()).max(1e-300);
+        let change = length_change(gain, take_up);
         let rel = [f18.abs(), (gain - take_up).abs() / change, f[2].abs()];
-        let noise = f64::EPSILON * self.susp.take_up_scale() / change;
         if !(f.iter().all(|v| v.is_finite())) {
             return Err(bad("non-finite residual"));
         }
@@ -459,7 +466,6 @@ impl<'a> Problem<'a> {
                 length_take_up: take_up,
                 f,
                 rel,
-                noise,
             },
             jac,
         ))
@@ -561,7 +567,7 @@ impl<'a> Problem<'a> {
     /// on the sum of squared scaled residuals. Once the residual is below [`TOLERANCE`] it
     /// goes on while the residual still shrinks, so that the root is reached to round-off
     /// and different starts give the same digits; it stops at round-off
-    /// ([`State::polished`]), and a last step of at most [`LINEAR_STEP`] is taken along
+    /// ([`Problem::polished`]), and a last step of at most [`LINEAR_STEP`] is taken along
     /// the state's tangent instead of by a new evaluation.
     pub fn newton(&self, y0: Vector3<f64>, max_iter: usize) -> NewtonResult {
         let mut y = y0;
@@ -576,7 +582,7 @@ impl<'a> Problem<'a> {
             }
         };
         let merit = |s: &State| s.f.iter().map(|v| v * v).sum::<f64>();
-        if st.polished() {
+        if self.polished(&st) {
             // a start at the root to round-off (a good prediction along a fine sweep)
             return Ok((y, st, 0, jac));
         }
@@ -610,7 +616,7 @@ impl<'a> Problem<'a> {
             let m0 = merit(&st);
             let mut lam = 1.0;
             // at the residual's round-off level a step is tried once, not searched along
-            let tries = if worst < TOLERANCE.max(2.0 * st.noise) {
+            let tries = if worst < TOLERANCE.max(2.0 * self.noise(&st)) {
                 1
             } else {
                 40
@@ -641,7 +647,7 @@ impl<'a> Problem<'a> {
             jac = j;
             tangent = t;
             let worst = st.residual();
-            if st.polished() || (worst < TOLERANCE && (!shrink || tiny)) {
+            if self.polished(&st) || (worst < TOLERANCE && (!shrink || tiny)) {
                 return Ok((y, st, it + 1, jac));
             }
             if tiny {

@@ -505,7 +505,7 @@ fn solutions_are_evaluations_at_their_unknowns() {
                     let sol = crate::solve::solve_problem(&p, None).unwrap();
                     let full = p.evaluate(&sol.unknowns, Some(sol.state.susp)).unwrap();
                     // converged, or at the residual's round-off level (firm ground, small n)
-                    let bound = crate::solve::TOLERANCE.max(2.0 * full.noise);
+                    let bound = crate::solve::TOLERANCE.max(2.0 * p.noise(&full));
                     assert!(
                         full.residual() < bound,
                         "{name} n={n} k={k} {geometry:?}: residual {:e} at the unknowns (bound {bound:e})",
