@@ -19,6 +19,7 @@ import itertools
 import math
 from dataclasses import dataclass
 
+import mpmath
 import numpy as np
 from scipy import integrate, optimize
 
@@ -96,7 +97,10 @@ def EF(p: Params, T, lam):
 
 
 def geometry_exact(p: Params, T0s):
-    """Solve (22, 23, 31, 32) for (da, dc, alpha, beta)."""
+    """Solve (22, 23, 31, 32) for (da, dc, alpha, beta) on the branch that the hard-ground
+    state (T0s = T0) continues into: each of (31), (32) is a tangent to two circles with two
+    roots in the angle, told apart by the sign of d(c)/d(beta) and d(e)/d(alpha); fsolve
+    from hard ground, and where it lands on the other root, a continuation in T0s."""
     d0 = p.a0 + p.rt - p.rs
     c0 = c_fn(p, p.a0, p.beta0)
     e0 = e_fn(p, d0, p.alpha0)
@@ -105,18 +109,34 @@ def geometry_exact(p: Params, T0s):
     iks = 0.0 if math.isinf(p.ks) else 1.0 / p.ks
     ikt = 0.0 if math.isinf(p.kt) else 1.0 / p.kt
 
-    def eqs(x):
+    def eqs(x, T):
         da, dc, al, be = x
         return [
-            da - iks * p.b * (T0s * (math.sin(al) + math.sin(be)) - p.T0 * S0),
-            dc - ikt * p.b * (T0s * (1 + math.cos(be)) - p.T0 * C0),
+            da - iks * p.b * (T * (math.sin(al) + math.sin(be)) - p.T0 * S0),
+            dc - ikt * p.b * (T * (1 + math.cos(be)) - p.T0 * C0),
             dc - (c0 - c_fn(p, p.a0 - da, be)),
             e_fn(p, d0 - da, al) - e0,
         ]
 
-    x, _info, ier, msg = optimize.fsolve(eqs, [0.0, 0.0, p.alpha0, p.beta0], full_output=True, xtol=1e-14)
-    if ier != 1 and max(abs(v) for v in eqs(x)) > 1e-12:
-        raise RuntimeError(f"geometry did not converge at T0s={T0s}: {msg} {x} {eqs(x)}")
+    def branch(x):
+        da, _, al, be = x
+        return (d0 - da + (p.r - p.rs) * math.cos(al) > 0, p.a0 - da + (p.r - p.rt) * math.cos(be) > 0)
+
+    hard = [0.0, 0.0, p.alpha0, p.beta0]
+    want = branch(hard)
+
+    def solve_at(T, start):
+        x, _info, ier, msg = optimize.fsolve(eqs, start, args=(T,), full_output=True, xtol=1e-14)
+        ok = max(abs(v) for v in eqs(x, T)) <= 1e-12 and 0 < x[2] < math.pi / 2 and 0 < x[3] < math.pi / 2
+        return x, ok and branch(x) == want
+
+    x, ok = solve_at(T0s, hard)
+    if not ok:
+        x = np.array(hard)
+        for T in np.linspace(p.T0, T0s, 65)[1:]:
+            x, ok = solve_at(T, x)
+            if not ok:
+                raise RuntimeError(f"geometry: no solution on the hard-ground branch at T0s={T}")
     return x
 
 
@@ -133,32 +153,49 @@ def _split_points(zm, zc):
 
 
 def shape_integrals(zm, zc, n, A):
-    """Return (int F dz, int sqrt(1 + A^2 F^2) dz) over (z_m, z_c), F = (z^(n+1) - z_m^(n+1))^-1/2."""
+    """Return (int F dz, int (sqrt(1 + A^2 F^2) - A F) dz) over (z_m, z_c),
+    F = (z^(n+1) - z_m^(n+1))^-1/2: the horizontal extent of the track on the terrain is
+    A times the first, and the second is how much longer the track is than that extent
+    (written as 1 / (sqrt(1 + A^2 F^2) + A F), so nothing cancels)."""
 
     def P(z):
-        return z ** (n + 1) - zm ** (n + 1)
+        if zm == 0:
+            return z ** (n + 1)
+        # z^(n+1) - z_m^(n+1) without cancellation next to z_m
+        return zm ** (n + 1) * math.expm1((n + 1) * math.log1p((z - zm) / zm))
 
-    g0 = 1.0 / math.sqrt((n + 1) * zm**n) if zm > 0 else 0.0
+    def excess(z):
+        pz = P(z)
+        if z <= zm or pz <= 0:
+            return 0.0
+        af = A / math.sqrt(pz)
+        return 1.0 / (math.sqrt(1 + af * af) + af)
+
+    opts = dict(epsabs=0, epsrel=1e-13, limit=200)
+    if zm == 0:
+        # track on the surface (n < 1): F = z^(-(n+1)/2); in u = z^((1-n)/2) the first
+        # integral is 2/(1-n) du (exact), the second smooth
+        e = (1 - n) / 2
+        i_f = zc**e / e
+        i_ex = integrate.quad(lambda u: excess(u ** (1 / e)) * u ** (1 / e - 1) / e, 0.0, zc**e, **opts)[0]
+        return i_f, i_ex
+
+    g0 = 1.0 / math.sqrt((n + 1) * zm**n)
 
     def g(z):  # F sqrt(z - z_m), finite at z_m
         return math.sqrt((z - zm) / P(z)) if z > zm else g0
 
-    def h(z):  # sqrt(1 + A^2 F^2) sqrt(z - z_m)
-        return math.sqrt((z - zm) * (P(z) + A * A) / P(z)) if z > zm else A * g0
-
-    opts = dict(epsabs=0, epsrel=1e-13, limit=200)
     pts = _split_points(zm, zc)
     i_f = 0.0
-    i_len = 0.0
+    i_ex = 0.0
     for j, (lo, hi) in enumerate(itertools.pairwise(pts)):
         if j == 0:
             # weight (z - z_m)^(-1/2) handled exactly by QAWS
             i_f += integrate.quad(g, lo, hi, weight="alg", wvar=(-0.5, 0.0), **opts)[0]
-            i_len += integrate.quad(h, lo, hi, weight="alg", wvar=(-0.5, 0.0), **opts)[0]
         else:
             i_f += integrate.quad(lambda z: P(z) ** -0.5, lo, hi, **opts)[0]
-            i_len += integrate.quad(lambda z: math.sqrt(1 + A * A / P(z)), lo, hi, **opts)[0]
-    return i_f, i_len
+        i_ex += integrate.quad(excess, lo, hi, **opts)[0]
+    return i_f, i_ex
 
 
 def wheel_integral(r, s, n, phi_end, phi_s):
@@ -179,26 +216,71 @@ def wheel_integral(r, s, n, phi_end, phi_s):
     return integrate.quad(g, 0.0, phi_s, weight="alg", wvar=(0.0, n), epsabs=0, epsrel=1e-13, limit=200)[0]
 
 
+def take_up(p: Params, T0s, geometry=geometry_exact):
+    """Shortening dAE + dFJ + dEF of the track outside the wheel span at span tension T0s.
+
+    The lengths are differences of metre-long lengths that can be nanometres apart (firm
+    ground, stiff springs), so they are worked out in 40-digit arithmetic (mpmath) from the
+    double-precision geometry state."""
+    da, dc, al, be = (mpmath.mpf(float(v)) for v in geometry(p, T0s))
+    with mpmath.workdps(40):
+        m = mpmath.mpf
+        a0, rt, rs, r = m(p.a0), m(p.rt), m(p.rs), m(p.r)
+        alpha0, beta0 = m(p.alpha0), m(p.beta0)
+
+        def ae(a, beta):
+            return (a + (r - rt) * mpmath.cos(beta)) / mpmath.sin(beta) + r * beta + rt * (mpmath.pi - beta)
+
+        def fj(d, alpha):
+            return (d + (r - rs) * mpmath.cos(alpha)) / mpmath.sin(alpha) + r * alpha + rs * (mpmath.pi - alpha)
+
+        def ef(T, lam):
+            if p.rho == 0:
+                return sum(lam)
+            c = 2 * m(p.b) * T / m(p.rho)
+            return sum(c * mpmath.sinh(x / c) for x in lam)
+
+        d0 = a0 + rt - rs
+        lam = [m(float(x)) for x in spans(p)]
+        lam_s = lam[:-1] + [lam[-1] - dc]
+        u = ae(a0, beta0) - ae(a0 - da, be) + fj(d0, alpha0) - fj(d0 - da, al)
+        u += ef(m(p.T0), lam) - ef(m(float(T0s)), lam_s)
+        return float(u)
+
+
+def relative_residuals(p: Params, k, n, s, phic, zm, geometry=geometry_exact, x0=0.0):
+    """Residuals of (18), (38), (45), each relative to the size of what it balances.
+
+    (18) relative to l and (45) to W, as in :func:`residuals`; (38) relative to the larger
+    of the length gain and T0s |d(take-up)/dT0s| (the take-up's change for a relative
+    change of the tension of one: so the residual is the relative change of T0s that
+    would close the length balance, and it does not blow up where T0s is close to T0).
+    """
+    res, out = residuals(p, k, n, s, phic, zm, geometry=geometry, x0=x0)
+    T0s = out["T0s"]
+    h = 1e-4 * T0s
+    slope = (take_up(p, T0s + h, geometry) - take_up(p, T0s - h, geometry)) / (2 * h)
+    gain = out["length_gain"]
+    scale = max(abs(gain), abs(T0s * slope))
+    rel = np.array([res[0], res[1] * p.L / scale if scale > 0 else math.inf, res[2]])
+    return rel, out
+
+
 def residuals(p: Params, k, n, s, phic, zm, geometry=geometry_exact, x0=0.0):
     l = p.L / (2 * (p.N - 1))
     zc = p.r * math.cos(phic) - p.r + s
     H = 2 * k * (zc ** (n + 1) - zm ** (n + 1)) / ((n + 1) * math.tan(phic) ** 2)
     A = math.sqrt((n + 1) * H / (2 * k))
-    i_f, i_len = shape_integrals(zm, zc, n, A)
+    i_f, i_ex = shape_integrals(zm, zc, n, A)
     res18 = (l - p.r * math.sin(phic) - x0 - A * i_f) / l
     T0s = H / math.cos(phic)
     da, dc, al, be = geometry(p, T0s)
-    a = p.a0 - da
-    d0 = p.a0 + p.rt - p.rs
-    d = d0 - da
-    lam = spans(p)
-    lam_s = lam.copy()
-    lam_s[-1] -= dc
-    dAE = AE(p, p.a0, p.beta0) - AE(p, a, be)
-    dFJ = FJ(p, d0, p.alpha0) - FJ(p, d, al)
-    dEF = EF(p, p.T0, lam) - EF(p, T0s, lam_s)
-    dL = 2 * (p.N - 1) * (x0 + i_len + p.r * phic - l)
-    res38 = (dL - (dAE + dFJ + dEF)) / p.L
+    # the loaded lower run is longer than L by the excess of the terrain parts over their
+    # horizontal extent and of the wrapped arcs over their chords (given (18))
+    with mpmath.workdps(40):  # phi - sin(phi) without cancellation at small angles
+        arc_excess = float(mpmath.mpf(phic) - mpmath.sin(mpmath.mpf(phic)))
+    dL = 2 * (p.N - 1) * (i_ex + p.r * arc_excess)
+    res38 = (dL - take_up(p, T0s, geometry)) / p.L
     phis = math.acos(1 - s / p.r) if s < p.r else math.pi / 2
     R1 = p.b * H * math.tan(phic)
     R2 = p.b * k * p.r * wheel_integral(p.r, s, n, phic, phis)
@@ -219,6 +301,7 @@ def residuals(p: Params, k, n, s, phic, zm, geometry=geometry_exact, x0=0.0):
         "R2": R2,
         "R3": R3,
         "x0": x0,
+        "length_gain": dL,
     }
     return np.array([res18, res38, res45]), out
 

@@ -213,10 +213,11 @@ class Result:
     Lengths m, tensions kN/m (per unit track width), pressures kN/m², angles degrees,
     reactions kN (per track: R1, R2 per half-period between wheels, R3 outside an end wheel).
 
-    ``residual`` is the largest relative residual of eqs (18), (38), (45) at the solver's
-    last evaluation: below 1e-12, or at the round-off level of (38) where that is larger
-    (firm ground at small n); a last Newton step of at most 1e-9 in the unknowns may follow
-    it to first order.
+    ``residual`` is the largest relative residual of eqs (18), (38), (45), evaluated at the
+    returned state: (18) relative to the half wheel spacing l, (45) to the weight W, and
+    (38) relative to the larger of the length gain and T0s·|d(take-up)/dT0s| (so it is the
+    relative change of T0s that would close the length balance where that is the larger).
+    It is below 1e-12 as a rule and never above 1e-9 (``converged``).
     """
 
     sinkage: float
@@ -252,7 +253,9 @@ class Result:
         self.k = k
         self.n = terrain.n
         self.geometry = geometry
-        self.converged = True
+        #: the residuals evaluated afresh at the returned state are within the acceptance
+        #: level (1e-9); a solve that cannot reach it raises ConvergenceError instead
+        self.converged = bool(values["residual"] <= _core.ACCEPT_RESIDUAL)
         self._values = values
         for key, v in values.items():
             setattr(self, key, tuple(v) if key == "warnings" else v)

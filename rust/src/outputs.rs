@@ -50,8 +50,8 @@ pub struct Outputs {
     pub length_gain: f64,
     /// Newton iterations (all attempts).
     pub iterations: usize,
-    /// Largest relative residual of eqs (18), (38), (45) at the solver's last evaluation
-    /// (a last step to round-off may follow it to first order, see [`crate::solve::LINEAR_STEP`]).
+    /// Largest relative residual of eqs (18), (38), (45), evaluated at the returned state
+    /// (at most [`crate::solve::ACCEPT`]).
     pub residual: f64,
     /// Whether a continuation in k was needed.
     pub continuation: bool,
@@ -98,8 +98,8 @@ impl Outputs {
             track_tension: st.t0s,
             suspension_compression: st.susp.da,
             tensioner_compression: st.susp.dc,
-            sprocket_angle: st.susp.alpha,
-            idler_angle: st.susp.beta,
+            sprocket_angle: track.sprocket_angle + st.susp.dalpha,
+            idler_angle: track.idler_angle + st.susp.dbeta,
             liftoff_half_length: st.x0,
             mmp: terrain.k * st.s.powf(terrain.n),
             mgp: track.weight / (2.0 * b * (track.road_wheel_span + 2.0 * r * st.phi_s.sin())),

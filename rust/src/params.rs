@@ -180,6 +180,54 @@ impl TrackSystem {
                 &format!("such that the sprocket lies beyond the end road wheel: e(d0, alpha0) = {e0} m must be > 0"),
             ));
         }
+        // the track must rise from the end road wheel to the sprocket and to the idler:
+        // on the other root of eqs 27, 28 it would run backwards between them
+        let r = self.road_wheel_radius;
+        let rise_s =
+            crate::suspension::track_rise(d0, r - self.sprocket_radius, self.sprocket_angle.cos());
+        if rise_s.is_nan() || rise_s <= 0.0 {
+            return Err(Error::invalid(
+                "sprocket_angle_deg",
+                self.sprocket_angle.to_degrees(),
+                &format!(
+                    "such that the track rises from the end road wheel to the sprocket: \
+                     d0 + (r - r_s) cos(alpha0) = {rise_s} m must be > 0 (d0 = idler_height + \
+                     idler_radius - sprocket_radius)"
+                ),
+            ));
+        }
+        let rise_t = crate::suspension::track_rise(
+            self.idler_height,
+            r - self.idler_radius,
+            self.idler_angle.cos(),
+        );
+        if rise_t.is_nan() || rise_t <= 0.0 {
+            return Err(Error::invalid(
+                "idler_angle_deg",
+                self.idler_angle.to_degrees(),
+                &format!(
+                    "such that the track rises from the end road wheel to the idler: \
+                     a0 + (r - r_t) cos(beta0) = {rise_t} m must be > 0"
+                ),
+            ));
+        }
+        // the upper run must not sag below the ground on hard ground
+        let clearance = r + self.idler_height + self.idler_radius;
+        let susp = crate::suspension::Suspension::new(self);
+        let sag = susp.largest_sag(self.initial_tension);
+        if sag.is_nan() || sag >= clearance {
+            return Err(Error::invalid(
+                "initial_tension",
+                self.initial_tension,
+                &format!(
+                    "large enough that the upper run, {} kN/m of track over spans of up to {} m, \
+                     stays above the ground: it would sag {sag:.4e} m between its supports, \
+                     which are {clearance} m above the ground",
+                    self.track_weight,
+                    susp.spans.iter().cloned().fold(0.0, f64::max)
+                ),
+            ));
+        }
         Ok(())
     }
 

@@ -172,10 +172,10 @@ pub fn sensitivity_at(base: &Problem, sol: Solution, with_steps: bool) -> Result
         yp[j] += h;
         ym[j] -= h;
         let sp = base
-            .evaluate(&yp, Some(sol.state.susp))
+            .evaluate(&yp, Some(&sol.state))
             .map_err(|_| fail("near the solution"))?;
         let sm = base
-            .evaluate(&ym, Some(sol.state.susp))
+            .evaluate(&ym, Some(&sol.state))
             .map_err(|_| fail("near the solution"))?;
         let gp = output_vector(track, terrain, &sp);
         let gm = output_vector(track, terrain, &sm);
@@ -200,7 +200,7 @@ pub fn sensitivity_at(base: &Problem, sol: Solution, with_steps: bool) -> Result
             p.set(&mut t, &mut te, val);
             let pr = Problem::new(&t, te, geometry)?.with_branch_of(base);
             let st = pr
-                .evaluate(&y, Some(sol.state.susp))
+                .evaluate(&y, Some(&sol.state))
                 .map_err(|_| fail(&format!("at {} = {val}", p.name())))?;
             Ok((st, t, te))
         };

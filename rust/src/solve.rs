@@ -15,37 +15,19 @@
 use crate::error::{Error, Result};
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::section::{shape_integral_dlq, span_integrals, x_minus_sin, Wheel};
-use crate::suspension::{Suspension, SuspensionState, Trig};
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use crate::suspension::{Suspension, SuspensionState};
+use nalgebra::{Matrix3, Vector3};
 
-/// Relative residual at which a solve counts as converged.
+/// Relative residual at which Newton's iteration counts as converged (it then goes on
+/// while the residual still shrinks, down to [`POLISHED`]).
 pub const TOLERANCE: f64 = 1e-12;
 
-/// Relative residual at which the polishing after [`TOLERANCE`] stops (round-off level),
-/// or the residual's own round-off level where that is larger (see [`Problem::noise`]).
+/// Relative residual at which the polishing after [`TOLERANCE`] stops (round-off level).
 pub const POLISHED: f64 = 1e-13;
 
-/// Largest Newton step (in the unknowns y) taken to first order, by the state's tangent,
-/// instead of a new evaluation: what first order leaves out is of order |Δy|² ≤ 1e-18.
-pub const LINEAR_STEP: f64 = 1e-9;
-
-/// The fields of a [`State`] that follow the unknowns smoothly (see [`State::linear`]).
-pub const LINEAR_FIELDS: usize = 19;
-
-/// The Jacobian of the residuals and the state's tangent at an evaluated point.
-type Linearization = (Matrix3<f64>, Tangent);
-
-/// ∂(the fields of [`State::linear`])/∂y at an evaluated point, kept as its factors (the
-/// product is only formed for the step it is used for).
-#[derive(Debug, Clone)]
-pub struct Tangent {
-    /// ∂fields/∂(s, φ_c, ln q)
-    physical: SMatrix<f64, LINEAR_FIELDS, 3>,
-    /// ∂(s, φ_c, ln q)/∂y
-    chain: Matrix3<f64>,
-    /// ∂x0/∂y₂ (lift-off)
-    dx0_dv: f64,
-}
+/// The largest relative residual, evaluated afresh at the returned unknowns, of any
+/// solution the solver returns: above it a solve is a failure whatever else happened.
+pub const ACCEPT: f64 = 1e-9;
 
 /// Everything derived from one value of the unknowns.
 #[derive(Debug, Clone)]
@@ -72,8 +54,7 @@ pub struct State {
     pub t0s: f64,
     /// Suspension state (Δa, Δc, α, β).
     pub susp: SuspensionState,
-    /// d(Δa, Δc, α, β)/dT0s where the Jacobian was computed, else zero: predicts the
-    /// suspension state of the next iterate and moves it along the state's tangent.
+    /// d(Δa, Δc, δα, δβ)/dT0s: predicts the suspension state of the next iterate.
     pub susp_rate: [f64; 4],
     /// R1, R2, R3 reactions, kN.
     pub r1: f64,
@@ -85,79 +66,25 @@ pub struct State {
     pub length_take_up: f64,
     /// Scaled residuals used by Newton: (18)/l, (38)/L, (45)/W.
     pub f: [f64; 3],
-    /// Relative residuals: (18) relative to l, (38) relative to the length change, (45) to W.
+    /// Relative residuals: (18) relative to l, (45) to W, (38) relative to the larger of the
+    /// length gain and T0s |d(take-up)/dT0s| (the relative change of T0s that would close
+    /// the length balance, where that is the larger; see [`length_scale`]).
     pub rel: [f64; 3],
 }
 
-/// The size of the length change that the residual of (38) is relative to.
-fn length_change(gain: f64, take_up: f64) -> f64 {
-    gain.abs().max(take_up.abs()).max(1e-300)
+/// The size that the residual of (38) is relative to: the larger of the length gain and
+/// T0s |du/dT0s|, u the take-up. The second is the change of the take-up for a relative
+/// change of one in T0s, so a residual below ε·(this) means T0s is known to ~ε relative;
+/// it keeps the measure meaningful where T0s is close to T0 (the length change is then
+/// small, but T0s is still determined to full precision).
+pub fn length_scale(gain: f64, t0s: f64, slope: f64) -> f64 {
+    gain.abs().max((t0s * slope).abs()).max(f64::MIN_POSITIVE)
 }
 
 impl State {
     /// The largest relative residual of (18), (38), (45).
     pub fn residual(&self) -> f64 {
         self.rel.iter().cloned().fold(0.0, f64::max)
-    }
-
-    /// The fields that follow the unknowns smoothly, in the order of a [`Tangent`]'s rows.
-    pub fn linear(&self) -> SVector<f64, LINEAR_FIELDS> {
-        let x = &self.susp;
-        SVector::from([
-            self.s,
-            self.phi_s,
-            self.phi_c,
-            self.ln_q,
-            self.z_m,
-            self.z_c,
-            self.x0,
-            self.x_c,
-            self.h,
-            self.t0s,
-            x.da,
-            x.dc,
-            x.alpha,
-            x.beta,
-            self.r1,
-            self.r2,
-            self.r3,
-            self.length_gain,
-            self.length_take_up,
-        ])
-    }
-
-    /// The state moved by dy to first order along its tangent. The residuals stay those
-    /// measured here (the moved state's own are of second order in dy).
-    pub fn moved(&self, tangent: &Tangent, dy: &Vector3<f64>) -> Option<State> {
-        let mut v = self.linear() + tangent.physical * (tangent.chain * dy);
-        v[6] += tangent.dx0_dv * dy[2];
-        if v.iter().any(|x| x.is_nan()) {
-            return None;
-        }
-        Some(State {
-            s: v[0],
-            phi_s: v[1],
-            phi_c: v[2],
-            ln_q: v[3],
-            z_m: v[4],
-            z_c: v[5],
-            x0: v[6],
-            x_c: v[7],
-            h: v[8],
-            t0s: v[9],
-            susp: SuspensionState {
-                da: v[10],
-                dc: v[11],
-                alpha: v[12],
-                beta: v[13],
-            },
-            r1: v[14],
-            r2: v[15],
-            r3: v[16],
-            length_gain: v[17],
-            length_take_up: v[18],
-            ..self.clone()
-        })
     }
 }
 
@@ -203,20 +130,10 @@ impl<'a> Problem<'a> {
         self
     }
 
-    /// Round-off level of the relative residual of (38) at a state: the take-up is a
-    /// difference of lengths of order AE + FJ + EF, so relative to a small length change it
-    /// is only known to ε (AE + FJ + EF) / |change| (up to ~1e-11 on firm ground at small n).
-    pub fn noise(&self, st: &State) -> f64 {
-        f64::EPSILON * self.susp.take_up_scale() / length_change(st.length_gain, st.length_take_up)
-    }
-
-    /// Whether the residuals of a state are at round-off: below [`POLISHED`], that of (38)
-    /// below half [`Problem::noise`] where that is larger (half: a point inside the noise,
-    /// where the outputs that are small differences, Δa and Δc, still agree between solves
-    /// to ~5e-12). Newton stops there (a further step would only follow the noise).
+    /// Whether the residuals of a state are at round-off (below [`POLISHED`]): Newton stops
+    /// there (a further step would only follow the noise).
     pub fn polished(&self, st: &State) -> bool {
-        let [r18, r38, r45] = st.rel;
-        r18 < POLISHED && r45 < POLISHED && r38 < POLISHED.max(0.5 * self.noise(st))
+        st.residual() < POLISHED
     }
 
     /// Whether the shape unknown is the signed w of n < 1 (lift-off possible) rather than
@@ -251,9 +168,9 @@ impl<'a> Problem<'a> {
         Some((s, theta, omt, lq, x0))
     }
 
-    /// Evaluate the system at y.
-    pub fn evaluate(&self, y: &Vector3<f64>, start: Option<SuspensionState>) -> Result<State> {
-        self.evaluate_impl(y, start.map(Seed::at), false)
+    /// Evaluate the system at y (the suspension geometry solved from `near`'s, when given).
+    pub fn evaluate(&self, y: &Vector3<f64>, near: Option<&State>) -> Result<State> {
+        self.evaluate_impl(y, near.map(Seed::from_state), false)
             .map(|(st, _)| st)
     }
 
@@ -265,19 +182,9 @@ impl<'a> Problem<'a> {
         y: &Vector3<f64>,
         near: Option<&State>,
     ) -> Result<(State, Matrix3<f64>)> {
-        self.evaluate_linearized(y, near).map(|(st, j, _)| (st, j))
-    }
-
-    /// [`Problem::evaluate_with_jacobian`] and the state's tangent (None where the
-    /// Jacobian came from differences).
-    pub(crate) fn evaluate_linearized(
-        &self,
-        y: &Vector3<f64>,
-        near: Option<&State>,
-    ) -> Result<(State, Matrix3<f64>, Option<Tangent>)> {
-        let (st, lin) = self.evaluate_impl(y, near.map(Seed::from_state), true)?;
-        match lin {
-            Some((j, t)) if j.iter().all(|v| v.is_finite()) => Ok((st, j, Some(t))),
+        let (st, j) = self.evaluate_impl(y, near.map(Seed::from_state), true)?;
+        match j {
+            Some(j) if j.iter().all(|v| v.is_finite()) => Ok((st, j)),
             _ => {
                 let j = self
                     .jacobian(y, &st)
@@ -286,7 +193,7 @@ impl<'a> Problem<'a> {
                         residual: st.residual(),
                         reason,
                     })?;
-                Ok((st, j, None))
+                Ok((st, j))
             }
         }
     }
@@ -296,7 +203,7 @@ impl<'a> Problem<'a> {
         y: &Vector3<f64>,
         seed: Option<Seed>,
         want_jacobian: bool,
-    ) -> Result<(State, Option<Linearization>)> {
+    ) -> Result<(State, Option<Matrix3<f64>>)> {
         let bad = |why: &str| Error::NoConvergence {
             iterations: 0,
             residual: f64::NAN,
@@ -335,8 +242,9 @@ impl<'a> Problem<'a> {
         let susp = self
             .susp
             .solve(t0s, self.geometry, seed.map(|s| s.guess(t0s)))?;
-        let trig = Trig::of(&susp);
-        let take_up = self.susp.take_up_trig(t0s, &susp, &trig);
+        let trig = self.susp.trig(&susp);
+        let take_up = self.susp.take_up(t0s, &susp, &trig);
+        let (slope, susp_rate) = self.susp.take_up_slope(t0s, self.geometry, &susp, &trig)?;
         let e = z_c * e_hat;
         let gain = 2.0 * nm1 * (e + r * x_minus_sin(phi_c));
         let k3 = wheel.k3_d(n);
@@ -348,12 +256,11 @@ impl<'a> Problem<'a> {
         let big_l = t.road_wheel_span;
         let w = t.weight;
         let f = [f18, (gain - take_up) / big_l, (load - w) / w];
-        let change = length_change(gain, take_up);
-        let rel = [f18.abs(), (gain - take_up).abs() / change, f[2].abs()];
+        let scale = length_scale(gain, t0s, slope);
+        let rel = [f18.abs(), (gain - take_up).abs() / scale, f[2].abs()];
         if !(f.iter().all(|v| v.is_finite())) {
             return Err(bad("non-finite residual"));
         }
-        let mut susp_rate = [0.0; 4];
         let jac = if want_jacobian {
             // partial derivatives in the physical variables (s, φ_c, ln q, x0) ...
             let sec2 = 1.0 + tan_c * tan_c;
@@ -371,10 +278,6 @@ impl<'a> Problem<'a> {
                 z_c / tan_c * (0.5 * domq / omq.sqrt() * i_shape + omq.sqrt() * di),
             ];
             let dt0s = [dh[0] / cos_c, dh[1] / cos_c + t0s * tan_c, dh[2] / cos_c];
-            let (slope, rate) = self
-                .susp
-                .take_up_slope_trig(t0s, self.geometry, &susp, &trig)?;
-            susp_rate = rate;
             let dc = [0.0, -c * sec2 / tan_c, 0.5 * c * domq / omq];
             let de = [
                 e_hat * dz_s,
@@ -411,37 +314,7 @@ impl<'a> Problem<'a> {
             let mut j = dp * dy;
             // x0 enters (18) only
             j[(0, 2)] -= dx0_dv / self.l;
-            // the state's fields in the physical variables, then in y
-            let z_m = z_c * q;
-            let mut tp = SMatrix::<f64, LINEAR_FIELDS, 3>::zeros();
-            let mut row = |i: usize, v: [f64; 3]| {
-                for (jj, x) in v.into_iter().enumerate() {
-                    tp[(i, jj)] = x;
-                }
-            };
-            row(0, [1.0, 0.0, 0.0]);
-            row(1, [dphis_ds, 0.0, 0.0]);
-            row(2, [0.0, 1.0, 0.0]);
-            row(3, [0.0, 0.0, 1.0]);
-            row(4, [q * dz_s, q * dz_phi, z_m]);
-            row(5, [dz_s, dz_phi, 0.0]);
-            row(7, [0.0, -r * cos_c, 0.0]);
-            row(8, dh);
-            row(9, dt0s);
-            for (i, rt) in rate.iter().enumerate() {
-                row(10 + i, dt0s.map(|d| rt * d));
-            }
-            row(14, dr1);
-            row(15, dr2);
-            row(16, dr3);
-            row(17, dgain);
-            row(18, dt0s.map(|d| slope * d));
-            let tangent = Tangent {
-                physical: tp,
-                chain: dy,
-                dx0_dv,
-            };
-            Some((j, tangent))
+            Some(j)
         } else {
             None
         };
@@ -546,11 +419,11 @@ impl<'a> Problem<'a> {
             let hstep = 1e-7 * (1.0 + y[j].abs());
             let mut yp = *y;
             yp[j] += hstep;
-            let (sp, sign) = match self.evaluate(&yp, Some(st.susp)) {
+            let (sp, sign) = match self.evaluate(&yp, Some(st)) {
                 Ok(s) => (s, 1.0),
                 Err(_) => {
                     yp[j] = y[j] - hstep;
-                    match self.evaluate(&yp, Some(st.susp)) {
+                    match self.evaluate(&yp, Some(st)) {
                         Ok(s) => (s, -1.0),
                         Err(e) => return Err(format!("Jacobian: {}", reason_of(&e))),
                     }
@@ -564,46 +437,50 @@ impl<'a> Problem<'a> {
     }
 
     /// Newton's iteration from y0 with the analytic Jacobian and a backtracking line search
-    /// on the sum of squared scaled residuals. Once the residual is below [`TOLERANCE`] it
-    /// goes on while the residual still shrinks, so that the root is reached to round-off
-    /// and different starts give the same digits; it stops at round-off
-    /// ([`Problem::polished`]), and a last step of at most [`LINEAR_STEP`] is taken along
-    /// the state's tangent instead of by a new evaluation.
+    /// on the sum of squared scaled residuals. Once the residual is below [`TOLERANCE`] one
+    /// last step is taken by a value-only evaluation (kept if it is better), so that the
+    /// root is reached to round-off and different starts give the same digits; the
+    /// iteration stops at once at round-off ([`Problem::polished`]).
+    ///
+    /// Every state it returns is an evaluation at the returned unknowns, with that
+    /// evaluation's residuals; a run that ends without reaching [`TOLERANCE`] (line search
+    /// failed, stagnation, iteration limit) returns its last iterate only if that is within
+    /// [`ACCEPT`], and fails otherwise.
     pub fn newton(&self, y0: Vector3<f64>, max_iter: usize) -> NewtonResult {
         let mut y = y0;
-        let (mut st, mut jac, mut tangent) = match self.evaluate_linearized(&y, None) {
+        let (mut st, mut jac) = match self.evaluate_with_jacobian(&y, None) {
             Ok(s) => s,
             Err(e) => {
-                return Err((
-                    0,
-                    f64::INFINITY,
-                    format!("start point not admissible ({})", reason_of(&e)),
-                ))
+                return Err(NewtonFailure {
+                    iterations: 0,
+                    residual: f64::INFINITY,
+                    reason: format!("start point not admissible ({})", reason_of(&e)),
+                })
             }
         };
         let merit = |s: &State| s.f.iter().map(|v| v * v).sum::<f64>();
-        if self.polished(&st) {
-            // a start at the root to round-off (a good prediction along a fine sweep)
-            return Ok((y, st, 0, jac));
-        }
-        for it in 0..max_iter {
+        let mut it = 0;
+        let reason = loop {
+            if self.polished(&st) {
+                return Ok(Converged::new(y, st, it, jac));
+            }
+            if it == max_iter {
+                break "iteration limit";
+            }
             let worst = st.residual();
             let fv = Vector3::new(st.f[0], st.f[1], st.f[2]);
             let Some(mut dy) = jac.lu().solve(&fv).map(|d| -d) else {
-                if worst < 1e-10 {
-                    return Ok((y, st, it, jac));
-                }
-                return Err((it, worst, "singular Jacobian".into()));
+                break "singular Jacobian";
             };
+            it += 1;
             if worst < TOLERANCE {
-                if let Some(t) = &tangent {
-                    if self.moves_linearly(&st, &y, &dy) {
-                        // the last step to round-off, to first order (see [`LINEAR_STEP`])
-                        if let Some(moved) = st.moved(t, &dy) {
-                            return Ok((y + dy, moved, it + 1, jac));
-                        }
+                // the last step to round-off: its value alone decides
+                if let Ok(next) = self.evaluate(&(y + dy), Some(&st)) {
+                    if next.residual() < worst {
+                        return Ok(Converged::new(y + dy, next, it, jac));
                     }
                 }
+                return Ok(Converged::new(y, st, it, jac));
             }
             let caps = [1.0, 3.0, 2.0];
             let mut scale: f64 = 1.0;
@@ -615,16 +492,10 @@ impl<'a> Problem<'a> {
             dy *= scale;
             let m0 = merit(&st);
             let mut lam = 1.0;
-            // at the residual's round-off level a step is tried once, not searched along
-            let tries = if worst < TOLERANCE.max(2.0 * self.noise(&st)) {
-                1
-            } else {
-                40
-            };
             let mut accepted = None;
-            for _ in 0..tries {
+            for _ in 0..40 {
                 let yt = y + dy * lam;
-                if let Ok(trial) = self.evaluate_linearized(&yt, Some(&st)) {
+                if let Ok(trial) = self.evaluate_with_jacobian(&yt, Some(&st)) {
                     let m = merit(&trial.0);
                     if m < (1.0 - 1e-4 * lam) * m0 || (lam < 1e-3 && m < m0) {
                         accepted = Some((yt, trial));
@@ -633,46 +504,26 @@ impl<'a> Problem<'a> {
                 }
                 lam *= 0.5;
             }
-            let Some((yt, (s, j, t))) = accepted else {
-                // at round-off the merit cannot decrease any more
-                if worst < 1e-10 {
-                    return Ok((y, st, it, jac));
-                }
-                return Err((it, worst, "line search failed".into()));
+            let Some((yt, (s, j))) = accepted else {
+                break "line search failed";
             };
             let tiny = (yt - y).amax() < 1e-15;
-            let shrink = merit(&s) < 0.25 * merit(&st);
             y = yt;
             st = s;
             jac = j;
-            tangent = t;
-            let worst = st.residual();
-            if self.polished(&st) || (worst < TOLERANCE && (!shrink || tiny)) {
-                return Ok((y, st, it + 1, jac));
+            if tiny && !self.polished(&st) && st.residual() >= TOLERANCE {
+                break "stagnated";
             }
-            if tiny {
-                if worst < 1e-10 {
-                    return Ok((y, st, it + 1, jac));
-                }
-                return Err((it + 1, worst, "stagnated".into()));
-            }
-        }
+        };
         let worst = st.residual();
-        if worst < 1e-10 {
-            return Ok((y, st, max_iter, jac));
+        if worst <= ACCEPT {
+            return Ok(Converged::new(y, st, it, jac));
         }
-        Err((max_iter, worst, "iteration limit".into()))
-    }
-
-    /// Whether the Newton step dy from (y, st) may be taken to first order: small enough
-    /// (|dy| ≤ [`LINEAR_STEP`]) and inside one smooth piece of the state (the same side of
-    /// s = r and of the lift-off switch v = 0 of n < 1).
-    fn moves_linearly(&self, st: &State, y: &Vector3<f64>, dy: &Vector3<f64>) -> bool {
-        let r = self.track.road_wheel_radius;
-        let s1 = (y[0] + dy[0]).exp();
-        let same_wheel = (st.s < r) == (s1 < r);
-        let same_shape = !self.liftoff_capable() || (y[2] > 0.0) == (y[2] + dy[2] > 0.0);
-        dy.amax() <= LINEAR_STEP && same_wheel && same_shape
+        Err(NewtonFailure {
+            iterations: it,
+            residual: worst,
+            reason: reason.into(),
+        })
     }
 }
 
@@ -685,14 +536,6 @@ struct Seed {
 }
 
 impl Seed {
-    fn at(x: SuspensionState) -> Self {
-        Seed {
-            x,
-            t0s: f64::NAN,
-            rate: [0.0; 4],
-        }
-    }
-
     fn from_state(st: &State) -> Self {
         Seed {
             x: st.susp,
@@ -707,18 +550,12 @@ impl Seed {
         if !dt.is_finite() || self.rate == [0.0; 4] {
             return self.x;
         }
-        let g = SuspensionState {
+        // (a prediction outside the model falls back to hard ground in the geometry solve)
+        SuspensionState {
             da: self.x.da + self.rate[0] * dt,
             dc: self.x.dc + self.rate[1] * dt,
-            alpha: self.x.alpha + self.rate[2] * dt,
-            beta: self.x.beta + self.rate[3] * dt,
-        };
-        // a prediction past the angles' range falls back to the nearby state itself
-        let in_range = |a: f64| a > 0.0 && a < std::f64::consts::FRAC_PI_2;
-        if in_range(g.alpha) && in_range(g.beta) {
-            g
-        } else {
-            self.x
+            dalpha: self.x.dalpha + self.rate[2] * dt,
+            dbeta: self.x.dbeta + self.rate[3] * dt,
         }
     }
 }
@@ -731,12 +568,41 @@ fn reason_of(e: &Error) -> String {
     }
 }
 
-/// Newton's outcome: (unknowns, state, iterations, Jacobian) or (iterations, residual, reason).
-pub type NewtonResult =
-    std::result::Result<(Vector3<f64>, State, usize, Matrix3<f64>), NewtonFailure>;
+/// A converged Newton run: the unknowns, the state evaluated there, the iterations, and
+/// the Jacobian at the last evaluation that had one (the returned point, or the point a
+/// last value-only step started from).
+#[derive(Debug, Clone)]
+pub struct Converged {
+    pub y: Vector3<f64>,
+    pub state: State,
+    pub iterations: usize,
+    pub jacobian: Matrix3<f64>,
+}
 
-/// How a Newton run failed: iterations spent, best relative residual, reason.
-pub type NewtonFailure = (usize, f64, String);
+impl Converged {
+    fn new(y: Vector3<f64>, state: State, iterations: usize, jacobian: Matrix3<f64>) -> Self {
+        Converged {
+            y,
+            state,
+            iterations,
+            jacobian,
+        }
+    }
+}
+
+/// How a Newton run failed.
+#[derive(Debug, Clone)]
+pub struct NewtonFailure {
+    /// Iterations spent.
+    pub iterations: usize,
+    /// Largest relative residual at the last iterate.
+    pub residual: f64,
+    /// What went wrong.
+    pub reason: String,
+}
+
+/// Newton's outcome.
+pub type NewtonResult = std::result::Result<Converged, NewtonFailure>;
 
 /// The outcome of a solve: the state plus the solver's account of itself.
 #[derive(Debug, Clone)]
@@ -744,12 +610,12 @@ pub struct Solution {
     pub state: State,
     /// The unknowns y = (ln s, logit θ, v) at the solution.
     pub unknowns: Vector3<f64>,
-    /// The Jacobian of the scaled residuals in y at the last evaluation (the solution, or
-    /// the point a last first-order step of at most [`LINEAR_STEP`] started from).
+    /// The Jacobian of the scaled residuals in y at the last evaluation that had one (the
+    /// solution, or the point a last value-only step started from).
     pub jacobian: Matrix3<f64>,
     pub iterations: usize,
-    /// Largest relative residual of (18), (38), (45), measured at the last evaluation (the
-    /// state may be that point moved by a last Newton step to first order, see [`State::moved`]).
+    /// Largest relative residual of (18), (38), (45) of the state, which is an evaluation
+    /// at [`Solution::unknowns`]: at most [`ACCEPT`], as a rule below [`TOLERANCE`].
     pub residual: f64,
     /// Whether a continuation in k was needed.
     pub continuation: bool,
@@ -767,19 +633,13 @@ pub fn solve(track: &TrackSystem, terrain: Terrain, geometry: Geometry) -> Resul
     solve_problem(&p, None)
 }
 
-fn finish(
-    y: Vector3<f64>,
-    st: State,
-    it: usize,
-    jac: Matrix3<f64>,
-    continuation: bool,
-) -> Solution {
-    let residual = st.residual();
+fn finish(c: Converged, iterations: usize, continuation: bool) -> Solution {
+    let residual = c.state.residual();
     Solution {
-        state: st,
-        unknowns: y,
-        jacobian: jac,
-        iterations: it,
+        state: c.state,
+        unknowns: c.y,
+        jacobian: c.jacobian,
+        iterations,
         residual,
         continuation,
     }
@@ -791,25 +651,79 @@ pub fn solve_problem(p: &Problem, start: Option<Start>) -> Result<Solution> {
     solve_from(p, &starts)
 }
 
+/// The attempts of one solve: iterations spent, the best failure, and the best run that
+/// ended within [`ACCEPT`] but not [`TOLERANCE`] (taken only if no start does better).
+struct Attempts {
+    iterations: usize,
+    failure: Option<NewtonFailure>,
+    fallback: Option<Converged>,
+}
+
+impl Attempts {
+    /// Record a run; a converged run below [`TOLERANCE`] is returned for the caller to finish.
+    fn record(&mut self, run: NewtonResult) -> Option<Converged> {
+        match run {
+            Ok(c) => {
+                self.iterations += c.iterations;
+                if c.state.residual() < TOLERANCE {
+                    return Some(c);
+                }
+                let better = self
+                    .fallback
+                    .as_ref()
+                    .is_none_or(|f| c.state.residual() < f.state.residual());
+                if better {
+                    self.fallback = Some(c);
+                }
+            }
+            Err(e) => {
+                self.iterations += e.iterations;
+                if self
+                    .failure
+                    .as_ref()
+                    .is_none_or(|f| e.residual < f.residual)
+                {
+                    self.failure = Some(e);
+                }
+            }
+        }
+        None
+    }
+
+    fn error(&self, reason: String) -> Error {
+        Error::NoConvergence {
+            iterations: self.iterations,
+            residual: self.failure.as_ref().map_or(f64::INFINITY, |f| f.residual),
+            reason,
+        }
+    }
+
+    fn failure_reason(&self) -> String {
+        self.failure
+            .as_ref()
+            .map_or_else(String::new, |f| f.reason.clone())
+    }
+}
+
 /// Solve trying the given starting points first (each for a few iterations), then the
 /// generic ones, then a continuation in k.
 pub fn solve_from(p: &Problem, starts: &[Start]) -> Result<Solution> {
-    let mut total_iter = 0;
-    let mut last_err = (0usize, f64::INFINITY, String::new());
+    let mut tries = Attempts {
+        iterations: 0,
+        failure: None,
+        fallback: None,
+    };
     // the generic starting points are only worked out when the given ones fail
     let given = starts.iter().map(|&s| (s, 15));
     let generic = std::iter::once(())
         .flat_map(|_| p.starting_points().into_iter().map(|y| (Start { y }, 60)));
     for (s0, max_iter) in given.chain(generic) {
-        match p.newton(s0.y, max_iter) {
-            Ok((y, st, it, jac)) => return Ok(finish(y, st, total_iter + it, jac, false)),
-            Err(e) => {
-                total_iter += e.0;
-                if e.1 < last_err.1 || last_err.2.is_empty() {
-                    last_err = e;
-                }
-            }
+        if let Some(c) = tries.record(p.newton(s0.y, max_iter)) {
+            return Ok(finish(c, tries.iterations, false));
         }
+    }
+    if let Some(c) = tries.fallback.take() {
+        return Ok(finish(c, tries.iterations, false));
     }
     // continuation in k from soft terrain (uniform sinkage of half the wheel radius)
     let t = p.track;
@@ -829,26 +743,22 @@ pub fn solve_from(p: &Problem, starts: &[Start]) -> Result<Solution> {
     let mut y = None;
     for y0 in soft.starting_points() {
         match soft.newton(y0, 80) {
-            Ok((ys, _, it, _)) => {
-                total_iter += it;
-                y = Some(ys);
+            Ok(c) => {
+                tries.iterations += c.iterations;
+                y = Some(c.y);
                 break;
             }
-            Err(e) => total_iter += e.0,
+            Err(e) => tries.iterations += e.iterations,
         }
     }
     let Some(mut y) = y else {
-        return Err(Error::NoConvergence {
-            iterations: total_iter,
-            residual: last_err.1,
-            reason: format!(
-                "no solution from the generic starting points ({}) nor on softer terrain; the \
-                 uniform-pressure sinkage (NGP/k)^(1/n) is {:.4e} m for a road-wheel radius of {} m",
-                last_err.2,
-                (t.nominal_pressure() / k_target).powf(1.0 / n),
-                t.road_wheel_radius
-            ),
-        });
+        return Err(tries.error(format!(
+            "no solution from the generic starting points ({}) nor on softer terrain; the \
+             uniform-pressure sinkage (NGP/k)^(1/n) is {:.4e} m for a road-wheel radius of {} m",
+            tries.failure_reason(),
+            (t.nominal_pressure() / k_target).powf(1.0 / n),
+            t.road_wheel_radius
+        )));
     };
     let mut ratio: f64 = 2.0;
     let mut steps = 0;
@@ -859,39 +769,33 @@ pub fn solve_from(p: &Problem, starts: &[Start]) -> Result<Solution> {
             (k / ratio).max(k_target)
         };
         match at_k(k_next).newton(y, 40) {
-            Ok((yn, _, it, _)) => {
-                total_iter += it;
-                y = yn;
+            Ok(c) => {
+                tries.iterations += c.iterations;
+                y = c.y;
                 k = k_next;
                 ratio = (ratio * 1.5).min(4.0);
             }
             Err(e) => {
-                total_iter += e.0;
+                tries.iterations += e.iterations;
                 ratio = ratio.sqrt();
                 if ratio < 1.0001 {
-                    return Err(Error::NoConvergence {
-                        iterations: total_iter,
-                        residual: e.1,
-                        reason: format!("continuation in k stalled at k = {k:.6e} ({})", e.2),
-                    });
+                    let why = format!("continuation in k stalled at k = {k:.6e} ({})", e.reason);
+                    tries.failure = Some(e);
+                    return Err(tries.error(why));
                 }
             }
         }
         steps += 1;
         if steps > 400 {
-            return Err(Error::NoConvergence {
-                iterations: total_iter,
-                residual: last_err.1,
-                reason: "continuation in k took too many steps".into(),
-            });
+            return Err(tries.error("continuation in k took too many steps".into()));
         }
     }
-    match p.newton(y, 40) {
-        Ok((y, st, it, jac)) => Ok(finish(y, st, total_iter + it, jac, true)),
-        Err(e) => Err(Error::NoConvergence {
-            iterations: total_iter + e.0,
-            residual: e.1,
-            reason: e.2,
-        }),
+    let run = p.newton(y, 40);
+    if let Some(c) = tries.record(run) {
+        return Ok(finish(c, tries.iterations, true));
+    }
+    match tries.fallback.take() {
+        Some(c) => Ok(finish(c, tries.iterations, true)),
+        None => Err(tries.error(tries.failure_reason())),
     }
 }

@@ -30,84 +30,158 @@ fn wheel_distance_dangle(h: f64, delta: f64, sin: f64, cos: f64) -> f64 {
     -(h + delta * cos) / (sin * sin)
 }
 
-/// AE(a, β): track length from the bottom of the end road wheel to the top of the
-/// tensioning wheel (eq. 25).
+/// W(h0, θ0) − W(h0 − Δh, θ0 + δθ) for W = [`wheel_distance`], written so that nothing
+/// cancels when Δh and δθ are small: with s0 = sin θ0, s = sin θ,
+/// `[h0 sin δθ + δ (s − s0)] / (s0 s) + Δh cot θ`.
 #[inline]
-pub fn length_ae(t: &TrackSystem, a: f64, beta: f64) -> f64 {
-    let (sb, cb) = beta.sin_cos();
-    length_ae_trig(t, a, beta, sb, cb)
+fn wheel_distance_drop(h0: f64, dh: f64, delta: f64, at: &Angle) -> f64 {
+    (h0 * at.sin_d + delta * at.sin_diff) / (at.sin0 * at.sin) + dh * at.cos / at.sin
 }
 
-/// [`length_ae`] given sin β and cos β.
+/// AE(h0, θ0) − AE(h0 − Δh, θ0 + δθ) for the length form of eqs 25 and 26,
+/// `(h + δ cos θ)/sin θ + r θ + r_w (π − θ)` (δ = r − r_w): the roles of h and δ in
+/// [`wheel_distance_drop`] exchanged, less δ δθ from the arcs.
 #[inline]
-fn length_ae_trig(t: &TrackSystem, a: f64, beta: f64, sb: f64, cb: f64) -> f64 {
-    let r = t.road_wheel_radius;
-    let rt = t.idler_radius;
-    (a + (r - rt) * cb) / sb + r * beta + rt * (std::f64::consts::PI - beta)
+fn wheel_length_drop(h0: f64, dh: f64, delta: f64, at: &Angle) -> f64 {
+    (delta * at.sin_d + h0 * at.sin_diff) / (at.sin0 * at.sin) + dh / at.sin - delta * at.d
 }
 
-/// FJ(d, α): the same on the sprocket side (eq. 26).
-#[inline]
-pub fn length_fj(t: &TrackSystem, d: f64, alpha: f64) -> f64 {
-    let (sa, ca) = alpha.sin_cos();
-    length_fj_trig(t, d, alpha, sa, ca)
-}
-
-/// [`length_fj`] given sin α and cos α.
-#[inline]
-fn length_fj_trig(t: &TrackSystem, d: f64, alpha: f64, sa: f64, ca: f64) -> f64 {
-    let r = t.road_wheel_radius;
-    let rs = t.sprocket_radius;
-    (d + (r - rs) * ca) / sa + r * alpha + rs * (std::f64::consts::PI - alpha)
-}
-
-/// sin and cos of a suspension state's angles α and β, worked out once for the take-up,
-/// its slope and the geometry's Jacobian at that state.
+/// An angle θ = θ0 + δθ of the suspended track with what the differences from θ0 need.
 #[derive(Debug, Clone, Copy)]
-pub struct Trig {
-    sa: f64,
-    ca: f64,
-    sb: f64,
-    cb: f64,
+struct Angle {
+    /// δθ
+    d: f64,
+    sin0: f64,
+    sin: f64,
+    cos: f64,
+    /// sin δθ
+    sin_d: f64,
+    /// sin θ − sin θ0 and cos θ − cos θ0, without cancellation
+    sin_diff: f64,
+    cos_diff: f64,
 }
 
-impl Trig {
-    pub fn of(x: &SuspensionState) -> Self {
-        let (sa, ca) = x.alpha.sin_cos();
-        let (sb, cb) = x.beta.sin_cos();
-        Trig { sa, ca, sb, cb }
+impl Angle {
+    /// θ0 + δθ from sin θ0, cos θ0 and δθ: one sin_cos of δθ/2 gives the differences.
+    fn new(sin0: f64, cos0: f64, d: f64) -> Self {
+        let (sh, ch) = (0.5 * d).sin_cos();
+        let sin_d = 2.0 * sh * ch;
+        let vers = 2.0 * sh * sh; // 1 − cos δθ
+        let sin_diff = cos0 * sin_d - sin0 * vers;
+        let cos_diff = -sin0 * sin_d - cos0 * vers;
+        Angle {
+            d,
+            sin0,
+            sin: sin0 + sin_diff,
+            cos: cos0 + cos_diff,
+            sin_d,
+            sin_diff,
+            cos_diff,
+        }
     }
 }
 
-/// sinh(x)/x.
+/// How far the track rises from its tangent point on the end road wheel to its tangent
+/// point on the sprocket or tensioning wheel, `h + δ cos θ` (h the height of that wheel's
+/// centre above the road wheel's, δ = r − r_w). Eqs 27, 28 (and 31, 32) have a second root
+/// in θ at which this is negative: the track would run backwards from the road wheel to
+/// the other wheel. The model holds only where it is positive.
 #[inline]
-fn sinhc(x: f64) -> f64 {
-    if x.abs() < 1e-4 {
-        1.0 + x * x / 6.0
+pub fn track_rise(h: f64, delta: f64, cos: f64) -> f64 {
+    h + delta * cos
+}
+
+/// AE(a, β): track length from the bottom of the end road wheel to the top of the
+/// tensioning wheel (eq. 25). The solver uses its change from hard ground
+/// ([`Suspension::take_up`]); this is the plain form, for checks.
+pub fn length_ae(t: &TrackSystem, a: f64, beta: f64) -> f64 {
+    let r = t.road_wheel_radius;
+    let rt = t.idler_radius;
+    (a + (r - rt) * beta.cos()) / beta.sin() + r * beta + rt * (std::f64::consts::PI - beta)
+}
+
+/// FJ(d, α): the same on the sprocket side (eq. 26).
+pub fn length_fj(t: &TrackSystem, d: f64, alpha: f64) -> f64 {
+    let r = t.road_wheel_radius;
+    let rs = t.sprocket_radius;
+    (d + (r - rs) * alpha.cos()) / alpha.sin() + r * alpha + rs * (std::f64::consts::PI - alpha)
+}
+
+/// The angles α, β of a suspension state with what the take-up, its slope and the
+/// geometry's residuals and Jacobian need, worked out once per state.
+#[derive(Debug, Clone, Copy)]
+pub struct Trig {
+    a: Angle,
+    b: Angle,
+}
+
+/// sinh(x)/x − 1 to full relative precision (the series below |x| = 1).
+#[inline]
+fn sinhc_m1(x: f64) -> f64 {
+    let x2 = x * x;
+    if x2 < 1.0 {
+        // Σ_{k≥1} x^{2k}/(2k+1)!
+        let mut term = x2 / 6.0;
+        let mut sum = term;
+        let mut k = 1.0;
+        while term > 1e-17 * sum {
+            k += 1.0;
+            term *= x2 / ((2.0 * k) * (2.0 * k + 1.0));
+            sum += term;
+        }
+        sum
     } else {
-        x.sinh() / x
+        (x.sinh() - x) / x
+    }
+}
+
+/// d/dx sinhc(x) = (x cosh x − sinh x)/x².
+#[inline]
+fn sinhc_prime(x: f64) -> f64 {
+    if x.abs() < 0.1 {
+        // x/3 + x³/30 + x⁵/840 + x⁷/45360
+        let x2 = x * x;
+        x * (1.0 / 3.0 + x2 * (1.0 / 30.0 + x2 * (1.0 / 840.0 + x2 / 45_360.0)))
+    } else {
+        (x * x.cosh() - x.sinh()) / (x * x)
+    }
+}
+
+/// sinhc(x0) − sinhc(x1) given dx = x0 − x1 (computed by the caller without cancellation):
+/// close together, dx times the mean slope (4-point Gauss–Legendre, exact to degree 7 on
+/// an interval at most a quarter of the abscissa); apart, a difference of sinhc − 1.
+#[inline]
+fn sinhc_drop(x0: f64, x1: f64, dx: f64) -> f64 {
+    if dx.abs() <= 0.25 * x0.abs().max(x1.abs()) {
+        const NODES: [(f64, f64); 4] = [
+            (0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
+            (0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
+            (-0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
+            (-0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
+        ];
+        let mid = 0.5 * (x0 + x1);
+        0.5 * dx
+            * NODES
+                .iter()
+                .map(|&(u, w)| w * sinhc_prime(mid + 0.5 * dx * u))
+                .sum::<f64>()
+    } else {
+        sinhc_m1(x0) - sinhc_m1(x1)
     }
 }
 
 /// Length of one catenary span of horizontal extent λ under tension T (per unit width)
 /// (eq. 34): (2bT/ρ) sinh(ρλ/(2bT)).
 #[inline]
-pub fn catenary_length(t: &TrackSystem, tension: f64, lambda: f64) -> f64 {
-    lambda * sinhc(t.track_weight * lambda / (2.0 * t.track_width * tension))
+fn catenary_length(t: &TrackSystem, tension: f64, lambda: f64) -> f64 {
+    lambda * (1.0 + sinhc_m1(t.track_weight * lambda / (2.0 * t.track_width * tension)))
 }
 
-/// ∂/∂T of [`catenary_length`]: (λ/T)(sinh x − x cosh x)/x with x = ρλ/(2bT).
+/// ∂/∂T of [`catenary_length`]: −(λ/T) x sinhc'(x) with x = ρλ/(2bT).
 #[inline]
 fn catenary_length_dtension(t: &TrackSystem, tension: f64, lambda: f64) -> f64 {
     let x = t.track_weight * lambda / (2.0 * t.track_width * tension);
-    let g = if x.abs() < 0.1 {
-        // −x²/3 − x⁴/30 − x⁶/840 − x⁸/45360
-        let x2 = x * x;
-        -x2 * (1.0 / 3.0 + x2 * (1.0 / 30.0 + x2 * (1.0 / 840.0 + x2 / 45_360.0)))
-    } else {
-        (x.sinh() - x * x.cosh()) / x
-    };
-    lambda / tension * g
+    -lambda / tension * x * sinhc_prime(x)
 }
 
 /// ∂/∂λ of [`catenary_length`]: cosh(ρλ/(2bT)).
@@ -116,17 +190,8 @@ fn catenary_length_dspan(t: &TrackSystem, tension: f64, lambda: f64) -> f64 {
     (t.track_weight * lambda / (2.0 * t.track_width * tension)).cosh()
 }
 
-/// The m + 1 upper-run spans λ_i (given, or the default of MODEL.md §4).
-pub fn upper_spans(t: &TrackSystem) -> Vec<f64> {
-    let d0 = t.idler_height + t.idler_radius - t.sprocket_radius;
-    spans_with(
-        t,
-        idler_distance(t, t.idler_height, t.idler_angle),
-        sprocket_distance(t, d0, t.sprocket_angle),
-    )
-}
-
-/// [`upper_spans`] given the hard-ground distances c(a0, β0) and e(d0, α0).
+/// The m + 1 upper-run spans λ_i (given, or m + 1 equal spans over the hard-ground
+/// sprocket–idler distance L + c(a0, β0) + e(d0, α0)).
 fn spans_with(t: &TrackSystem, c0: f64, e0: f64) -> Vec<f64> {
     match &t.upper_spans {
         Some(v) => v.clone(),
@@ -147,7 +212,7 @@ pub fn length_ef(t: &TrackSystem, spans: &[f64], tension: f64, dc: f64) -> f64 {
         .sum()
 }
 
-/// The Jacobian of (22, 23, 31, 32) in (Δa, Δc, α, β): ones on the diagonal of the
+/// The Jacobian of (22, 23, 31, 32) in (Δa, Δc, δα, δβ): ones on the diagonal of the
 /// spring rows, the rest zero except these entries, so it is solved by elimination.
 #[derive(Debug, Clone, Copy)]
 struct GeometryJacobian {
@@ -196,34 +261,40 @@ impl GeometryJacobian {
     }
 }
 
-/// The loaded state of the suspension for a given span tension T0s.
+/// The loaded state of the suspension for a given span tension T0s, as changes from the
+/// hard-ground state (so that the small differences the take-up is made of keep their
+/// precision).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SuspensionState {
     /// Δa, additional suspension compression, m.
     pub da: f64,
     /// Δc, additional tensioner compression, m.
     pub dc: f64,
-    /// α, track angle on the sprocket side, rad.
-    pub alpha: f64,
-    /// β, track angle on the tensioning-wheel side, rad.
-    pub beta: f64,
+    /// δα = α − α0, change of the track angle on the sprocket side, rad.
+    pub dalpha: f64,
+    /// δβ = β − β0, the same on the tensioning-wheel side, rad.
+    pub dbeta: f64,
 }
 
 /// Hard-ground quantities that every evaluation needs, computed once per track system.
 #[derive(Debug, Clone)]
 pub struct Suspension<'a> {
     pub t: &'a TrackSystem,
+    /// d0 = a0 + r_t − r_s, the sprocket centre's height above the road wheel's, m.
     pub d0: f64,
+    /// c(a0, β0), e(d0, α0): hard-ground horizontal distances to the idler and sprocket, m.
     pub c0: f64,
     pub e0: f64,
+    /// sin α0 + sin β0, 1 + cos β0
     pub s0: f64,
     pub cb0: f64,
+    sin_a0: f64,
+    cos_a0: f64,
+    sin_b0: f64,
+    cos_b0: f64,
     pub inv_ks: f64,
     pub inv_kt: f64,
     pub spans: Vec<f64>,
-    pub ae0: f64,
-    pub fj0: f64,
-    pub ef0: f64,
     /// Whether the spans before the last are all equal.
     equal_head: bool,
 }
@@ -234,34 +305,52 @@ impl<'a> Suspension<'a> {
         let c0 = idler_distance(t, t.idler_height, t.idler_angle);
         let e0 = sprocket_distance(t, d0, t.sprocket_angle);
         let spans = spans_with(t, c0, e0);
-        let ef0 = length_ef(t, &spans, t.initial_tension, 0.0);
         let equal_head = spans[..spans.len() - 1].windows(2).all(|w| w[0] == w[1]);
+        let (sin_a0, cos_a0) = t.sprocket_angle.sin_cos();
+        let (sin_b0, cos_b0) = t.idler_angle.sin_cos();
         Suspension {
             t,
             d0,
             c0,
             e0,
-            s0: t.sprocket_angle.sin() + t.idler_angle.sin(),
-            cb0: 1.0 + t.idler_angle.cos(),
+            s0: sin_a0 + sin_b0,
+            cb0: 1.0 + cos_b0,
+            sin_a0,
+            cos_a0,
+            sin_b0,
+            cos_b0,
             inv_ks: 1.0 / t.suspension_stiffness,
             inv_kt: 1.0 / t.tensioner_stiffness,
             spans,
-            ae0: length_ae(t, t.idler_height, t.idler_angle),
-            fj0: length_fj(t, d0, t.sprocket_angle),
-            ef0,
             equal_head,
         }
     }
 
-    /// Σ f(λ_i) over the upper-run spans with the last shortened by `dc` (eq. 35); equal
-    /// spans before the last (the default) are counted, not summed one by one.
-    fn over_spans(&self, dc: f64, f: impl Fn(f64) -> f64) -> f64 {
+    /// Σ f(λ_i) over the upper-run spans before the last, plus g(λ_last); equal spans
+    /// before the last (the default) are counted, not summed one by one.
+    fn over_spans(&self, f: impl Fn(f64) -> f64, g: impl Fn(f64) -> f64) -> f64 {
         let (head, last) = self.spans.split_at(self.spans.len() - 1);
-        let tail = f(last[0] - dc);
+        let tail = g(last[0]);
         match head.first() {
             Some(&lam) if self.equal_head => head.len() as f64 * f(lam) + tail,
             _ => head.iter().map(|&lam| f(lam)).sum::<f64>() + tail,
         }
+    }
+
+    /// The largest mid-span sag of the upper run's catenaries at tension T (kN/m), m:
+    /// (2bT/ρ)(cosh(ρλ/(4bT)) − 1) over the spans λ.
+    pub fn largest_sag(&self, tension: f64) -> f64 {
+        let t = self.t;
+        let c = t.track_weight / (2.0 * t.track_width * tension);
+        let sag = |lam: f64| {
+            let x = 0.5 * c * lam;
+            // (cosh x − 1)/c without cancellation: 2 sinh²(x/2)/c
+            2.0 * (0.5 * x).sinh().powi(2) / c
+        };
+        if c == 0.0 {
+            return 0.0;
+        }
+        self.spans.iter().map(|&lam| sag(lam)).fold(0.0, f64::max)
     }
 
     /// The hard-ground state (T0s = T0).
@@ -269,47 +358,72 @@ impl<'a> Suspension<'a> {
         SuspensionState {
             da: 0.0,
             dc: 0.0,
-            alpha: self.t.sprocket_angle,
-            beta: self.t.idler_angle,
+            dalpha: 0.0,
+            dbeta: 0.0,
         }
     }
 
-    /// Residuals of (22), (23), (31), (32) and their Jacobian in (Δa, Δc, α, β).
-    fn system(&self, t0s: f64, x: &SuspensionState) -> ([f64; 4], GeometryJacobian) {
-        self.system_trig(t0s, x, &Trig::of(x))
+    /// The track angles (α, β) of a state, rad.
+    pub fn angles(&self, x: &SuspensionState) -> (f64, f64) {
+        (
+            self.t.sprocket_angle + x.dalpha,
+            self.t.idler_angle + x.dbeta,
+        )
     }
 
-    /// [`Suspension::system`] given the angles' sines and cosines.
-    fn system_trig(
-        &self,
-        t0s: f64,
-        x: &SuspensionState,
-        trig: &Trig,
-    ) -> ([f64; 4], GeometryJacobian) {
+    /// The sines and cosines a state's evaluation needs.
+    pub fn trig(&self, x: &SuspensionState) -> Trig {
+        Trig {
+            a: Angle::new(self.sin_a0, self.cos_a0, x.dalpha),
+            b: Angle::new(self.sin_b0, self.cos_b0, x.dbeta),
+        }
+    }
+
+    /// Residuals of (22), (23), (31), (32) and their Jacobian in (Δa, Δc, δα, δβ), the
+    /// differences from hard ground written without cancellation.
+    fn system(&self, t0s: f64, x: &SuspensionState, trig: &Trig) -> ([f64; 4], GeometryJacobian) {
         let t = self.t;
         let b = t.track_width;
-        let t0 = t.initial_tension;
+        let dt = t0s - t.initial_tension;
         let a = t.idler_height - x.da;
         let d = self.d0 - x.da;
-        let Trig { sa, ca, sb, cb } = *trig;
+        let Trig { a: ta, b: tb } = *trig;
         let r = t.road_wheel_radius;
         let (di, ds) = (r - t.idler_radius, r - t.sprocket_radius);
         let f = [
-            x.da - self.inv_ks * b * (t0s * (sa + sb) - t0 * self.s0),
-            x.dc - self.inv_kt * b * (t0s * (1.0 + cb) - t0 * self.cb0),
-            x.dc - self.c0 + wheel_distance(a, di, sb, cb),
-            wheel_distance(d, ds, sa, ca) - self.e0,
+            x.da - self.inv_ks * b * (dt * self.s0 + t0s * (ta.sin_diff + tb.sin_diff)),
+            x.dc - self.inv_kt * b * (dt * self.cb0 + t0s * tb.cos_diff),
+            x.dc - wheel_distance_drop(t.idler_height, x.da, di, &tb),
+            -wheel_distance_drop(self.d0, x.da, ds, &ta),
         ];
         let j = GeometryJacobian {
-            j02: -self.inv_ks * b * t0s * ca,
-            j03: -self.inv_ks * b * t0s * cb,
-            j13: self.inv_kt * b * t0s * sb,
-            j20: -cb / sb,
-            j23: wheel_distance_dangle(a, di, sb, cb),
-            j30: -ca / sa,
-            j32: wheel_distance_dangle(d, ds, sa, ca),
+            j02: -self.inv_ks * b * t0s * ta.cos,
+            j03: -self.inv_ks * b * t0s * tb.cos,
+            j13: self.inv_kt * b * t0s * tb.sin,
+            j20: -tb.cos / tb.sin,
+            j23: wheel_distance_dangle(a, di, tb.sin, tb.cos),
+            j30: -ta.cos / ta.sin,
+            j32: wheel_distance_dangle(d, ds, ta.sin, ta.cos),
         };
         (f, j)
+    }
+
+    /// Whether a state is inside the model: both angles in (0°, 90°), the suspension not
+    /// compressed past the idler height, and the track rising from the end road wheel to
+    /// the sprocket and to the tensioning wheel ([`track_rise`] > 0: the root of (31), (32)
+    /// that the hard-ground state is on).
+    fn admissible(&self, x: &SuspensionState) -> bool {
+        let t = self.t;
+        let (alpha, beta) = self.angles(x);
+        let in_range = |v: f64| v > 0.0 && v < std::f64::consts::FRAC_PI_2;
+        let r = t.road_wheel_radius;
+        in_range(alpha)
+            && in_range(beta)
+            && x.da < t.idler_height
+            && x.da.is_finite()
+            && x.dc.is_finite()
+            && track_rise(self.d0 - x.da, r - t.sprocket_radius, alpha.cos()) > 0.0
+            && track_rise(t.idler_height - x.da, r - t.idler_radius, beta.cos()) > 0.0
     }
 
     /// Solve (22, 23, 31, 32) for the state at span tension `t0s` (kN/m).
@@ -324,47 +438,43 @@ impl<'a> Suspension<'a> {
             residual: f64::NAN,
             reason: format!("suspension geometry at track tension {t0s} kN/m: {why}"),
         };
-        let valid = |x: &SuspensionState| {
-            x.alpha > 0.0
-                && x.alpha < std::f64::consts::FRAC_PI_2
-                && x.beta > 0.0
-                && x.beta < std::f64::consts::FRAC_PI_2
-                && x.da < self.t.idler_height
-                && x.da.is_finite()
-                && x.dc.is_finite()
-        };
+        let outside = "no state with both track angles in (0, 90) degrees and the track rising \
+                       from the end road wheel to the sprocket and the tensioning wheel";
         match geometry {
             Geometry::Linearized => {
                 // one Newton step from the hard-ground state = first order in δα, δβ, Δa
                 let x0 = self.hard_ground();
-                let (f, j) = self.system(t0s, &x0);
+                let (f, j) = self.system(t0s, &x0, &self.trig(&x0));
                 let dx = j.solve(f).ok_or_else(|| fail("singular linearization"))?;
-                let alpha = x0.alpha - dx[2];
-                let beta = x0.beta - dx[3];
+                let (dalpha, dbeta) = (-dx[2], -dx[3]);
                 let t = self.t;
                 let b = t.track_width;
+                let dt = t0s - t.initial_tension;
+                let tr = self.trig(&SuspensionState {
+                    dalpha,
+                    dbeta,
+                    ..x0
+                });
                 // (56), (57): Δa and Δc from (22), (23) with the updated angles
                 let x = SuspensionState {
-                    da: self.inv_ks
-                        * b
-                        * (t0s * (alpha.sin() + beta.sin()) - t.initial_tension * self.s0),
-                    dc: self.inv_kt * b * (t0s * (1.0 + beta.cos()) - t.initial_tension * self.cb0),
-                    alpha,
-                    beta,
+                    da: self.inv_ks * b * (dt * self.s0 + t0s * (tr.a.sin_diff + tr.b.sin_diff)),
+                    dc: self.inv_kt * b * (dt * self.cb0 + t0s * tr.b.cos_diff),
+                    dalpha,
+                    dbeta,
                 };
-                if valid(&x) {
+                if self.admissible(&x) {
                     Ok(x)
                 } else {
-                    Err(fail("angles leave (0, 90) degrees"))
+                    Err(fail(outside))
                 }
             }
             Geometry::Exact => {
                 let mut x = match start {
-                    Some(s) if valid(&s) => s,
+                    Some(s) if self.admissible(&s) => s,
                     _ => self.hard_ground(),
                 };
                 for _ in 0..60 {
-                    let (f, j) = self.system(t0s, &x);
+                    let (f, j) = self.system(t0s, &x, &self.trig(&x));
                     let dx = j.solve(f).ok_or_else(|| fail("singular Jacobian"))?;
                     let mut lam = 1.0;
                     let mut next;
@@ -372,16 +482,16 @@ impl<'a> Suspension<'a> {
                         next = SuspensionState {
                             da: x.da - lam * dx[0],
                             dc: x.dc - lam * dx[1],
-                            alpha: x.alpha - lam * dx[2],
-                            beta: x.beta - lam * dx[3],
+                            dalpha: x.dalpha - lam * dx[2],
+                            dbeta: x.dbeta - lam * dx[3],
                         };
-                        if valid(&next) || lam < 1e-6 {
+                        if self.admissible(&next) || lam < 1e-6 {
                             break;
                         }
                         lam *= 0.5;
                     }
-                    if !valid(&next) {
-                        return Err(fail("angles leave (0, 90) degrees"));
+                    if !self.admissible(&next) {
+                        return Err(fail(outside));
                     }
                     let step = (dx[0].abs() + dx[1].abs()) / self.t.road_wheel_radius
                         + dx[2].abs()
@@ -398,44 +508,45 @@ impl<'a> Suspension<'a> {
         }
     }
 
-    /// The size of the lengths the take-up is a difference of (AE + FJ + EF on hard
-    /// ground): the take-up is known to about ε times this.
-    pub fn take_up_scale(&self) -> f64 {
-        self.ae0.abs() + self.fj0.abs() + self.ef0.abs()
-    }
-
-    /// The shortening ΔAE + ΔFJ + ΔEF of the track outside the wheel span (eqs 24, 29, 30, 36).
-    pub fn take_up(&self, t0s: f64, x: &SuspensionState) -> f64 {
-        self.take_up_trig(t0s, x, &Trig::of(x))
-    }
-
-    /// [`Suspension::take_up`] given the angles' sines and cosines.
-    pub fn take_up_trig(&self, t0s: f64, x: &SuspensionState, trig: &Trig) -> f64 {
+    /// The shortening ΔAE + ΔFJ + ΔEF of the track outside the wheel span (eqs 24, 29, 30,
+    /// 36), each a difference from hard ground written without cancellation: the length
+    /// gain it balances can be nanometres where the lengths are metres.
+    pub fn take_up(&self, t0s: f64, x: &SuspensionState, trig: &Trig) -> f64 {
         let t = self.t;
-        let a = t.idler_height - x.da;
-        let d = self.d0 - x.da;
-        let dae = self.ae0 - length_ae_trig(t, a, x.beta, trig.sb, trig.cb);
-        let dfj = self.fj0 - length_fj_trig(t, d, x.alpha, trig.sa, trig.ca);
-        let def = self.ef0 - self.over_spans(x.dc, |lam| catenary_length(t, t0s, lam));
-        dae + dfj + def
+        let r = t.road_wheel_radius;
+        let dae = wheel_length_drop(t.idler_height, x.da, r - t.idler_radius, &trig.b);
+        let dfj = wheel_length_drop(self.d0, x.da, r - t.sprocket_radius, &trig.a);
+        dae + dfj + self.ef_drop(t0s, x.dc)
     }
 
-    /// d(take-up)/dT0s along the solution x(T0s) of the geometry (for Newton's Jacobian),
-    /// and dx/dT0s (for the exact geometry; zero for the linearized one).
+    /// EF(T0, λ) − EF(T0s, λ with the last span shortened by Δc) (eq. 35), without
+    /// cancellation.
+    fn ef_drop(&self, t0s: f64, dc: f64) -> f64 {
+        let t = self.t;
+        let t0 = t.initial_tension;
+        let rho = t.track_weight;
+        if rho == 0.0 {
+            return dc;
+        }
+        let c = rho / (2.0 * t.track_width);
+        // x = c λ / T on hard ground and on the terrain; x0 − x1 = c λ (T0s − T0)/(T0 T0s)
+        let rel = (t0s - t0) / (t0 * t0s);
+        let tension_drop = |lam: f64| lam * sinhc_drop(c * lam / t0, c * lam / t0s, c * lam * rel);
+        // the last span at T0s: (2bT/ρ)[sinh y − sinh(y − δ)] = Δc sinhc(δ/2) cosh(y − δ/2)
+        let last = |lam: f64| {
+            let (y, d) = (c * lam / t0s, c * dc / t0s);
+            tension_drop(lam) + dc * (1.0 + sinhc_m1(0.5 * d)) * (y - 0.5 * d).cosh()
+        };
+        self.over_spans(tension_drop, last)
+    }
+
+    /// d(take-up)/dT0s along the solution x(T0s) of the geometry (for Newton's Jacobian
+    /// and the scale of the residual of (38)), and dx/dT0s (for the exact geometry; by
+    /// differences for the linearized one).
     ///
     /// Exact geometry: dx/dT0s = −G_x⁻¹ G_T by implicit differentiation of (22, 23, 31, 32)
     /// at the converged state x; linearized: a central difference (the state is explicit).
     pub fn take_up_slope(
-        &self,
-        t0s: f64,
-        geometry: Geometry,
-        x: &SuspensionState,
-    ) -> Result<(f64, [f64; 4])> {
-        self.take_up_slope_trig(t0s, geometry, x, &Trig::of(x))
-    }
-
-    /// [`Suspension::take_up_slope`] given the angles' sines and cosines.
-    pub fn take_up_slope_trig(
         &self,
         t0s: f64,
         geometry: Geometry,
@@ -448,21 +559,22 @@ impl<'a> Suspension<'a> {
             let h = 1e-6 * t0s;
             let at = |tt: f64| -> Result<(f64, SuspensionState)> {
                 let xs = self.solve(tt, geometry, None)?;
-                Ok((self.take_up(tt, &xs), xs))
+                Ok((self.take_up(tt, &xs, &self.trig(&xs)), xs))
             };
             let ((up, xp), (um, xm)) = (at(t0s + h)?, at(t0s - h)?);
             let d = |a: f64, b: f64| (a - b) / (2.0 * h);
             let rate = [
                 d(xp.da, xm.da),
                 d(xp.dc, xm.dc),
-                d(xp.alpha, xm.alpha),
-                d(xp.beta, xm.beta),
+                d(xp.dalpha, xm.dalpha),
+                d(xp.dbeta, xm.dbeta),
             ];
             return Ok((d(up, um), rate));
         }
         let b = t.track_width;
-        let (_, j) = self.system_trig(t0s, x, trig);
-        let Trig { sa, ca, sb, cb } = *trig;
+        let (_, j) = self.system(t0s, x, trig);
+        let Trig { a: ta, b: tb } = *trig;
+        let (sa, ca, sb, cb) = (ta.sin, ta.cos, tb.sin, tb.cos);
         let g_t = [
             -self.inv_ks * b * (sa + sb),
             -self.inv_kt * b * (1.0 + cb),
@@ -486,15 +598,13 @@ impl<'a> Suspension<'a> {
         let d_ae = -dda / sb + ae_beta * dbeta;
         let d_fj = -dda / sa + fj_alpha * dalpha;
         // EF(T, Δc) (eq. 35): the last span is λ_m − Δc
-        let ef_t = self.over_spans(x.dc, |lam| catenary_length_dtension(t, t0s, lam));
+        let ef_t = self.over_spans(
+            |lam| catenary_length_dtension(t, t0s, lam),
+            |lam| catenary_length_dtension(t, t0s, lam - x.dc),
+        );
         let last = self.spans.len() - 1;
         let d_ef = ef_t - catenary_length_dspan(t, t0s, self.spans[last] - x.dc) * ddc;
         Ok((-(d_ae + d_fj + d_ef), [dda, ddc, dalpha, dbeta]))
-    }
-
-    /// Residuals of (22), (23), (31), (32) (for checks).
-    pub fn residuals(&self, t0s: f64, x: &SuspensionState) -> [f64; 4] {
-        self.system(t0s, x).0
     }
 }
 
@@ -513,11 +623,11 @@ mod tests {
             let x = SuspensionState {
                 da: 0.01,
                 dc: 0.02,
-                alpha: t.sprocket_angle * 0.9,
-                beta: t.idler_angle * 1.1,
+                dalpha: -0.1 * t.sprocket_angle,
+                dbeta: 0.1 * t.idler_angle,
             };
             let t0s = 1.5 * t.initial_tension;
-            let (f, j) = s.system(t0s, &x);
+            let (f, j) = s.system(t0s, &x, &s.trig(&x));
             let fast = j.solve(f).unwrap();
             let dense = j.dense().lu().solve(&nalgebra::Vector4::from(f)).unwrap();
             for i in 0..4 {
@@ -530,15 +640,15 @@ mod tests {
             for col in 0..4 {
                 let h = 1e-6;
                 let shift = |d: f64| {
-                    let mut y = [x.da, x.dc, x.alpha, x.beta];
+                    let mut y = [x.da, x.dc, x.dalpha, x.dbeta];
                     y[col] += d;
                     let st = SuspensionState {
                         da: y[0],
                         dc: y[1],
-                        alpha: y[2],
-                        beta: y[3],
+                        dalpha: y[2],
+                        dbeta: y[3],
                     };
-                    s.system(t0s, &st).0
+                    s.system(t0s, &st, &s.trig(&st)).0
                 };
                 let (fp, fm) = (shift(h), shift(-h));
                 for row in 0..4 {
@@ -562,9 +672,12 @@ mod tests {
             for geometry in [Geometry::Exact, Geometry::Linearized] {
                 for &t0s in &[0.5 * t.initial_tension, 2.0 * t.initial_tension, 80.0] {
                     let x = s.solve(t0s, geometry, None).unwrap();
-                    let (slope, rate) = s.take_up_slope(t0s, geometry, &x).unwrap();
+                    let (slope, rate) = s.take_up_slope(t0s, geometry, &x, &s.trig(&x)).unwrap();
                     let h = 1e-4 * t0s;
-                    let at = |tt: f64| s.take_up(tt, &s.solve(tt, geometry, None).unwrap());
+                    let at = |tt: f64| {
+                        let x = s.solve(tt, geometry, None).unwrap();
+                        s.take_up(tt, &x, &s.trig(&x))
+                    };
                     let fd = (at(t0s + h) - at(t0s - h)) / (2.0 * h);
                     assert!(
                         (slope - fd).abs() < 1e-6 * fd.abs(),
@@ -575,7 +688,7 @@ mod tests {
                             s.solve(t0s + h, geometry, None).unwrap(),
                             s.solve(t0s - h, geometry, None).unwrap(),
                         );
-                        let fd_alpha = (xp.alpha - xm.alpha) / (2.0 * h);
+                        let fd_alpha = (xp.dalpha - xm.dalpha) / (2.0 * h);
                         let fd_da = (xp.da - xm.da) / (2.0 * h);
                         assert!(
                             (rate[2] - fd_alpha).abs() < 1e-6 * fd_alpha.abs().max(1e-9),
@@ -587,6 +700,105 @@ mod tests {
                         );
                     }
                 }
+            }
+        }
+    }
+
+    /// The take-up and the geometry residuals as differences from hard ground agree with
+    /// the plain lengths (eqs 25, 26, 35) and distances (27, 28) where those are accurate
+    /// (large changes), and stay accurate where the plain difference is round-off (tiny
+    /// changes: against the first-order change, which they must approach).
+    #[test]
+    fn differences_from_hard_ground_match_the_plain_forms() {
+        for name in ["I", "II", "III", "IV", "V"] {
+            let mut t = paper_vehicle(name).unwrap();
+            t.track_weight = 1.5;
+            let s = Suspension::new(&t);
+            let d0 = s.d0;
+            let plain = |t0s: f64, x: &SuspensionState| {
+                let (alpha, beta) = s.angles(x);
+                length_ae(&t, t.idler_height, t.idler_angle)
+                    - length_ae(&t, t.idler_height - x.da, beta)
+                    + length_fj(&t, d0, t.sprocket_angle)
+                    - length_fj(&t, d0 - x.da, alpha)
+                    + length_ef(&t, &s.spans, t.initial_tension, 0.0)
+                    - length_ef(&t, &s.spans, t0s, x.dc)
+            };
+            let x = SuspensionState {
+                da: 0.02,
+                dc: -0.03,
+                dalpha: -0.05,
+                dbeta: 0.04,
+            };
+            let t0s = 1.7 * t.initial_tension;
+            let got = s.take_up(t0s, &x, &s.trig(&x));
+            let want = plain(t0s, &x);
+            assert!((got - want).abs() < 1e-13 * 10.0, "{name}: {got} vs {want}");
+            // the geometry residuals (31), (32) against the plain distances
+            let (f, _) = s.system(t0s, &x, &s.trig(&x));
+            let (alpha, beta) = s.angles(&x);
+            let f31 = x.dc - s.c0 + idler_distance(&t, t.idler_height - x.da, beta);
+            let f32 = sprocket_distance(&t, d0 - x.da, alpha) - s.e0;
+            assert!((f[2] - f31).abs() < 1e-14 * 10.0 && (f[3] - f32).abs() < 1e-14 * 10.0);
+            // tiny changes: the take-up is linear in them (second order ~1e-24 relative
+            // 1e-12), which the plain difference cannot resolve
+            let eps = 1e-12;
+            let tiny = SuspensionState {
+                da: x.da * eps,
+                dc: x.dc * eps,
+                dalpha: x.dalpha * eps,
+                dbeta: x.dbeta * eps,
+            };
+            // tensions T0 + δ and T0 + 2δ with δ exact in floating point (so the
+            // tension change itself carries no round-off)
+            let t0 = t.initial_tension;
+            let delta = (t0 * (1.0 + 0.7 * eps)) - t0;
+            let (t_tiny, t_tiny2) = (t0 + delta, t0 + 2.0 * delta);
+            assert!(t_tiny - t0 == delta && t_tiny2 - t0 == 2.0 * delta);
+            let small = s.take_up(t_tiny, &tiny, &s.trig(&tiny));
+            let tiny2 = SuspensionState {
+                da: 2.0 * tiny.da,
+                dc: 2.0 * tiny.dc,
+                dalpha: 2.0 * tiny.dalpha,
+                dbeta: 2.0 * tiny.dbeta,
+            };
+            let double = s.take_up(t_tiny2, &tiny2, &s.trig(&tiny2));
+            assert!(
+                small != 0.0 && (double / small - 2.0).abs() < 1e-9,
+                "{name}: {small} {double}"
+            );
+            assert!(
+                (plain(t_tiny, &tiny) / small - 1.0).abs() > 1e-6,
+                "the plain form is round-off here"
+            );
+        }
+    }
+
+    /// The catenary helpers against their plain definitions.
+    #[test]
+    fn sinhc_helpers() {
+        for &x in &[1e-9f64, 1e-3, 0.05, 0.3, 0.99, 1.0, 1.5, 4.0] {
+            let plain = x.sinh() / x - 1.0;
+            assert!(
+                (sinhc_m1(x) - plain).abs() <= 1e-15 + 1e-12 * plain.abs(),
+                "{x}"
+            );
+            // the slope against differences (for small x against its leading terms)
+            let fd = if x < 0.05 {
+                x / 3.0 + x * x * x / 30.0
+            } else {
+                let h = 1e-5 * x;
+                ((x + h).sinh() / (x + h) - (x - h).sinh() / (x - h)) / (2.0 * h)
+            };
+            assert!((sinhc_prime(x) - fd).abs() < 1e-6 * fd.abs(), "{x}");
+            for &f in &[0.999, 0.9, 0.5] {
+                let x1 = f * x;
+                let plain = x.sinh() / x - x1.sinh() / x1;
+                let got = sinhc_drop(x, x1, x - x1);
+                assert!(
+                    (got - plain).abs() <= 1e-14 + 1e-9 * plain.abs(),
+                    "{x} {f}: {got} vs {plain}"
+                );
             }
         }
     }

@@ -409,8 +409,8 @@ fn analytic_jacobian_matches_central_differences() {
                             let (mut yp, mut ym) = (y, y);
                             yp[j] += h;
                             ym[j] -= h;
-                            let fp = p.evaluate(&yp, Some(st.susp)).unwrap().f;
-                            let fm = p.evaluate(&ym, Some(st.susp)).unwrap().f;
+                            let fp = p.evaluate(&yp, Some(&st)).unwrap().f;
+                            let fm = p.evaluate(&ym, Some(&st)).unwrap().f;
                             for i in 0..3 {
                                 let fd = (fp[i] - fm[i]) / (2.0 * h);
                                 // relative to the row's size: entries near 0 are judged by it
@@ -435,66 +435,31 @@ fn analytic_jacobian_matches_central_differences() {
     assert!(liftoff > 0, "the lift-off branch was not exercised");
 }
 
-/// The state's tangent: moving a state by dy along it changes every field as evaluating at
-/// y + dy does, up to O(|dy|²) (a wrong row would leave an error of order |dy|), at solutions
-/// and away from them, over vehicles, n (lift-off included), k and geometries.
-#[test]
-fn state_tangent_is_first_order_exact() {
-    let (mut count, mut worst) = (0, 0.0f64);
-    for name in ["I", "III", "V"] {
-        let t = paper_vehicle(name).unwrap();
-        let pbar = t.nominal_pressure();
-        for &n in &[0.3, 0.7, 1.0, 1.3, 2.0] {
-            for &zbar in &[0.003, 0.03, 0.15] {
-                let k = pbar / f64::powf(zbar, n);
-                for geometry in [Geometry::Exact, Geometry::Linearized] {
-                    let p = crate::solve::Problem::new(&t, Terrain { k, n }, geometry).unwrap();
-                    let sol = crate::solve::solve_problem(&p, None).unwrap();
-                    for shift in [[0.0, 0.0, 0.0], [0.05, -0.2, 0.3]] {
-                        let y = sol.unknowns + nalgebra::Vector3::from(shift);
-                        let Ok((st, _, Some(tangent))) =
-                            p.evaluate_linearized(&y, Some(&sol.state))
-                        else {
-                            continue;
-                        };
-                        let dy = nalgebra::Vector3::new(0.7, -0.4, 0.9) * 1e-7;
-                        let moved = st.moved(&tangent, &dy).unwrap().linear();
-                        let exact = p.evaluate(&(y + dy), Some(st.susp)).unwrap().linear();
-                        let here = st.linear();
-                        for i in 0..moved.len() {
-                            if exact[i] == moved[i] {
-                                continue; // incl. ln q = −∞ on the surface
-                            }
-                            // the change along the tangent against the evaluated change:
-                            // they differ by O(|dy|) relatively (≲ 1e-5), a wrong row by
-                            // its error; round-off in the fields is ~1e-15 of their size
-                            let change = (exact[i] - here[i]).abs();
-                            let dev = (moved[i] - exact[i]).abs()
-                                / (change + 1e-9 * exact[i].abs()).max(1e-300);
-                            worst = worst.max(dev);
-                            count += 1;
-                            assert!(
-                                dev < 1e-4,
-                                "{name} n={n} zbar={zbar} {geometry:?} shift={shift:?} field {i}: \
-                                 moved {} vs evaluated {} (from {})",
-                                moved[i],
-                                exact[i],
-                                here[i]
-                            );
-                        }
-                    }
-                }
-            }
-        }
-    }
-    eprintln!("state tangent: {count} fields compared, worst deviation {worst:e}");
-    assert!(count > 1000, "{count}");
-}
-
-/// A solution (whose last Newton step may be taken along the state's tangent) is the state
-/// a full evaluation gives at its unknowns, and that evaluation's residual is converged.
+/// A solution is the state a fresh evaluation gives at its unknowns (the geometry solved
+/// from hard ground, not from the iteration's seeds), and that evaluation's residual is
+/// converged.
 #[test]
 fn solutions_are_evaluations_at_their_unknowns() {
+    let fields = |st: &crate::solve::State| {
+        let x = st.susp;
+        [
+            st.s,
+            st.z_m,
+            st.z_c,
+            st.x0,
+            st.h,
+            st.t0s,
+            x.da,
+            x.dc,
+            x.dalpha,
+            x.dbeta,
+            st.r1,
+            st.r2,
+            st.r3,
+            st.length_gain,
+            st.length_take_up,
+        ]
+    };
     let mut worst = 0.0f64;
     for name in ["I", "II", "IV"] {
         let t = paper_vehicle(name).unwrap();
@@ -503,15 +468,14 @@ fn solutions_are_evaluations_at_their_unknowns() {
                 for geometry in [Geometry::Exact, Geometry::Linearized] {
                     let p = crate::solve::Problem::new(&t, Terrain { k, n }, geometry).unwrap();
                     let sol = crate::solve::solve_problem(&p, None).unwrap();
-                    let full = p.evaluate(&sol.unknowns, Some(sol.state.susp)).unwrap();
-                    // converged, or at the residual's round-off level (firm ground, small n)
-                    let bound = crate::solve::TOLERANCE.max(2.0 * p.noise(&full));
+                    let full = p.evaluate(&sol.unknowns, None).unwrap();
                     assert!(
-                        full.residual() < bound,
-                        "{name} n={n} k={k} {geometry:?}: residual {:e} at the unknowns (bound {bound:e})",
+                        full.residual() < crate::solve::TOLERANCE
+                            && sol.residual == sol.state.residual(),
+                        "{name} n={n} k={k} {geometry:?}: residual {:e} at the unknowns",
                         full.residual()
                     );
-                    let (a, b) = (sol.state.linear(), full.linear());
+                    let (a, b) = (fields(&sol.state), fields(&full));
                     for i in 0..a.len() {
                         if a[i] == b[i] {
                             continue;
