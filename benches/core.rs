@@ -44,7 +44,7 @@ fn solves(c: &mut Criterion) {
         })
     });
     c.bench_function("evaluate system (vehicle I, n=0.8)", |b| {
-        b.iter(|| p.evaluate(black_box(&y), Some(sol.state.susp)).unwrap())
+        b.iter(|| p.evaluate(black_box(&y), Some(&sol.state)).unwrap())
     });
     c.bench_function(
         "evaluate system and analytic Jacobian (vehicle I, n=0.8)",
