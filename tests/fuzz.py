@@ -9,7 +9,9 @@ long campaign whose figures the README states)::
 A design counts as *wrong* when ``tp.solve`` returns it (``converged``) but the reference's
 relative residuals at the returned state exceed 1e-9; as *failed* when ``tp.solve`` raises
 ``ConvergenceError``; as *invalid* when the track system or terrain is refused with
-``ValueError`` (the design leaves the model, e.g. a track sagging below the ground).
+``ValueError`` (the design leaves the model, e.g. a track sagging below the ground); as
+*outside* when the solve fails and says that the suspension geometry leaves the model on
+the way (no admissible state at the tensions the terrain asks for).
 """
 
 from __future__ import annotations
@@ -70,7 +72,7 @@ def design(rng: np.random.Generator) -> tuple[dict, float, float]:
 
 def check(fields: dict, k: float, n: float) -> tuple[str, float, str]:
     """(outcome, worst independent residual, message): outcome one of "invalid",
-    "failed", "ok", "wrong"."""
+    "outside", "failed", "ok", "wrong"."""
     try:
         track = tp.TrackSystem(**fields)
         terrain = tp.Terrain(k=k, n=n)
@@ -81,7 +83,7 @@ def check(fields: dict, k: float, n: float) -> tuple[str, float, str]:
     except ValueError as e:
         return "invalid", math.nan, str(e)
     except tp.ConvergenceError as e:
-        return "failed", e.residual, str(e)
+        return ("outside" if "leaves the model" in str(e) else "failed"), e.residual, str(e)
     worst = independent_residual(r)
     if not (r.converged and r.residual <= WRONG and worst <= WRONG):
         return "wrong", worst, f"reported residual {r.residual:.2e}, independent {worst:.2e}"
@@ -103,7 +105,7 @@ def independent_residual(r: tp.Result) -> float:
 
 def campaign(designs: int, seed: int) -> dict:
     rng = np.random.default_rng(seed)
-    counts = {"invalid": 0, "failed": 0, "ok": 0, "wrong": 0}
+    counts = {"invalid": 0, "outside": 0, "failed": 0, "ok": 0, "wrong": 0}
     examples: dict[str, list] = {"failed": [], "wrong": []}
     worst_ok = 0.0
     for _ in range(designs):
@@ -135,12 +137,13 @@ def main(argv=None) -> int:
             parts = pool.starmap(campaign, [(per, s) for s in seeds])
     counts = {key: sum(p["counts"][key] for p in parts) for key in parts[0]["counts"]}
     worst = max(p["worst_ok"] for p in parts)
-    valid = counts["ok"] + counts["wrong"] + counts["failed"]
+    valid = counts["ok"] + counts["wrong"] + counts["failed"] + counts["outside"]
     print(f"designs {sum(counts.values())}, seed {a.seed}, {time.time() - t0:.0f} s")
     for key, v in counts.items():
         print(f"  {key:8s} {v}")
     if valid:
         print(f"  solved {100 * counts['ok'] / valid:.3f} % of the valid designs")
+        print(f"  solved {100 * counts['ok'] / (valid - counts['outside']):.3f} % of those not outside the model")
     print(f"  worst independent residual of a returned result: {worst:.2e}")
     for kind in ("wrong", "failed"):
         for p in parts:

@@ -19,8 +19,8 @@ def test_every_returned_solve_is_a_solution(seed):
     assert counts["ok"] > 200
     assert camp["worst_ok"] <= fuzz.WRONG
     # the solver finds nearly every valid design (see the README for the long run)
-    valid = counts["ok"] + counts["failed"]
-    assert counts["failed"] <= 0.02 * valid, camp["examples"]["failed"]
+    valid = counts["ok"] + counts["failed"] + counts["outside"]
+    assert counts["failed"] + counts["outside"] <= 0.02 * valid, camp["examples"]["failed"]
 
 
 def test_sweep_points_are_solutions_and_match_cold_solves():

@@ -6,6 +6,7 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "ACCEPT_RESIDUAL",
     "BATCH_LINE",
     "ConvergenceError",
     "OUTPUT_COLUMNS",
@@ -23,6 +24,7 @@ __all__ = [
 ]
 
 PAPER_VEHICLES: list[str]
+ACCEPT_RESIDUAL: float
 BATCH_LINE: int
 OUTPUT_COLUMNS: list[str]
 SENS_OUTPUTS: list[str]

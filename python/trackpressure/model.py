@@ -74,16 +74,23 @@ class TrackSystem:
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if f.name in _INT_FIELDS:
+                low, high = (2, 10_000) if f.name == "road_wheels" else (0, 10_000)
                 if isinstance(v, bool) or not isinstance(v, numbers.Integral):
-                    if isinstance(v, float) and v.is_integer():
+                    if isinstance(v, float) and v.is_integer() and low <= v <= high:
                         object.__setattr__(self, f.name, int(v))
                         continue
-                    raise ValueError(f"{f.name} = {v!r} is invalid: must be an integer")
+                    raise ValueError(f"{f.name} = {v!r} is invalid: must be an integer in [{low}, {high}]")
+                if not low <= v <= high:
+                    raise ValueError(f"{f.name} = {v!r} is invalid: must be an integer in [{low}, {high}]")
                 object.__setattr__(self, f.name, int(v))
             elif f.name == "upper_spans":
                 if v is not None:
+                    if isinstance(v, (str, bytes)):
+                        raise ValueError(
+                            f"upper_spans = {v!r} is invalid: must be None or a sequence of rollers + 1 numbers (m)"
+                        )
                     try:
-                        spans = tuple(float(x) for x in v)
+                        spans = tuple(_number("upper_spans", x) for x in v)
                     except (TypeError, ValueError):
                         raise ValueError(
                             f"upper_spans = {v!r} is invalid: must be None or a sequence of rollers + 1 numbers (m)"
@@ -129,10 +136,17 @@ class TrackSystem:
         return self.weight / (2 * self.track_width * self.road_wheel_span)
 
 
+#: the most points a profile may have (~25 bytes each)
+PROFILE_MAX_POINTS = 20_000_000
+
+
 def _number(name: str, v: Any) -> float:
     if isinstance(v, bool) or not isinstance(v, numbers.Real):
         raise ValueError(f"{name} = {v!r} is invalid: must be a real number")
-    return float(v)
+    try:
+        return float(v)
+    except OverflowError:
+        raise ValueError(f"{name} = {v!r} is invalid: must be a number below 1.8e308 (a float)") from None
 
 
 @dataclass(frozen=True)
@@ -223,6 +237,7 @@ class Result:
     sinkage: float
     min_sinkage: float
     junction_sinkage: float
+    log_min_sinkage_ratio: float
     junction_angle_deg: float
     junction_x: float
     outer_contact_angle_deg: float
@@ -271,21 +286,27 @@ class Result:
         landmarks: every wheel axis (p = MMP), every mid-span (z = z_m), every junction."""
         if isinstance(points_per_span, bool) or not isinstance(points_per_span, numbers.Integral):
             raise ValueError(f"points_per_span = {points_per_span!r} is invalid: must be an integer >= 6")
-        if not 6 <= points_per_span <= 10_000_000:
-            raise ValueError(f"points_per_span = {points_per_span} is invalid: must be in [6, 10000000]")
+        spans = self.track.road_wheels - 1
+        most = max(6, PROFILE_MAX_POINTS // (spans + 1))
+        if not 6 <= points_per_span <= most:
+            raise ValueError(
+                f"points_per_span = {points_per_span} is invalid: must be in [6, {most}] for "
+                f"{self.track.road_wheels} road wheels (at most {PROFILE_MAX_POINTS} profile points)"
+            )
         x, z, p, seg = _core.profile(self.track._core_dict(), self.k, self.n, self._values, int(points_per_span))
         return Profile(x, z, p, seg)
 
     def sinkage_at(self, x: Any) -> np.ndarray:
         """Sinkage z (m) at positions x (m from the front road-wheel axis); 0 outside the contact."""
-        xa = np.ascontiguousarray(np.asarray(x, dtype=float).ravel())
+        xa = np.require(np.asarray(x, dtype=float).ravel(), np.float64, ["C", "A"])
         z, _ = _core.sinkage_at_x(self.track._core_dict(), self.k, self.n, self._values, xa)
         return z.reshape(np.shape(x))
 
     def pressure_at(self, x: Any) -> np.ndarray:
         """Pressure p = k z^n (kN/m²) at positions x (m from the front road-wheel axis)."""
         z = self.sinkage_at(x)
-        return np.where(z > 0, self.k * np.abs(z) ** self.n, 0.0)
+        with np.errstate(invalid="ignore"):
+            return np.where(np.isnan(z), np.nan, np.where(z > 0, self.k * np.abs(z) ** self.n, 0.0))
 
     @property
     def contact_extent(self) -> tuple[float, float]:
@@ -368,7 +389,7 @@ def rowland_mmp(track: TrackSystem, track_pitch: float | None = None) -> float:
     pitch = track.track_pitch if track_pitch is None else track_pitch
     if pitch is None:
         raise ValueError("track_pitch = None is invalid: Rowland's formula needs the track pitch (m)")
-    return _core.rowland_mmp(track._core_dict(), float(pitch))
+    return _core.rowland_mmp(track._core_dict(), _number("track_pitch", pitch))
 
 
 PAPER_VEHICLES: Sequence[str] = tuple(_core.PAPER_VEHICLES)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -82,11 +83,42 @@ class SweepResult:
 
 
 def _as_array(name: str, v: Any) -> np.ndarray:
+    """A sweep input as an aligned float64 array: real numbers only (no strings, booleans or
+    complex numbers converted behind the user's back)."""
+    bad = ValueError(f"{name} = {v!r} is invalid: must be a real number or an array of real numbers")
+    if isinstance(v, (str, bytes, bool)):
+        raise bad
     try:
-        a = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {v!r} is invalid: must be a number or an array of numbers") from None
-    return a
+        a = np.asarray(v)
+    except (TypeError, ValueError, OverflowError):
+        raise bad from None
+    if a.dtype.kind not in "iuf":
+        if a.dtype.kind == "O":
+            try:
+                return _as_array(name, np.array([_real(name, x) for x in a.ravel()]).reshape(a.shape))
+            except ValueError:
+                raise bad from None
+        raise bad
+    try:
+        return np.require(a.astype(np.float64, copy=False), np.float64, ["C", "A"])
+    except OverflowError:
+        raise bad from None
+
+
+def _real(name: str, x: Any) -> float:
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise ValueError(name)
+    return float(x)
+
+
+def _threads(threads: Any) -> int | None:
+    """The thread count of a sweep: None, or an integer in [1, 4 x the cores]."""
+    if threads is None:
+        return None
+    most = 4 * (os.cpu_count() or 1)
+    if isinstance(threads, (bool, np.bool_)) or not isinstance(threads, (int, np.integer)) or not 1 <= threads <= most:
+        raise ValueError(f"threads = {threads!r} is invalid: must be None or an integer in [1, {most}] (4 x the cores)")
+    return int(threads)
 
 
 def _progress_bar(progress, total):
@@ -225,8 +257,7 @@ def sweep(
         terrain_axis = False
         terrains = [None]
     _check_geometry_and_fields(geometry, vary)
-    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
-        raise ValueError(f"threads = {threads!r} is invalid: must be an integer >= 1 or None")
+    threads = _threads(threads)
 
     arrays = {name: _as_array(name, v) for name, v in vary.items()}
     if terrain is None:
@@ -239,7 +270,7 @@ def sweep(
 
     chunk = _whole_lines(chunk_size, 16 * 1024, "chunk_size")
 
-    flat = {name: np.ascontiguousarray(np.broadcast_to(a, inner)).reshape(-1) for name, a in arrays.items()}
+    flat = {name: np.require(np.broadcast_to(a, inner), np.float64, ["C", "A"]).reshape(-1) for name, a in arrays.items()}
     collected = _Collector(total, shape)
     k_used = np.empty(total)
     n_used = np.empty(total)

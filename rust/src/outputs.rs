@@ -12,6 +12,9 @@ pub struct Outputs {
     pub min_sinkage: f64,
     /// z_c, sinkage at the junction of track and wheel, m.
     pub junction_sinkage: f64,
+    /// ln(z_m / z_c) (−∞ where the track lies on the surface): the track's shape between
+    /// the wheels also where z_m underflows (firm ground, n ≥ 1).
+    pub log_min_sinkage_ratio: f64,
     /// φ_c, junction angle, rad.
     pub junction_angle: f64,
     /// x_c, horizontal distance mid-span → junction, m.
@@ -91,6 +94,7 @@ impl Outputs {
             sinkage: st.s,
             min_sinkage: st.z_m,
             junction_sinkage: st.z_c,
+            log_min_sinkage_ratio: st.ln_q,
             junction_angle: st.phi_c,
             junction_x: st.x_c,
             outer_contact_angle: st.phi_s,
@@ -139,10 +143,11 @@ impl Outputs {
 /// The numeric outputs, one (public name, getter) pair each: names and values come from
 /// the same table, so they cannot drift apart. Angles in degrees, as in the Python API.
 #[allow(clippy::type_complexity)]
-const COLUMNS: [(&str, fn(&Outputs) -> f64); 24] = [
+const COLUMNS: [(&str, fn(&Outputs) -> f64); 25] = [
     ("sinkage", |o| o.sinkage),
     ("min_sinkage", |o| o.min_sinkage),
     ("junction_sinkage", |o| o.junction_sinkage),
+    ("log_min_sinkage_ratio", |o| o.log_min_sinkage_ratio),
     ("junction_angle_deg", |o| o.junction_angle.to_degrees()),
     ("junction_x", |o| o.junction_x),
     ("outer_contact_angle_deg", |o| {
@@ -169,10 +174,10 @@ const COLUMNS: [(&str, fn(&Outputs) -> f64); 24] = [
 ];
 
 /// Names of the numeric outputs in [`Outputs::columns`] (the Python API's, angles in degrees).
-pub const COLUMN_NAMES: [&str; 24] = {
-    let mut names = [""; 24];
+pub const COLUMN_NAMES: [&str; 25] = {
+    let mut names = [""; 25];
     let mut i = 0;
-    while i < 24 {
+    while i < 25 {
         names[i] = COLUMNS[i].0;
         i += 1;
     }
@@ -181,7 +186,7 @@ pub const COLUMN_NAMES: [&str; 24] = {
 
 impl Outputs {
     /// The numeric outputs in the order of [`COLUMN_NAMES`], angles in degrees.
-    pub fn columns(&self) -> [f64; 24] {
+    pub fn columns(&self) -> [f64; 25] {
         COLUMNS.map(|(_, get)| get(self))
     }
 }

@@ -32,6 +32,9 @@ pub struct Curve {
     pub s: f64,
     pub z_m: f64,
     pub z_c: f64,
+    /// ln(z_m / z_c): the shape between the wheels (finite where z_m itself underflows,
+    /// firm ground with n ≥ 1); −∞ where the track lies on the surface (n < 1).
+    pub ln_q: f64,
     pub x_c: f64,
     pub x0: f64,
     pub h: f64,
@@ -44,93 +47,110 @@ impl Curve {
         ((self.n + 1.0) * self.h / (2.0 * self.k)).sqrt()
     }
 
+    /// ln(z_m / z) for a sinkage z on the terrain part (−∞ on the surface branch).
+    fn ln_ratio(&self, z: f64) -> f64 {
+        self.ln_q + (self.z_c / z).ln()
+    }
+
     /// Distance ξ from mid-span at which the track on the terrain has sinkage z (eq. 12).
     pub fn xi_of_z(&self, z: f64) -> f64 {
-        let lq = if self.z_m > 0.0 {
-            (self.z_m / z).ln()
-        } else {
-            f64::NEG_INFINITY
-        };
-        self.x0 + self.a() * z.powf(0.5 * (1.0 - self.n)) * shape_integral(self.n, lq)
+        self.x0 + self.a() * z.powf(0.5 * (1.0 - self.n)) * shape_integral(self.n, self.ln_ratio(z))
     }
 
     /// dz/dξ on the terrain part (eq. 8).
     fn slope(&self, z: f64) -> f64 {
         let np1 = self.n + 1.0;
-        let p = if self.z_m > 0.0 {
-            z.powf(np1) * (-(np1 * (self.z_m / z).ln()).exp_m1())
-        } else {
-            z.powf(np1)
-        };
+        let p = z.powf(np1) * (-(np1 * self.ln_ratio(z)).exp_m1());
         p.max(0.0).sqrt() / self.a()
     }
 
     /// Sinkage of the track on the terrain at distance ξ ∈ [0, x_c] from mid-span.
     /// `guess` is a nearby sinkage (the previous point), or None.
     pub fn z_of_xi(&self, xi: f64, guess: Option<f64>) -> f64 {
+        if xi.is_nan() {
+            return f64::NAN;
+        }
         if xi <= self.x0 {
             return self.z_m;
         }
         if xi >= self.x_c {
             return self.z_c;
         }
-        if self.n == 1.0 && self.z_m > 0.0 {
-            return self.z_m * ((self.k / self.h).sqrt() * xi).cosh();
+        let ln_zm = self.z_c.ln() + self.ln_q;
+        if self.n == 1.0 && ln_zm.is_finite() {
+            // z_m cosh(u), in logarithms so that an underflowing z_m still gives the shape
+            let u = (self.k / self.h).sqrt() * xi;
+            return (ln_zm + u + (-2.0 * u).exp().ln_1p() - std::f64::consts::LN_2).exp();
         }
-        if self.z_m == 0.0 {
-            // lift-off: closed form of MODEL.md §6
+        if self.ln_q == f64::NEG_INFINITY {
+            // lift-off: closed form
             let c = 0.5 * (1.0 - self.n) / self.a();
             return (c * (xi - self.x0)).powf(2.0 / (1.0 - self.n));
         }
-        // safeguarded Newton on ξ(z) = xi in [z_m, z_c]
-        let (mut lo, mut hi) = (self.z_m, self.z_c);
-        let mut z = guess.unwrap_or_else(|| {
-            let curv = self.k * self.z_m.powf(self.n) / self.h;
-            self.z_m + 0.5 * curv * xi * xi
+        // safeguarded Newton on ξ(e^u) = xi in u = ln z ∈ [ln z_m, ln z_c] (z_m may be many
+        // orders of magnitude below z_c, or underflow)
+        let (mut lo, mut hi) = (ln_zm, self.z_c.ln());
+        let mut u = guess.map(f64::ln).unwrap_or_else(|| {
+            let curv = self.k * ln_zm.exp().powf(self.n) / self.h;
+            (ln_zm.exp() + 0.5 * curv * xi * xi).ln()
         });
-        if !(z > lo && z < hi) {
-            z = 0.5 * (lo + hi);
+        if !(u > lo && u < hi) {
+            u = 0.5 * (lo + hi);
         }
-        for _ in 0..60 {
+        for _ in 0..200 {
+            let z = u.exp();
             let f = self.xi_of_z(z) - xi;
             if f > 0.0 {
-                hi = z;
+                hi = u;
             } else {
-                lo = z;
+                lo = u;
             }
-            let d = f * self.slope(z);
-            let mut next = z - d;
+            let d = f * self.slope(z) / z;
+            let mut next = u - d;
             let newton_step = next > lo && next < hi;
             if !newton_step {
                 next = 0.5 * (lo + hi);
             }
             // Newton converges quadratically: a Newton correction below 1e-8 leaves an
             // error ~1e-16, so the corrected value needs no further evaluation
-            if (newton_step && d.abs() <= 1e-8 * z) || hi - lo <= 1e-15 * hi {
-                return next;
+            if (newton_step && d.abs() <= 1e-8) || hi - lo <= 1e-15 {
+                return next.exp();
             }
-            z = next;
+            u = next;
         }
-        z
+        u.exp()
     }
 
     /// Sinkage under a road wheel at horizontal distance x from its axis (eq. 15).
     pub fn z_wheel(&self, x: f64) -> f64 {
-        let c = (self.r * self.r - x * x).max(0.0).sqrt();
-        (self.s - self.r + c).max(0.0)
+        // s − (r − sqrt(r² − x²)) with the chord's drop written without cancellation; at
+        // the surface intersection the difference is round-off (≲ 4ε s) and counts as 0
+        let root = (self.r * self.r - x * x).max(0.0).sqrt();
+        let z = self.s - x * x / (self.r + root);
+        if z > 4.0 * f64::EPSILON * self.s {
+            z
+        } else {
+            0.0
+        }
     }
 }
 
 /// Sinkage and segment at any position x along the vehicle (0 outside the contact).
 pub fn sinkage_at(c: &Curve, x: f64) -> (f64, Segment) {
+    if x.is_nan() {
+        return (f64::NAN, Segment::Terrain);
+    }
     let xs = c.r * c.phi_s.sin();
     let span = 2.0 * c.l * (c.wheels - 1) as f64;
+    // within a few ulps of the contact's ends (which callers may compute as L ± r sin φ_s,
+    // L differing from 2l(N − 1) in the last bit) the sinkage is round-off: 0
+    let inside = xs - 8.0 * f64::EPSILON * (span + xs);
     if x <= 0.0 {
-        let z = if x >= -xs { c.z_wheel(x) } else { 0.0 };
+        let z = if x > -inside { c.z_wheel(x) } else { 0.0 };
         return (z, Segment::OuterWheel);
     }
     if x >= span {
-        let z = if x <= span + xs {
+        let z = if x - span < inside {
             c.z_wheel(x - span)
         } else {
             0.0
@@ -200,7 +220,7 @@ pub fn half_period(c: &Curve, pts: usize) -> Vec<(f64, f64, Segment)> {
             c.z_c
         } else {
             // second-order Taylor step from the previous point: z' from eq. (8), z'' = k z^n / H
-            let closed_form = c.n == 1.0 && c.z_m > 0.0;
+            let closed_form = c.n == 1.0 && c.ln_q.is_finite();
             let guess = prev.filter(|_| !closed_form).map(|(xp, zp)| {
                 let d = xi - xp;
                 zp + c.slope(zp) * d + 0.5 * c.k * zp.powf(c.n) / c.h * d * d
@@ -293,6 +313,7 @@ mod tests {
             s: st.s,
             z_m: st.z_m,
             z_c: st.z_c,
+            ln_q: st.ln_q,
             x_c: st.x_c,
             x0: st.x0,
             h: st.h,

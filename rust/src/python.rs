@@ -206,6 +206,7 @@ fn curve_of(track: &TrackSystem, k: f64, n: f64, out: &Bound<'_, PyDict>) -> PyR
         s,
         z_m: get_f64(out, "min_sinkage")?,
         z_c: get_f64(out, "junction_sinkage")?,
+        ln_q: get_f64(out, "log_min_sinkage_ratio")?,
         x_c: get_f64(out, "junction_x")?,
         x0: get_f64(out, "liftoff_half_length")?,
         h: get_f64(out, "horizontal_tension")?,
@@ -330,10 +331,13 @@ fn solve_batch<'py>(
         sensitivities,
     };
     let len = input.checked_len().map_err(|e| to_pyerr(py, e))?;
-    if threads == Some(0) {
-        return Err(PyValueError::new_err(
-            "threads = 0 is invalid: must be >= 1 or None",
-        ));
+    let most = 4 * std::thread::available_parallelism().map_or(1, |n| n.get());
+    if let Some(t) = threads {
+        if t == 0 || t > most {
+            return Err(PyValueError::new_err(format!(
+                "threads = {t} is invalid: must be None or an integer in [1, {most}] (4 x the cores)"
+            )));
+        }
     }
     let pool = threads.map(pool).transpose()?;
     let results = py

@@ -690,11 +690,11 @@ impl Attempts {
         None
     }
 
-    fn error(&self, reason: String) -> Error {
+    fn error(&self, p: &Problem, reason: String) -> Error {
         Error::NoConvergence {
             iterations: self.iterations,
             residual: self.failure.as_ref().map_or(f64::INFINITY, |f| f.residual),
-            reason,
+            reason: format!("{reason}{}", geometry_diagnosis(p)),
         }
     }
 
@@ -752,13 +752,16 @@ pub fn solve_from(p: &Problem, starts: &[Start]) -> Result<Solution> {
         }
     }
     let Some(mut y) = y else {
-        return Err(tries.error(format!(
-            "no solution from the generic starting points ({}) nor on softer terrain; the \
+        return Err(tries.error(
+            p,
+            format!(
+                "no solution from the generic starting points ({}) nor on softer terrain; the \
              uniform-pressure sinkage (NGP/k)^(1/n) is {:.4e} m for a road-wheel radius of {} m",
-            tries.failure_reason(),
-            (t.nominal_pressure() / k_target).powf(1.0 / n),
-            t.road_wheel_radius
-        )));
+                tries.failure_reason(),
+                (t.nominal_pressure() / k_target).powf(1.0 / n),
+                t.road_wheel_radius
+            ),
+        ));
     };
     let mut ratio: f64 = 2.0;
     let mut steps = 0;
@@ -781,13 +784,13 @@ pub fn solve_from(p: &Problem, starts: &[Start]) -> Result<Solution> {
                 if ratio < 1.0001 {
                     let why = format!("continuation in k stalled at k = {k:.6e} ({})", e.reason);
                     tries.failure = Some(e);
-                    return Err(tries.error(why));
+                    return Err(tries.error(p, why));
                 }
             }
         }
         steps += 1;
         if steps > 400 {
-            return Err(tries.error("continuation in k took too many steps".into()));
+            return Err(tries.error(p, "continuation in k took too many steps".into()));
         }
     }
     let run = p.newton(y, 40);
@@ -796,6 +799,27 @@ pub fn solve_from(p: &Problem, starts: &[Start]) -> Result<Solution> {
     }
     match tries.fallback.take() {
         Some(c) => Ok(finish(c, tries.iterations, true)),
-        None => Err(tries.error(tries.failure_reason())),
+        None => Err(tries.error(p, tries.failure_reason())),
     }
+}
+
+/// Where a solve fails because the suspension geometry leaves the model on the way (soft
+/// springs on soft ground), say so: the span tension above which the geometry has no
+/// admissible state and the track angles there.
+fn geometry_diagnosis(p: &Problem) -> String {
+    let Some((limit, x)) = p.susp.tension_limit(p.geometry) else {
+        return String::new();
+    };
+    let (alpha, beta) = p.susp.angles(&x);
+    format!(
+        "; the suspension geometry has no admissible state above a span tension of {limit:.4} \
+         kN/m ({:.3} T0), where the track angle is {:.2} deg at the sprocket and {:.2} deg at \
+         the idler and the suspension compressed by {:.4} m (the model needs both angles in \
+         (0, 90) deg and the track rising from the end road wheels to both): this design on \
+         this terrain probably leaves the model",
+        limit / p.track.initial_tension,
+        alpha.to_degrees(),
+        beta.to_degrees(),
+        x.da
+    )
 }

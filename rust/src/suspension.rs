@@ -508,6 +508,39 @@ impl<'a> Suspension<'a> {
         }
     }
 
+    /// The span tension above which the geometry (22, 23, 31, 32) has no admissible state
+    /// continuing the hard-ground one (angles in (0°, 90°), the track rising to both
+    /// wheels), with the state there; None if there is none up to 1000 T0. A diagnostic for
+    /// failed solves (a continuation in T0s from T0: steps of 25 %, then bisection).
+    pub fn tension_limit(&self, geometry: Geometry) -> Option<(f64, SuspensionState)> {
+        let t0 = self.t.initial_tension;
+        let (mut lo, mut x) = (t0, self.hard_ground());
+        while lo < 1e3 * t0 {
+            let hi = 1.25 * lo;
+            match self.solve(hi, geometry, Some(x)) {
+                Ok(next) => {
+                    lo = hi;
+                    x = next;
+                }
+                Err(_) => {
+                    let mut hi = hi;
+                    for _ in 0..40 {
+                        let mid = 0.5 * (lo + hi);
+                        match self.solve(mid, geometry, Some(x)) {
+                            Ok(next) => {
+                                lo = mid;
+                                x = next;
+                            }
+                            Err(_) => hi = mid,
+                        }
+                    }
+                    return Some((lo, x));
+                }
+            }
+        }
+        None
+    }
+
     /// The shortening ΔAE + ΔFJ + ΔEF of the track outside the wheel span (eqs 24, 29, 30,
     /// 36), each a difference from hard ground written without cancellation: the length
     /// gain it balances can be nanometres where the lengths are metres.
