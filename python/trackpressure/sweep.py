@@ -270,7 +270,9 @@ def sweep(
 
     chunk = _whole_lines(chunk_size, 16 * 1024, "chunk_size")
 
-    flat = {name: np.require(np.broadcast_to(a, inner), np.float64, ["C", "A"]).reshape(-1) for name, a in arrays.items()}
+    flat = {
+        name: np.require(np.broadcast_to(a, inner), np.float64, ["C", "A"]).reshape(-1) for name, a in arrays.items()
+    }
     collected = _Collector(total, shape)
     k_used = np.empty(total)
     n_used = np.empty(total)
