@@ -104,3 +104,10 @@ def test_consecutive_sweeps_do_not_share_inputs(client):
     a2 = tpd.sweep(T, np.array([500.0, 900.0]), 1.0, client=client)
     assert np.array_equal(a.mmp, a2.mmp)
     assert b.mmp[0] == tp.sweep(T, k=5000.0, n=1.0).mmp
+
+
+def test_all_scalar_inputs_like_a_local_sweep(client):
+    r = tpd.sweep(T, k=2000.0, n=1.0, client=client)
+    loc = tp.sweep(T, k=2000.0, n=1.0)
+    assert r.shape == loc.shape == ()
+    assert r.mmp == loc.mmp and r.status == loc.status == tp.CONVERGED

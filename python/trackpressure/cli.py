@@ -57,10 +57,13 @@ def parse_terrain(text: str, terrain_file: str | None = None) -> Terrain:
         if "=" not in item:
             raise UsageError(f"terrain {text!r}: expected key=value pairs such as k=2000,n=1")
         key, val = item.split("=", 1)
+        key = key.strip().lower()
+        if key in parts:
+            raise UsageError(f"terrain {text!r}: {key} is given twice")
         try:
-            parts[key.strip().lower()] = float(val)
+            parts[key] = float(val)
         except ValueError:
-            raise UsageError(f"terrain {text!r}: {key.strip()} = {val!r} is not a number") from None
+            raise UsageError(f"terrain {text!r}: {key} = {val!r} is not a number") from None
     keys = set(parts)
     try:
         if keys == {"k", "n"}:
@@ -104,18 +107,51 @@ def parse_range(text: str, what: str) -> np.ndarray:
 
 
 def write_atomic(path: str, data: bytes) -> None:
-    """Write all or nothing: a temporary file beside the target, renamed when complete."""
-    d = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(d):
-        raise UsageError(f"cannot write {path}: folder {d} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".trackpressure-", suffix=".part")
+    """Write all or nothing into what ``path`` names: a regular file (new or existing, a
+    symlink's target included) gets a temporary file beside it, renamed over it when
+    complete, with the existing file's mode (a new one: 0666 less the umask); a device or
+    pipe (``/dev/null``, ``/dev/stdout``) is written directly. Any path that cannot be
+    written is a UsageError (exit 2) with a one-line reason."""
+    import stat
+
+    if not path:
+        raise UsageError("the output file name is empty")
+    target = os.path.realpath(path)
+    try:
+        st = os.stat(target)
+    except FileNotFoundError:
+        st = None
+    except OSError as e:
+        raise UsageError(f"cannot write {path}: {e.strerror}") from None
+    try:
+        if st is not None and stat.S_ISDIR(st.st_mode):
+            raise UsageError(f"cannot write {path}: it is a directory")
+        if st is not None and not stat.S_ISREG(st.st_mode):
+            with open(target, "wb") as fh:  # a device or pipe: no rename over it
+                fh.write(data)
+            return
+        d = os.path.dirname(target)
+        if not os.path.isdir(d):
+            raise UsageError(f"cannot write {path}: folder {d} does not exist")
+        if st is not None:
+            mode = stat.S_IMODE(st.st_mode)
+        else:
+            umask = os.umask(0)
+            os.umask(umask)
+            mode = 0o666 & ~umask
+        fd, tmp = tempfile.mkstemp(dir=d, prefix=".trackpressure-", suffix=".part")
+    except OSError as e:
+        raise UsageError(f"cannot write {path}: {e.strerror}") from None
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
+        os.chmod(tmp, mode)
+        os.replace(tmp, target)
+    except BaseException as e:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(e, OSError):
+            raise UsageError(f"cannot write {path}: {e.strerror}") from None
         raise
 
 
@@ -199,7 +235,12 @@ def cmd_sweep(args) -> int:
         if "=" not in spec:
             raise UsageError(f"--vary {spec!r}: expected field=a:b:count")
         field, rng = spec.split("=", 1)
-        axes[field.strip()] = parse_range(rng, f"--vary {field}")
+        field = field.strip()
+        if field in ("k", "n"):
+            raise UsageError(f"--vary {spec!r}: give {field} with --{field}, not --vary")
+        if field in axes:
+            raise UsageError(f"--vary {spec!r}: {field} is varied twice")
+        axes[field] = parse_range(rng, f"--vary {field}")
     names = list(axes)
     grids = np.meshgrid(*axes.values(), indexing="ij")
     kw = dict(zip(names, grids))
@@ -415,6 +456,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        for flag in ("out", "plot"):
+            if getattr(args, flag, None) == "":
+                raise UsageError(f"--{flag} '' is empty: give a file name")
         return args.func(args)
     except (UsageError, VehicleFileError, TerrainFileError, ValueError, TypeError) as e:
         print(f"trackpressure: error: {e}", file=sys.stderr)

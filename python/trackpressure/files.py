@@ -51,6 +51,8 @@ def _read_toml(path, err=VehicleFileError) -> dict:
         raise err(f"{path}: no such file") from None
     except tomllib.TOMLDecodeError as e:
         raise err(f"{path}: not valid TOML: {e}") from None
+    except UnicodeDecodeError as e:
+        raise err(f"{path}: not UTF-8 text (TOML files are UTF-8): {e.reason} at byte {e.start}") from None
     except OSError as e:
         raise err(f"{path}: cannot be read: {e}") from None
 
