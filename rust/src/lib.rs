@@ -23,4 +23,6 @@ pub use solve::{solve, Solution, State};
 pub mod python;
 
 #[cfg(test)]
+mod fuzz;
+#[cfg(test)]
 mod tests;

@@ -74,6 +74,9 @@ impl Geometry {
     }
 }
 
+/// The largest road-wheel or roller count accepted.
+pub const MAX_COUNT: u32 = 10_000;
+
 fn positive_finite(name: &str, v: f64, unit: &str) -> Result<()> {
     if v.is_finite() && v > 0.0 {
         Ok(())
@@ -117,11 +120,18 @@ impl TrackSystem {
         positive_finite("track_width", self.track_width, "m")?;
         positive_finite("road_wheel_span", self.road_wheel_span, "m")?;
         positive_finite("road_wheel_radius", self.road_wheel_radius, "m")?;
-        if self.road_wheels < 2 {
+        if !(2..=MAX_COUNT).contains(&self.road_wheels) {
             return Err(Error::invalid(
                 "road_wheels",
                 self.road_wheels,
-                "an integer >= 2",
+                &format!("an integer in [2, {MAX_COUNT}]"),
+            ));
+        }
+        if self.rollers > MAX_COUNT {
+            return Err(Error::invalid(
+                "rollers",
+                self.rollers,
+                &format!("an integer in [0, {MAX_COUNT}]"),
             ));
         }
         angle("sprocket_angle_deg", self.sprocket_angle)?;

@@ -96,6 +96,9 @@ const V0: f64 = 4.0;
 /// (1 − v^{−(n+1)})^{−1/2} integrated term by term in closed form. Exact for every q,
 /// including q → 0 (where I → 2/(1−n) for n < 1 and diverges for n ≥ 1).
 pub fn shape_integral(n: f64, lq: f64) -> f64 {
+    if !in_domain(n, lq, 1.0) {
+        return f64::NAN;
+    }
     if n == 1.0 {
         // arccosh(1/q) = ln((1 + sqrt(1 − q²)) / q)
         return -lq + (-(2.0 * lq).exp_m1()).sqrt().ln_1p();
@@ -111,6 +114,10 @@ fn shape_integral_any(n: f64, lq: f64) -> f64 {
     }
     let xm1 = (-lq).exp_m1(); // 1/q − 1
     let half1mn = 0.5 * (1.0 - n);
+    if half1mn * lq > 709.0 {
+        // n > 1: I ~ q^{(1−n)/2} J(∞) overflows
+        return f64::INFINITY;
+    }
     if xm1 <= V0 - 1.0 {
         return (half1mn * lq).exp() * j_near(np1, xm1);
     }
@@ -176,12 +183,26 @@ pub fn length_excess(n: f64, lq: f64, c: f64) -> f64 {
 /// ∂g/∂c = −sqrt(P) / (S (S + c)); the lower limit contributes nothing (g(0) = 0), so
 /// ∂Ê/∂ln q = −(n+1) q^{n+1} ∫ ∂g/∂P du.
 pub fn length_excess_d(n: f64, lq: f64, c: f64) -> [f64; 3] {
+    if !in_domain(n, lq, c) {
+        return [f64::NAN; 3];
+    }
     excess_and_shape(n, lq, c).0
+}
+
+/// Where the span integrals are defined: 0 < n ≤ 10 (the terrain's valid range: the
+/// rules' panels are laid out for it), ln q ≤ 0 (−∞ included), c > 0 finite. Outside, the
+/// public functions return NaN at once instead of running their rules.
+#[inline]
+fn in_domain(n: f64, lq: f64, c: f64) -> bool {
+    n > 0.0 && n <= 10.0 && lq <= 0.0 && c > 0.0 && c.is_finite()
 }
 
 /// The integrals of a span, I = [`shape_integral`] and [Ê, ∂Ê/∂ln q, ∂Ê/∂c] of
 /// [`length_excess_d`]: [I, Ê, ∂Ê/∂ln q, ∂Ê/∂c].
 pub fn span_integrals(n: f64, lq: f64, c: f64) -> [f64; 4] {
+    if !in_domain(n, lq, c) {
+        return [f64::NAN; 4];
+    }
     let ([e, e_lq, e_c], i) = excess_and_shape(n, lq, c);
     [i.unwrap_or_else(|| shape_integral(n, lq)), e, e_lq, e_c]
 }
@@ -348,6 +369,19 @@ pub struct Wheel {
 }
 
 impl Wheel {
+    /// Where the wheel integrals are defined: r, s > 0 finite, 0 < n ≤ 10, 0 ≤ φ ≤ φ_s;
+    /// outside, they are NaN at once.
+    #[inline]
+    fn in_domain(&self, n: f64, phi: f64) -> bool {
+        let finite_pos = |v: f64| v > 0.0 && v.is_finite();
+        finite_pos(self.r)
+            && finite_pos(self.s)
+            && n > 0.0
+            && n <= 10.0
+            && phi >= 0.0
+            && phi <= self.phi_s
+    }
+
     pub fn new(r: f64, s: f64) -> Self {
         let (phi_s, sigma_s) = if s < r {
             let sig = (0.5 * s / r).sqrt();
@@ -395,6 +429,9 @@ impl Wheel {
     /// ∂K3/∂s = n ∫_0^{φ_s} z^{n−1} cos φ dφ; from the series, with u = s/(2r):
     /// K3 = s^n u^{1/2} S(u) and ∂K3/∂s = n K3 / s + s^n (S / (2 u^{1/2}) + u^{1/2} S′) / (2r).
     pub fn k3_d(&self, n: f64) -> (f64, f64) {
+        if !self.in_domain(n, self.phi_s) {
+            return (f64::NAN, f64::NAN);
+        }
         if n == 1.0 {
             return self.linear(self.phi_s);
         }
@@ -453,6 +490,9 @@ impl Wheel {
     /// ([`Wheel::k2`], ∂/∂s at fixed φ_c) given ([`Wheel::k3`], ∂/∂s):
     /// ∂K2/∂s = n ∫_0^{φ_c} z^{n−1} cos φ dφ (∂K2/∂φ_c = z_c^n cos φ_c needs no integral).
     pub fn k2_d(&self, n: f64, phi_c: f64, k3: (f64, f64)) -> (f64, f64) {
+        if !self.in_domain(n, phi_c) {
+            return (f64::NAN, f64::NAN);
+        }
         if n == 1.0 {
             return self.linear(phi_c);
         }
