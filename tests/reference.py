@@ -1,4 +1,4 @@
-"""An independent, deliberately straightforward SciPy implementation of MODEL.md.
+"""An independent, deliberately straightforward SciPy implementation of the model (docs/model.md).
 
 It shares no code with the Rust core: the unknowns are the paper's own (s, phi_c, z_m),
 the improper integrals go through ``scipy.integrate.quad`` with its algebraic weight

@@ -1,4 +1,4 @@
-"""The paper's numbers (MODEL.md §8) through the Python API."""
+"""The paper's numbers (docs/model.md §8) through the Python API."""
 
 import itertools
 import math
@@ -59,7 +59,7 @@ def test_slope_below_11_deg_and_mmp_rises_with_k(name):
     ks = [350 * (8500 / 350) ** (i / 15) for i in range(16)]
     res = [tp.solve(track, tp.Terrain(k=k, n=1.0)) for k in ks]
     assert all(r.average_slope_deg < 11 for r in res)
-    # the average slope as MODEL.md defines it
+    # the average slope as docs/model.md §8 defines it
     l = track.road_wheel_span / (2 * (track.road_wheels - 1))
     for r in res:
         assert r.average_slope_deg == pytest.approx(math.degrees(math.atan((r.sinkage - r.min_sinkage) / l)))

@@ -24,7 +24,7 @@ _INT_FIELDS = ("road_wheels", "rollers")
 
 @dataclass(frozen=True)
 class TrackSystem:
-    """One track system of a tracked vehicle (both tracks identical), MODEL.md §1.
+    """One track system of a tracked vehicle (both tracks identical), docs/model.md §1.
 
     Attributes:
         weight: W, vehicle weight, kN.
@@ -48,7 +48,7 @@ class TrackSystem:
         initial_tension: T0, initial track tension per unit track width, kN/m.
         upper_spans: λ_1..λ_{m+1}, horizontal spacings of the upper-run supports from the
             sprocket to the tensioning wheel, m; ``None``: m + 1 equal spans over the
-            hard-ground sprocket–idler distance (MODEL.md §4).
+            hard-ground sprocket–idler distance (docs/model.md §4).
         track_pitch: t_p, m; only used by Rowland's formula.
     """
 

@@ -62,7 +62,7 @@ def table2(geometry: str = "exact") -> list[Comparison]:
 
 
 def quoted_ratios() -> list[Comparison]:
-    """The numbers quoted in the paper's text (MODEL.md §8)."""
+    """The numbers quoted in the paper's text (docs/model.md §8)."""
     i350 = _mmp("I", 350.0)
     ii350, ii8500 = _mmp("II", 350.0), _mmp("II", 8500.0)
     iii350 = _mmp("III", 350.0)

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 from .model import Terrain
 
 _WONG = (
-    "Wong, Theory of Ground Vehicles, Table 2.3 (values after Bekker and Wong), as restated in "
-    "trackpressure's MODEL.md section 9 from public code; check against the book where possible"
+    "J. Y. Wong, Theory of Ground Vehicles, Table 2.3 (values after Bekker and Wong), "
+    "quoted second-hand from public code; check against the book where possible"
 )
 
 

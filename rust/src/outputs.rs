@@ -1,4 +1,4 @@
-//! What a solve reports (MODEL.md §7), in SI units with kN; angles in radians.
+//! What a solve reports (docs/model.md §7), in SI units with kN; angles in radians.
 
 use crate::params::{Terrain, TrackSystem};
 use crate::solve::{Solution, State};

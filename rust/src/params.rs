@@ -1,9 +1,9 @@
-//! Inputs of the model (MODEL.md §1): the track system, the terrain and the geometry choice.
+//! Inputs of the model (docs/model.md §1): the track system, the terrain and the geometry choice.
 //! SI units with kN; angles in radians inside the core.
 
 use crate::error::{Error, Result};
 
-/// One track system (both tracks of the vehicle are identical), MODEL.md §1 and Table 1.
+/// One track system (both tracks of the vehicle are identical), docs/model.md §1 and Table 1.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackSystem {
     /// W, vehicle weight, kN.
@@ -37,7 +37,7 @@ pub struct TrackSystem {
     /// T0, initial track tension per unit width on hard ground, kN/m.
     pub initial_tension: f64,
     /// λ_1..λ_{m+1}, horizontal spacings of the upper-run supports, sprocket → idler, m.
-    /// `None`: m+1 equal spans over the sprocket–idler distance (MODEL.md §4).
+    /// `None`: m+1 equal spans over the sprocket–idler distance (docs/model.md §4).
     pub upper_spans: Option<Vec<f64>>,
 }
 
@@ -50,7 +50,7 @@ pub struct Terrain {
     pub n: f64,
 }
 
-/// How equations (22, 23, 31, 32) of the suspension geometry are solved (MODEL.md §6).
+/// How equations (22, 23, 31, 32) of the suspension geometry are solved (docs/model.md §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Geometry {
     /// As they stand (default).

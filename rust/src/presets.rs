@@ -1,4 +1,4 @@
-//! The five track systems of the paper's Table 1 (MODEL.md §8), with the track pitch of
+//! The five track systems of the paper's Table 1 (docs/model.md §8), with the track pitch of
 //! Table 2 for Rowland's formula.
 
 use crate::params::TrackSystem;
@@ -7,7 +7,7 @@ use crate::params::TrackSystem;
 pub const PAPER_VEHICLES: [&str; 5] = ["I", "II", "III", "IV", "V"];
 
 /// One column of Table 1, angles in degrees as printed (β0 of II is printed "28.Y'" in the
-/// source and taken as 28.5°, MODEL.md §8), plus the track pitch of Table 2.
+/// source and taken as 28.5°, docs/model.md §8), plus the track pitch of Table 2.
 #[derive(Debug, Clone, Copy)]
 pub struct PaperRow {
     pub name: &'static str,

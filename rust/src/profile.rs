@@ -1,4 +1,4 @@
-//! The track shape z(x) and pressure p(x) = k z^n over the whole contact (MODEL.md §7),
+//! The track shape z(x) and pressure p(x) = k z^n over the whole contact (docs/model.md §7),
 //! taken from the solved curve (no re-solving).
 //!
 //! x runs along the vehicle from the front road-wheel axis (x = 0) to the rear one (x = L);

@@ -1,4 +1,4 @@
-//! The track between two road wheels (MODEL.md §3, §5): the improper shape integrals of
+//! The track between two road wheels (docs/model.md §3, §5): the improper shape integrals of
 //! portion 1 and the wheel integrals of portion 2.
 //!
 //! Everything is written in the ratio q = z_m / z_c ∈ [0, 1), passed as `lq = ln q`

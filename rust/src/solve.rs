@@ -1,8 +1,8 @@
-//! The reduced system and its solution (MODEL.md §6).
+//! The reduced system and its solution (docs/model.md §6).
 //!
 //! Unknowns y = (ln s, logit θ, v) with φ_c = θ φ_s, 0 < θ < 1, and the shape variable v:
 //! * n ≥ 1: v = ln(−ln q), q = z_m / z_c ∈ (0, 1);
-//! * n < 1: the signed variable w = 1 − e^{−v} of MODEL.md §6: q = w^{2/(1−n)} for w ≥ 0
+//! * n < 1: the signed variable w = 1 − e^{−v} of docs/model.md §6: q = w^{2/(1−n)} for w ≥ 0
 //!   and, for w < 0, q = 0 with the track lying on the surface over |x| ≤ x0 = −w l
 //!   ("beyond the paper"). Writing w through v keeps full precision in 1 − w, which
 //!   matters for n close to 1 where w = q^{(1−n)/2} is close to 1 for every q.

@@ -1,4 +1,4 @@
-//! Springs, tensioner and the geometry of the suspended track (MODEL.md §4, eqs 22–36).
+//! Springs, tensioner and the geometry of the suspended track (docs/model.md §4, eqs 22–36).
 
 use crate::error::{Error, Result};
 use crate::params::{Geometry, TrackSystem};
@@ -152,6 +152,18 @@ fn sinhc_prime(x: f64) -> f64 {
 /// an interval at most a quarter of the abscissa); apart, a difference of sinhc − 1.
 #[inline]
 fn sinhc_drop(x0: f64, x1: f64, dx: f64) -> f64 {
+    let (a, b) = (x0 * x0, x1 * x1);
+    if a.max(b) < 0.01 {
+        // Σ_k (x0^{2k} − x1^{2k})/(2k+1)!, x0^{2k} − x1^{2k} = dx (x0 + x1) Σ_{j<k} a^j b^{k−1−j}
+        // (|x| < 0.1: the sixth term is below 1e-19 of the first)
+        let (s1, s2) = (1.0, a + b);
+        let s3 = a * s2 + b * b;
+        let s4 = a * s3 + b * b * b;
+        let s5 = a * s4 + b * b * b * b;
+        return dx
+            * (x0 + x1)
+            * (s1 / 6.0 + s2 / 120.0 + s3 / 5040.0 + s4 / 362_880.0 + s5 / 39_916_800.0);
+    }
     if dx.abs() <= 0.25 * x0.abs().max(x1.abs()) {
         const NODES: [(f64, f64); 4] = [
             (0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
@@ -412,7 +424,7 @@ impl<'a> Suspension<'a> {
     /// compressed past the idler height, and the track rising from the end road wheel to
     /// the sprocket and to the tensioning wheel ([`track_rise`] > 0: the root of (31), (32)
     /// that the hard-ground state is on).
-    fn admissible(&self, x: &SuspensionState) -> bool {
+    fn admissible(&self, x: &SuspensionState, trig: &Trig) -> bool {
         let t = self.t;
         let (alpha, beta) = self.angles(x);
         let in_range = |v: f64| v > 0.0 && v < std::f64::consts::FRAC_PI_2;
@@ -422,8 +434,8 @@ impl<'a> Suspension<'a> {
             && x.da < t.idler_height
             && x.da.is_finite()
             && x.dc.is_finite()
-            && track_rise(self.d0 - x.da, r - t.sprocket_radius, alpha.cos()) > 0.0
-            && track_rise(t.idler_height - x.da, r - t.idler_radius, beta.cos()) > 0.0
+            && track_rise(self.d0 - x.da, r - t.sprocket_radius, trig.a.cos) > 0.0
+            && track_rise(t.idler_height - x.da, r - t.idler_radius, trig.b.cos) > 0.0
     }
 
     /// Solve (22, 23, 31, 32) for the state at span tension `t0s` (kN/m).
@@ -462,22 +474,26 @@ impl<'a> Suspension<'a> {
                     dalpha,
                     dbeta,
                 };
-                if self.admissible(&x) {
+                if self.admissible(&x, &tr) {
                     Ok(x)
                 } else {
                     Err(fail(outside))
                 }
             }
             Geometry::Exact => {
-                let mut x = match start {
-                    Some(s) if self.admissible(&s) => s,
-                    _ => self.hard_ground(),
-                };
+                let mut x = self.hard_ground();
+                let mut trig = self.trig(&x);
+                if let Some(s) = start {
+                    let ts = self.trig(&s);
+                    if self.admissible(&s, &ts) {
+                        (x, trig) = (s, ts);
+                    }
+                }
                 for _ in 0..60 {
-                    let (f, j) = self.system(t0s, &x, &self.trig(&x));
+                    let (f, j) = self.system(t0s, &x, &trig);
                     let dx = j.solve(f).ok_or_else(|| fail("singular Jacobian"))?;
                     let mut lam = 1.0;
-                    let mut next;
+                    let (mut next, mut next_trig);
                     loop {
                         next = SuspensionState {
                             da: x.da - lam * dx[0],
@@ -485,18 +501,20 @@ impl<'a> Suspension<'a> {
                             dalpha: x.dalpha - lam * dx[2],
                             dbeta: x.dbeta - lam * dx[3],
                         };
-                        if self.admissible(&next) || lam < 1e-6 {
+                        next_trig = self.trig(&next);
+                        if self.admissible(&next, &next_trig) || lam < 1e-6 {
                             break;
                         }
                         lam *= 0.5;
                     }
-                    if !self.admissible(&next) {
+                    if !self.admissible(&next, &next_trig) {
                         return Err(fail(outside));
                     }
                     let step = (dx[0].abs() + dx[1].abs()) / self.t.road_wheel_radius
                         + dx[2].abs()
                         + dx[3].abs();
                     x = next;
+                    trig = next_trig;
                     // a full step this small leaves an error of order step² (quadratic
                     // convergence): round-off
                     if step * lam < 1e-15 || (lam == 1.0 && step < 1e-9) {

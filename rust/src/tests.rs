@@ -142,7 +142,7 @@ fn n1_closed_forms() {
 }
 
 /// n < 1 on firm terrain: the track lies on the surface over |x| ≤ x0, and beyond it
-/// z = [((1−n)/2) sqrt(2k/((n+1)H)) (x − x0)]^{2/(1−n)} (MODEL.md §6).
+/// z = [((1−n)/2) sqrt(2k/((n+1)H)) (x − x0)]^{2/(1−n)} (docs/model.md §6).
 #[test]
 fn liftoff_closed_form() {
     let mut seen = 0;
