@@ -59,6 +59,7 @@ FIELDS = ("weight", "track_width", "road_wheel_span", "road_wheel_radius", "spro
           "idler_angle_deg", "idler_height", "sprocket_radius", "idler_radius", "suspension_stiffness",
           "tensioner_stiffness", "track_weight", "initial_tension", "road_wheels", "rollers")  # fmt: skip
 BAD = st.one_of(
+    st.just(0.0),
     st.just(math.nan),
     st.just(-math.inf),
     st.floats(max_value=-1e-9, allow_nan=False),
@@ -72,7 +73,9 @@ BAD = st.one_of(
 @given(st.sampled_from(FIELDS), BAD)
 def test_invalid_inputs_raise_value_error_naming_the_field(field, value):
     base = tp.paper_vehicle("III")
-    if field == "track_weight" and value == 0:
+    if field in ("track_weight", "rollers") and value == 0 and not isinstance(value, bool):
+        # zero is valid for these two: a straight upper run, no rollers
+        assert getattr(base.replace(**{field: value}), field) == 0
         return
     with pytest.raises(ValueError) as exc:
         base.replace(**{field: value})

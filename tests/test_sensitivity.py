@@ -137,3 +137,19 @@ def test_cli_sensitivity(tmp_path):
         text=True,
     )
     assert p.returncode == 2 and "output 'x' is invalid" in p.stderr
+
+
+def test_sweep_over_vehicles_with_different_parameters():
+    """II has no tensioner_stiffness parameter (its idler is fixed): its derivatives must
+    still be there for every parameter it has, whatever the order of the list."""
+    one, two = tp.paper_vehicle("I"), tp.paper_vehicle("II")
+    for order in ([one, two], [two, one]):
+        r = tp.sweep(order, k=[2000.0, 3000.0], n=1.0, sensitivities=True)
+        assert np.all(r.status == tp.CONVERGED)
+        for i, t in enumerate(order):
+            for j, k in enumerate((2000.0, 3000.0)):
+                s = tp.sensitivity(t, tp.Terrain(k=k, n=1.0))
+                for p in ("weight", "track_width", "initial_tension", "k"):
+                    assert r.sensitivities["mmp"][p][i, j] == pytest.approx(s.d("mmp", p), rel=1e-9)
+                fixed = math.isinf(t.tensioner_stiffness)
+                assert np.isnan(r.sensitivities["mmp"]["tensioner_stiffness"][i, j]) == fixed

@@ -182,13 +182,21 @@ class _Collector:
         for i, msg in out["messages"]:
             self.messages[np.unravel_index(lo + i, self.shape) if self.shape else ()] = msg
         if "sensitivities" in out:
+            # laid out by parameter name: track systems of a list may have different
+            # parameter lists (an infinite stiffness is no parameter), so the columns are
+            # the union, NaN where a parameter does not enter a point
             params = list(out["sensitivity_params"])
-            if self.sens_params is None:
-                self.sens_params = params
-                self.sens = np.full((len(self.status), len(SENS_OUTPUTS), len(params)), np.nan)
-            if params == self.sens_params:
-                block = out["sensitivities"].reshape(-1, len(SENS_OUTPUTS), len(params))
-                self.sens[sl] = np.broadcast_to(block, (width,) + block.shape[1:])
+            if self.sens is None:
+                self.sens_params = []
+                self.sens = np.full((len(self.status), len(SENS_OUTPUTS), 0), np.nan)
+            new = [q for q in params if q not in self.sens_params]
+            if new:
+                pad = np.full(self.sens.shape[:2] + (len(new),), np.nan)
+                self.sens = np.concatenate([self.sens, pad], axis=2)
+                self.sens_params += new
+            cols = [self.sens_params.index(q) for q in params]
+            block = out["sensitivities"].reshape(-1, len(SENS_OUTPUTS), len(params))
+            self.sens[sl][:, :, cols] = np.broadcast_to(block, (width,) + block.shape[1:])
 
     def result(self, inputs, tracks, terrains, geometry) -> SweepResult:
         shape = self.shape

@@ -640,11 +640,14 @@ mod tests {
         }
     }
 
+    /// Five warm-start lines (more than one per thread, so the two pools really run them
+    /// in different orders and on different threads): bit-for-bit the same results.
     #[test]
     fn thread_count_does_not_change_results() {
         let t = paper_vehicle("II").unwrap();
-        let ks: Vec<f64> = (0..100).map(|i| 350.0 + 80.0 * i as f64).collect();
-        let tw: Vec<f64> = (0..100).map(|i| 20.0 + (i % 7) as f64 * 5.0).collect();
+        let points = 5 * LINE + 17;
+        let ks: Vec<f64> = (0..points).map(|i| 350.0 + 13.0 * i as f64).collect();
+        let tw: Vec<f64> = (0..points).map(|i| 20.0 + (i % 7) as f64 * 5.0).collect();
         let input = BatchInput {
             base: &t,
             overrides: vec![(Field::InitialTension, &tw)],
@@ -663,6 +666,7 @@ mod tests {
             .unwrap();
         let a = solve_batch(&input, Some(&one)).unwrap();
         let b = solve_batch(&input, Some(&two)).unwrap();
+        assert_eq!(a.len(), points);
         for (x, y) in a.iter().zip(&b) {
             let (PointResult::Ok(x, _), PointResult::Ok(y, _)) = (x, y) else {
                 panic!()

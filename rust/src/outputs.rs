@@ -66,7 +66,7 @@ pub struct Outputs {
 pub const WARN_HULL: u8 = 1;
 /// The track slope between wheels exceeds 20°: the vertical-reaction assumption is stretched.
 pub const WARN_SLOPE: u8 = 2;
-/// Slope above which [`WARN_SLOPE`] is raised, rad.
+/// Slope above which [`WARN_SLOPE`] is raised, degrees.
 const SLOPE_LIMIT_DEG: f64 = 20.0;
 
 impl Outputs {

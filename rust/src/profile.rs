@@ -363,7 +363,18 @@ mod tests {
                         .expect("mid-span point");
                 assert_eq!(p.z[i], c.z_m, "{name} span {span} x {}", p.x[i]);
             }
-            // monotone in x, continuous (no jump larger than the local variation)
+            // continuous: no jump steeper than the steepest track, tan φ_s at the outer
+            // wheels' rims (between points, |Δz| ≤ Δx tan φ_s)
+            let steepest = c.phi_s.tan();
+            for i in 1..p.x.len() {
+                let (dx, dz) = (p.x[i] - p.x[i - 1], (p.z[i] - p.z[i - 1]).abs());
+                assert!(
+                    dz <= dx * steepest * (1.0 + 1e-9) + 1e-15,
+                    "{name}: jump of {dz} m over {dx} m at x = {}",
+                    p.x[i]
+                );
+            }
+            // monotone in x
             for (i, w) in p.x.windows(2).enumerate() {
                 assert!(
                     w[1] >= w[0],

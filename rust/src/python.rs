@@ -194,7 +194,6 @@ fn paper_vehicle<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict
 }
 
 /// The solved curve from the outputs of a solve.
-#[allow(clippy::too_many_arguments)]
 fn curve_of(track: &TrackSystem, k: f64, n: f64, out: &Bound<'_, PyDict>) -> PyResult<Curve> {
     let s = get_f64(out, "sinkage")?;
     Ok(Curve {

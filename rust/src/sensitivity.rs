@@ -57,11 +57,9 @@ impl Param {
         }
     }
 
-    fn set(&self, t: &mut TrackSystem, terrain: &mut Terrain, v: f64) {
+    fn set(&self, t: &mut TrackSystem, terrain: &mut Terrain, v: f64) -> Result<()> {
         match self {
-            Param::Track(f) => {
-                let _ = f.apply(t, v);
-            }
+            Param::Track(f) => f.apply(t, v)?,
             Param::Span(i) => {
                 if let Some(s) = t.upper_spans.as_mut() {
                     s[*i] = v;
@@ -70,6 +68,7 @@ impl Param {
             Param::K => terrain.k = v,
             Param::N => terrain.n = v,
         }
+        Ok(())
     }
 }
 
@@ -197,7 +196,7 @@ pub fn sensitivity_at(base: &Problem, sol: Solution, with_steps: bool) -> Result
         let eval = |val: f64| -> Result<(State, TrackSystem, Terrain)> {
             let mut t = track.clone();
             let mut te = terrain;
-            p.set(&mut t, &mut te, val);
+            p.set(&mut t, &mut te, val)?;
             let pr = Problem::new(&t, te, geometry)?.with_branch_of(base);
             let st = pr
                 .evaluate(&y, Some(&sol.state))
@@ -277,7 +276,7 @@ mod tests {
             let solve_at = |val: f64| {
                 let mut t = track.clone();
                 let mut te = terrain;
-                p.set(&mut t, &mut te, val);
+                p.set(&mut t, &mut te, val).unwrap();
                 let s = crate::solve::solve(&t, te, Geometry::Exact).unwrap();
                 output_vector(&t, te, &s.state)
             };

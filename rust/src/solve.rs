@@ -401,16 +401,6 @@ impl<'a> Problem<'a> {
         }
     }
 
-    /// Unknowns reproducing a given state (for warm starts from another terrain).
-    pub fn unknowns_of(&self, st: &State) -> Vector3<f64> {
-        let theta = st.phi_c / st.phi_s;
-        Vector3::new(
-            st.s.ln(),
-            (theta / (1.0 - theta)).ln(),
-            self.shape_variable(st.ln_q, st.x0),
-        )
-    }
-
     /// Forward-difference Jacobian of the scaled residuals at (y, st): the fallback where
     /// the analytic one is not finite.
     fn jacobian(&self, y: &Vector3<f64>, st: &State) -> std::result::Result<Matrix3<f64>, String> {

@@ -364,25 +364,6 @@ fn invalid_inputs_are_named() {
     }
 }
 
-#[test]
-fn unknowns_of_a_state_reproduce_it() {
-    for (name, k, n) in [("I", 2000.0, 1.0), ("II", 20000.0, 0.5), ("V", 900.0, 0.7)] {
-        let t = paper_vehicle(name).unwrap();
-        let p = crate::solve::Problem::new(&t, Terrain { k, n }, Geometry::Exact).unwrap();
-        let sol = crate::solve::solve_problem(&p, None).unwrap();
-        let y = p.unknowns_of(&sol.state);
-        let st = p.evaluate(&y, None).unwrap();
-        assert!((st.s / sol.state.s - 1.0).abs() < 1e-14);
-        assert!(
-            (st.h / sol.state.h - 1.0).abs() < 1e-9,
-            "{name}: {} vs {}",
-            st.h,
-            sol.state.h
-        );
-        assert!((st.x0 - sol.state.x0).abs() < 1e-12);
-    }
-}
-
 /// The analytic Jacobian against central differences of the residuals, at solutions and
 /// away from them, over vehicles, n (both branches, lift-off included), k and geometries.
 #[test]
