@@ -231,3 +231,19 @@ def test_closed_pipe_is_not_a_traceback():
         p = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=300)
         assert p.stdout.strip()
         assert "Traceback" not in p.stderr and "Error" not in p.stderr, p.stderr
+
+
+def test_one_version_source():
+    """Cargo.toml's version is the package's (maturin takes it from there) and the
+    module's __version__ (the core reports it)."""
+    import importlib.metadata
+
+    try:
+        import tomllib
+    except ImportError:  # Python 3.10
+        import tomli as tomllib
+    cargo = os.path.join(os.path.dirname(__file__), "..", "Cargo.toml")
+    if os.path.exists(cargo):  # in the source tree (not when testing an installed wheel alone)
+        with open(cargo, "rb") as fh:
+            assert tomllib.load(fh)["package"]["version"] == tp.__version__
+    assert importlib.metadata.version("trackpressure") == tp.__version__

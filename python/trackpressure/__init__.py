@@ -52,4 +52,4 @@ __all__ = [
     "rowland_mmp",
     "solve",
 ]
-__version__ = "0.1.0"
+from ._core import __version__ as __version__  # the crate's version (Cargo.toml): one source

@@ -6,6 +6,7 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "__version__",
     "ACCEPT_RESIDUAL",
     "BATCH_LINE",
     "ConvergenceError",
@@ -25,6 +26,7 @@ __all__ = [
 
 PAPER_VEHICLES: list[str]
 ACCEPT_RESIDUAL: float
+__version__: str
 BATCH_LINE: int
 OUTPUT_COLUMNS: list[str]
 SENS_OUTPUTS: list[str]

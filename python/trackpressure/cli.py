@@ -155,6 +155,45 @@ def write_atomic(path: str, data: bytes) -> None:
         raise
 
 
+def _write_dataset(ds, path: str) -> None:
+    """A labelled sweep as NetCDF (.nc) or Zarr (.zarr), all or nothing: written beside the
+    target under a temporary name, then renamed over it."""
+    import shutil
+
+    try:
+        import xarray  # noqa: F401
+    except ImportError:
+        raise UsageError("writing .nc or .zarr needs xarray: pip install 'trackpressure[xarray]'") from None
+    target = os.path.realpath(path)
+    d = os.path.dirname(target)
+    if not os.path.isdir(d):
+        raise UsageError(f"cannot write {path}: folder {d} does not exist")
+    if os.path.exists(target) and path.endswith(".nc") and os.path.isdir(target):
+        raise UsageError(f"cannot write {path}: it is a directory")
+    tmp = tempfile.mkdtemp(dir=d, prefix=".trackpressure-") if os.access(d, os.W_OK) else None
+    if tmp is None:
+        raise UsageError(f"cannot write {path}: folder {d} is not writable")
+    part = os.path.join(tmp, "part")
+    try:
+        if path.endswith(".nc"):
+            try:
+                ds.to_netcdf(part, engine="h5netcdf")
+            except (ImportError, ValueError):
+                ds.to_netcdf(part)
+            os.replace(part, target)
+        else:
+            ds.to_zarr(part, mode="w", consolidated=False)
+            if os.path.isdir(target):
+                shutil.rmtree(target)
+            os.replace(part, target)
+    except ImportError as e:
+        raise UsageError(f"cannot write {path}: {e}") from None
+    except OSError as e:
+        raise UsageError(f"cannot write {path}: {e.strerror}") from None
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def _savefig_atomic(fig, path: str) -> None:
     buf = io.BytesIO()
     fig.savefig(buf, format=os.path.splitext(path)[1].lstrip(".") or "png", dpi=110)
@@ -254,7 +293,9 @@ def cmd_sweep(args) -> int:
         table[name] = np.ravel(getattr(res, name))
     table["status"] = np.ravel(res.status)
     out = args.out
-    if out and out.endswith(".parquet"):
+    if out and out.endswith((".nc", ".zarr")):
+        _write_dataset(res.to_xarray(), out)
+    elif out and out.endswith(".parquet"):
         try:
             import pyarrow as pa
             import pyarrow.parquet as pq
@@ -402,7 +443,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--k", help="k values: a:b:count, a:b:count:log or v1,v2,... (kN/m^(n+2))")
     sw.add_argument("--n", help="n values, same forms")
     sw.add_argument("--vary", action="append", metavar="FIELD=RANGE", help="a TrackSystem field and its values")
-    sw.add_argument("--out", metavar="FILE", help="a .csv or .parquet file (default: CSV on stdout)")
+    sw.add_argument(
+        "--out", metavar="FILE", help="a .csv, .parquet, .nc (NetCDF) or .zarr file (default: CSV on stdout)"
+    )
     sw.add_argument("--plot", metavar="FILE.png", help="MMP, MMP/MGP and sinkage against k")
     sw.add_argument(
         "--progress", action="store_true", help="always show a progress bar (default: for long sweeps on a terminal)"

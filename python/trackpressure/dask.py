@@ -42,7 +42,9 @@ def _solve_chunk(base: dict, arrays: dict, shape: tuple, lo: int, hi: int, geome
     pts = {}
     for name, a in arrays.items():
         b = np.broadcast_to(a, shape)
-        pts[name] = np.ascontiguousarray(b[idx] if shape else b.reshape(1), dtype=float)
+        # an aligned, contiguous float64 copy: arrays that come through pickling (scattered
+        # 0-d inputs) can be misaligned, which the core refuses
+        pts[name] = np.require(b[idx] if shape else np.array(b).reshape(1), np.float64, ["C", "A", "O"])
     k = pts.pop("k")
     n = pts.pop("n")
     return _core.solve_batch(base, pts, k, n, geometry, threads)
@@ -106,14 +108,17 @@ def sweep_lazy(
     geometry: str = "exact",
     chunk_points: int | None = None,
     threads_per_task: int = 1,
+    as_dataset: bool = False,
     **vary: Any,
-) -> dict:
+) -> Any:
     """The sweep as dask arrays, one per output (plus ``status``), of the broadcast shape,
     nothing computed yet: reduce them (``.min()``, quantiles, argmin over designs) or store
     them (``to_zarr``) without materialising the grid. Chunks are blocks of the leading
     axis holding about ``chunk_points`` points each; runs on whatever scheduler is active
     (a ``distributed.Client`` when one exists). Values agree with a local sweep to ~1e-11
-    (warm-start lines restart at block edges; see README, Sweeps)."""
+    (warm-start lines restart at block edges; see README, Sweeps). With ``as_dataset=True``
+    the same as an ``xarray.Dataset`` backed by the dask arrays, labelled like
+    :meth:`trackpressure.SweepResult.to_xarray` (``.to_zarr(...)`` streams it to disk)."""
     import dask
     import dask.array as da
 
@@ -135,7 +140,12 @@ def sweep_lazy(
             dtype = np.uint8 if name == "status" else float
             item = dask.delayed(_reshaped, pure=True)(part, name, bshape)
             blocks[name].append(da.from_delayed(item, shape=bshape, dtype=dtype))
-    return {name: da.concatenate(b, axis=0) for name, b in blocks.items()}
+    lazy = {name: da.concatenate(b, axis=0) for name, b in blocks.items()}
+    if not as_dataset:
+        return lazy
+    from .labelled import dataset
+
+    return dataset(shape, arrays, lazy, [], {"geometry": geometry})
 
 
 def _reshaped(out: dict, name: str, shape: tuple) -> np.ndarray:

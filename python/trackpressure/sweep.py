@@ -70,6 +70,29 @@ class SweepResult:
         counts = {STATUS_NAMES[s]: int(np.sum(self.status == s)) for s in STATUS_NAMES}
         return f"<trackpressure.SweepResult shape={self.shape} {counts}>"
 
+    def to_xarray(self, track_names: Sequence[str] | None = None):
+        """The sweep as an ``xarray.Dataset`` (needs xarray): one dimension per sweep axis,
+        named after the input that spans it (``k``, ``n``, a varied field; ``track`` and
+        ``terrain`` for list axes, labelled with the vehicles' names — a paper vehicle's, or
+        ``track_names`` — and the terrains' names), the inputs as coordinates, and every
+        output, ``status`` and ``warning_flags`` as variables with ``units`` and
+        ``long_name`` attributes. ``ds.mmp.sel(n=1.0, method="nearest")`` gives the k
+        curves; ``ds.to_netcdf(...)``, ``ds.to_zarr(...)`` store it."""
+        from .labelled import dataset, track_labels
+
+        lead = []
+        if isinstance(self.tracks, list):
+            names = list(track_names) if track_names is not None else track_labels(self.tracks)
+            if len(names) != len(self.tracks):
+                raise ValueError(f"track_names = {track_names!r} is invalid: must have {len(self.tracks)} names")
+            lead.append(("track", names))
+        if isinstance(self.terrains, list):
+            lead.append(("terrain", [t.name or f"terrain {i}" for i, t in enumerate(self.terrains)]))
+        variables = dict(self._columns)
+        variables["status"] = self.status
+        variables["warning_flags"] = self.warning_flags
+        return dataset(self.shape, self.inputs, variables, lead, {"geometry": self.geometry})
+
     def to_pandas(self):
         """A DataFrame with one row per point: inputs, outputs and status (needs pandas)."""
         try:

@@ -462,6 +462,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
     m.add("BATCH_LINE", LINE)?;
     m.add("ACCEPT_RESIDUAL", crate::solve::ACCEPT)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("OUTPUT_COLUMNS", COLUMN_NAMES.to_vec())?;
     m.add("SENS_OUTPUTS", crate::sensitivity::SENS_OUTPUTS.to_vec())?;
     m.add("PAPER_VEHICLES", presets::PAPER_VEHICLES.to_vec())?;
