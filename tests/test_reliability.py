@@ -208,3 +208,16 @@ def test_cli_huge_number_in_a_file_is_exit_2(tmp_path):
     f.write_text(text)
     r = run("solve", f, "--terrain", "k=2000,n=1")
     assert r.returncode == 2 and "weight" in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_invalid_parameter_error_is_typed_with_its_fields():
+    with pytest.raises(tp.InvalidParameterError) as exc:
+        II.replace(track_width=-0.5)  # refused by the core
+    assert isinstance(exc.value, ValueError)
+    assert exc.value.name == "track_width" and exc.value.value == -0.5 and "> 0" in exc.value.valid
+    with pytest.raises(tp.InvalidParameterError) as exc:
+        tp.sweep(II, k=2000.0, n=1.0, threads=0)  # refused by the Python layer
+    assert exc.value.name == "threads" and exc.value.value == 0
+    with pytest.raises(tp.InvalidParameterError) as exc:
+        tp.Terrain(k=2000.0, n=11.0)
+    assert exc.value.name == "n" and exc.value.value == 11.0

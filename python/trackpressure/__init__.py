@@ -9,6 +9,7 @@ Bekker terrain ``p = k z^n``, solved in Rust for any n > 0.
 89.4
 """
 
+from .errors import InvalidParameterError
 from .files import VehicleFileError, load_vehicles
 from .model import (
     PAPER_VEHICLES,
@@ -28,6 +29,7 @@ from .terrains import LIBRARY as TERRAINS
 from .terrains import TerrainFileError, load_terrains, terrain
 
 __all__ = [
+    "InvalidParameterError",
     "Sensitivity",
     "sensitivity",
     "TERRAINS",

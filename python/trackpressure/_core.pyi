@@ -10,6 +10,7 @@ __all__ = [
     "ACCEPT_RESIDUAL",
     "BATCH_LINE",
     "ConvergenceError",
+    "InvalidParameterError",
     "OUTPUT_COLUMNS",
     "PAPER_VEHICLES",
     "SENS_OUTPUTS",
@@ -30,6 +31,13 @@ __version__: str
 BATCH_LINE: int
 OUTPUT_COLUMNS: list[str]
 SENS_OUTPUTS: list[str]
+
+class InvalidParameterError(ValueError):
+    """An input outside its valid range; `name`, `value` and `valid` say which, what and why."""
+
+    name: str
+    value: object
+    valid: str
 
 class ConvergenceError(RuntimeError):
     """The solver did not converge; `residual` and `iterations` say how far it got."""

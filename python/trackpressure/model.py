@@ -16,6 +16,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from . import _core
+from .errors import invalid
 
 ConvergenceError = _core.ConvergenceError
 
@@ -79,9 +80,9 @@ class TrackSystem:
                     if isinstance(v, float) and v.is_integer() and low <= v <= high:
                         object.__setattr__(self, f.name, int(v))
                         continue
-                    raise ValueError(f"{f.name} = {v!r} is invalid: must be an integer in [{low}, {high}]")
+                    raise invalid(f.name, v, f"an integer in [{low}, {high}]")
                 if not low <= v <= high:
-                    raise ValueError(f"{f.name} = {v!r} is invalid: must be an integer in [{low}, {high}]")
+                    raise invalid(f.name, v, f"an integer in [{low}, {high}]")
                 object.__setattr__(self, f.name, int(v))
             elif f.name == "upper_spans":
                 if v is not None:
@@ -100,7 +101,7 @@ class TrackSystem:
                 if v is not None:
                     p = _number(f.name, v)
                     if not (math.isfinite(p) and p > 0):
-                        raise ValueError(f"track_pitch = {v!r} is invalid: must be None or a finite number > 0 m")
+                        raise invalid("track_pitch", v, "None or a finite number > 0 m")
                     object.__setattr__(self, f.name, p)
             else:
                 object.__setattr__(self, f.name, _number(f.name, v))
@@ -142,11 +143,11 @@ PROFILE_MAX_POINTS = 20_000_000
 
 def _number(name: str, v: Any) -> float:
     if isinstance(v, bool) or not isinstance(v, numbers.Real):
-        raise ValueError(f"{name} = {v!r} is invalid: must be a real number")
+        raise invalid(name, v, "a real number")
     try:
         return float(v)
     except OverflowError:
-        raise ValueError(f"{name} = {v!r} is invalid: must be a number below 1.8e308 (a float)") from None
+        raise invalid(name, v, "a number below 1.8e308 (a float)") from None
 
 
 @dataclass(frozen=True)
@@ -285,7 +286,7 @@ class Result:
         about ``points_per_span`` points between two adjacent road-wheel axes. Exact at the
         landmarks: every wheel axis (p = MMP), every mid-span (z = z_m), every junction."""
         if isinstance(points_per_span, bool) or not isinstance(points_per_span, numbers.Integral):
-            raise ValueError(f"points_per_span = {points_per_span!r} is invalid: must be an integer >= 6")
+            raise invalid("points_per_span", points_per_span, "an integer >= 6")
         spans = self.track.road_wheels - 1
         most = max(6, PROFILE_MAX_POINTS // (spans + 1))
         if not 6 <= points_per_span <= most:
@@ -375,7 +376,7 @@ def solve(track: TrackSystem, terrain: Terrain, geometry: str = "exact") -> Resu
     if not isinstance(terrain, Terrain):
         raise TypeError(f"terrain must be a trackpressure.Terrain, not {type(terrain).__name__}")
     if geometry not in _GEOMETRIES:
-        raise ValueError(f"geometry = {geometry!r} is invalid: must be one of {_GEOMETRIES}")
+        raise invalid("geometry", geometry, f"one of {_GEOMETRIES}")
     k = terrain.k_for(track.track_width)
     values = _core.solve(track._core_dict(), k, terrain.n, geometry)
     return Result(track, terrain, k, geometry, values)

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import invalid
 from .model import Result, TrackSystem
 
 
@@ -193,9 +194,9 @@ def plot_side_view(
     Returns: the Axes.
     """
     if not (exaggeration > 0 and math.isfinite(exaggeration)):
-        raise ValueError(f"exaggeration = {exaggeration!r} is invalid: must be a finite number > 0")
+        raise invalid("exaggeration", exaggeration, "a finite number > 0")
     if idler_end not in ("front", "rear"):
-        raise ValueError(f"idler_end = {idler_end!r} is invalid: must be 'front' or 'rear'")
+        raise invalid("idler_end", idler_end, "'front' or 'rear'")
     first = (len(ax.lines), len(ax.patches), len(ax.collections), len(ax.texts)) if ax is not None else (0, 0, 0, 0)
     plt = _plt()
     t = result.track

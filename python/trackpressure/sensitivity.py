@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
+from .errors import invalid
 from .model import Terrain, TrackSystem
 
 #: Outputs differentiated (names and units of :func:`trackpressure.solve`'s results).
@@ -111,7 +112,7 @@ def sensitivity(track: TrackSystem, terrain: Terrain, geometry: str = "exact") -
     if not isinstance(terrain, Terrain):
         raise TypeError(f"terrain must be a trackpressure.Terrain, not {type(terrain).__name__}")
     if geometry not in ("exact", "linearized"):
-        raise ValueError(f"geometry = {geometry!r} is invalid: must be one of ('exact', 'linearized')")
+        raise invalid("geometry", geometry, "one of ('exact', 'linearized')")
     d = _core.sensitivity(track._core_dict(), terrain.k_for(track.track_width), terrain.n, geometry)
     outputs = tuple(d["outputs"])
 

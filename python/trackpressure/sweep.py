@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .errors import invalid
 from .model import Terrain, TrackSystem
 from .sensitivity import SENS_OUTPUTS
 
@@ -140,7 +141,7 @@ def _threads(threads: Any) -> int | None:
         return None
     most = 4 * (os.cpu_count() or 1)
     if isinstance(threads, (bool, np.bool_)) or not isinstance(threads, (int, np.integer)) or not 1 <= threads <= most:
-        raise ValueError(f"threads = {threads!r} is invalid: must be None or an integer in [1, {most}] (4 x the cores)")
+        raise invalid("threads", threads, f"None or an integer in [1, {most}] (4 x the cores)")
     return int(threads)
 
 
@@ -159,7 +160,7 @@ def _progress_bar(progress, total):
 
 def _check_geometry_and_fields(geometry: str, vary: dict) -> None:
     if geometry not in ("exact", "linearized"):
-        raise ValueError(f"geometry = {geometry!r} is invalid: must be one of ('exact', 'linearized')")
+        raise invalid("geometry", geometry, "one of ('exact', 'linearized')")
     for name in vary:
         if name not in _VARIABLE:
             raise ValueError(f"{name!r} cannot be varied in a sweep: must be one of {_VARIABLE}")
@@ -178,7 +179,7 @@ def _whole_lines(value: Any, default: int, name: str) -> int:
     results do not depend on it)."""
     c = default if value is None else value
     if isinstance(c, bool) or not isinstance(c, int) or c < 1:
-        raise ValueError(f"{name} = {value!r} is invalid: must be an integer >= 1")
+        raise invalid(name, value, "an integer >= 1")
     line = _core.BATCH_LINE
     return max(line, -(-c // line) * line)
 

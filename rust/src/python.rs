@@ -21,9 +21,27 @@ pyo3::create_exception!(
     "The solver did not converge; `residual` and `iterations` say how far it got."
 );
 
+pyo3::create_exception!(
+    _core,
+    InvalidParameterError,
+    PyValueError,
+    "An input outside its valid range; `name`, `value` and `valid` say which, what and why."
+);
+
 fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
     match &e {
-        Error::InvalidParameter { .. } => PyValueError::new_err(e.to_string()),
+        Error::InvalidParameter { name, value, valid } => {
+            let err = InvalidParameterError::new_err(e.to_string());
+            let v = err.value(py);
+            let _ = v.setattr("name", name);
+            // the value as a number where it is one (the core formats it)
+            let _ = match value.parse::<f64>() {
+                Ok(x) => v.setattr("value", x),
+                Err(_) => v.setattr("value", value),
+            };
+            let _ = v.setattr("valid", valid);
+            err
+        }
         Error::NoConvergence {
             iterations,
             residual,
@@ -451,6 +469,10 @@ fn sensitivity<'py>(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConvergenceError", m.py().get_type::<ConvergenceError>())?;
+    m.add(
+        "InvalidParameterError",
+        m.py().get_type::<InvalidParameterError>(),
+    )?;
     m.add_function(wrap_pyfunction!(validate_track, m)?)?;
     m.add_function(wrap_pyfunction!(validate_terrain, m)?)?;
     m.add_function(wrap_pyfunction!(solve, m)?)?;
