@@ -245,5 +245,5 @@ def test_one_version_source():
     cargo = os.path.join(os.path.dirname(__file__), "..", "Cargo.toml")
     if os.path.exists(cargo):  # in the source tree (not when testing an installed wheel alone)
         with open(cargo, "rb") as fh:
-            assert tomllib.load(fh)["package"]["version"] == tp.__version__
+            assert tomllib.load(fh)["workspace"]["package"]["version"] == tp.__version__
     assert importlib.metadata.version("trackpressure") == tp.__version__

@@ -1,6 +1,7 @@
 //! trackpressure core: the Garber & Wong (1981) static ground-pressure model of a tracked
-//! vehicle on Bekker terrain `p = k z^n`, solved for any n > 0. Pure Rust; the Python
-//! binding lives in [`python`] behind the `python` feature.
+//! vehicle on Bekker terrain `p = k z^n`, solved for any n > 0 (docs/model.md). Pure Rust;
+//! the Python binding is the crate `trackpressure-python` (rust/python), which maturin
+//! builds into `trackpressure._core`.
 
 pub mod batch;
 pub mod error;
@@ -18,11 +19,3 @@ pub use error::{Error, Result};
 pub use outputs::{rowland_mmp, Outputs};
 pub use params::{Geometry, Terrain, TrackSystem};
 pub use solve::{solve, Solution, State};
-
-#[cfg(feature = "python")]
-pub mod python;
-
-#[cfg(test)]
-mod fuzz;
-#[cfg(test)]
-mod tests;

@@ -1,18 +1,18 @@
-//! The Python binding: the only module that knows pyo3. It converts dicts of named fields
+//! The Python binding of `trackpressure-core`: the only crate that knows pyo3. It converts dicts of named fields
 //! to the core's types, releases the GIL around the work, and maps core errors onto
 //! `ValueError` and `trackpressure._core.ConvergenceError`.
 
-use crate::batch::{solve_batch as core_batch, BatchInput, Field, PointResult, LINE};
-use crate::error::Error;
-use crate::outputs::{rowland_mmp as core_rowland, Outputs, COLUMN_NAMES};
-use crate::params::{Geometry, Terrain, TrackSystem};
-use crate::presets;
-use crate::profile::{profile as core_profile, sinkage_at, Curve};
-use crate::section::Wheel;
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use trackpressure_core::batch::{solve_batch as core_batch, BatchInput, Field, PointResult, LINE};
+use trackpressure_core::error::Error;
+use trackpressure_core::outputs::{rowland_mmp as core_rowland, Outputs, COLUMN_NAMES};
+use trackpressure_core::params::{Geometry, Terrain, TrackSystem};
+use trackpressure_core::presets;
+use trackpressure_core::profile::{profile as core_profile, sinkage_at, Curve};
+use trackpressure_core::section::Wheel;
 
 pyo3::create_exception!(
     _core,
@@ -162,8 +162,9 @@ fn solve<'py>(
     geometry: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (t, terrain, g) = inputs(py, track, k, n, geometry)?;
-    let out = py
-        .detach(|| crate::solve::solve(&t, terrain, g).map(|sol| Outputs::new(&t, terrain, &sol)));
+    let out = py.detach(|| {
+        trackpressure_core::solve::solve(&t, terrain, g).map(|sol| Outputs::new(&t, terrain, &sol))
+    });
     let out = out.map_err(|e| to_pyerr(py, e))?;
     outputs_to_dict(py, &out, t.road_wheel_radius)
 }
@@ -366,8 +367,8 @@ fn solve_batch<'py>(
     let mut status = Vec::with_capacity(len);
     let mut flags = Vec::with_capacity(len);
     let mut messages: Vec<(usize, String)> = Vec::new();
-    let params = crate::sensitivity::parameters(&base);
-    let nsens = crate::sensitivity::SENS_OUTPUTS.len() * params.len();
+    let params = trackpressure_core::sensitivity::parameters(&base);
+    let nsens = trackpressure_core::sensitivity::SENS_OUTPUTS.len() * params.len();
     let mut sens: Vec<f64> = if sensitivities {
         Vec::with_capacity(len * nsens)
     } else {
@@ -441,10 +442,13 @@ fn sensitivity<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let (t, terrain, g) = inputs(py, track, k, n, geometry)?;
     let s = py
-        .detach(|| crate::sensitivity::sensitivity(&t, terrain, g))
+        .detach(|| trackpressure_core::sensitivity::sensitivity(&t, terrain, g))
         .map_err(|e| to_pyerr(py, e))?;
     let d = PyDict::new(py);
-    d.set_item("outputs", crate::sensitivity::SENS_OUTPUTS.to_vec())?;
+    d.set_item(
+        "outputs",
+        trackpressure_core::sensitivity::SENS_OUTPUTS.to_vec(),
+    )?;
     d.set_item(
         "params",
         s.params.iter().map(|p| p.name()).collect::<Vec<_>>(),
@@ -483,10 +487,13 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
     m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
     m.add("BATCH_LINE", LINE)?;
-    m.add("ACCEPT_RESIDUAL", crate::solve::ACCEPT)?;
+    m.add("ACCEPT_RESIDUAL", trackpressure_core::solve::ACCEPT)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("OUTPUT_COLUMNS", COLUMN_NAMES.to_vec())?;
-    m.add("SENS_OUTPUTS", crate::sensitivity::SENS_OUTPUTS.to_vec())?;
+    m.add(
+        "SENS_OUTPUTS",
+        trackpressure_core::sensitivity::SENS_OUTPUTS.to_vec(),
+    )?;
     m.add("PAPER_VEHICLES", presets::PAPER_VEHICLES.to_vec())?;
     Ok(())
 }

@@ -3,14 +3,14 @@
 //! neighbouring k), and a batch.
 //! Run: cargo bench --bench core
 
-use _core::batch::{solve_batch, BatchInput};
-use _core::presets::paper_vehicle;
-use _core::section::{length_excess, shape_integral, Wheel};
-use _core::sensitivity::sensitivity;
-use _core::solve::{solve_problem, Problem, Start};
-use _core::{Geometry, Terrain};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
+use trackpressure_core::batch::{solve_batch, BatchInput};
+use trackpressure_core::presets::paper_vehicle;
+use trackpressure_core::section::{length_excess, shape_integral, Wheel};
+use trackpressure_core::sensitivity::sensitivity;
+use trackpressure_core::solve::{solve_problem, Problem, Start};
+use trackpressure_core::{Geometry, Terrain};
 
 fn integrals(c: &mut Criterion) {
     c.bench_function("shape_integral n=0.7 q=1e-3", |b| {

@@ -2,17 +2,17 @@
 //! and no NaN returned as a number — an invalid input is an `InvalidParameter` error, a
 //! failed solve a `NoConvergence` error, and every solution's outputs are finite (but
 //! ln(z_m/z_c), which is −∞ where the track lies on the surface) with its residual within
-//! [`crate::solve::ACCEPT`]. The number of cases is PROPTEST_CASES (default 256; CI runs
+//! [`trackpressure_core::solve::ACCEPT`]. The number of cases is PROPTEST_CASES (default 256; CI runs
 //! the default, a long run sets it higher).
 
-use crate::batch::{solve_batch, BatchInput, Field, PointResult};
-use crate::outputs::{Outputs, COLUMN_NAMES};
-use crate::params::{Geometry, Terrain, TrackSystem};
-use crate::section::{shape_integral, span_integrals, Wheel};
-use crate::solve::{solve, ACCEPT};
-use crate::Error;
 use proptest::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use trackpressure_core::batch::{solve_batch, BatchInput, Field, PointResult};
+use trackpressure_core::outputs::{Outputs, COLUMN_NAMES};
+use trackpressure_core::params::{Geometry, Terrain, TrackSystem};
+use trackpressure_core::section::{shape_integral, span_integrals, Wheel};
+use trackpressure_core::solve::{solve, ACCEPT};
+use trackpressure_core::Error;
 
 /// Solves that returned a solution (the test checks that the fuzzing reaches the solver).
 static SOLVED: AtomicUsize = AtomicUsize::new(0);

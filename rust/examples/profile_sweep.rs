@@ -9,9 +9,9 @@
 //!
 //! Arguments: n points reps [vehicle k_lo k_hi] (defaults 1.0 1000 2 I 350 8500).
 
-use _core::batch::{solve_batch, BatchInput};
-use _core::presets::paper_vehicle;
-use _core::Geometry;
+use trackpressure_core::batch::{solve_batch, BatchInput};
+use trackpressure_core::presets::paper_vehicle;
+use trackpressure_core::Geometry;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

@@ -1,9 +1,9 @@
 //! System-level tests of the core against the paper, closed forms and physics.
 
-use crate::outputs::{rowland_mmp, Outputs};
-use crate::params::{Geometry, Terrain, TrackSystem};
-use crate::presets::{paper_track_pitch, paper_vehicle, PAPER_VEHICLES};
-use crate::solve::solve;
+use trackpressure_core::outputs::{rowland_mmp, Outputs};
+use trackpressure_core::params::{Geometry, Terrain, TrackSystem};
+use trackpressure_core::presets::{paper_track_pitch, paper_vehicle, PAPER_VEHICLES};
+use trackpressure_core::solve::solve;
 
 fn run(t: &TrackSystem, k: f64, n: f64, g: Geometry) -> Outputs {
     let terrain = Terrain { k, n };
@@ -347,7 +347,9 @@ fn invalid_inputs_are_named() {
     ];
     for (bad, name) in cases {
         match solve(&bad, Terrain { k: 1000.0, n: 1.0 }, Geometry::Exact) {
-            Err(crate::Error::InvalidParameter { name: got, .. }) => assert_eq!(got, name),
+            Err(trackpressure_core::Error::InvalidParameter { name: got, .. }) => {
+                assert_eq!(got, name)
+            }
             other => panic!("{name}: {other:?}"),
         }
     }
@@ -358,7 +360,9 @@ fn invalid_inputs_are_named() {
         (100.0, -1.0, "n"),
     ] {
         match solve(&t, Terrain { k, n }, Geometry::Exact) {
-            Err(crate::Error::InvalidParameter { name: got, .. }) => assert_eq!(got, name),
+            Err(trackpressure_core::Error::InvalidParameter { name: got, .. }) => {
+                assert_eq!(got, name)
+            }
             other => panic!("{name}: {other:?}"),
         }
     }
@@ -377,8 +381,9 @@ fn analytic_jacobian_matches_central_differences() {
             for &zbar in &[0.003, 0.03, 0.15] {
                 let k = pbar / f64::powf(zbar, n);
                 for geometry in [Geometry::Exact, Geometry::Linearized] {
-                    let p = crate::solve::Problem::new(&t, Terrain { k, n }, geometry).unwrap();
-                    let sol = crate::solve::solve_problem(&p, None).unwrap();
+                    let p = trackpressure_core::solve::Problem::new(&t, Terrain { k, n }, geometry)
+                        .unwrap();
+                    let sol = trackpressure_core::solve::solve_problem(&p, None).unwrap();
                     for shift in [[0.0, 0.0, 0.0], [0.05, -0.2, 0.3], [-0.1, 0.3, -0.4]] {
                         let y = sol.unknowns + nalgebra::Vector3::from(shift);
                         let Ok((st, jac)) = p.evaluate_with_jacobian(&y, Some(&sol.state)) else {
@@ -421,7 +426,7 @@ fn analytic_jacobian_matches_central_differences() {
 /// converged.
 #[test]
 fn solutions_are_evaluations_at_their_unknowns() {
-    let fields = |st: &crate::solve::State| {
+    let fields = |st: &trackpressure_core::solve::State| {
         let x = st.susp;
         [
             st.s,
@@ -447,11 +452,12 @@ fn solutions_are_evaluations_at_their_unknowns() {
         for &n in &[0.3, 0.8, 1.0, 1.5] {
             for &k in &[350.0, 1500.0, 8500.0] {
                 for geometry in [Geometry::Exact, Geometry::Linearized] {
-                    let p = crate::solve::Problem::new(&t, Terrain { k, n }, geometry).unwrap();
-                    let sol = crate::solve::solve_problem(&p, None).unwrap();
+                    let p = trackpressure_core::solve::Problem::new(&t, Terrain { k, n }, geometry)
+                        .unwrap();
+                    let sol = trackpressure_core::solve::solve_problem(&p, None).unwrap();
                     let full = p.evaluate(&sol.unknowns, None).unwrap();
                     assert!(
-                        full.residual() < crate::solve::TOLERANCE
+                        full.residual() < trackpressure_core::solve::TOLERANCE
                             && sol.residual == sol.state.residual(),
                         "{name} n={n} k={k} {geometry:?}: residual {:e} at the unknowns",
                         full.residual()
