@@ -193,33 +193,37 @@ impl TrackSystem {
         // the track must rise from the end road wheel to the sprocket and to the idler:
         // on the other root of eqs 27, 28 it would run backwards between them
         let r = self.road_wheel_radius;
-        let rise_s =
-            crate::suspension::track_rise(d0, r - self.sprocket_radius, self.sprocket_angle.cos());
-        if rise_s.is_nan() || rise_s <= 0.0 {
-            return Err(Error::invalid(
+        let ends = [
+            (
+                "sprocket",
                 "sprocket_angle_deg",
-                self.sprocket_angle.to_degrees(),
-                &format!(
-                    "such that the track rises from the end road wheel to the sprocket: \
-                     d0 + (r - r_s) cos(alpha0) = {rise_s} m must be > 0 (d0 = idler_height + \
-                     idler_radius - sprocket_radius)"
-                ),
-            ));
-        }
-        let rise_t = crate::suspension::track_rise(
-            self.idler_height,
-            r - self.idler_radius,
-            self.idler_angle.cos(),
-        );
-        if rise_t.is_nan() || rise_t <= 0.0 {
-            return Err(Error::invalid(
+                self.sprocket_angle,
+                d0,
+                self.sprocket_radius,
+                "d0 + (r - r_s) cos(alpha0)",
+            ),
+            (
+                "idler",
                 "idler_angle_deg",
-                self.idler_angle.to_degrees(),
-                &format!(
-                    "such that the track rises from the end road wheel to the idler: \
-                     a0 + (r - r_t) cos(beta0) = {rise_t} m must be > 0"
-                ),
-            ));
+                self.idler_angle,
+                self.idler_height,
+                self.idler_radius,
+                "a0 + (r - r_t) cos(beta0)",
+            ),
+        ];
+        for (wheel, name, angle, height, radius, formula) in ends {
+            let rise = crate::suspension::track_rise(height, r - radius, angle.cos());
+            if rise.is_nan() || rise <= 0.0 {
+                return Err(Error::invalid(
+                    name,
+                    angle.to_degrees(),
+                    &format!(
+                        "such that the track rises from the end road wheel to the {wheel}: \
+                         {formula} = {rise} m must be > 0 (d0 = idler_height + idler_radius - \
+                         sprocket_radius)"
+                    ),
+                ));
+            }
         }
         // the upper run must not sag below the ground on hard ground
         let clearance = r + self.idler_height + self.idler_radius;
