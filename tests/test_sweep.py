@@ -139,3 +139,20 @@ def test_to_pandas():
 def test_bad_sweep_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match):
         tp.sweep(T, **kwargs)
+
+
+def test_outputs_keeps_exactly_the_chosen_columns():
+    t = tp.paper_vehicle("I")
+    ks = np.geomspace(350, 8500, 300)
+    full = tp.sweep(t, k=ks, n=np.array([0.8, 1.2])[:, None])
+    some = tp.sweep(t, k=ks, n=np.array([0.8, 1.2])[:, None], outputs=("mmp", "sinkage", "residual"))
+    assert set(some._columns) == {"mmp", "sinkage", "residual"}
+    for name in ("mmp", "sinkage", "residual"):
+        assert np.array_equal(getattr(some, name), getattr(full, name), equal_nan=True)
+    assert np.array_equal(some.status, full.status)
+    assert not hasattr(some, "track_tension")
+    assert some._columns["mmp"].base.nbytes == 3 * full.size * 8  # only three columns stored
+    with pytest.raises(tp.InvalidParameterError, match="outputs = "):
+        tp.sweep(t, k=ks, n=1.0, outputs=("mmp", "nonsense"))
+    with pytest.raises(tp.InvalidParameterError, match="outputs = "):
+        tp.sweep(t, k=ks, n=1.0, outputs=())

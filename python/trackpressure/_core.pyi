@@ -64,5 +64,6 @@ def solve_batch(
     geometry: str = "exact",
     threads: int | None = None,
     sensitivities: bool = False,
+    columns: list[str] | None = None,
 ) -> dict[str, Any]: ...
 def sensitivity(track: dict[str, Any], k: float, n: float, geometry: str = "exact") -> dict[str, Any]: ...

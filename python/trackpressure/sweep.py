@@ -135,6 +135,19 @@ def _real(name: str, x: Any) -> float:
     return float(x)
 
 
+def _outputs(outputs: Any) -> tuple[str, ...]:
+    """The outputs a sweep keeps: all, or the named ones (each once, in the order given)."""
+    if outputs is None:
+        return OUTPUTS
+    if isinstance(outputs, str):
+        outputs = (outputs,)
+    names = tuple(outputs)
+    bad = [o for o in names if o not in OUTPUTS]
+    if bad or not names or len(set(names)) != len(names):
+        raise invalid("outputs", outputs, f"a non-empty sequence of distinct output names from {OUTPUTS}")
+    return names
+
+
 def _threads(threads: Any) -> int | None:
     """The thread count of a sweep: None, or an integer in [1, 4 x the cores]."""
     if threads is None:
@@ -187,9 +200,10 @@ def _whole_lines(value: Any, default: int, name: str) -> int:
 class _Collector:
     """Flat output arrays of a sweep, filled chunk by chunk from the core's answers."""
 
-    def __init__(self, total: int, shape: tuple):
+    def __init__(self, total: int, shape: tuple, outputs: tuple[str, ...] = OUTPUTS):
         self.shape = shape
-        self.table = np.empty((len(OUTPUTS), total))
+        self.outputs = outputs
+        self.table = np.empty((len(outputs), total))
         self.status = np.empty(total, dtype=np.uint8)
         self.flags = np.empty(total, dtype=np.uint8)
         self.messages: dict[tuple, str] = {}
@@ -226,7 +240,7 @@ class _Collector:
         shape = self.shape
         return SweepResult(
             shape,
-            dict(zip(OUTPUTS, self.table.reshape((len(OUTPUTS),) + shape))),
+            dict(zip(self.outputs, self.table.reshape((len(self.outputs),) + shape))),
             self.status.reshape(shape),
             self.flags.reshape(shape),
             self.messages,
@@ -248,6 +262,7 @@ def sweep(
     threads: int | None = None,
     chunk_size: int | None = None,
     sensitivities: bool = False,
+    outputs: Sequence[str] | None = None,
     **vary: Any,
 ) -> SweepResult:
     """Solve many points in the Rust core, in parallel.
@@ -267,6 +282,9 @@ def sweep(
         sensitivities: also the derivatives of the outputs of ``trackpressure.sensitivity``
             with respect to the continuous parameters, per point (``.sensitivities[output][param]``,
             ``.elasticities[output][param]``, arrays of the sweep's shape), computed in Rust.
+        outputs: the outputs to keep (names of ``OUTPUTS``; default all): the others are not
+            stored, so a sweep's memory scales with what it keeps (8 bytes a point per
+            output, plus 2 for status and flags and 8 per input array).
         **vary: TrackSystem fields with arrays of values, e.g. ``initial_tension=np.linspace(10, 80, 50)``.
 
     k, n and the varied fields broadcast together by numpy's rules. One bad point never
@@ -305,7 +323,8 @@ def sweep(
     flat = {
         name: np.require(np.broadcast_to(a, inner), np.float64, ["C", "A"]).reshape(-1) for name, a in arrays.items()
     }
-    collected = _Collector(total, shape)
+    kept = _outputs(outputs)
+    collected = _Collector(total, shape, kept)
     k_used = np.empty(total)
     n_used = np.empty(total)
     bar, callback = _progress_bar(progress, total)
@@ -339,6 +358,7 @@ def sweep(
                         geometry,
                         threads,
                         sensitivities,
+                        None if outputs is None else list(kept),
                     )
                     width = hi - lo
                     collected.add(offset + lo, width, out)
@@ -379,6 +399,8 @@ def sweep(
         }
         res.elasticities = {}
         for o in SENS_OUTPUTS:
+            if o not in kept:
+                continue  # its value was not kept: derivatives only
             y = getattr(res, o)
             res.elasticities[o] = {}
             for p, dv in res.sensitivities[o].items():

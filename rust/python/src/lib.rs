@@ -311,7 +311,7 @@ fn pool(threads: usize) -> PyResult<std::sync::Arc<rayon::ThreadPool>> {
 /// `table`, a (len(OUTPUT_COLUMNS), points) float array, 1-D `status` and `flags`, and
 /// `messages`, a list of (index, message) for the points that failed. Runs on `threads` threads (None: RAYON_NUM_THREADS or all cores).
 #[pyfunction]
-#[pyo3(signature = (track, overrides, k, n, geometry = "exact", threads = None, sensitivities = false))]
+#[pyo3(signature = (track, overrides, k, n, geometry = "exact", threads = None, sensitivities = false, columns = None))]
 #[allow(clippy::too_many_arguments)]
 fn solve_batch<'py>(
     py: Python<'py>,
@@ -322,8 +322,23 @@ fn solve_batch<'py>(
     geometry: &str,
     threads: Option<usize>,
     sensitivities: bool,
+    columns: Option<Vec<String>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let base = track_from_dict(track)?;
+    // the output columns to keep (all by default): the table holds only those
+    let keep: Vec<usize> = match &columns {
+        None => (0..COLUMN_NAMES.len()).collect(),
+        Some(names) => names
+            .iter()
+            .map(|name| {
+                COLUMN_NAMES.iter().position(|c| c == name).ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "outputs: {name:?} is not an output: must be among {COLUMN_NAMES:?}"
+                    ))
+                })
+            })
+            .collect::<PyResult<_>>()?,
+    };
     let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
     let mut arrays: Vec<(Field, PyReadonlyArray1<'py, f64>)> = Vec::new();
     for (key, v) in overrides.iter() {
@@ -362,7 +377,7 @@ fn solve_batch<'py>(
         .detach(|| core_batch(&input, pool.as_deref()))
         .map_err(|e| to_pyerr(py, e))?;
     // one (columns x points) table: one allocation and one copy on the Python side
-    let ncol = COLUMN_NAMES.len();
+    let ncol = keep.len();
     let mut table = vec![f64::NAN; ncol * len];
     let mut status = Vec::with_capacity(len);
     let mut flags = Vec::with_capacity(len);
@@ -386,8 +401,9 @@ fn solve_batch<'py>(
         let mut set = |c: usize, v: f64| table[c * len + i] = v;
         match r {
             PointResult::Ok(o, _) => {
-                for (c, v) in o.columns().into_iter().enumerate() {
-                    set(c, v);
+                let all = o.columns();
+                for (c, &j) in keep.iter().enumerate() {
+                    set(c, all[j]);
                 }
                 flags.push(o.flags);
             }
@@ -400,8 +416,8 @@ fn solve_batch<'py>(
                 residual,
                 reason,
             } => {
-                for (c, name) in COLUMN_NAMES.iter().enumerate() {
-                    match *name {
+                for (c, name) in keep.iter().map(|&j| COLUMN_NAMES[j]).enumerate() {
+                    match name {
                         "iterations" => set(c, *iterations as f64),
                         "residual" => set(c, *residual),
                         _ => {}
