@@ -150,7 +150,9 @@ def test_outputs_keeps_exactly_the_chosen_columns():
     for name in ("mmp", "sinkage", "residual"):
         assert np.array_equal(getattr(some, name), getattr(full, name), equal_nan=True)
     assert np.array_equal(some.status, full.status)
-    assert not hasattr(some, "track_tension")
+    assert not hasattr(some, "track_tension") and some.outputs == ("mmp", "sinkage", "residual")
+    with pytest.raises(AttributeError, match="not kept"):
+        _ = some.track_tension
     assert some._columns["mmp"].base.nbytes == 3 * full.size * 8  # only three columns stored
     with pytest.raises(tp.InvalidParameterError, match="outputs = "):
         tp.sweep(t, k=ks, n=1.0, outputs=("mmp", "nonsense"))

@@ -297,8 +297,8 @@ def cmd_sweep(args) -> int:
         _write_dataset(res.to_xarray(), out)
     elif out and out.endswith(".parquet"):
         try:
-            import pyarrow as pa
-            import pyarrow.parquet as pq
+            import pyarrow as pa  # type: ignore[import-untyped]
+            import pyarrow.parquet as pq  # type: ignore[import-untyped]
         except ImportError:
             raise UsageError("writing Parquet needs pyarrow (pip install pyarrow); or give a .csv file") from None
         buf = pa.BufferOutputStream()

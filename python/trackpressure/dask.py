@@ -131,7 +131,7 @@ def sweep_lazy(
     base = track._core_dict()
     small = {name: a for name, a in arrays.items()}
     names = list(OUTPUTS) + ["status"]
-    blocks = {name: [] for name in names}
+    blocks: dict[str, list] = {name: [] for name in names}
     for r0 in range(0, shape[0], rows_per_block):
         r1 = min(shape[0], r0 + rows_per_block)
         part = dask.delayed(_solve_chunk, pure=True)(base, small, shape, r0 * row, r1 * row, geometry, threads_per_task)

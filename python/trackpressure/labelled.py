@@ -83,7 +83,7 @@ def dimensions(shape: tuple, inputs: dict[str, np.ndarray], lead: list[tuple[str
         axes = _varying_axes(a)
         if len(axes) == 1 and axes[0] >= len(lead):
             ax = axes[0]
-            index = [0] * len(shape)
+            index: list[Any] = [0] * len(shape)
             index[ax] = slice(None)
             values = np.asarray(a[tuple(index)])
             if dims[ax].startswith("axis_"):
@@ -94,8 +94,8 @@ def dimensions(shape: tuple, inputs: dict[str, np.ndarray], lead: list[tuple[str
         else:
             coords[name] = np.asarray(a.reshape(-1)[0]) if a.size else np.nan
     for name, a, axes in multi:
-        index = tuple(slice(None) if ax in axes else 0 for ax in range(len(shape)))
-        coords[name] = (tuple(dims[ax] for ax in axes), np.asarray(a[index]))
+        where = tuple(slice(None) if ax in axes else 0 for ax in range(len(shape)))
+        coords[name] = (tuple(dims[ax] for ax in axes), np.asarray(a[where]))
     for name, c in coords.items():
         unit, meaning = INPUT_DOCS.get(name, ("", ""))
         if unit and isinstance(c, tuple):

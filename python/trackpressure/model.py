@@ -81,7 +81,7 @@ class TrackSystem:
                         object.__setattr__(self, f.name, int(v))
                         continue
                     raise invalid(f.name, v, f"an integer in [{low}, {high}]")
-                if not low <= v <= high:
+                if not low <= int(v) <= high:
                     raise invalid(f.name, v, f"an integer in [{low}, {high}]")
                 object.__setattr__(self, f.name, int(v))
             elif f.name == "upper_spans":
@@ -189,6 +189,7 @@ class Terrain:
         """The stiffness k (kN/m^(n+2)) for a track of width b (m)."""
         if self.k is not None:
             return self.k
+        assert self.k_c is not None and self.k_phi is not None  # set by __post_init__ when k is None
         k = self.k_c / track_width + self.k_phi
         if not (k > 0):
             raise ValueError(

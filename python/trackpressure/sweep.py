@@ -42,7 +42,6 @@ class SweepResult:
     def __init__(self, shape, columns, status, flags, messages, inputs, tracks, terrains, geometry):
         self.shape = shape
         self._columns = columns
-        self.__dict__.update(columns)
         self.status = status
         self.warning_flags = flags
         self.messages = messages
@@ -54,6 +53,21 @@ class SweepResult:
         #: elasticities; None otherwise
         self.sensitivities: dict | None = None
         self.elasticities: dict | None = None
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        """The output arrays, by name (``res.mmp``)."""
+        if not name.startswith("_"):
+            columns = self.__dict__.get("_columns", {})
+            if name in columns:
+                return columns[name]
+            if name in OUTPUTS:
+                raise AttributeError(f"output {name!r} was not kept by this sweep (outputs={tuple(columns)})")
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    @property
+    def outputs(self) -> tuple[str, ...]:
+        """The outputs this sweep kept."""
+        return tuple(self._columns)
 
     @property
     def converged(self) -> np.ndarray:
@@ -97,7 +111,7 @@ class SweepResult:
     def to_pandas(self):
         """A DataFrame with one row per point: inputs, outputs and status (needs pandas)."""
         try:
-            import pandas as pd
+            import pandas as pd  # type: ignore[import-untyped]
         except ImportError as e:
             raise ImportError("SweepResult.to_pandas needs pandas: pip install pandas") from e
         data = {k: np.ravel(v) for k, v in self.inputs.items()}
@@ -165,7 +179,7 @@ def _progress_bar(progress, total):
     if not show:
         return None, None
     try:
-        from tqdm import tqdm
+        from tqdm import tqdm  # type: ignore[import-untyped]
     except ImportError:
         return None, None
     return tqdm(total=total, unit="solve", unit_scale=True, desc="trackpressure sweep"), None
@@ -207,8 +221,8 @@ class _Collector:
         self.status = np.empty(total, dtype=np.uint8)
         self.flags = np.empty(total, dtype=np.uint8)
         self.messages: dict[tuple, str] = {}
-        self.sens = None
-        self.sens_params: list[str] | None = None
+        self.sens: np.ndarray | None = None
+        self.sens_params: list[str] = []
 
     def add(self, lo: int, width: int, out: dict) -> None:
         """The core's answer for the flat points lo .. lo + width (a length-1 answer, when
@@ -225,7 +239,6 @@ class _Collector:
             # the union, NaN where a parameter does not enter a point
             params = list(out["sensitivity_params"])
             if self.sens is None:
-                self.sens_params = []
                 self.sens = np.full((len(self.status), len(SENS_OUTPUTS), 0), np.nan)
             new = [q for q in params if q not in self.sens_params]
             if new:
@@ -294,6 +307,7 @@ def sweep(
     track_axis = not isinstance(track, TrackSystem)
     if not tracks or not all(isinstance(t, TrackSystem) for t in tracks):
         raise TypeError("track must be a trackpressure.TrackSystem or a non-empty list of them")
+    terrains: list[Terrain | None]
     if terrain is not None:
         if k is not None or n is not None:
             raise ValueError("give either terrain=... or k and n, not both")
@@ -342,6 +356,7 @@ def sweep(
                         kk = np.array([terr.k])
                     else:
                         width = flat.get("track_width", np.array([tr.track_width]))
+                        assert terr.k_c is not None and terr.k_phi is not None
                         kk = np.ascontiguousarray(terr.k_c / width + terr.k_phi)
                 over = {name: a for name, a in flat.items() if name not in ("k", "n")}
                 for lo in range(0, m, chunk):
