@@ -8,8 +8,8 @@
 use crate::error::Error;
 use crate::outputs::Outputs;
 use crate::params::{Geometry, Terrain, TrackSystem};
-use crate::solve::{solve_from, Problem, Start};
-use nalgebra::Vector3;
+use crate::predictor::Predictor;
+use crate::solve::{solve_from, Problem};
 use rayon::prelude::*;
 
 /// Points per line (warm-start chain). Callers chunking a sweep must use multiples of it.
@@ -227,129 +227,6 @@ impl PointResult {
     }
 }
 
-/// Warm starts along a line: polynomial extrapolation through the last solutions (the
-/// unknowns vary smoothly along a sweep). The rules are exact extrapolation of degree p
-/// through the last p + 1 solutions (off by O(Δ^{p+1})) and least-squares fits of degree d
-/// to the last w > d + 1 (which amplify the round-off in the solutions less: Σ|weights| is
-/// 63 for the exact rule of degree 5, 11.7 for the fit of degree 5 to 12 points); the rule
-/// that predicted the last point best is used next, then the last point itself.
-#[derive(Default)]
-struct Predictor {
-    /// the last solutions, newest last
-    hist: Vec<Vector3<f64>>,
-    /// the rule to use next (an index into [`rules`])
-    rule: Option<usize>,
-    /// whether the solutions are on the lift-off branch of the shape unknown (n < 1)
-    liftoff: bool,
-}
-
-/// Extrapolation rules: weights on the last m solutions (oldest first) for the next one.
-fn rules() -> &'static [Vec<f64>] {
-    static RULES: std::sync::OnceLock<Vec<Vec<f64>>> = std::sync::OnceLock::new();
-    RULES.get_or_init(|| {
-        let mut r: Vec<Vec<f64>> = (1..=Predictor::MAX_DEGREE)
-            .map(|p| least_squares_extrapolation(p, p + 1))
-            .collect();
-        for &(d, w) in Predictor::FITS {
-            r.push(least_squares_extrapolation(d, w));
-        }
-        r
-    })
-}
-
-/// Weights c_i (i = 0..w, oldest first) such that Σ c_i y_i is the value at the next
-/// equally spaced point of the least-squares polynomial of degree d through w points
-/// (w = d + 1: the interpolating one). Built from the points' orthogonal polynomials by
-/// the Stieltjes recurrence, which keeps the weights accurate to round-off (the normal
-/// equations would lose ~10 digits here).
-fn least_squares_extrapolation(d: usize, w: usize) -> Vec<f64> {
-    assert!(w > d);
-    let half = 0.5 * (w as f64 - 1.0);
-    // abscissae scaled to [-1, 1]; the target one step beyond the newest
-    let xs: Vec<f64> = (0..w).map(|i| (i as f64 - half) / half.max(1.0)).collect();
-    let x0 = (w as f64 - half) / half.max(1.0);
-    let mut prev = vec![0.0; w];
-    let mut cur = vec![1.0; w];
-    let (mut prev0, mut cur0) = (0.0, 1.0);
-    let mut norm_prev = 1.0;
-    let mut c = vec![0.0; w];
-    for k in 0..=d {
-        let norm: f64 = cur.iter().map(|v| v * v).sum();
-        for i in 0..w {
-            c[i] += cur[i] * cur0 / norm;
-        }
-        if k == d {
-            break;
-        }
-        let a: f64 = xs.iter().zip(&cur).map(|(x, v)| x * v * v).sum::<f64>() / norm;
-        let b = if k == 0 { 0.0 } else { norm / norm_prev };
-        let next: Vec<f64> = (0..w).map(|i| (xs[i] - a) * cur[i] - b * prev[i]).collect();
-        let next0 = (x0 - a) * cur0 - b * prev0;
-        prev = std::mem::replace(&mut cur, next);
-        prev0 = std::mem::replace(&mut cur0, next0);
-        norm_prev = norm;
-    }
-    c
-}
-
-impl Predictor {
-    const MAX_DEGREE: usize = 5;
-    /// least-squares rules (degree, points)
-    const FITS: &'static [(usize, usize)] = &[(5, 12), (7, 16)];
-    /// the longest history any rule uses
-    const HISTORY: usize = 16;
-
-    /// The prediction of rule `j` (None while the history is too short for it).
-    fn predict(&self, j: usize) -> Option<Vector3<f64>> {
-        let c = &rules()[j];
-        let h = &self.hist;
-        if h.len() < c.len() {
-            return None;
-        }
-        let tail = &h[h.len() - c.len()..];
-        Some(
-            tail.iter()
-                .zip(c)
-                .fold(Vector3::zeros(), |acc, (y, &w)| acc + y * w),
-        )
-    }
-
-    fn starts(&self) -> Vec<Start> {
-        let mut starts = Vec::with_capacity(2);
-        if let Some(y) = self.rule.and_then(|j| self.predict(j)) {
-            starts.push(Start { y });
-        }
-        if let Some(&y) = self.hist.last() {
-            starts.push(Start { y });
-        }
-        starts
-    }
-
-    /// Record a solution, and choose the rule that would have predicted it best.
-    fn push(&mut self, y: Vector3<f64>) {
-        let mut best: (f64, Option<usize>) = (f64::INFINITY, None);
-        for j in 0..rules().len() {
-            if let Some(pred) = self.predict(j) {
-                let err = (pred - y).amax();
-                if err <= best.0 {
-                    best = (err, Some(j));
-                }
-            }
-        }
-        // with a single earlier solution: the linear rule
-        self.rule = best.1.or((!self.hist.is_empty()).then_some(0));
-        if self.hist.len() == Self::HISTORY {
-            self.hist.remove(0);
-        }
-        self.hist.push(y);
-    }
-
-    fn clear(&mut self) {
-        self.hist.clear();
-        self.rule = None;
-    }
-}
-
 fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointResult> {
     let mut out = Vec::with_capacity(range.len());
     // the unknowns of the last solutions of the line, reset at a failure or when the
@@ -530,58 +407,6 @@ mod tests {
             assert!((o.sinkage / so.sinkage - 1.0).abs() < 1e-12);
             assert!((o.track_tension / so.track_tension - 1.0).abs() < 1e-12);
         }
-    }
-
-    /// Every rule reproduces polynomials up to its degree (the exact ones of degree p, the
-    /// least-squares ones of degree d), and the predictor moves to a rule that predicts a
-    /// cubic exactly.
-    #[test]
-    fn predictor_extrapolates_polynomials_exactly() {
-        let degrees: Vec<usize> = (1..=Predictor::MAX_DEGREE)
-            .chain(Predictor::FITS.iter().map(|&(d, _)| d))
-            .collect();
-        assert_eq!(degrees.len(), rules().len());
-        for (j, &p) in degrees.iter().enumerate() {
-            let m = rules()[j].len();
-            let poly = |x: f64| -> Vector3<f64> {
-                Vector3::new(
-                    x.powi(p as i32),
-                    1.0 - x,
-                    3.0 - 2.0 * x.powi(p as i32) + x.powi(p as i32 - 1),
-                )
-            };
-            let mut pr = Predictor::default();
-            assert!(pr.predict(j).is_none());
-            for i in 0..m {
-                pr.push(poly(0.5 + i as f64 * 0.1));
-            }
-            let got = pr.predict(j).unwrap();
-            let want = poly(0.5 + m as f64 * 0.1);
-            assert!(
-                (got - want).amax() < 1e-12,
-                "rule {j} (degree {p}, {m} points): {got} vs {want}"
-            );
-            // and one degree higher it is not exact (the test can fail)
-            {
-                let q = |x: f64| Vector3::new(x.powi(p as i32 + 1), 0.0, 0.0);
-                let mut pr = Predictor::default();
-                for i in 0..m {
-                    pr.push(q(0.5 + i as f64 * 0.1));
-                }
-                let err = (pr.predict(j).unwrap() - q(0.5 + m as f64 * 0.1)).amax();
-                assert!(err > 1e-9, "rule {j}: {err}");
-            }
-        }
-        // a cubic: from degree 3 on the prediction is exact, and the choice settles there
-        let mut pr = Predictor::default();
-        for i in 0..20 {
-            let x = i as f64;
-            pr.push(Vector3::new(x * x * x, x, 1.0));
-        }
-        let j = pr.rule.unwrap();
-        assert!(j >= 2, "{j}");
-        pr.clear();
-        assert!(pr.starts().is_empty());
     }
 
     /// A terrain-only sweep whose first terrain is invalid still solves the other points,

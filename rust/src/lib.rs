@@ -7,6 +7,7 @@ pub mod batch;
 pub mod error;
 pub mod outputs;
 pub mod params;
+pub mod predictor;
 pub mod presets;
 pub mod profile;
 pub mod quadrature;
