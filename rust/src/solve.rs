@@ -444,7 +444,7 @@ impl<'a> Problem<'a> {
                 return Err(NewtonFailure {
                     iterations: 0,
                     residual: f64::INFINITY,
-                    reason: format!("start point not admissible ({})", reason_of(&e)),
+                    reason: FailureReason::StartNotAdmissible(reason_of(&e)),
                 })
             }
         };
@@ -455,12 +455,12 @@ impl<'a> Problem<'a> {
                 return Ok(Converged::new(y, st, it, jac));
             }
             if it == max_iter {
-                break "iteration limit";
+                break FailureReason::IterationLimit;
             }
             let worst = st.residual();
             let fv = Vector3::new(st.f[0], st.f[1], st.f[2]);
             let Some(mut dy) = jac.lu().solve(&fv).map(|d| -d) else {
-                break "singular Jacobian";
+                break FailureReason::SingularJacobian;
             };
             it += 1;
             if worst < TOLERANCE {
@@ -495,14 +495,14 @@ impl<'a> Problem<'a> {
                 lam *= 0.5;
             }
             let Some((yt, (s, j))) = accepted else {
-                break "line search failed";
+                break FailureReason::LineSearchFailed;
             };
             let tiny = (yt - y).amax() < 1e-15;
             y = yt;
             st = s;
             jac = j;
             if tiny && !self.polished(&st) && st.residual() >= TOLERANCE {
-                break "stagnated";
+                break FailureReason::Stagnated;
             }
         };
         let worst = st.residual();
@@ -512,7 +512,7 @@ impl<'a> Problem<'a> {
         Err(NewtonFailure {
             iterations: it,
             residual: worst,
-            reason: reason.into(),
+            reason,
         })
     }
 }
@@ -580,6 +580,35 @@ impl Converged {
     }
 }
 
+/// Why a Newton run stopped short of a solution.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FailureReason {
+    /// The start could not be evaluated (outside the domain, the geometry failing there).
+    StartNotAdmissible(String),
+    /// The Jacobian could not be factored.
+    SingularJacobian,
+    /// No step along the Newton direction reduced the residuals.
+    LineSearchFailed,
+    /// The steps became vanishingly small above the tolerance.
+    Stagnated,
+    /// The iteration budget ran out.
+    IterationLimit,
+}
+
+impl std::fmt::Display for FailureReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FailureReason::StartNotAdmissible(why) => {
+                write!(f, "start point not admissible ({why})")
+            }
+            FailureReason::SingularJacobian => f.write_str("singular Jacobian"),
+            FailureReason::LineSearchFailed => f.write_str("line search failed"),
+            FailureReason::Stagnated => f.write_str("stagnated"),
+            FailureReason::IterationLimit => f.write_str("iteration limit"),
+        }
+    }
+}
+
 /// How a Newton run failed.
 #[derive(Debug, Clone)]
 pub struct NewtonFailure {
@@ -588,7 +617,7 @@ pub struct NewtonFailure {
     /// Largest relative residual at the last iterate.
     pub residual: f64,
     /// What went wrong.
-    pub reason: String,
+    pub reason: FailureReason,
 }
 
 /// Newton's outcome.
@@ -691,7 +720,7 @@ impl Attempts {
     fn failure_reason(&self) -> String {
         self.failure
             .as_ref()
-            .map_or_else(String::new, |f| f.reason.clone())
+            .map_or_else(String::new, |f| f.reason.to_string())
     }
 }
 
@@ -812,4 +841,36 @@ fn geometry_diagnosis(p: &Problem) -> String {
         beta.to_degrees(),
         x.da
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets::paper_vehicle;
+
+    /// Newton's outcomes are named: a start outside the domain, a budget of no iterations
+    /// from a start that is not a solution; a converged run's state is a fresh evaluation.
+    #[test]
+    fn newton_names_its_outcome() {
+        let t = paper_vehicle("I").unwrap();
+        let p = Problem::new(&t, Terrain { k: 2000.0, n: 0.8 }, Geometry::Exact).unwrap();
+        let bad = p.newton(Vector3::new(f64::NAN, 0.0, 0.0), 10).unwrap_err();
+        assert!(
+            matches!(bad.reason, FailureReason::StartNotAdmissible(_)),
+            "{bad:?}"
+        );
+        assert!(bad
+            .to_owned()
+            .reason
+            .to_string()
+            .starts_with("start point not admissible"));
+        let y0 = p.starting_points()[0];
+        let none = p.newton(y0, 0).unwrap_err();
+        assert_eq!(none.reason, FailureReason::IterationLimit);
+        assert!(none.residual > ACCEPT);
+        let ok = p.newton(y0, 60).unwrap();
+        let fresh = p.evaluate(&ok.y, None).unwrap();
+        assert!(ok.state.residual() < TOLERANCE && fresh.residual() < TOLERANCE);
+        assert!((ok.state.s / fresh.s - 1.0).abs() < 1e-13);
+    }
 }
