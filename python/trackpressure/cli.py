@@ -18,7 +18,7 @@ import tempfile
 import numpy as np
 
 from .files import VehicleFileError, load_vehicle, load_vehicles
-from .model import PAPER_VEHICLES, ConvergenceError, Terrain, TrackSystem, paper_vehicle, solve
+from .model import GEOMETRIES, PAPER_VEHICLES, ConvergenceError, Terrain, TrackSystem, paper_vehicle, solve
 from .terrains import LIBRARY, TerrainFileError, describe, load_terrains
 
 EXIT_OK, EXIT_SOLVER, EXIT_USAGE = 0, 1, 2
@@ -409,7 +409,7 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("vehicle", help=f"a paper vehicle ({', '.join(PAPER_VEHICLES)}) or a vehicle .toml file")
         sp.add_argument("--name", help="which vehicle of a file holding several")
         sp.add_argument("--terrain-file", metavar="FILE", help="a terrain .toml file to look --terrain names up in")
-        sp.add_argument("--geometry", choices=("exact", "linearized"), default="exact")
+        sp.add_argument("--geometry", choices=GEOMETRIES, default="exact")
 
     ss = sub.add_parser(
         "solve",

@@ -201,7 +201,15 @@ class Terrain:
 #: the fields the core reads (track_pitch only sizes the plotted links)
 _CORE_FIELDS = tuple(f.name for f in dataclasses.fields(TrackSystem) if f.name != "track_pitch")
 
-_GEOMETRIES = ("exact", "linearized")
+#: how eqs (22, 23, 31, 32) are solved: as they stand, or the paper's linearization
+GEOMETRIES = ("exact", "linearized")
+
+
+def check_geometry(geometry: Any) -> str:
+    """The geometry name, checked (an InvalidParameterError naming it otherwise)."""
+    if geometry not in GEOMETRIES:
+        raise invalid("geometry", geometry, f"one of {GEOMETRIES}")
+    return geometry
 
 
 SEGMENTS = ("outer wheel", "terrain", "wheel", "flat")
@@ -376,8 +384,7 @@ def solve(track: TrackSystem, terrain: Terrain, geometry: str = "exact") -> Resu
         raise TypeError(f"track must be a trackpressure.TrackSystem, not {type(track).__name__}")
     if not isinstance(terrain, Terrain):
         raise TypeError(f"terrain must be a trackpressure.Terrain, not {type(terrain).__name__}")
-    if geometry not in _GEOMETRIES:
-        raise invalid("geometry", geometry, f"one of {_GEOMETRIES}")
+    check_geometry(geometry)
     k = terrain.k_for(track.track_width)
     values = _core.solve(track._core_dict(), k, terrain.n, geometry)
     return Result(track, terrain, k, geometry, values)

@@ -9,8 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from .errors import invalid
-from .model import Terrain, TrackSystem
+from .model import Terrain, TrackSystem, check_geometry
 
 #: Outputs differentiated (names and units of :func:`trackpressure.solve`'s results).
 SENS_OUTPUTS: tuple[str, ...] = tuple(_core.SENS_OUTPUTS)
@@ -111,8 +110,7 @@ def sensitivity(track: TrackSystem, terrain: Terrain, geometry: str = "exact") -
         raise TypeError(f"track must be a trackpressure.TrackSystem, not {type(track).__name__}")
     if not isinstance(terrain, Terrain):
         raise TypeError(f"terrain must be a trackpressure.Terrain, not {type(terrain).__name__}")
-    if geometry not in ("exact", "linearized"):
-        raise invalid("geometry", geometry, "one of ('exact', 'linearized')")
+    check_geometry(geometry)
     d = _core.sensitivity(track._core_dict(), terrain.k_for(track.track_width), terrain.n, geometry)
     outputs = tuple(d["outputs"])
 

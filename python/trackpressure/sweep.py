@@ -13,7 +13,7 @@ import numpy as np
 
 from . import _core
 from .errors import invalid
-from .model import Terrain, TrackSystem
+from .model import Terrain, TrackSystem, check_geometry
 from .sensitivity import SENS_OUTPUTS
 
 #: Per-point status codes of a sweep.
@@ -186,8 +186,7 @@ def _progress_bar(progress, total):
 
 
 def _check_geometry_and_fields(geometry: str, vary: dict) -> None:
-    if geometry not in ("exact", "linearized"):
-        raise invalid("geometry", geometry, "one of ('exact', 'linearized')")
+    check_geometry(geometry)
     for name in vary:
         if name not in _VARIABLE:
             raise ValueError(f"{name!r} cannot be varied in a sweep: must be one of {_VARIABLE}")
