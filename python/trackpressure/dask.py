@@ -17,23 +17,16 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .batching import OUTPUTS, Collector, as_array, broadcast_shape, check_geometry_and_fields, whole_lines
 from .model import TrackSystem
-from .sweep import (
-    OUTPUTS,
-    SweepResult,
-    _as_array,
-    _broadcast_shape,
-    _check_geometry_and_fields,
-    _Collector,
-    _whole_lines,
-)
+from .sweep import SweepResult
 
 #: Default points per task: a few seconds of work on one core.
 DEFAULT_CHUNK_POINTS = 128 * 1024
 
 
 def _chunk_points(chunk_points: int | None) -> int:
-    return _whole_lines(chunk_points, DEFAULT_CHUNK_POINTS, "chunk_points")
+    return whole_lines(chunk_points, DEFAULT_CHUNK_POINTS, "chunk_points")
 
 
 def _solve_chunk(base: dict, arrays: dict, shape: tuple, lo: int, hi: int, geometry: str, threads: int) -> dict:
@@ -53,10 +46,10 @@ def _solve_chunk(base: dict, arrays: dict, shape: tuple, lo: int, hi: int, geome
 def _prepare(track, k, n, geometry, vary):
     if not isinstance(track, TrackSystem):
         raise TypeError("the Dask sweep takes one trackpressure.TrackSystem (vary its fields with keywords)")
-    _check_geometry_and_fields(geometry, vary)
-    arrays = {"k": _as_array("k", k), "n": _as_array("n", n)}
-    arrays.update({name: _as_array(name, v) for name, v in vary.items()})
-    return arrays, _broadcast_shape(arrays)
+    check_geometry_and_fields(geometry, vary)
+    arrays = {"k": as_array("k", k), "n": as_array("n", n)}
+    arrays.update({name: as_array(name, v) for name, v in vary.items()})
+    return arrays, broadcast_shape(arrays)
 
 
 def sweep(
@@ -93,7 +86,7 @@ def sweep(
         client.submit(_solve_chunk, base, arrays_f, shape, lo, hi, geometry, threads_per_task, pure=True)
         for lo, hi in bounds
     ]
-    collected = _Collector(total, shape)
+    collected = Collector(total, shape)
     for (lo, hi), out in zip(bounds, client.gather(futures)):
         collected.add(lo, hi - lo, out)
     inputs = {name: np.broadcast_to(a, shape).copy() for name, a in arrays.items()}

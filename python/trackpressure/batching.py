@@ -1,0 +1,157 @@
+"""The batch layer that local sweeps (:mod:`trackpressure.sweep`) and Dask sweeps
+(:mod:`trackpressure.dask`) share: input checks and conversion, broadcasting, chunking in
+whole warm-start lines, and the collector that turns the core's answers into a
+:class:`~trackpressure.SweepResult`."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from . import _core
+from .errors import invalid
+from .model import TrackSystem, check_geometry
+from .sensitivity import SENS_OUTPUTS
+
+if TYPE_CHECKING:
+    from .sweep import SweepResult
+
+#: the TrackSystem fields a sweep can vary
+VARIABLE = tuple(f.name for f in dataclasses.fields(TrackSystem) if f.name not in ("upper_spans", "track_pitch"))
+#: the outputs of a solve, in the core's column order
+OUTPUTS: tuple[str, ...] = tuple(_core.OUTPUT_COLUMNS)
+
+
+def as_array(name: str, v: Any) -> np.ndarray:
+    """A sweep input as an aligned float64 array: real numbers only (no strings, booleans or
+    complex numbers converted behind the user's back)."""
+    bad = ValueError(f"{name} = {v!r} is invalid: must be a real number or an array of real numbers")
+    if isinstance(v, (str, bytes, bool)):
+        raise bad
+    try:
+        a = np.asarray(v)
+    except (TypeError, ValueError, OverflowError):
+        raise bad from None
+    if a.dtype.kind not in "iuf":
+        if a.dtype.kind == "O":
+            try:
+                return as_array(name, np.array([_real(name, x) for x in a.ravel()]).reshape(a.shape))
+            except ValueError:
+                raise bad from None
+        raise bad
+    try:
+        return np.require(a.astype(np.float64, copy=False), np.float64, ["C", "A"])
+    except OverflowError:
+        raise bad from None
+
+
+def _real(name: str, x: Any) -> float:
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise ValueError(name)
+    return float(x)
+
+
+def kept_outputs(outputs: Any) -> tuple[str, ...]:
+    """The outputs a sweep keeps: all, or the named ones (each once, in the order given)."""
+    if outputs is None:
+        return OUTPUTS
+    if isinstance(outputs, str):
+        outputs = (outputs,)
+    names = tuple(outputs)
+    bad = [o for o in names if o not in OUTPUTS]
+    if bad or not names or len(set(names)) != len(names):
+        raise invalid("outputs", outputs, f"a non-empty sequence of distinct output names from {OUTPUTS}")
+    return names
+
+
+def check_threads(threads: Any) -> int | None:
+    """The thread count of a sweep: None, or an integer in [1, 4 x the cores]."""
+    if threads is None:
+        return None
+    most = 4 * (os.cpu_count() or 1)
+    if isinstance(threads, (bool, np.bool_)) or not isinstance(threads, (int, np.integer)) or not 1 <= threads <= most:
+        raise invalid("threads", threads, f"None or an integer in [1, {most}] (4 x the cores)")
+    return int(threads)
+
+
+def check_geometry_and_fields(geometry: str, vary: dict) -> None:
+    check_geometry(geometry)
+    for name in vary:
+        if name not in VARIABLE:
+            raise ValueError(f"{name!r} cannot be varied in a sweep: must be one of {VARIABLE}")
+
+
+def broadcast_shape(arrays: dict) -> tuple:
+    try:
+        return tuple(np.broadcast_shapes(*(a.shape for a in arrays.values()))) if arrays else ()
+    except ValueError:
+        shapes = {name: a.shape for name, a in arrays.items()}
+        raise ValueError(f"the sweep inputs do not broadcast together: shapes {shapes}") from None
+
+
+def whole_lines(value: Any, default: int, name: str) -> int:
+    """Points per call into the core, rounded up to whole warm-start lines (so that the
+    results do not depend on it)."""
+    c = default if value is None else value
+    if isinstance(c, bool) or not isinstance(c, int) or c < 1:
+        raise invalid(name, value, "an integer >= 1")
+    line = _core.BATCH_LINE
+    return max(line, -(-c // line) * line)
+
+
+class Collector:
+    """Flat output arrays of a sweep, filled chunk by chunk from the core's answers."""
+
+    def __init__(self, total: int, shape: tuple, outputs: tuple[str, ...] = OUTPUTS):
+        self.shape = shape
+        self.outputs = outputs
+        self.table = np.empty((len(outputs), total))
+        self.status = np.empty(total, dtype=np.uint8)
+        self.flags = np.empty(total, dtype=np.uint8)
+        self.messages: dict[tuple, str] = {}
+        self.sens: np.ndarray | None = None
+        self.sens_params: list[str] = []
+
+    def add(self, lo: int, width: int, out: dict) -> None:
+        """The core's answer for the flat points lo .. lo + width (a length-1 answer, when
+        every input was a scalar, broadcasts)."""
+        sl = slice(lo, lo + width)
+        self.table[:, sl] = out["table"]
+        self.status[sl] = out["status"]
+        self.flags[sl] = out["flags"]
+        for i, msg in out["messages"]:
+            self.messages[np.unravel_index(lo + i, self.shape) if self.shape else ()] = msg
+        if "sensitivities" in out:
+            # laid out by parameter name: track systems of a list may have different
+            # parameter lists (an infinite stiffness is no parameter), so the columns are
+            # the union, NaN where a parameter does not enter a point
+            params = list(out["sensitivity_params"])
+            if self.sens is None:
+                self.sens = np.full((len(self.status), len(SENS_OUTPUTS), 0), np.nan)
+            new = [q for q in params if q not in self.sens_params]
+            if new:
+                pad = np.full(self.sens.shape[:2] + (len(new),), np.nan)
+                self.sens = np.concatenate([self.sens, pad], axis=2)
+                self.sens_params += new
+            cols = [self.sens_params.index(q) for q in params]
+            block = out["sensitivities"].reshape(-1, len(SENS_OUTPUTS), len(params))
+            self.sens[sl][:, :, cols] = np.broadcast_to(block, (width,) + block.shape[1:])
+
+    def result(self, inputs, tracks, terrains, geometry) -> SweepResult:
+        from .sweep import SweepResult
+
+        shape = self.shape
+        return SweepResult(
+            shape,
+            dict(zip(self.outputs, self.table.reshape((len(self.outputs),) + shape))),
+            self.status.reshape(shape),
+            self.flags.reshape(shape),
+            self.messages,
+            inputs,
+            tracks,
+            terrains,
+            geometry,
+        )
