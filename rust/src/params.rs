@@ -227,8 +227,8 @@ impl TrackSystem {
         }
         // the upper run must not sag below the ground on hard ground
         let clearance = r + self.idler_height + self.idler_radius;
-        let susp = crate::suspension::Suspension::new(self);
-        let sag = susp.largest_sag(self.initial_tension);
+        let longest = crate::suspension::longest_span(self, c0, e0);
+        let sag = crate::suspension::catenary_sag(self, self.initial_tension, longest);
         if sag.is_nan() || sag >= clearance {
             return Err(Error::invalid(
                 "initial_tension",
@@ -237,8 +237,7 @@ impl TrackSystem {
                     "large enough that the upper run, {} kN/m of track over spans of up to {} m, \
                      stays above the ground: it would sag {sag:.4e} m between its supports, \
                      which are {clearance} m above the ground",
-                    self.track_weight,
-                    susp.spans.iter().cloned().fold(0.0, f64::max)
+                    self.track_weight, longest
                 ),
             ));
         }

@@ -202,6 +202,26 @@ fn catenary_length_dspan(t: &TrackSystem, tension: f64, lambda: f64) -> f64 {
     (t.track_weight * lambda / (2.0 * t.track_width * tension)).cosh()
 }
 
+/// The mid-span sag of a catenary span of horizontal extent λ at tension T (kN/m), m:
+/// (2bT/ρ)(cosh(ρλ/(4bT)) − 1), written as 2 sinh²(ρλ/(8bT)) (2bT/ρ) (no cancellation);
+/// it grows with λ.
+pub fn catenary_sag(t: &TrackSystem, tension: f64, lambda: f64) -> f64 {
+    let c = t.track_weight / (2.0 * t.track_width * tension);
+    if c == 0.0 {
+        return 0.0;
+    }
+    2.0 * (0.25 * c * lambda).sinh().powi(2) / c
+}
+
+/// The longest upper-run span, m: of the given spans, or the default equal spans'
+/// (L + c(a0, β0) + e(d0, α0)) / (m + 1) given c0 and e0.
+pub fn longest_span(t: &TrackSystem, c0: f64, e0: f64) -> f64 {
+    match &t.upper_spans {
+        Some(v) => v.iter().cloned().fold(0.0, f64::max),
+        None => (t.road_wheel_span + c0 + e0) / (t.rollers as f64 + 1.0),
+    }
+}
+
 /// The m + 1 upper-run spans λ_i (given, or m + 1 equal spans over the hard-ground
 /// sprocket–idler distance L + c(a0, β0) + e(d0, α0)).
 fn spans_with(t: &TrackSystem, c0: f64, e0: f64) -> Vec<f64> {
@@ -347,22 +367,6 @@ impl<'a> Suspension<'a> {
             Some(&lam) if self.equal_head => head.len() as f64 * f(lam) + tail,
             _ => head.iter().map(|&lam| f(lam)).sum::<f64>() + tail,
         }
-    }
-
-    /// The largest mid-span sag of the upper run's catenaries at tension T (kN/m), m:
-    /// (2bT/ρ)(cosh(ρλ/(4bT)) − 1) over the spans λ.
-    pub fn largest_sag(&self, tension: f64) -> f64 {
-        let t = self.t;
-        let c = t.track_weight / (2.0 * t.track_width * tension);
-        let sag = |lam: f64| {
-            let x = 0.5 * c * lam;
-            // (cosh x − 1)/c without cancellation: 2 sinh²(x/2)/c
-            2.0 * (0.5 * x).sinh().powi(2) / c
-        };
-        if c == 0.0 {
-            return 0.0;
-        }
-        self.spans.iter().map(|&lam| sag(lam)).fold(0.0, f64::max)
     }
 
     /// The hard-ground state (T0s = T0).
@@ -852,5 +856,41 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The sag against its plain form (2bT/ρ)(cosh(ρλ/(4bT)) − 1), and validation refuses
+    /// a tension just low enough to hang the track below the ground and takes one just
+    /// high enough not to.
+    #[test]
+    fn sag_and_its_validation() {
+        let t = paper_vehicle("V").unwrap();
+        for &(tension, lam) in &[(21.0, 3.4), (0.5, 3.4), (5.0, 0.2)] {
+            let c = 2.0 * t.track_width * tension / t.track_weight;
+            let plain = c * ((lam / (2.0 * c)).cosh() - 1.0);
+            let got = catenary_sag(&t, tension, lam);
+            assert!((got / plain - 1.0).abs() < 1e-9, "{got} vs {plain}");
+        }
+        let s = Suspension::new(&t);
+        let longest = s.spans.iter().cloned().fold(0.0, f64::max);
+        let clearance = t.road_wheel_radius + t.idler_height + t.idler_radius;
+        // the tension at which the sag equals the clearance, by bisection (sag falls with T)
+        let (mut lo, mut hi) = (1e-3, t.initial_tension);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if catenary_sag(&t, mid, longest) > clearance {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let at = |tension: f64| {
+            let mut u = t.clone();
+            u.initial_tension = tension;
+            u.validate()
+        };
+        assert!(
+            matches!(at(0.99 * lo), Err(crate::Error::InvalidParameter { ref name, .. }) if name == "initial_tension")
+        );
+        assert!(at(1.01 * hi).is_ok());
     }
 }
