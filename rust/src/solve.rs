@@ -239,10 +239,9 @@ impl<'a> Problem<'a> {
         let f18 = (x_c - x0 - x_curve) / self.l;
         let cos_c = phi_c.cos();
         let t0s = h / cos_c;
-        let susp = self
-            .susp
-            .solve(t0s, self.geometry, seed.map(|s| s.guess(t0s)))?;
-        let trig = self.susp.trig(&susp);
+        let (susp, trig) =
+            self.susp
+                .solve_with_trig(t0s, self.geometry, seed.map(|s| s.guess(t0s)))?;
         let take_up = self.susp.take_up(t0s, &susp, &trig);
         let (slope, susp_rate) = self.susp.take_up_slope(t0s, self.geometry, &susp, &trig)?;
         let e = z_c * e_hat;

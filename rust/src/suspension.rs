@@ -93,7 +93,9 @@ pub fn track_rise(h: f64, delta: f64, cos: f64) -> f64 {
 
 /// AE(a, β): track length from the bottom of the end road wheel to the top of the
 /// tensioning wheel (eq. 25). The solver uses its change from hard ground
-/// ([`Suspension::take_up`]); this is the plain form, for checks.
+/// ([`Suspension::take_up`]); this plain form (like [`length_fj`], [`length_ef`]) is
+/// compiled for the tests that check the differences against it.
+#[cfg(test)]
 pub fn length_ae(t: &TrackSystem, a: f64, beta: f64) -> f64 {
     let r = t.road_wheel_radius;
     let rt = t.idler_radius;
@@ -101,6 +103,7 @@ pub fn length_ae(t: &TrackSystem, a: f64, beta: f64) -> f64 {
 }
 
 /// FJ(d, α): the same on the sprocket side (eq. 26).
+#[cfg(test)]
 pub fn length_fj(t: &TrackSystem, d: f64, alpha: f64) -> f64 {
     let r = t.road_wheel_radius;
     let rs = t.sprocket_radius;
@@ -184,6 +187,7 @@ fn sinhc_drop(x0: f64, x1: f64, dx: f64) -> f64 {
 
 /// Length of one catenary span of horizontal extent λ under tension T (per unit width)
 /// (eq. 34): (2bT/ρ) sinh(ρλ/(2bT)).
+#[cfg(test)]
 #[inline]
 fn catenary_length(t: &TrackSystem, tension: f64, lambda: f64) -> f64 {
     lambda * (1.0 + sinhc_m1(t.track_weight * lambda / (2.0 * t.track_width * tension)))
@@ -235,6 +239,7 @@ fn spans_with(t: &TrackSystem, c0: f64, e0: f64) -> Vec<f64> {
 }
 
 /// Upper-run length EF (eq. 35) with the last span shortened by `dc`.
+#[cfg(test)]
 pub fn length_ef(t: &TrackSystem, spans: &[f64], tension: f64, dc: f64) -> f64 {
     let last = spans.len() - 1;
     spans
@@ -449,6 +454,17 @@ impl<'a> Suspension<'a> {
         geometry: Geometry,
         start: Option<SuspensionState>,
     ) -> Result<SuspensionState> {
+        self.solve_with_trig(t0s, geometry, start).map(|(x, _)| x)
+    }
+
+    /// [`Suspension::solve`] and the state's [`Trig`], which the solve has worked out
+    /// already (the evaluation needs it for the take-up and its slope).
+    pub fn solve_with_trig(
+        &self,
+        t0s: f64,
+        geometry: Geometry,
+        start: Option<SuspensionState>,
+    ) -> Result<(SuspensionState, Trig)> {
         let fail = |why: &str| Error::NoConvergence {
             iterations: 0,
             residual: f64::NAN,
@@ -479,7 +495,7 @@ impl<'a> Suspension<'a> {
                     dbeta,
                 };
                 if self.admissible(&x, &tr) {
-                    Ok(x)
+                    Ok((x, tr))
                 } else {
                     Err(fail(outside))
                 }
@@ -522,7 +538,7 @@ impl<'a> Suspension<'a> {
                     // a full step this small leaves an error of order step² (quadratic
                     // convergence): round-off
                     if step * lam < 1e-15 || (lam == 1.0 && step < 1e-9) {
-                        return Ok(x);
+                        return Ok((x, trig));
                     }
                 }
                 Err(fail("Newton iteration did not converge in 60 steps"))
