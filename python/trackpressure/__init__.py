@@ -10,6 +10,7 @@ Bekker terrain ``p = k z^n``, solved in Rust for any n > 0.
 """
 
 from . import streaming
+from ._params import PARAMETERS, Parameter
 from .errors import InvalidParameterError
 from .files import VehicleFileError, load_vehicles
 from .model import (
@@ -34,6 +35,8 @@ from .terrains import TerrainFileError, load_terrains, terrain
 from .traction import TractionResult, TractionSweep, traction, traction_sweep
 
 __all__ = [
+    "PARAMETERS",
+    "Parameter",
     "InvalidParameterError",
     "Sensitivity",
     "sensitivity",

@@ -6,6 +6,8 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "is_periodic",
+    "parameters",
     "__version__",
     "ACCEPT_RESIDUAL",
     "BATCH_LINE",
@@ -33,7 +35,6 @@ __all__ = [
     "thrust_per_width",
     "traction_batch",
     "uniform_thrust",
-    "validate_layout",
     "validate_terrain",
     "validate_track",
 ]
@@ -83,12 +84,12 @@ def solve_batch(
     neighbours: bool = False,
 ) -> dict[str, Any]: ...
 def sensitivity(track: dict[str, Any], k: float, n: float, geometry: str = "exact") -> dict[str, Any]: ...
-def validate_layout(
-    track: dict[str, Any],
-    cg_offset: float,
-    wheel_positions: list[float] | None = None,
-    wheel_stiffness: list[float] | None = None,
-) -> bool: ...
+def is_periodic(track: dict[str, Any]) -> bool:
+    """Whether the periodic model represents a (valid) track system exactly."""
+
+def parameters() -> list[dict[str, Any]]:
+    """The parameter table: one dict a parameter (name, symbol, unit, kind, valid, default,
+    default_text, required, sweep, meaning), in table order."""
 
 @final
 class GeneralSolution:
@@ -105,9 +106,6 @@ def solve_general(
     track: dict[str, Any],
     k: float,
     n: float,
-    cg_offset: float,
-    wheel_positions: list[float] | None = None,
-    wheel_stiffness: list[float] | None = None,
     pitch_moment: float = 0.0,
     exact_wraps: bool = False,
 ) -> GeneralSolution: ...
@@ -116,18 +114,12 @@ def solve_general_batch(
     overrides: dict[str, npt.NDArray[np.float64]],
     k: npt.NDArray[np.float64],
     n: npt.NDArray[np.float64],
-    cg_offset: npt.NDArray[np.float64],
-    wheel_positions: list[float] | None = None,
-    wheel_stiffness: list[float] | None = None,
     threads: int | None = None,
 ) -> dict[str, Any]: ...
 def general_sensitivity(
     track: dict[str, Any],
     k: float,
     n: float,
-    cg_offset: float,
-    wheel_positions: list[float] | None = None,
-    wheel_stiffness: list[float] | None = None,
 ) -> dict[str, Any]: ...
 def thrust_per_width(
     x: npt.NDArray[np.float64],

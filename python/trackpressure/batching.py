@@ -5,26 +5,23 @@ whole warm-start lines, and the collector that turns the core's answers into a
 
 from __future__ import annotations
 
-import dataclasses
 import os
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import _core
+from ._params import PARAMETERS
 from .errors import invalid
-from .model import TrackSystem, check_geometry
+from .model import check_geometry
 from .sensitivity import SENS_OUTPUTS
 
 if TYPE_CHECKING:
     from .sweep import SweepResult
 
-#: the TrackSystem fields a sweep can vary (cg_offset only with model="general")
-VARIABLE = tuple(
-    f.name
-    for f in dataclasses.fields(TrackSystem)
-    if f.name not in ("upper_spans", "track_pitch", "wheel_positions", "wheel_stiffness")
-)
+#: the TrackSystem fields a sweep can vary (those of sweep "general" only with model="general")
+VARIABLE = tuple(name for name, spec in PARAMETERS.items() if spec.sweep != "no")
+GENERAL_ONLY = tuple(name for name, spec in PARAMETERS.items() if spec.sweep == "general")
 #: the outputs of a solve, in the core's column order
 OUTPUTS: tuple[str, ...] = tuple(_core.OUTPUT_COLUMNS)
 
@@ -86,10 +83,11 @@ def check_geometry_and_fields(geometry: str, vary: dict, model: str = "periodic"
     for name in vary:
         if name not in VARIABLE:
             raise ValueError(f"{name!r} cannot be varied in a sweep: must be one of {VARIABLE}")
-    if model == "periodic" and "cg_offset" in vary:
-        raise ValueError(
-            "cg_offset can only be varied with model='general' (the periodic model has the CG at the middle)"
-        )
+    for name in GENERAL_ONLY:
+        if model == "periodic" and name in vary:
+            raise ValueError(
+                f"{name} can only be varied with model='general' (the periodic model has the CG at the middle)"
+            )
 
 
 def broadcast_shape(arrays: dict) -> tuple:

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 import sys
 from typing import Any
 
+from ._params import PARAMETERS
 from .model import TrackSystem
 
 if sys.version_info >= (3, 11):
@@ -15,32 +15,16 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-#: Field -> (unit, meaning), for the documented example and for error messages.
+#: Field -> (unit, meaning), from the parameter table: for the documented example and for
+#: error messages.
 FIELD_DOCS: dict[str, tuple[str, str]] = {
-    "weight": ("kN", "W, vehicle weight"),
-    "track_width": ("m", "b, track width"),
-    "road_wheel_span": ("m", "L, distance between the centres of the front and rear road wheels"),
-    "road_wheel_radius": ("m", "r, road-wheel radius"),
-    "road_wheels": ("-", "N, road wheels per track (integer >= 2)"),
-    "sprocket_angle_deg": ("deg", "alpha0, track angle on the sprocket side, hard ground (0-90)"),
-    "idler_angle_deg": ("deg", "beta0, track angle on the tensioning-wheel side, hard ground (0-90)"),
-    "idler_height": ("m", "a0, road-wheel centre up to tensioning-wheel centre, hard ground"),
-    "sprocket_radius": ("m", "r_s, sprocket radius"),
-    "idler_radius": ("m", "r_t, tensioning-wheel radius"),
-    "suspension_stiffness": ("kN/m", "k_s, combined suspension stiffness of one track (inf: rigid)"),
-    "tensioner_stiffness": ("kN/m", "k_t, tensioner spring stiffness (inf: fixed tensioning wheel)"),
-    "track_weight": ("kN/m", "rho, track weight per unit track length (0: straight upper run)"),
-    "rollers": ("-", "m, supporting rollers (integer >= 0)"),
-    "initial_tension": ("kN/m", "T0, initial track tension per unit track width"),
-    "upper_spans": ("m", "optional: rollers + 1 support spacings, sprocket -> tensioning wheel"),
-    "track_pitch": ("m", "optional: track pitch, for Rowland's formula only"),
-    "cg_offset": ("m", "CG ahead of the middle of L toward the sprocket-end wheel (general model)"),
-    "wheel_positions": ("m", "optional: N road-wheel stations from the sprocket-end wheel, 0 ... L (general model)"),
-    "wheel_stiffness": ("kN/m", "optional: N road-wheel spring stiffnesses, inf for rigid (general model)"),
+    name: (spec.unit, f"{spec.symbol}, {spec.meaning}" + ("" if spec.required else f" (default: {spec.default_text})"))
+    for name, spec in PARAMETERS.items()
 }
-_LISTS = ("upper_spans", "wheel_positions", "wheel_stiffness")
-_REQUIRED = [f.name for f in dataclasses.fields(TrackSystem) if f.default is dataclasses.MISSING]
-_ALL = [f.name for f in dataclasses.fields(TrackSystem)]
+_LISTS = tuple(name for name, spec in PARAMETERS.items() if spec.kind == "list")
+_COUNTS = tuple(name for name, spec in PARAMETERS.items() if spec.kind == "count")
+_REQUIRED = [name for name, spec in PARAMETERS.items() if spec.required]
+_ALL = list(PARAMETERS)
 
 
 class VehicleFileError(ValueError):
@@ -71,7 +55,7 @@ def _track_from_table(table: dict, where: str) -> TrackSystem:
             if not ok:
                 unit = FIELD_DOCS[key][0]
                 raise VehicleFileError(f"{where}: {key} = {v!r} must be a list of numbers ({unit})")
-        elif key in ("road_wheels", "rollers"):
+        elif key in _COUNTS:
             if isinstance(v, bool) or not isinstance(v, int):
                 raise VehicleFileError(f"{where}: {key} = {v!r} must be an integer")
         elif isinstance(v, bool) or not isinstance(v, (int, float)):

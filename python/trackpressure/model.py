@@ -16,125 +16,46 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from . import _core
+from ._params import FIELDS_DOC, PARAMETERS, TrackFields
 from .errors import invalid
 
 ConvergenceError = _core.ConvergenceError
 
-_INT_FIELDS = ("road_wheels", "rollers")
-#: the optional sequence fields and what they hold
-_SEQUENCE_FIELDS = {
-    "upper_spans": "rollers + 1 numbers (m)",
-    "wheel_positions": "road_wheels numbers (m from the sprocket-end road wheel)",
-    "wheel_stiffness": "road_wheels numbers (kN/m, inf for rigid)",
-}
-
 
 @dataclass(frozen=True)
-class TrackSystem:
-    """One track system of a tracked vehicle (both tracks identical), docs/model.md §1.
+class TrackSystem(TrackFields):
+    __doc__ = (
+        """One track system of a tracked vehicle (both tracks identical), docs/model.md §1.
 
-    Attributes:
-        weight: W, vehicle weight, kN.
-        track_width: b, track width, m.
-        road_wheel_span: L, distance between the centres of the front and rear road wheels, m.
-        road_wheel_radius: r, road-wheel radius, m.
-        road_wheels: N, road wheels per track (>= 2).
-        sprocket_angle_deg: α0, angle of the track to the horizontal on the sprocket side,
-            vehicle on hard ground, degrees (0, 90).
-        idler_angle_deg: β0, the same on the tensioning-wheel (idler) side, degrees (0, 90).
-        idler_height: a0, vertical distance from the road-wheel centre up to the
-            tensioning-wheel centre on hard ground, m.
-        sprocket_radius: r_s, m.
-        idler_radius: r_t, tensioning-wheel radius, m.
-        suspension_stiffness: k_s, combined suspension stiffness of one track, kN/m
-            (``math.inf``: rigid suspension).
-        tensioner_stiffness: k_t, track-tensioner spring stiffness, kN/m
-            (``math.inf``: fixed tensioning wheel).
-        track_weight: ρ, track weight per unit track length, kN/m (0: straight upper run).
-        rollers: m, number of supporting rollers (>= 0).
-        initial_tension: T0, initial track tension per unit track width, kN/m.
-        upper_spans: λ_1..λ_{m+1}, horizontal spacings of the upper-run supports from the
-            sprocket to the tensioning wheel, m; ``None``: m + 1 equal spans over the
-            hard-ground sprocket–idler distance (docs/model.md §4).
-        track_pitch: t_p, m; only used by Rowland's formula.
-        cg_offset: horizontal distance of the centre of gravity from the middle of L, m,
-            positive toward the sprocket-end road wheel; 0 (the default) is the paper's
-            vehicle. Only the general model (``model="general"``) represents an offset.
-        wheel_positions: the N road-wheel stations, m from the sprocket-end road-wheel axis
-            (first 0, last L); ``None``: equal spacing. General model only.
-        wheel_stiffness: the N road-wheel spring stiffnesses, kN/m (``math.inf``: rigid);
-            ``None``: ``suspension_stiffness / N`` each. General model only.
-    """
+    The fields, their units, valid ranges and defaults are the core's parameter table
+    (docs/model.md §13; as data: ``trackpressure.PARAMETERS``). Angles in degrees;
+    ``math.inf`` for an infinitely stiff spring. Only the general model
+    (``model="general"``) represents ``cg_offset``, ``wheel_positions`` and
+    ``wheel_stiffness`` other than their defaults.
 
-    weight: float
-    track_width: float
-    road_wheel_span: float
-    road_wheel_radius: float
-    road_wheels: int
-    sprocket_angle_deg: float
-    idler_angle_deg: float
-    idler_height: float
-    sprocket_radius: float
-    idler_radius: float
-    suspension_stiffness: float
-    tensioner_stiffness: float
-    track_weight: float
-    rollers: int
-    initial_tension: float
-    upper_spans: tuple[float, ...] | None = None
-    track_pitch: float | None = None
-    cg_offset: float = 0.0
-    wheel_positions: tuple[float, ...] | None = None
-    wheel_stiffness: tuple[float, ...] | None = None
+"""
+        + FIELDS_DOC
+    )
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if f.name in _INT_FIELDS:
-                low, high = (2, 10_000) if f.name == "road_wheels" else (0, 10_000)
-                if isinstance(v, bool) or not isinstance(v, numbers.Integral):
-                    if isinstance(v, float) and v.is_integer() and low <= v <= high:
-                        object.__setattr__(self, f.name, int(v))
-                        continue
-                    raise invalid(f.name, v, f"an integer in [{low}, {high}]")
-                if not low <= int(v) <= high:
-                    raise invalid(f.name, v, f"an integer in [{low}, {high}]")
-                object.__setattr__(self, f.name, int(v))
-            elif f.name in _SEQUENCE_FIELDS:
+        # the Python types of the table's kinds; the ranges are the core's to check
+        for name, spec in PARAMETERS.items():
+            v = getattr(self, name)
+            if spec.kind == "count":
+                object.__setattr__(self, name, _count(name, v, spec.valid))
+            elif spec.kind == "list":
                 if v is not None:
-                    what = _SEQUENCE_FIELDS[f.name]
-                    if isinstance(v, (str, bytes)):
-                        raise ValueError(f"{f.name} = {v!r} is invalid: must be None or a sequence of {what}")
-                    try:
-                        values = tuple(_number(f.name, x) for x in v)
-                    except (TypeError, ValueError):
-                        raise ValueError(f"{f.name} = {v!r} is invalid: must be None or a sequence of {what}") from None
-                    object.__setattr__(self, f.name, values)
-            elif f.name == "track_pitch":
-                if v is not None:
-                    p = _number(f.name, v)
-                    if not (math.isfinite(p) and p > 0):
-                        raise invalid("track_pitch", v, "None or a finite number > 0 m")
-                    object.__setattr__(self, f.name, p)
-            else:
-                object.__setattr__(self, f.name, _number(f.name, v))
-        core = {name: getattr(self, name) for name in _CORE_FIELDS}
+                    object.__setattr__(self, name, _sequence(name, v, spec.valid))
+            elif v is not None or spec.kind != "optional real":
+                object.__setattr__(self, name, _number(name, v))
+        core = self.to_dict()
         # validated once; the core keeps its own copy for repeated solves
         object.__setattr__(self, "_core_track", _core.core_track(core))
         object.__setattr__(self, "_core", core)
-        periodic = _core.validate_layout(core, *self._layout())
-        object.__setattr__(self, "_periodic_layout", periodic)
+        object.__setattr__(self, "_periodic_layout", _core.is_periodic(core))
 
     def __reduce__(self):  # the cached core objects are not pickled: rebuilt on load
         return (_rebuild_track, (self.to_dict(),))
-
-    def _layout(self) -> tuple[float, list[float] | None, list[float] | None]:
-        pos, stiff = self.wheel_positions, self.wheel_stiffness
-        return (
-            self.cg_offset,
-            None if pos is None else list(pos),
-            None if stiff is None else list(stiff),
-        )
 
     @property
     def is_periodic(self) -> bool:
@@ -143,7 +64,7 @@ class TrackSystem:
         stiffness)."""
         return bool(self._periodic_layout)  # type: ignore[attr-defined]
 
-    def _core_dict(self) -> dict:
+    def _core_dict(self) -> dict[str, Any]:
         return dict(self._core)  # type: ignore[attr-defined]
 
     @classmethod
@@ -193,6 +114,26 @@ def _rebuild_track(fields: dict) -> TrackSystem:
 
 #: the most points a profile may have (~25 bytes each)
 PROFILE_MAX_POINTS = 20_000_000
+
+
+def _count(name: str, v: Any, valid: str) -> int:
+    """A whole number as an int (a float with an integral value too)."""
+    if isinstance(v, float) and v.is_integer():
+        return int(v)
+    if isinstance(v, bool) or not isinstance(v, numbers.Integral):
+        raise invalid(name, v, valid)
+    return int(v)
+
+
+def _sequence(name: str, v: Any, valid: str) -> tuple[float, ...]:
+    """A sequence of real numbers as a tuple of floats."""
+    bad = ValueError(f"{name} = {v!r} is invalid: must be {valid}")
+    if isinstance(v, (str, bytes)):
+        raise bad
+    try:
+        return tuple(_number(name, x) for x in v)
+    except (TypeError, ValueError):
+        raise bad from None
 
 
 def _number(name: str, v: Any) -> float:
@@ -295,11 +236,6 @@ class Terrain:
             )
         return k
 
-
-#: the fields the periodic core reads (track_pitch only sizes the plotted links; the
-#: layout fields go to the general model on their own)
-_NOT_CORE = ("track_pitch", "cg_offset", "wheel_positions", "wheel_stiffness")
-_CORE_FIELDS = tuple(f.name for f in dataclasses.fields(TrackSystem) if f.name not in _NOT_CORE)
 
 #: how eqs (22, 23, 31, 32) are solved: as they stand, or the paper's linearization
 GEOMETRIES = ("exact", "linearized")
@@ -571,7 +507,7 @@ def solve(
     if model == "general":
         if geometry != "exact":
             raise invalid("geometry", geometry, '"exact" with model="general"')
-        sol = _core.solve_general(track._core_dict(), k, terrain.n, *track._layout(), 0.0, wrap_tension == "exact")
+        sol = _core.solve_general(track._core_dict(), k, terrain.n, 0.0, wrap_tension == "exact")
         return GeneralResult(track, terrain, k, sol)
     if wrap_tension != "continuous":
         raise ValueError("wrap_tension = 'exact' needs model='general' (the periodic model is the paper's)")

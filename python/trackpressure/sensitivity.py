@@ -124,7 +124,7 @@ def sensitivity(track: TrackSystem, terrain: Terrain, geometry: str = "exact", m
     if model == "general":
         if geometry != "exact":
             raise ValueError(f"geometry = {geometry!r} is invalid with model='general': must be 'exact'")
-        g = _core.general_sensitivity(track._core_dict(), terrain.k_for(track.track_width), terrain.n, *track._layout())
+        g = _core.general_sensitivity(track._core_dict(), terrain.k_for(track.track_width), terrain.n)
         return Sensitivity(
             outputs=tuple(g["outputs"]),
             parameters=tuple(g["params"]),

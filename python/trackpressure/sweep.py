@@ -414,10 +414,8 @@ def _general_sweep(tracks, track_axis, terrains, terrain_axis, terrain, arrays, 
         for ei, terr in enumerate(terrains):
             offset = (ti * len(terrains) + ei) * m
             kk, nn = _terrain_k_n(terr, flat, tr)
-            cg = flat.get("cg_offset", np.array([tr.cg_offset]))
-            over = {name: a for name, a in flat.items() if name not in ("k", "n", "cg_offset")}
-            _, pos, stiff = tr._layout()
-            out = _core.solve_general_batch(tr._core_dict(), over, kk, nn, cg, pos, stiff, threads)
+            over = {name: a for name, a in flat.items() if name not in ("k", "n")}
+            out = _core.solve_general_batch(tr._core_dict(), over, kk, nn, threads)
             sl = slice(offset, offset + m)
             for o in kept:
                 v = out[o]

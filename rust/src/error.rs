@@ -31,7 +31,8 @@ pub enum Error {
 }
 
 impl Error {
-    pub(crate) fn invalid(name: &str, value: impl std::fmt::Display, valid: &str) -> Self {
+    /// The error for parameter `name` at `value`, valid: `valid` (in words).
+    pub fn invalid(name: &str, value: impl std::fmt::Display, valid: &str) -> Self {
         Error::InvalidParameter {
             name: name.to_string(),
             value: value.to_string(),

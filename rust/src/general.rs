@@ -76,6 +76,17 @@ impl Layout {
         Ok(self)
     }
 
+    /// The layout the track system's own fields give (`cg_offset`, `wheel_positions`,
+    /// `wheel_stiffness`), checked against it.
+    pub fn of(track: &TrackSystem) -> Result<Self> {
+        Layout::new(
+            track,
+            track.cg_offset,
+            track.wheel_positions.clone(),
+            track.wheel_stiffness.clone(),
+        )
+    }
+
     /// A layout from the optional inputs (defaults: equal spacing, k_s / N each), checked
     /// against the track system; the error names the parameter, its value and the range.
     pub fn new(
@@ -1420,7 +1431,7 @@ pub fn solve_general(
     layout: &Layout,
     terrain: Terrain,
 ) -> Result<GeneralSolution> {
-    let periodic = solve::solve(track, terrain, Geometry::Exact)?;
+    let periodic = solve::solve(&track.without_layout(), terrain, Geometry::Exact)?;
     let target = GeneralProblem::new(track, layout.clone(), terrain)?;
     let mut iterations = periodic.iterations;
     let y0 = target.unknowns_from_periodic(&periodic.state);

@@ -13,14 +13,12 @@ use crate::general::{
 };
 use crate::params::{Terrain, TrackSystem};
 
-/// The inputs of a general sweep: per-point arrays of length 1 (broadcast) or `len`.
+/// The inputs of a general sweep: per-point arrays of length 1 (broadcast) or `len`. The
+/// layout is the track system's own (`cg_offset` may be one of the fields varied).
 pub struct GeneralBatchInput<'a> {
     pub track: &'a TrackSystem,
-    pub wheel_positions: Option<Vec<f64>>,
-    pub wheel_stiffness: Option<Vec<f64>>,
     pub k: &'a [f64],
     pub n: &'a [f64],
-    pub cg_offset: &'a [f64],
     pub fields: Vec<(Field, &'a [f64])>,
     pub len: usize,
 }
@@ -68,12 +66,7 @@ impl GeneralBatchInput<'_> {
             n: at(self.n, i),
         };
         terrain.validate()?;
-        let layout = Layout::new(
-            &t,
-            at(self.cg_offset, i),
-            self.wheel_positions.clone(),
-            self.wheel_stiffness.clone(),
-        )?;
+        let layout = Layout::of(&t)?;
         Ok((t, layout, terrain))
     }
 }

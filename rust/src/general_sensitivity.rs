@@ -108,7 +108,7 @@ pub fn general_sensitivity(
             params.push((format!("wheel_stiffness[{i}]"), Param::Stiffness(i), k));
         }
     }
-    for (name, f) in Field::ALL {
+    for f in Field::sweepable(false) {
         let v = f.get(track);
         let skip = matches!(f, Field::RoadWheels | Field::Rollers)
             || !v.is_finite()
@@ -116,7 +116,7 @@ pub fn general_sensitivity(
             || (f == Field::RoadWheelSpan && !default_stations)
             || (f == Field::SuspensionStiffness && !default_stiffness);
         if !skip {
-            params.push((name.to_string(), Param::Field(f), v));
+            params.push((f.name().to_string(), Param::Field(f), v));
         }
     }
     let nout = GENERAL_SENS_OUTPUTS.len();

@@ -3,42 +3,410 @@
 
 use crate::error::{Error, Result};
 
-/// One track system (both tracks of the vehicle are identical), docs/model.md §1 and Table 1.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrackSystem {
-    /// W, vehicle weight, kN.
-    pub weight: f64,
-    /// b, track width, m.
-    pub track_width: f64,
-    /// L, distance between the centres of the front and rear road wheels, m.
-    pub road_wheel_span: f64,
-    /// r, road wheel radius, m.
-    pub road_wheel_radius: f64,
-    /// N, road wheels per track (≥ 2).
-    pub road_wheels: u32,
-    /// α0, track angle on the sprocket side on hard ground, rad.
-    pub sprocket_angle: f64,
-    /// β0, track angle on the tensioning-wheel side on hard ground, rad.
-    pub idler_angle: f64,
-    /// a0, vertical distance from the road-wheel centre up to the tensioning-wheel centre, m.
-    pub idler_height: f64,
-    /// r_s, sprocket radius, m.
-    pub sprocket_radius: f64,
-    /// r_t, tensioning-wheel radius, m.
-    pub idler_radius: f64,
-    /// k_s, combined suspension stiffness of one track, kN/m (`f64::INFINITY` = rigid).
-    pub suspension_stiffness: f64,
-    /// k_t, track-tensioner stiffness, kN/m (`f64::INFINITY` = fixed tensioning wheel).
-    pub tensioner_stiffness: f64,
-    /// ρ, track weight per unit track length, kN/m (0 = straight upper run).
-    pub track_weight: f64,
-    /// m, number of supporting rollers.
-    pub rollers: u32,
-    /// T0, initial track tension per unit width on hard ground, kN/m.
-    pub initial_tension: f64,
-    /// λ_1..λ_{m+1}, horizontal spacings of the upper-run supports, sprocket → idler, m.
-    /// `None`: m+1 equal spans over the sprocket–idler distance (docs/model.md §4).
-    pub upper_spans: Option<Vec<f64>>,
+/// How a parameter is held and read at the edge (Python, TOML, sweeps).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// A real number.
+    Real,
+    /// A real number given in degrees at the edge and held in radians in the core.
+    Angle,
+    /// A whole number.
+    Count,
+    /// A real number or nothing.
+    OptionalReal,
+    /// A list of real numbers or nothing (its length is the physics' to check).
+    List,
+}
+
+/// The valid range of a parameter (of each element, for a list).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Range {
+    /// A finite number > 0.
+    Positive,
+    /// A number > 0, `inf` allowed (an infinitely stiff element).
+    PositiveOrInf,
+    /// A finite number >= 0.
+    NonNegative,
+    /// Any finite number (the physics bounds it further).
+    Finite,
+    /// An angle strictly between 0 and 90 degrees.
+    AcuteAngle,
+    /// A whole number in `[min, max]`.
+    Whole { min: u32, max: u32 },
+}
+
+/// What a parameter is when it is not given.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Default {
+    /// It must be given.
+    Required,
+    /// This number.
+    Number(f64),
+    /// Nothing: the physics derives it (the text says how).
+    Derived(&'static str),
+}
+
+/// Which sweeps may vary a parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sweep {
+    /// None (lists, and what only sizes a plot or an empirical formula).
+    No,
+    /// Every model's.
+    Yes,
+    /// The general model's only (the periodic one holds it fixed).
+    General,
+}
+
+/// One row of the parameter table: everything the edges need to know about a parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spec {
+    /// The public name (Python, TOML, sweeps, error messages).
+    pub name: &'static str,
+    /// The symbol in docs/model.md.
+    pub symbol: &'static str,
+    /// The unit at the edge ("-" for counts).
+    pub unit: &'static str,
+    pub kind: Kind,
+    pub range: Range,
+    pub default: Default,
+    pub sweep: Sweep,
+    /// What it is, in a line.
+    pub meaning: &'static str,
+}
+
+impl Spec {
+    /// The valid range in words, as error messages give it.
+    pub fn valid(&self) -> String {
+        let unit = self.unit;
+        let range = match self.range {
+            Range::Positive => format!("a finite number > 0 {unit}"),
+            Range::PositiveOrInf => {
+                format!("> 0 {unit} (inf for an infinitely stiff element)")
+            }
+            Range::NonNegative => format!("a finite number >= 0 {unit}"),
+            Range::Finite => format!("a finite number ({unit})"),
+            Range::AcuteAngle => "an angle strictly between 0 and 90 degrees".to_string(),
+            Range::Whole { min, max } => format!("an integer in [{min}, {max}]"),
+        };
+        match self.kind {
+            Kind::OptionalReal => format!("None or {range}"),
+            Kind::List => format!("None or a list, each element {range}"),
+            _ => range,
+        }
+    }
+
+    /// Whether `v` (at the edge: degrees for angles) is in range.
+    pub fn admits(&self, v: f64) -> bool {
+        match self.range {
+            Range::Positive => v.is_finite() && v > 0.0,
+            Range::PositiveOrInf => v > 0.0 && !v.is_nan(),
+            Range::NonNegative => v.is_finite() && v >= 0.0,
+            Range::Finite => v.is_finite(),
+            Range::AcuteAngle => v.is_finite() && v > 0.0 && v < 90.0,
+            Range::Whole { min, max } => {
+                v.is_finite() && v.fract() == 0.0 && v >= min as f64 && v <= max as f64
+            }
+        }
+    }
+
+    fn check(&self, v: f64) -> Result<()> {
+        if self.admits(v) {
+            Ok(())
+        } else {
+            Err(Error::invalid(self.name, v, &self.valid()))
+        }
+    }
+}
+
+/// A value as the core holds it, read or written through the table.
+trait Slot {
+    fn number(&self, kind: Kind) -> Option<f64>;
+    fn set_number(&mut self, kind: Kind, v: f64) -> bool;
+    fn list(&self) -> Option<&[f64]>;
+    fn set_list(&mut self, v: Option<Vec<f64>>) -> bool;
+    fn initial(d: Default) -> Self
+    where
+        Self: Sized;
+}
+
+impl Slot for f64 {
+    fn number(&self, kind: Kind) -> Option<f64> {
+        Some(if kind == Kind::Angle {
+            self.to_degrees()
+        } else {
+            *self
+        })
+    }
+    fn set_number(&mut self, kind: Kind, v: f64) -> bool {
+        *self = if kind == Kind::Angle {
+            v.to_radians()
+        } else {
+            v
+        };
+        true
+    }
+    fn list(&self) -> Option<&[f64]> {
+        None
+    }
+    fn set_list(&mut self, _: Option<Vec<f64>>) -> bool {
+        false
+    }
+    fn initial(d: Default) -> Self {
+        match d {
+            Default::Number(v) => v,
+            _ => f64::NAN,
+        }
+    }
+}
+
+impl Slot for u32 {
+    fn number(&self, _: Kind) -> Option<f64> {
+        Some(*self as f64)
+    }
+    fn set_number(&mut self, _: Kind, v: f64) -> bool {
+        // the range check (whole, within u32) comes first: see `TrackSystem::set`
+        *self = v as u32;
+        true
+    }
+    fn list(&self) -> Option<&[f64]> {
+        None
+    }
+    fn set_list(&mut self, _: Option<Vec<f64>>) -> bool {
+        false
+    }
+    fn initial(d: Default) -> Self {
+        match d {
+            Default::Number(v) => v as u32,
+            _ => 0,
+        }
+    }
+}
+
+impl Slot for Option<f64> {
+    fn number(&self, _: Kind) -> Option<f64> {
+        *self
+    }
+    fn set_number(&mut self, _: Kind, v: f64) -> bool {
+        *self = Some(v);
+        true
+    }
+    fn list(&self) -> Option<&[f64]> {
+        None
+    }
+    fn set_list(&mut self, v: Option<Vec<f64>>) -> bool {
+        // nothing (None) is the only list an optional number takes
+        if v.is_none() {
+            *self = None;
+        }
+        v.is_none()
+    }
+    fn initial(d: Default) -> Self {
+        match d {
+            Default::Number(v) => Some(v),
+            _ => None,
+        }
+    }
+}
+
+impl Slot for Option<Vec<f64>> {
+    fn number(&self, _: Kind) -> Option<f64> {
+        None
+    }
+    fn set_number(&mut self, _: Kind, _: f64) -> bool {
+        false
+    }
+    fn list(&self) -> Option<&[f64]> {
+        self.as_deref()
+    }
+    fn set_list(&mut self, v: Option<Vec<f64>>) -> bool {
+        *self = v;
+        true
+    }
+    fn initial(_: Default) -> Self {
+        None
+    }
+}
+
+/// The parameter table. Each row is one parameter of a track system: the field of
+/// [`TrackSystem`] and its type, the [`Field`] naming it, its public name, symbol, unit,
+/// kind, range, default, sweepability and meaning. The struct, [`Field`], [`PARAMETERS`],
+/// reading and writing by name ([`TrackSystem::get`], [`TrackSystem::set`]), the range
+/// checks of [`TrackSystem::validate`] and, through the binding, the Python dataclass, the
+/// vehicle files and the sweeps all follow from it (docs/model.md §13).
+macro_rules! parameters {
+    ($( $field:ident : $ty:ty, $variant:ident, $name:literal, $symbol:literal, $unit:literal,
+        $kind:ident, $range:expr, $default:expr, $sweep:ident, $meaning:literal; )*) => {
+        /// One track system (both tracks of the vehicle are identical): the parameter table's
+        /// fields, SI units with kN, angles in radians (degrees at the edge).
+        #[derive(Debug, Clone, PartialEq)]
+        pub struct TrackSystem {
+            $( #[doc = concat!($symbol, ", ", $meaning, ", ", $unit, ".")] pub $field: $ty, )*
+        }
+
+        /// A parameter of [`TrackSystem`], by its row of the table.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Field {
+            $( #[doc = $meaning] $variant, )*
+        }
+
+        /// The parameter table, in [`Field`] order.
+        pub const PARAMETERS: &[Spec] = &[
+            $( Spec {
+                name: $name, symbol: $symbol, unit: $unit, kind: Kind::$kind,
+                range: $range, default: $default, sweep: Sweep::$sweep, meaning: $meaning,
+            }, )*
+        ];
+
+        impl Field {
+            /// Every parameter, in table order.
+            pub const ALL: &'static [Field] = &[ $( Field::$variant, )* ];
+
+            fn slot(self, t: &TrackSystem) -> &dyn Slot {
+                match self { $( Field::$variant => &t.$field, )* }
+            }
+
+            fn slot_mut(self, t: &mut TrackSystem) -> &mut dyn Slot {
+                match self { $( Field::$variant => &mut t.$field, )* }
+            }
+        }
+
+        impl TrackSystem {
+            /// A track system with every parameter at its default (required ones NaN or 0:
+            /// set them before use; [`TrackSystem::validate`] names any left out).
+            pub fn defaults() -> Self {
+                TrackSystem { $( $field: <$ty as Slot>::initial($default), )* }
+            }
+        }
+    };
+}
+
+use Range::*;
+
+#[rustfmt::skip]
+parameters! {
+    weight: f64, Weight, "weight", "W", "kN",
+        Real, Positive, Default::Required, Yes, "vehicle weight";
+    track_width: f64, TrackWidth, "track_width", "b", "m",
+        Real, Positive, Default::Required, Yes, "track width";
+    road_wheel_span: f64, RoadWheelSpan, "road_wheel_span", "L", "m",
+        Real, Positive, Default::Required, Yes,
+        "distance between the centres of the end road wheels";
+    road_wheel_radius: f64, RoadWheelRadius, "road_wheel_radius", "r", "m",
+        Real, Positive, Default::Required, Yes, "road-wheel radius";
+    road_wheels: u32, RoadWheels, "road_wheels", "N", "-",
+        Count, Whole { min: 2, max: MAX_COUNT }, Default::Required, Yes, "road wheels per track";
+    sprocket_angle: f64, SprocketAngleDeg, "sprocket_angle_deg", "α0", "deg",
+        Angle, AcuteAngle, Default::Required, Yes,
+        "angle of the track to the horizontal on the sprocket side, vehicle on hard ground";
+    idler_angle: f64, IdlerAngleDeg, "idler_angle_deg", "β0", "deg",
+        Angle, AcuteAngle, Default::Required, Yes,
+        "the same on the tensioning-wheel (idler) side";
+    idler_height: f64, IdlerHeight, "idler_height", "a0", "m",
+        Real, Positive, Default::Required, Yes,
+        "vertical distance from the road-wheel centre up to the tensioning-wheel centre, hard ground";
+    sprocket_radius: f64, SprocketRadius, "sprocket_radius", "r_s", "m",
+        Real, Positive, Default::Required, Yes, "sprocket radius";
+    idler_radius: f64, IdlerRadius, "idler_radius", "r_t", "m",
+        Real, Positive, Default::Required, Yes, "tensioning-wheel radius";
+    suspension_stiffness: f64, SuspensionStiffness, "suspension_stiffness", "k_s", "kN/m",
+        Real, PositiveOrInf, Default::Required, Yes,
+        "combined suspension stiffness of one track (inf: rigid)";
+    tensioner_stiffness: f64, TensionerStiffness, "tensioner_stiffness", "k_t", "kN/m",
+        Real, PositiveOrInf, Default::Required, Yes,
+        "track-tensioner spring stiffness (inf: fixed tensioning wheel)";
+    track_weight: f64, TrackWeight, "track_weight", "ρ", "kN/m",
+        Real, NonNegative, Default::Required, Yes,
+        "track weight per unit track length (0: straight upper run)";
+    rollers: u32, Rollers, "rollers", "m", "-",
+        Count, Whole { min: 0, max: MAX_COUNT }, Default::Required, Yes, "supporting rollers";
+    initial_tension: f64, InitialTension, "initial_tension", "T0", "kN/m",
+        Real, Positive, Default::Required, Yes,
+        "initial track tension per unit track width, hard ground";
+    upper_spans: Option<Vec<f64>>, UpperSpans, "upper_spans", "λ_1..λ_{m+1}", "m",
+        List, Positive, Default::Derived("m + 1 equal spans over the hard-ground sprocket-idler distance"), No,
+        "horizontal spacings of the upper-run supports from the sprocket to the tensioning wheel";
+    track_pitch: Option<f64>, TrackPitch, "track_pitch", "t_p", "m",
+        OptionalReal, Positive, Default::Derived("None (Rowland's formula then asks for it)"), No,
+        "track pitch, for Rowland's formula and the drawn links only";
+    cg_offset: f64, CgOffset, "cg_offset", "L/2 − x_G", "m",
+        Real, Finite, Default::Number(0.0), General,
+        "horizontal distance of the centre of gravity from the middle of L, positive toward the sprocket-end road wheel (general model)";
+    wheel_positions: Option<Vec<f64>>, WheelPositions, "wheel_positions", "x_i", "m",
+        List, Finite, Default::Derived("equal spacing"), No,
+        "the N road-wheel stations from the sprocket-end road-wheel axis, first 0 and last L (general model)";
+    wheel_stiffness: Option<Vec<f64>>, WheelStiffness, "wheel_stiffness", "k_i", "kN/m",
+        List, PositiveOrInf, Default::Derived("suspension_stiffness / N each"), No,
+        "the N road-wheel spring stiffnesses (inf: rigid; general model)";
+}
+
+impl Field {
+    /// Look a parameter up by its public name.
+    pub fn from_name(name: &str) -> Option<Field> {
+        Field::ALL.iter().copied().find(|f| f.name() == name)
+    }
+
+    /// The parameter's row of the table.
+    pub fn spec(self) -> &'static Spec {
+        &PARAMETERS[self as usize]
+    }
+
+    /// The public name.
+    pub fn name(self) -> &'static str {
+        self.spec().name
+    }
+
+    /// Whether the field is a count (road wheels, rollers).
+    pub fn is_count(self) -> bool {
+        self.spec().kind == Kind::Count
+    }
+
+    /// The parameters a sweep of the periodic model may vary (the general model's also
+    /// [`Sweep::General`] ones).
+    pub fn sweepable(general: bool) -> impl Iterator<Item = Field> {
+        Field::ALL
+            .iter()
+            .copied()
+            .filter(move |f| match f.spec().sweep {
+                Sweep::Yes => true,
+                Sweep::General => general,
+                Sweep::No => false,
+            })
+    }
+
+    /// The value of this number of `t` at the edge (angles in degrees); NaN for a list or
+    /// an optional number that is not given.
+    pub fn get(self, t: &TrackSystem) -> f64 {
+        self.slot(t).number(self.spec().kind).unwrap_or(f64::NAN)
+    }
+
+    /// Set this number of `t` to `v` (angles in degrees); a count must be a whole number
+    /// in its range, and a list cannot be set from a number.
+    pub fn apply(self, t: &mut TrackSystem, v: f64) -> Result<()> {
+        let spec = self.spec();
+        if spec.kind == Kind::Count {
+            spec.check(v)?;
+        }
+        if self.slot_mut(t).set_number(spec.kind, v) {
+            Ok(())
+        } else {
+            Err(Error::invalid(spec.name, v, &spec.valid()))
+        }
+    }
+
+    /// The list this parameter holds in `t` (None if it is not given or not a list).
+    pub fn list(self, t: &TrackSystem) -> Option<&[f64]> {
+        self.slot(t).list()
+    }
+
+    /// Set this list (or optional number, to None) of `t`.
+    pub fn apply_list(self, t: &mut TrackSystem, v: Option<Vec<f64>>) -> Result<()> {
+        let spec = self.spec();
+        if self.slot_mut(t).set_list(v) {
+            Ok(())
+        } else {
+            Err(Error::invalid(spec.name, "a list", &spec.valid()))
+        }
+    }
 }
 
 /// Bekker terrain `p = k z^n`.
@@ -77,78 +445,24 @@ impl Geometry {
 /// The largest road-wheel or roller count accepted.
 pub const MAX_COUNT: u32 = 10_000;
 
-fn positive_finite(name: &str, v: f64, unit: &str) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(Error::invalid(
-            name,
-            v,
-            &format!("a finite number > 0 {unit}"),
-        ))
-    }
-}
-
-fn positive_or_inf(name: &str, v: f64, unit: &str) -> Result<()> {
-    if v > 0.0 && !v.is_nan() {
-        Ok(())
-    } else {
-        Err(Error::invalid(
-            name,
-            v,
-            &format!("> 0 {unit} (inf for an infinitely stiff element)"),
-        ))
-    }
-}
-
-fn angle(name: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 && v < std::f64::consts::FRAC_PI_2 {
-        Ok(())
-    } else {
-        Err(Error::invalid(
-            name,
-            v.to_degrees(),
-            "an angle strictly between 0 and 90 degrees",
-        ))
-    }
-}
-
 impl TrackSystem {
     /// Check every field against its valid range; the error names the field.
     pub fn validate(&self) -> Result<()> {
-        positive_finite("weight", self.weight, "kN")?;
-        positive_finite("track_width", self.track_width, "m")?;
-        positive_finite("road_wheel_span", self.road_wheel_span, "m")?;
-        positive_finite("road_wheel_radius", self.road_wheel_radius, "m")?;
-        if !(2..=MAX_COUNT).contains(&self.road_wheels) {
-            return Err(Error::invalid(
-                "road_wheels",
-                self.road_wheels,
-                &format!("an integer in [2, {MAX_COUNT}]"),
-            ));
+        // each parameter against its range (the table's); the physics' own checks follow
+        for &f in Field::ALL {
+            let spec = f.spec();
+            match spec.kind {
+                Kind::List => {
+                    let list = f.list(self).unwrap_or(&[]);
+                    if let Some(i) = list.iter().position(|&v| !spec.admits(v)) {
+                        let shown = format!("{list:?} (element {i} = {})", list[i]);
+                        return Err(Error::invalid(spec.name, shown, &spec.valid()));
+                    }
+                }
+                Kind::OptionalReal if f.slot(self).number(spec.kind).is_none() => {}
+                _ => spec.check(f.get(self))?,
+            }
         }
-        if self.rollers > MAX_COUNT {
-            return Err(Error::invalid(
-                "rollers",
-                self.rollers,
-                &format!("an integer in [0, {MAX_COUNT}]"),
-            ));
-        }
-        angle("sprocket_angle_deg", self.sprocket_angle)?;
-        angle("idler_angle_deg", self.idler_angle)?;
-        positive_finite("idler_height", self.idler_height, "m")?;
-        positive_finite("sprocket_radius", self.sprocket_radius, "m")?;
-        positive_finite("idler_radius", self.idler_radius, "m")?;
-        positive_or_inf("suspension_stiffness", self.suspension_stiffness, "kN/m")?;
-        positive_or_inf("tensioner_stiffness", self.tensioner_stiffness, "kN/m")?;
-        if !(self.track_weight.is_finite() && self.track_weight >= 0.0) {
-            return Err(Error::invalid(
-                "track_weight",
-                self.track_weight,
-                "a finite number >= 0 kN/m",
-            ));
-        }
-        positive_finite("initial_tension", self.initial_tension, "kN/m")?;
         let l = self.half_spacing();
         if 2.0 * self.road_wheel_radius >= 2.0 * l {
             return Err(Error::invalid(
@@ -167,9 +481,6 @@ impl TrackSystem {
                     format!("{} values", spans.len()),
                     &format!("rollers + 1 = {want} values"),
                 ));
-            }
-            for (i, &s) in spans.iter().enumerate() {
-                positive_finite(&format!("upper_spans[{i}]"), s, "m")?;
             }
         }
         // hard-ground horizontal distances road wheel -> idler / sprocket must be positive
@@ -241,7 +552,34 @@ impl TrackSystem {
                 ),
             ));
         }
+        // the general model's layout (CG within the contact, stations, springs)
+        if self.has_layout() {
+            crate::general::Layout::of(self)?;
+        }
         Ok(())
+    }
+
+    /// Whether any of the general model's layout fields is given (a CG offset, stations or
+    /// per-wheel stiffnesses).
+    pub fn has_layout(&self) -> bool {
+        self.cg_offset != 0.0 || self.wheel_positions.is_some() || self.wheel_stiffness.is_some()
+    }
+
+    /// The same track system with the layout fields at their defaults (the periodic
+    /// vehicle the general model starts from).
+    pub fn without_layout(&self) -> TrackSystem {
+        TrackSystem {
+            cg_offset: 0.0,
+            wheel_positions: None,
+            wheel_stiffness: None,
+            ..self.clone()
+        }
+    }
+
+    /// Whether the paper's periodic model represents this track system exactly: CG at the
+    /// middle, equal spacing, equal springs adding up to `suspension_stiffness`.
+    pub fn is_periodic(&self) -> bool {
+        !self.has_layout() || crate::general::Layout::of(self).is_ok_and(|l| l.is_periodic(self))
     }
 
     /// l = L / (2(N−1)), half the road-wheel spacing, m.
@@ -258,10 +596,82 @@ impl TrackSystem {
 impl Terrain {
     /// Check k and n.
     pub fn validate(&self) -> Result<()> {
-        positive_finite("k", self.k, "kN/m^(n+2)")?;
+        if !(self.k.is_finite() && self.k > 0.0) {
+            return Err(Error::invalid(
+                "k",
+                self.k,
+                "a finite number > 0 kN/m^(n+2)",
+            ));
+        }
         if !(self.n.is_finite() && self.n > 0.0 && self.n <= 10.0) {
             return Err(Error::invalid("n", self.n, "a number in (0, 10]"));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets::paper_vehicle;
+
+    #[test]
+    fn the_table_and_the_fields_agree() {
+        assert_eq!(PARAMETERS.len(), Field::ALL.len());
+        for (i, &f) in Field::ALL.iter().enumerate() {
+            assert_eq!(f as usize, i);
+            assert_eq!(Field::from_name(f.name()), Some(f));
+            assert!(PARAMETERS[i + 1..].iter().all(|s| s.name != f.name()));
+        }
+    }
+
+    #[test]
+    fn numbers_round_trip_through_the_table() {
+        let t = paper_vehicle("I").unwrap();
+        let mut u = TrackSystem::defaults();
+        for &f in Field::ALL {
+            match f.spec().kind {
+                Kind::List => f
+                    .apply_list(&mut u, f.list(&t).map(|l| l.to_vec()))
+                    .unwrap(),
+                _ if f.get(&t).is_nan() => f.apply_list(&mut u, None).unwrap(),
+                _ => f.apply(&mut u, f.get(&t)).unwrap(),
+            }
+        }
+        assert_eq!(u, t);
+        assert!((Field::SprocketAngleDeg.get(&t) - 45.0).abs() < 1e-12);
+        assert!((t.sprocket_angle - 45f64.to_radians()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn each_required_parameter_left_out_is_named() {
+        let t = paper_vehicle("I").unwrap();
+        for &f in Field::ALL {
+            if f.spec().default != Default::Required {
+                continue;
+            }
+            let mut u = t.clone();
+            let blank = TrackSystem::defaults();
+            f.apply(&mut u, f.get(&blank)).unwrap_or(());
+            if f.is_count() {
+                // the default of a count (0) is out of range only for the road wheels
+                continue;
+            }
+            match u.validate() {
+                Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, f.name()),
+                other => panic!("{}: {other:?}", f.name()),
+            }
+        }
+    }
+
+    #[test]
+    fn lists_and_counts_refuse_what_they_cannot_hold() {
+        let mut t = paper_vehicle("I").unwrap();
+        assert!(Field::UpperSpans.apply(&mut t, 1.0).is_err());
+        assert!(Field::Weight.apply_list(&mut t, Some(vec![1.0])).is_err());
+        assert!(Field::RoadWheels.apply(&mut t, 2.5).is_err());
+        assert!(Field::Rollers.apply(&mut t, -1.0).is_err());
+        assert!(Field::TrackPitch.apply_list(&mut t, None).is_ok());
+        assert_eq!(t.track_pitch, None);
     }
 }

@@ -123,9 +123,7 @@ fn output_vector(track: &TrackSystem, terrain: Terrain, st: &State) -> Vec<f64> 
 
 /// The continuous parameters of a track system and terrain.
 pub fn parameters(track: &TrackSystem) -> Vec<Param> {
-    let mut ps: Vec<Param> = Field::ALL
-        .iter()
-        .map(|&(_, f)| f)
+    let mut ps: Vec<Param> = Field::sweepable(false)
         .filter(|f| !f.is_count())
         .filter(|f| f.get(track).is_finite())
         .map(Param::Track)

@@ -104,6 +104,14 @@ impl<'a> Problem<'a> {
     pub fn new(track: &'a TrackSystem, terrain: Terrain, geometry: Geometry) -> Result<Self> {
         track.validate()?;
         terrain.validate()?;
+        if !track.is_periodic() {
+            return Err(Error::invalid(
+                "cg_offset",
+                track.cg_offset,
+                "0 with equal wheel spacing and equal springs for the periodic model \
+                 (this track system needs the general model)",
+            ));
+        }
         Ok(Problem {
             track,
             terrain,

@@ -67,7 +67,7 @@ prop_compose! {
             track_weight,
             rollers,
             initial_tension,
-            upper_spans: None,
+            ..TrackSystem::defaults()
         }
     }
 }

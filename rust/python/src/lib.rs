@@ -12,7 +12,9 @@ use trackpressure_core::general::{
     solve_general as core_general, GeneralCurve, GeneralOutputs, Layout,
 };
 use trackpressure_core::outputs::{rowland_mmp as core_rowland, Outputs, COLUMN_NAMES};
-use trackpressure_core::params::{Geometry, Terrain, TrackSystem};
+use trackpressure_core::params::{
+    Default as ParamDefault, Geometry, Kind, Sweep, Terrain, TrackSystem, PARAMETERS,
+};
 use trackpressure_core::presets;
 use trackpressure_core::profile::{profile as core_profile, sinkage_at, Curve};
 use trackpressure_core::section::Wheel;
@@ -64,57 +66,110 @@ fn get_f64(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
         Some(v) => v.extract::<f64>().map_err(|_| {
             PyValueError::new_err(format!("{key} = {v} is invalid: must be a number"))
         }),
-        None => Err(PyValueError::new_err(format!(
-            "missing track system field {key:?}"
-        ))),
+        None => Err(PyValueError::new_err(format!("missing field {key:?}"))),
     }
 }
 
-fn get_count(d: &Bound<'_, PyDict>, key: &str, min: i64) -> PyResult<u32> {
-    let v = d
-        .get_item(key)?
-        .ok_or_else(|| PyValueError::new_err(format!("missing track system field {key:?}")))?;
-    let n = v.extract::<i64>().map_err(|_| {
-        PyValueError::new_err(format!(
-            "{key} = {v} is invalid: must be an integer >= {min}"
-        ))
-    })?;
-    if n < min || n > 10_000 {
-        return Err(PyValueError::new_err(format!(
-            "{key} = {n} is invalid: must be an integer >= {min} (and at most 10000)"
-        )));
+/// Build a core track system from a dict with the Python API's field names (angles in
+/// degrees), one parameter table row at a time: what a row is (a number, a count, an
+/// optional number or list) decides how it is read; a missing required one is an error,
+/// a missing optional one its default.
+pub fn track_from_dict(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<TrackSystem> {
+    let mut t = TrackSystem::defaults();
+    for &f in Field::ALL {
+        let spec = f.spec();
+        let Some(v) = d.get_item(spec.name)? else {
+            if spec.default == ParamDefault::Required {
+                return Err(PyValueError::new_err(format!(
+                    "missing track system field {:?} ({}, {})",
+                    spec.name, spec.meaning, spec.unit
+                )));
+            }
+            continue;
+        };
+        let bad = || to_pyerr(py, Error::invalid(spec.name, &v, &spec.valid()));
+        let set = match spec.kind {
+            Kind::List | Kind::OptionalReal if v.is_none() => f.apply_list(&mut t, None),
+            Kind::List => {
+                let list = v.extract::<Vec<f64>>().map_err(|_| bad())?;
+                f.apply_list(&mut t, Some(list))
+            }
+            Kind::Count => {
+                let n = v.extract::<i64>().map_err(|_| bad())?;
+                f.apply(&mut t, n as f64)
+            }
+            _ => f.apply(&mut t, v.extract::<f64>().map_err(|_| bad())?),
+        };
+        set.map_err(|e| to_pyerr(py, e))?;
     }
-    Ok(n as u32)
+    Ok(t)
 }
 
-/// Build a core track system from a dict with the Python API's field names (angles in degrees).
-pub fn track_from_dict(d: &Bound<'_, PyDict>) -> PyResult<TrackSystem> {
-    let spans = match d.get_item("upper_spans")? {
-        Some(v) if !v.is_none() => Some(v.extract::<Vec<f64>>().map_err(|_| {
-            PyValueError::new_err(format!(
-                "upper_spans = {v} is invalid: must be a sequence of numbers"
-            ))
-        })?),
-        _ => None,
-    };
-    Ok(TrackSystem {
-        weight: get_f64(d, "weight")?,
-        track_width: get_f64(d, "track_width")?,
-        road_wheel_span: get_f64(d, "road_wheel_span")?,
-        road_wheel_radius: get_f64(d, "road_wheel_radius")?,
-        road_wheels: get_count(d, "road_wheels", 2)?,
-        sprocket_angle: get_f64(d, "sprocket_angle_deg")?.to_radians(),
-        idler_angle: get_f64(d, "idler_angle_deg")?.to_radians(),
-        idler_height: get_f64(d, "idler_height")?,
-        sprocket_radius: get_f64(d, "sprocket_radius")?,
-        idler_radius: get_f64(d, "idler_radius")?,
-        suspension_stiffness: get_f64(d, "suspension_stiffness")?,
-        tensioner_stiffness: get_f64(d, "tensioner_stiffness")?,
-        track_weight: get_f64(d, "track_weight")?,
-        rollers: get_count(d, "rollers", 0)?,
-        initial_tension: get_f64(d, "initial_tension")?,
-        upper_spans: spans,
-    })
+/// The fields of a track system as a dict with the Python API's names and edge units.
+fn track_to_dict<'py>(py: Python<'py>, t: &TrackSystem) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for &f in Field::ALL {
+        let name = f.name();
+        match f.spec().kind {
+            Kind::List => d.set_item(name, f.list(t).map(|l| l.to_vec()))?,
+            Kind::Count => d.set_item(name, f.get(t) as u64)?,
+            Kind::OptionalReal => {
+                let v = f.get(t);
+                d.set_item(name, (!v.is_nan()).then_some(v))?
+            }
+            _ => d.set_item(name, f.get(t))?,
+        }
+    }
+    Ok(d)
+}
+
+/// The parameter table: one dict a parameter (name, symbol, unit, kind, valid, default,
+/// required, sweep, meaning), in table order.
+#[pyfunction]
+fn parameters(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
+    PARAMETERS
+        .iter()
+        .map(|s| {
+            let d = PyDict::new(py);
+            d.set_item("name", s.name)?;
+            d.set_item("symbol", s.symbol)?;
+            d.set_item("unit", s.unit)?;
+            let kind = match s.kind {
+                Kind::Real => "real",
+                Kind::Angle => "angle",
+                Kind::Count => "count",
+                Kind::OptionalReal => "optional real",
+                Kind::List => "list",
+            };
+            d.set_item("kind", kind)?;
+            d.set_item("valid", s.valid())?;
+            match s.default {
+                ParamDefault::Required => {
+                    d.set_item("required", true)?;
+                    d.set_item("default", py.None())?;
+                    d.set_item("default_text", "")?;
+                }
+                ParamDefault::Number(v) => {
+                    d.set_item("required", false)?;
+                    d.set_item("default", v)?;
+                    d.set_item("default_text", format!("{v}"))?;
+                }
+                ParamDefault::Derived(text) => {
+                    d.set_item("required", false)?;
+                    d.set_item("default", py.None())?;
+                    d.set_item("default_text", text)?;
+                }
+            }
+            let sweep = match s.sweep {
+                Sweep::No => "no",
+                Sweep::Yes => "yes",
+                Sweep::General => "general",
+            };
+            d.set_item("sweep", sweep)?;
+            d.set_item("meaning", s.meaning)?;
+            Ok(d)
+        })
+        .collect()
 }
 
 fn outputs_to_dict<'py>(py: Python<'py>, o: &Outputs, r: f64) -> PyResult<Bound<'py, PyDict>> {
@@ -146,7 +201,7 @@ fn inputs(
     n: f64,
     geometry: &str,
 ) -> PyResult<(TrackSystem, Terrain, Geometry)> {
-    let t = track_from_dict(track)?;
+    let t = track_from_dict(py, track)?;
     let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
     Ok((t, Terrain { k, n }, g))
 }
@@ -154,7 +209,7 @@ fn inputs(
 /// Check a track system dict; raises ValueError naming the bad field.
 #[pyfunction]
 fn validate_track(py: Python<'_>, track: &Bound<'_, PyDict>) -> PyResult<()> {
-    let t = track_from_dict(track)?;
+    let t = track_from_dict(py, track)?;
     t.validate().map_err(|e| to_pyerr(py, e))
 }
 
@@ -192,7 +247,7 @@ struct CoreTrack {
 /// The track system of a dict, validated, as a [`CoreTrack`].
 #[pyfunction]
 fn core_track(py: Python<'_>, track: &Bound<'_, PyDict>) -> PyResult<CoreTrack> {
-    let t = track_from_dict(track)?;
+    let t = track_from_dict(py, track)?;
     t.validate().map_err(|e| to_pyerr(py, e))?;
     Ok(CoreTrack { t })
 }
@@ -220,7 +275,7 @@ fn solve_core<'py>(
 /// Rowland's empirical MMP (eq. 69), kN/m².
 #[pyfunction]
 fn rowland_mmp(py: Python<'_>, track: &Bound<'_, PyDict>, track_pitch: f64) -> PyResult<f64> {
-    let t = track_from_dict(track)?;
+    let t = track_from_dict(py, track)?;
     t.validate().map_err(|e| to_pyerr(py, e))?;
     if !(track_pitch.is_finite() && track_pitch > 0.0) {
         return Err(PyValueError::new_err(format!(
@@ -230,33 +285,23 @@ fn rowland_mmp(py: Python<'_>, track: &Bound<'_, PyDict>, track_pitch: f64) -> P
     Ok(core_rowland(&t, track_pitch))
 }
 
-/// The fields of one of the paper's five track systems ("I" … "V"), angles in degrees.
+/// The fields of one of the paper's five track systems ("I" … "V"), angles in degrees as
+/// printed (not through radians and back).
 #[pyfunction]
 fn paper_vehicle<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict>> {
-    let r = presets::paper_row(name).ok_or_else(|| {
+    let unknown = || {
         PyValueError::new_err(format!(
             "paper vehicle {name:?} is unknown: must be one of {:?}",
             presets::PAPER_VEHICLES
         ))
-    })?;
-    let d = PyDict::new(py);
-    d.set_item("weight", r.weight)?;
-    d.set_item("track_width", r.track_width)?;
-    d.set_item("road_wheel_span", r.road_wheel_span)?;
-    d.set_item("road_wheel_radius", r.road_wheel_radius)?;
-    d.set_item("road_wheels", r.road_wheels)?;
-    d.set_item("sprocket_angle_deg", r.sprocket_angle_deg)?;
-    d.set_item("idler_angle_deg", r.idler_angle_deg)?;
-    d.set_item("idler_height", r.idler_height)?;
-    d.set_item("sprocket_radius", r.sprocket_radius)?;
-    d.set_item("idler_radius", r.idler_radius)?;
-    d.set_item("suspension_stiffness", r.suspension_stiffness)?;
-    d.set_item("tensioner_stiffness", r.tensioner_stiffness)?;
-    d.set_item("track_weight", r.track_weight)?;
-    d.set_item("rollers", r.rollers)?;
-    d.set_item("initial_tension", r.initial_tension)?;
-    d.set_item("upper_spans", py.None())?;
-    d.set_item("track_pitch", r.track_pitch)?;
+    };
+    let t = presets::paper_vehicle(name).ok_or_else(unknown)?;
+    let d = track_to_dict(py, &t)?;
+    for (f, v) in presets::paper_values(name).ok_or_else(unknown)? {
+        if f.spec().kind != Kind::Count {
+            d.set_item(f.name(), v)?;
+        }
+    }
     Ok(d)
 }
 
@@ -297,7 +342,7 @@ fn profile<'py>(
     outputs: &Bound<'py, PyDict>,
     points_per_span: usize,
 ) -> PyResult<ProfileArrays<'py>> {
-    let t = track_from_dict(track)?;
+    let t = track_from_dict(py, track)?;
     let c = curve_of(&t, k, n, outputs)?;
     let p = py.detach(|| core_profile(&c, points_per_span));
     Ok((
@@ -320,7 +365,7 @@ fn sinkage_at_x<'py>(
     outputs: &Bound<'py, PyDict>,
     x: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<SinkageArrays<'py>> {
-    let t = track_from_dict(track)?;
+    let t = track_from_dict(py, track)?;
     let c = curve_of(&t, k, n, outputs)?;
     let xs = x.as_slice()?.to_vec();
     let (z, seg): (Vec<f64>, Vec<u8>) = py.detach(|| {
@@ -334,30 +379,17 @@ fn sinkage_at_x<'py>(
     Ok((z.into_pyarray(py), seg.into_pyarray(py)))
 }
 
-/// The general model's layout from its Python inputs, validated against the track.
-fn layout_of(
-    py: Python<'_>,
-    t: &TrackSystem,
-    cg_offset: f64,
-    wheel_positions: Option<Vec<f64>>,
-    wheel_stiffness: Option<Vec<f64>>,
-) -> PyResult<Layout> {
-    Layout::new(t, cg_offset, wheel_positions, wheel_stiffness).map_err(|e| to_pyerr(py, e))
+/// The general model's layout from the track system's fields, validated.
+fn layout_of(py: Python<'_>, t: &TrackSystem) -> PyResult<Layout> {
+    Layout::of(t).map_err(|e| to_pyerr(py, e))
 }
 
-/// Check the general model's inputs (CG offset, wheel stations, wheel stiffnesses).
+/// Whether the periodic model represents a (valid) track system exactly.
 #[pyfunction]
-#[pyo3(signature = (track, cg_offset, wheel_positions = None, wheel_stiffness = None))]
-fn validate_layout(
-    py: Python<'_>,
-    track: &Bound<'_, PyDict>,
-    cg_offset: f64,
-    wheel_positions: Option<Vec<f64>>,
-    wheel_stiffness: Option<Vec<f64>>,
-) -> PyResult<bool> {
-    let t = track_from_dict(track)?;
-    let layout = layout_of(py, &t, cg_offset, wheel_positions, wheel_stiffness)?;
-    Ok(layout.is_periodic(&t))
+fn is_periodic(py: Python<'_>, track: &Bound<'_, PyDict>) -> PyResult<bool> {
+    let t = track_from_dict(py, track)?;
+    t.validate().map_err(|e| to_pyerr(py, e))?;
+    Ok(t.is_periodic())
 }
 
 /// A solved general model: its outputs and its curve, which answers profiles and sinkage
@@ -451,21 +483,17 @@ impl PyGeneralSolution {
 /// Solve the general model (CG anywhere, a spring per road wheel; `pitch_moment`: an
 /// external pitching moment per track, kN m, that the terrain's resultant balances).
 #[pyfunction]
-#[pyo3(signature = (track, k, n, cg_offset, wheel_positions = None, wheel_stiffness = None, pitch_moment = 0.0, exact_wraps = false))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (track, k, n, pitch_moment = 0.0, exact_wraps = false))]
 fn solve_general(
     py: Python<'_>,
     track: &Bound<'_, PyDict>,
     k: f64,
     n: f64,
-    cg_offset: f64,
-    wheel_positions: Option<Vec<f64>>,
-    wheel_stiffness: Option<Vec<f64>>,
     pitch_moment: f64,
     exact_wraps: bool,
 ) -> PyResult<PyGeneralSolution> {
     let (t, terrain, _) = inputs(py, track, k, n, "exact")?;
-    let layout = layout_of(py, &t, cg_offset, wheel_positions, wheel_stiffness)?
+    let layout = layout_of(py, &t)?
         .with_pitch_moment(pitch_moment)
         .map_err(|e| to_pyerr(py, e))?
         .with_exact_wraps(exact_wraps);
@@ -481,20 +509,24 @@ fn solve_general(
     Ok(PyGeneralSolution { out, curve })
 }
 
-/// The varied track fields of a sweep, by their public names (a ValueError for any other).
+/// The varied track fields of a sweep, by their public names (a ValueError for any other;
+/// `general`: the general model's sweep, which may vary its layout's numbers too).
 fn field_arrays<'py>(
     overrides: &Bound<'py, PyDict>,
+    general: bool,
 ) -> PyResult<Vec<(Field, PyReadonlyArray1<'py, f64>)>> {
     overrides
         .iter()
         .map(|(key, v)| {
             let name: String = key.extract()?;
-            let f = Field::from_name(&name).ok_or_else(|| {
-                PyValueError::new_err(format!(
-                    "{name:?} is not a TrackSystem field that a sweep can vary: must be one of {:?}",
-                    Field::ALL.iter().map(|(n, _)| *n).collect::<Vec<_>>()
-                ))
-            })?;
+            let f = Field::from_name(&name)
+                .filter(|f| Field::sweepable(general).any(|g| g == *f))
+                .ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "{name:?} is not a TrackSystem field that a sweep can vary: must be one of {:?}",
+                        Field::sweepable(general).map(|f| f.name()).collect::<Vec<_>>()
+                    ))
+                })?;
             Ok((f, v.extract()?))
         })
         .collect()
@@ -552,7 +584,7 @@ fn solve_batch<'py>(
     columns: Option<Vec<String>>,
     neighbours: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let base = track_from_dict(track)?;
+    let base = track_from_dict(py, track)?;
     // the output columns to keep (all by default): the table holds only those
     let keep: Vec<usize> = match &columns {
         None => (0..COLUMN_NAMES.len()).collect(),
@@ -568,7 +600,7 @@ fn solve_batch<'py>(
             .collect::<PyResult<_>>()?,
     };
     let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
-    let arrays = field_arrays(overrides)?;
+    let arrays = field_arrays(overrides, false)?;
     let slices: Vec<(Field, &[f64])> = arrays
         .iter()
         .map(|(f, a)| Ok((*f, a.as_slice()?)))
@@ -744,33 +776,29 @@ fn general_scalars(o: &GeneralOutputs) -> [f64; 17] {
 /// cg_offset and track fields. Returns status, messages, the scalar columns and the
 /// per-wheel columns as (points x wheels) tables (NaN-padded where N varies).
 #[pyfunction]
-#[pyo3(signature = (track, overrides, k, n, cg_offset, wheel_positions = None, wheel_stiffness = None, threads = None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (track, overrides, k, n, threads = None))]
 fn solve_general_batch<'py>(
     py: Python<'py>,
     track: &Bound<'py, PyDict>,
     overrides: &Bound<'py, PyDict>,
     k: PyReadonlyArray1<'py, f64>,
     n: PyReadonlyArray1<'py, f64>,
-    cg_offset: PyReadonlyArray1<'py, f64>,
-    wheel_positions: Option<Vec<f64>>,
-    wheel_stiffness: Option<Vec<f64>>,
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     use trackpressure_core::general_batch::{
         is_invalid, solve_general_batch as core_gb, GeneralBatchInput,
     };
-    let base = track_from_dict(track)?;
-    let arrays = field_arrays(overrides)?;
+    let base = track_from_dict(py, track)?;
+    let arrays = field_arrays(overrides, true)?;
     let fields: Vec<(Field, &[f64])> = arrays
         .iter()
         .map(|(f, a)| Ok((*f, a.as_slice()?)))
         .collect::<PyResult<_>>()?;
-    let (k, n, cg) = (k.as_slice()?, n.as_slice()?, cg_offset.as_slice()?);
+    let (k, n) = (k.as_slice()?, n.as_slice()?);
     let lens = fields
         .iter()
         .map(|(_, a)| a.len())
-        .chain([k.len(), n.len(), cg.len()]);
+        .chain([k.len(), n.len()]);
     let len = lens.clone().max().unwrap_or(1);
     if lens.clone().any(|l| l != 1 && l != len) || lens.clone().any(|l| l == 0) {
         return Err(PyValueError::new_err(
@@ -779,11 +807,8 @@ fn solve_general_batch<'py>(
     }
     let input = GeneralBatchInput {
         track: &base,
-        wheel_positions,
-        wheel_stiffness,
         k,
         n,
-        cg_offset: cg,
         fields,
         len,
     };
@@ -853,22 +878,18 @@ fn solve_general_batch<'py>(
 /// Sensitivities of the general model's scalar outputs (see the core's
 /// `general_sensitivity`): outputs, params, values, param_values, derivative (outputs x params).
 #[pyfunction]
-#[pyo3(signature = (track, k, n, cg_offset, wheel_positions = None, wheel_stiffness = None))]
 fn general_sensitivity<'py>(
     py: Python<'py>,
     track: &Bound<'py, PyDict>,
     k: f64,
     n: f64,
-    cg_offset: f64,
-    wheel_positions: Option<Vec<f64>>,
-    wheel_stiffness: Option<Vec<f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     use trackpressure_core::general_sensitivity::{
         general_sensitivity as core_gs, GENERAL_SENS_OUTPUTS,
     };
     let (t, terrain, _) = inputs(py, track, k, n, "exact")?;
-    let (dp, ds) = (wheel_positions.is_none(), wheel_stiffness.is_none());
-    let layout = layout_of(py, &t, cg_offset, wheel_positions, wheel_stiffness)?;
+    let (dp, ds) = (t.wheel_positions.is_none(), t.wheel_stiffness.is_none());
+    let layout = layout_of(py, &t)?;
     let out = py
         .detach(|| core_gs(&t, &layout, terrain, dp, ds))
         .map_err(|e| to_pyerr(py, e))?;
@@ -943,9 +964,9 @@ fn traction_batch<'py>(
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     use trackpressure_core::traction::{traction_batch as core_tb, TractionPoint};
-    let base = track_from_dict(track)?;
+    let base = track_from_dict(py, track)?;
     let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
-    let arrays = field_arrays(overrides)?;
+    let arrays = field_arrays(overrides, false)?;
     let fields: Vec<(Field, &[f64])> = arrays
         .iter()
         .map(|(f, a)| Ok((*f, a.as_slice()?)))
@@ -1060,7 +1081,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "GENERAL_SENS_OUTPUTS",
         trackpressure_core::general_sensitivity::GENERAL_SENS_OUTPUTS.to_vec(),
     )?;
-    m.add_function(wrap_pyfunction!(validate_layout, m)?)?;
+    m.add_function(wrap_pyfunction!(is_periodic, m)?)?;
+    m.add_function(wrap_pyfunction!(parameters, m)?)?;
     m.add_class::<PyGeneralSolution>()?;
     m.add_function(wrap_pyfunction!(rowland_mmp, m)?)?;
     m.add_function(wrap_pyfunction!(paper_vehicle, m)?)?;
