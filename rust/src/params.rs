@@ -127,6 +127,22 @@ trait Slot {
     fn initial(d: Default) -> Self
     where
         Self: Sized;
+    /// Check the value against the parameter's row (each element, for a list).
+    fn check(&self, spec: &Spec) -> Result<()> {
+        match self.list() {
+            Some(list) => match list.iter().position(|&v| !spec.admits(v)) {
+                Some(i) => {
+                    let shown = format!("{list:?} (element {i} = {})", list[i]);
+                    Err(Error::invalid(spec.name, shown, &spec.valid()))
+                }
+                None => Ok(()),
+            },
+            None => match self.number(spec.kind) {
+                Some(v) => spec.check(v),
+                None => Ok(()),
+            },
+        }
+    }
 }
 
 impl Slot for f64 {
@@ -271,6 +287,13 @@ macro_rules! parameters {
         }
 
         impl TrackSystem {
+            /// Every parameter against its row's range (statically dispatched: it runs
+            /// for every point of a sweep).
+            fn check_ranges(&self) -> Result<()> {
+                $( Slot::check(&self.$field, &PARAMETERS[Field::$variant as usize])?; )*
+                Ok(())
+            }
+
             /// A track system with every parameter at its default (required ones NaN or 0:
             /// set them before use; [`TrackSystem::validate`] names any left out).
             pub fn defaults() -> Self {
@@ -449,20 +472,7 @@ impl TrackSystem {
     /// Check every field against its valid range; the error names the field.
     pub fn validate(&self) -> Result<()> {
         // each parameter against its range (the table's); the physics' own checks follow
-        for &f in Field::ALL {
-            let spec = f.spec();
-            match spec.kind {
-                Kind::List => {
-                    let list = f.list(self).unwrap_or(&[]);
-                    if let Some(i) = list.iter().position(|&v| !spec.admits(v)) {
-                        let shown = format!("{list:?} (element {i} = {})", list[i]);
-                        return Err(Error::invalid(spec.name, shown, &spec.valid()));
-                    }
-                }
-                Kind::OptionalReal if f.slot(self).number(spec.kind).is_none() => {}
-                _ => spec.check(f.get(self))?,
-            }
-        }
+        self.check_ranges()?;
         let l = self.half_spacing();
         if 2.0 * self.road_wheel_radius >= 2.0 * l {
             return Err(Error::invalid(
