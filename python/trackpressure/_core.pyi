@@ -23,9 +23,8 @@ __all__ = [
     "SENS_OUTPUTS",
     "paper_vehicle",
     "sensitivity",
-    "profile",
+    "Solution",
     "rowland_mmp",
-    "sinkage_at_x",
     "core_track",
     "solve",
     "solve_batch",
@@ -63,15 +62,20 @@ class ConvergenceError(RuntimeError):
 
 def validate_track(track: dict[str, Any]) -> None: ...
 def validate_terrain(k: float, n: float) -> None: ...
-def solve(track: dict[str, Any], k: float, n: float, geometry: str = "exact") -> dict[str, Any]: ...
+@final
+class Solution:
+    """A solved periodic model: its outputs and its curve, which answers profiles and
+    sinkage queries without a round trip."""
+
+    def outputs(self) -> dict[str, Any]: ...
+    def profile(
+        self, points_per_span: int
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.uint8]]: ...
+    def sinkage_at(self, x: npt.NDArray[np.float64]) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.uint8]]: ...
+
+def solve(track: dict[str, Any], k: float, n: float, geometry: str = "exact") -> Solution: ...
 def rowland_mmp(track: dict[str, Any], track_pitch: float) -> float: ...
 def paper_vehicle(name: str) -> dict[str, Any]: ...
-def profile(
-    track: dict[str, Any], k: float, n: float, outputs: dict[str, Any], points_per_span: int
-) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.uint8]]: ...
-def sinkage_at_x(
-    track: dict[str, Any], k: float, n: float, outputs: dict[str, Any], x: npt.NDArray[np.float64]
-) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.uint8]]: ...
 def solve_batch(
     track: dict[str, Any],
     overrides: dict[str, npt.NDArray[np.float64]],
@@ -139,7 +143,7 @@ class CoreTrack:
     """A validated track system held on the Rust side."""
 
 def core_track(track: dict[str, Any]) -> CoreTrack: ...
-def solve_core(track: CoreTrack, k: float, n: float, geometry: str = "exact") -> dict[str, Any]: ...
+def solve_core(track: CoreTrack, k: float, n: float, geometry: str = "exact") -> Solution: ...
 def traction_batch(
     track: dict[str, Any],
     overrides: dict[str, npt.NDArray[np.float64]],

@@ -308,18 +308,30 @@ class Result:
     continuation: bool
     warnings: tuple[str, ...]
 
-    def __init__(self, track: TrackSystem, terrain: Terrain, k: float, geometry: str, values: dict):
+    def __init__(self, track: TrackSystem, terrain: Terrain, k: float, geometry: str, solution: _core.Solution):
         self.track = track
         self.terrain = terrain
         self.k = k
         self.n = terrain.n
         self.geometry = geometry
-        #: the residuals evaluated afresh at the returned state are within the acceptance
-        #: level (1e-9); a solve that cannot reach it raises ConvergenceError instead
-        self.converged = bool(values["residual"] <= _core.ACCEPT_RESIDUAL)
-        self._values = values
-        self.__dict__.update(values)
-        self.warnings = tuple(values["warnings"])
+        #: the core's solution: it holds the outputs and answers profiles and sinkage
+        #: queries itself
+        self._solution = solution
+
+    def __getattr__(self, name: str) -> Any:
+        # the outputs (the annotations above) are the core solution's
+        if name.startswith("_"):
+            raise AttributeError(name)
+        try:
+            return getattr(self._solution, name)
+        except AttributeError:
+            raise AttributeError(f"'Result' object has no attribute {name!r}") from None
+
+    @property
+    def converged(self) -> bool:
+        """The residuals evaluated afresh at the returned state are within the acceptance
+        level (1e-9); a solve that cannot reach it raises ConvergenceError instead."""
+        return bool(self.residual <= _core.ACCEPT_RESIDUAL)
 
     @property
     def rowland_mmp(self) -> float | None:
@@ -391,13 +403,13 @@ class Result:
                 f"points_per_span = {points_per_span} is invalid: must be in [6, {most}] for "
                 f"{self.track.road_wheels} road wheels (at most {PROFILE_MAX_POINTS} profile points)"
             )
-        x, z, p, seg = _core.profile(self.track._core_dict(), self.k, self.n, self._values, int(points_per_span))
+        x, z, p, seg = self._solution.profile(int(points_per_span))
         return Profile(x, z, p, seg)
 
     def sinkage_at(self, x: Any) -> np.ndarray:
         """Sinkage z (m) at positions x (m from the front road-wheel axis); 0 outside the contact."""
         xa = np.require(np.asarray(x, dtype=float).ravel(), np.float64, ["C", "A"])
-        z, _ = _core.sinkage_at_x(self.track._core_dict(), self.k, self.n, self._values, xa)
+        z, _ = self._solution.sinkage_at(xa)
         return z.reshape(np.shape(x))
 
     def pressure_at(self, x: Any) -> np.ndarray:
@@ -518,8 +530,8 @@ def solve(
             "the paper's model has the CG at the middle, equal spacing and equal springs; "
             "use model='general'"
         )
-    values = _core.solve_core(track._core_track, k, terrain.n, geometry)  # type: ignore[attr-defined]
-    return Result(track, terrain, k, geometry, values)
+    solution = _core.solve_core(track._core_track, k, terrain.n, geometry)  # type: ignore[attr-defined]
+    return Result(track, terrain, k, geometry, solution)
 
 
 REGIMES = ("valley", "surface", "monotone")

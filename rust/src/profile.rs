@@ -4,6 +4,8 @@
 //! x runs along the vehicle from the front road-wheel axis (x = 0) to the rear one (x = L);
 //! the outer parts of the end wheels extend it to −r sin φ_s and L + r sin φ_s.
 
+use crate::outputs::Outputs;
+use crate::params::{Terrain, TrackSystem};
 use crate::section::shape_integral;
 
 /// Which part of the contact a profile point lies on.
@@ -42,6 +44,25 @@ pub struct Curve {
 }
 
 impl Curve {
+    /// The solved curve of a periodic solution, from its outputs.
+    pub fn of(track: &TrackSystem, terrain: Terrain, o: &Outputs) -> Curve {
+        Curve {
+            k: terrain.k,
+            n: terrain.n,
+            r: track.road_wheel_radius,
+            l: track.half_spacing(),
+            wheels: track.road_wheels,
+            s: o.sinkage,
+            z_m: o.min_sinkage,
+            z_c: o.junction_sinkage,
+            ln_q: o.log_min_sinkage_ratio,
+            x_c: o.junction_x,
+            x0: o.liftoff_half_length,
+            h: o.horizontal_tension,
+            phi_s: crate::section::Wheel::new(track.road_wheel_radius, o.sinkage).phi_s,
+        }
+    }
+
     /// sqrt((n+1)H/(2k)).
     fn a(&self) -> f64 {
         ((self.n + 1.0) * self.h / (2.0 * self.k)).sqrt()

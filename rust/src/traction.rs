@@ -2,11 +2,8 @@
 //! shear stress `τ = (c + p tan φ)(1 − e^(−j/K))` with shear displacement `j = i x'`, x'
 //! counted from the front of the contact, integrated over a sampled profile.
 
-use crate::outputs::Outputs;
-use crate::params::{Terrain, TrackSystem};
 use crate::profile::Curve;
 use crate::quadrature::{gl16, GaussLegendre};
-use crate::section::Wheel;
 
 /// ∫ τ dx over the contact per unit track width (kN/m), for slip `slip` ∈ [0, 1]: the
 /// pressure `p` (kN/m²) sampled at increasing `x` (m) and taken linear between samples, the
@@ -74,25 +71,6 @@ pub fn uniform_thrust(
         1.0 + (-u).exp_m1() / u
     };
     full * factor
-}
-
-/// The solved curve of a periodic solution, from its outputs.
-pub fn curve_of(track: &TrackSystem, terrain: Terrain, o: &Outputs) -> Curve {
-    Curve {
-        k: terrain.k,
-        n: terrain.n,
-        r: track.road_wheel_radius,
-        l: track.half_spacing(),
-        wheels: track.road_wheels,
-        s: o.sinkage,
-        z_m: o.min_sinkage,
-        z_c: o.junction_sinkage,
-        ln_q: o.log_min_sinkage_ratio,
-        x_c: o.junction_x,
-        x0: o.liftoff_half_length,
-        h: o.horizontal_tension,
-        phi_s: Wheel::new(track.road_wheel_radius, o.sinkage).phi_s,
-    }
 }
 
 /// Quadrature nodes of one piece of the contact: (distance coordinate, p × weight).
@@ -377,7 +355,7 @@ pub fn traction_batch(
                 PointResult::Ok(o, _) => match input.track(i) {
                     Ok(t) => {
                         let terrain = input.terrain(i);
-                        let contact = PeriodicContact::new(&curve_of(&t, terrain, o));
+                        let contact = PeriodicContact::new(&Curve::of(&t, terrain, o));
                         let b = t.track_width;
                         let (k, n) = (terrain.k, terrain.n);
                         TractionPoint::Ok {

@@ -17,7 +17,6 @@ use trackpressure_core::params::{
 };
 use trackpressure_core::presets;
 use trackpressure_core::profile::{profile as core_profile, sinkage_at, Curve};
-use trackpressure_core::section::Wheel;
 
 pyo3::create_exception!(
     _core,
@@ -58,15 +57,6 @@ fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
             let _ = v.setattr("iterations", *iterations);
             err
         }
-    }
-}
-
-fn get_f64(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
-    match d.get_item(key)? {
-        Some(v) => v.extract::<f64>().map_err(|_| {
-            PyValueError::new_err(format!("{key} = {v} is invalid: must be a number"))
-        }),
-        None => Err(PyValueError::new_err(format!("missing field {key:?}"))),
     }
 }
 
@@ -219,22 +209,110 @@ fn validate_terrain(py: Python<'_>, k: f64, n: f64) -> PyResult<()> {
     Terrain { k, n }.validate().map_err(|e| to_pyerr(py, e))
 }
 
-/// Solve one track system on one terrain; returns a dict of outputs.
+/// A solved periodic model: its outputs and its curve, which answers profiles and sinkage
+/// queries without a round trip.
+#[pyclass(frozen, module = "trackpressure._core", name = "Solution")]
+struct PySolution {
+    out: Outputs,
+    curve: Curve,
+    radius: f64,
+}
+
+impl PySolution {
+    fn new(t: &TrackSystem, terrain: Terrain, out: Outputs) -> Self {
+        PySolution {
+            curve: Curve::of(t, terrain, &out),
+            radius: t.road_wheel_radius,
+            out,
+        }
+    }
+}
+
+#[pymethods]
+impl PySolution {
+    /// The outputs (OUTPUT_COLUMNS, iterations, continuation, warnings) as a dict.
+    fn outputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        outputs_to_dict(py, &self.out, self.radius)
+    }
+
+    /// One output by its name (OUTPUT_COLUMNS, iterations, continuation, warnings).
+    fn __getattr__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        if let Some(i) = COLUMN_NAMES.iter().position(|&c| c == name) {
+            return Ok(self.out.columns()[i].into_pyobject(py)?.into_any());
+        }
+        match name {
+            "iterations" => Ok(self.out.iterations.into_pyobject(py)?.into_any()),
+            "continuation" => Ok(pyo3::types::PyBool::new(py, self.out.continuation)
+                .to_owned()
+                .into_any()),
+            "warnings" => {
+                Ok(pyo3::types::PyTuple::new(py, self.out.warnings(self.radius))?.into_any())
+            }
+            _ => Err(pyo3::exceptions::PyAttributeError::new_err(format!(
+                "a solution has no output {name:?}"
+            ))),
+        }
+    }
+
+    /// Sampled profile over the whole contact: (x, z, p, segment).
+    fn profile<'py>(&self, py: Python<'py>, points_per_span: usize) -> ProfileArrays<'py> {
+        let c = self.curve;
+        let p = py.detach(|| core_profile(&c, points_per_span));
+        (
+            p.x.into_pyarray(py),
+            p.z.into_pyarray(py),
+            p.p.into_pyarray(py),
+            p.segment.into_pyarray(py),
+        )
+    }
+
+    /// Sinkage and segment at positions x (m from the front road-wheel axis).
+    fn sinkage_at<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<SinkageArrays<'py>> {
+        let c = self.curve;
+        let xs = x.as_slice()?;
+        let (z, seg): (Vec<f64>, Vec<u8>) = xs
+            .iter()
+            .map(|&xi| {
+                let (z, s) = sinkage_at(&c, xi);
+                (z, s as u8)
+            })
+            .unzip();
+        Ok((z.into_pyarray(py), seg.into_pyarray(py)))
+    }
+}
+
+/// Solve one track system (a dict) on one terrain.
 #[pyfunction]
 #[pyo3(signature = (track, k, n, geometry = "exact"))]
-fn solve<'py>(
-    py: Python<'py>,
-    track: &Bound<'py, PyDict>,
+fn solve(
+    py: Python<'_>,
+    track: &Bound<'_, PyDict>,
     k: f64,
     n: f64,
     geometry: &str,
-) -> PyResult<Bound<'py, PyDict>> {
-    let (t, terrain, g) = inputs(py, track, k, n, geometry)?;
+) -> PyResult<PySolution> {
+    let t = track_from_dict(py, track)?;
+    solve_track(py, &t, k, n, geometry)
+}
+
+fn solve_track(
+    py: Python<'_>,
+    t: &TrackSystem,
+    k: f64,
+    n: f64,
+    geometry: &str,
+) -> PyResult<PySolution> {
+    let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
+    let terrain = Terrain { k, n };
     let out = py.detach(|| {
-        trackpressure_core::solve::solve(&t, terrain, g).map(|sol| Outputs::new(&t, terrain, &sol))
+        trackpressure_core::solve::solve(t, terrain, g).map(|sol| Outputs::new(t, terrain, &sol))
     });
     let out = out.map_err(|e| to_pyerr(py, e))?;
-    outputs_to_dict(py, &out, t.road_wheel_radius)
+    Ok(PySolution::new(t, terrain, out))
 }
 
 /// A validated track system held on the Rust side, so that repeated solves of the same
@@ -255,21 +333,14 @@ fn core_track(py: Python<'_>, track: &Bound<'_, PyDict>) -> PyResult<CoreTrack> 
 /// [`solve`] for a [`CoreTrack`].
 #[pyfunction]
 #[pyo3(signature = (track, k, n, geometry = "exact"))]
-fn solve_core<'py>(
-    py: Python<'py>,
+fn solve_core(
+    py: Python<'_>,
     track: &CoreTrack,
     k: f64,
     n: f64,
     geometry: &str,
-) -> PyResult<Bound<'py, PyDict>> {
-    let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
-    let terrain = Terrain { k, n };
-    let t = &track.t;
-    let out = py.detach(|| {
-        trackpressure_core::solve::solve(t, terrain, g).map(|sol| Outputs::new(t, terrain, &sol))
-    });
-    let out = out.map_err(|e| to_pyerr(py, e))?;
-    outputs_to_dict(py, &out, t.road_wheel_radius)
+) -> PyResult<PySolution> {
+    solve_track(py, &track.t, k, n, geometry)
 }
 
 /// Rowland's empirical MMP (eq. 69), kN/m².
@@ -305,26 +376,6 @@ fn paper_vehicle<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict
     Ok(d)
 }
 
-/// The solved curve from the outputs of a solve.
-fn curve_of(track: &TrackSystem, k: f64, n: f64, out: &Bound<'_, PyDict>) -> PyResult<Curve> {
-    let s = get_f64(out, "sinkage")?;
-    Ok(Curve {
-        k,
-        n,
-        r: track.road_wheel_radius,
-        l: track.half_spacing(),
-        wheels: track.road_wheels,
-        s,
-        z_m: get_f64(out, "min_sinkage")?,
-        z_c: get_f64(out, "junction_sinkage")?,
-        ln_q: get_f64(out, "log_min_sinkage_ratio")?,
-        x_c: get_f64(out, "junction_x")?,
-        x0: get_f64(out, "liftoff_half_length")?,
-        h: get_f64(out, "horizontal_tension")?,
-        phi_s: Wheel::new(track.road_wheel_radius, s).phi_s,
-    })
-}
-
 type ProfileArrays<'py> = (
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
@@ -332,52 +383,7 @@ type ProfileArrays<'py> = (
     Bound<'py, PyArray1<u8>>,
 );
 
-/// Sampled profile of a solved state over the whole contact: (x, z, p, segment).
-#[pyfunction]
-fn profile<'py>(
-    py: Python<'py>,
-    track: &Bound<'py, PyDict>,
-    k: f64,
-    n: f64,
-    outputs: &Bound<'py, PyDict>,
-    points_per_span: usize,
-) -> PyResult<ProfileArrays<'py>> {
-    let t = track_from_dict(py, track)?;
-    let c = curve_of(&t, k, n, outputs)?;
-    let p = py.detach(|| core_profile(&c, points_per_span));
-    Ok((
-        p.x.into_pyarray(py),
-        p.z.into_pyarray(py),
-        p.p.into_pyarray(py),
-        p.segment.into_pyarray(py),
-    ))
-}
-
 type SinkageArrays<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<u8>>);
-
-/// Sinkage and segment at given positions x (m from the front road-wheel axis).
-#[pyfunction]
-fn sinkage_at_x<'py>(
-    py: Python<'py>,
-    track: &Bound<'py, PyDict>,
-    k: f64,
-    n: f64,
-    outputs: &Bound<'py, PyDict>,
-    x: PyReadonlyArray1<'py, f64>,
-) -> PyResult<SinkageArrays<'py>> {
-    let t = track_from_dict(py, track)?;
-    let c = curve_of(&t, k, n, outputs)?;
-    let xs = x.as_slice()?.to_vec();
-    let (z, seg): (Vec<f64>, Vec<u8>) = py.detach(|| {
-        xs.iter()
-            .map(|&xi| {
-                let (z, s) = sinkage_at(&c, xi);
-                (z, s as u8)
-            })
-            .unzip()
-    });
-    Ok((z.into_pyarray(py), seg.into_pyarray(py)))
-}
 
 /// The general model's layout from the track system's fields, validated.
 fn layout_of(py: Python<'_>, t: &TrackSystem) -> PyResult<Layout> {
@@ -1086,8 +1092,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGeneralSolution>()?;
     m.add_function(wrap_pyfunction!(rowland_mmp, m)?)?;
     m.add_function(wrap_pyfunction!(paper_vehicle, m)?)?;
-    m.add_function(wrap_pyfunction!(profile, m)?)?;
-    m.add_function(wrap_pyfunction!(sinkage_at_x, m)?)?;
+    m.add_class::<PySolution>()?;
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
     m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
     m.add("BATCH_LINE", LINE)?;
