@@ -62,6 +62,7 @@ class ConvergenceError(RuntimeError):
 
 def validate_track(track: dict[str, Any]) -> None: ...
 def validate_terrain(k: float, n: float) -> None: ...
+
 @final
 class Solution:
     """A solved periodic model: its outputs and its curve, which answers profiles and

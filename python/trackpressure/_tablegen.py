@@ -121,7 +121,7 @@ def render_docs(parameters: list[dict[str, Any]]) -> str:
         "",
         "Generated from the core's parameter table (`rust/src/params.rs`, `parameters!`) by",
         "`python python/trackpressure/_tablegen.py`; docs/model.md §13 says how to add one.",
-        "Sweeps: *yes* any sweep may vary it, *general* only `model=\"general\"` sweeps.",
+        'Sweeps: *yes* any sweep may vary it, *general* only `model="general"` sweeps.',
         "",
         "| name | symbol | unit | valid | default | sweep | meaning |",
         "|---|---|---|---|---|---|---|",
