@@ -78,7 +78,7 @@ def check_threads(threads: Any) -> int | None:
     return int(threads)
 
 
-def check_geometry_and_fields(geometry: str, vary: dict, model: str = "periodic") -> None:
+def check_geometry_and_fields(geometry: str, vary: dict[str, Any], model: str = "periodic") -> None:
     check_geometry(geometry)
     for name in vary:
         if name not in VARIABLE:
@@ -90,7 +90,7 @@ def check_geometry_and_fields(geometry: str, vary: dict, model: str = "periodic"
             )
 
 
-def broadcast_shape(arrays: dict) -> tuple:
+def broadcast_shape(arrays: dict[str, np.ndarray]) -> tuple[int, ...]:
     try:
         return tuple(np.broadcast_shapes(*(a.shape for a in arrays.values()))) if arrays else ()
     except ValueError:
@@ -135,17 +135,17 @@ def solve_order(columns: list[np.ndarray]) -> np.ndarray:
 class Collector:
     """Flat output arrays of a sweep, filled chunk by chunk from the core's answers."""
 
-    def __init__(self, total: int, shape: tuple, outputs: tuple[str, ...] = OUTPUTS):
+    def __init__(self, total: int, shape: tuple[int, ...], outputs: tuple[str, ...] = OUTPUTS):
         self.shape = shape
         self.outputs = outputs
         self.table = np.empty((len(outputs), total))
         self.status = np.empty(total, dtype=np.uint8)
         self.flags = np.empty(total, dtype=np.uint8)
-        self.messages: dict[tuple, str] = {}
+        self.messages: dict[tuple[int, ...], str] = {}
         self.sens: np.ndarray | None = None
         self.sens_params: list[str] = []
 
-    def add(self, lo: int, width: int, out: dict) -> None:
+    def add(self, lo: int, width: int, out: dict[str, Any]) -> None:
         """The core's answer for the flat points lo .. lo + width (a length-1 answer, when
         every input was a scalar, broadcasts)."""
         sl = slice(lo, lo + width)
@@ -182,15 +182,16 @@ class Collector:
             self.flags[sl] = self.flags[sl][inv]
             if self.sens is not None:
                 self.sens[sl] = self.sens[sl][inv]
-        remapped = {}
+        remapped: dict[tuple[int, ...], str] = {}
         for key, msg in self.messages.items():
             flat = int(np.ravel_multi_index(key, self.shape)) if self.shape else 0
             lo, j = divmod(flat, block)
             orig = lo * block + int(order[j])
-            remapped[np.unravel_index(orig, self.shape) if self.shape else ()] = msg
+            index = tuple(int(i) for i in np.unravel_index(orig, self.shape)) if self.shape else ()
+            remapped[index] = msg
         self.messages = remapped
 
-    def result(self, inputs, tracks, terrains, geometry) -> SweepResult:
+    def result(self, inputs: dict[str, np.ndarray], tracks: Any, terrains: Any, geometry: str) -> SweepResult:
         from .sweep import SweepResult
 
         shape = self.shape

@@ -14,6 +14,7 @@ import math
 import os
 import sys
 import tempfile
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -29,7 +30,7 @@ class UsageError(Exception):
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # argparse's own usage errors: exit 2, no traceback
+    def error(self, message: str) -> NoReturn:  # argparse's own usage errors: exit 2, no traceback
         self.print_usage(sys.stderr)
         print(f"{self.prog}: error: {message}", file=sys.stderr)
         sys.exit(EXIT_USAGE)
@@ -155,7 +156,7 @@ def write_atomic(path: str, data: bytes) -> None:
         raise
 
 
-def _write_dataset(ds, path: str) -> None:
+def _write_dataset(ds: Any, path: str) -> None:
     """A labelled sweep as NetCDF (.nc) or Zarr (.zarr), all or nothing: written beside the
     target under a temporary name, then renamed over it."""
     import shutil
@@ -194,13 +195,13 @@ def _write_dataset(ds, path: str) -> None:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def _savefig_atomic(fig, path: str) -> None:
+def _savefig_atomic(fig: Any, path: str) -> None:
     buf = io.BytesIO()
     fig.savefig(buf, format=os.path.splitext(path)[1].lstrip(".") or "png", dpi=110)
     write_atomic(path, buf.getvalue())
 
 
-def _plot_backend():
+def _plot_backend() -> Any:
     try:
         import matplotlib
     except ImportError:
@@ -211,7 +212,7 @@ def _plot_backend():
     return plt
 
 
-def _jsonable(v):
+def _jsonable(v: Any) -> Any:
     if isinstance(v, float) and not math.isfinite(v):
         return None if math.isnan(v) else ("inf" if v > 0 else "-inf")
     if isinstance(v, tuple):
@@ -222,7 +223,7 @@ def _jsonable(v):
 # ---------------------------------------------------------------- commands
 
 
-def cmd_solve(args) -> int:
+def cmd_solve(args: argparse.Namespace) -> int:
     track = load_track(args.vehicle, args.name)
     if args.cg_offset is not None:
         track = track.replace(cg_offset=args.cg_offset)
@@ -259,7 +260,7 @@ def cmd_solve(args) -> int:
     return EXIT_OK
 
 
-def cmd_sweep(args) -> int:
+def cmd_sweep(args: argparse.Namespace) -> int:
     from .sweep import sweep
 
     track = load_track(args.vehicle, args.name)
@@ -294,7 +295,7 @@ def cmd_sweep(args) -> int:
         track, k=kw.pop("k"), n=kw.pop("n"), geometry=args.geometry, progress=True if args.progress else None, **kw
     )
     table = {name: np.ravel(res.inputs[name]) for name in names}
-    from .sweep import OUTPUTS
+    from .batching import OUTPUTS
 
     for name in OUTPUTS:
         table[name] = np.ravel(getattr(res, name))
@@ -344,11 +345,11 @@ def cmd_sweep(args) -> int:
     return EXIT_OK
 
 
-def _print_points(args, rows: list[dict], messages: dict | None = None) -> None:
+def _print_points(args: argparse.Namespace, rows: list[dict[str, Any]], messages: dict[str, str] | None = None) -> None:
     """The points of a command as JSON (with the vehicle, the terrain and any messages) or
     as CSV, one row a point."""
     if args.json:
-        d: dict = {"vehicle": args.vehicle, "terrain": args.terrain, "points": rows}
+        d: dict[str, Any] = {"vehicle": args.vehicle, "terrain": args.terrain, "points": rows}
         if messages is not None:
             d["messages"] = messages
         print(json.dumps(d, indent=2))
@@ -360,7 +361,7 @@ def _print_points(args, rows: list[dict], messages: dict | None = None) -> None:
         sys.stdout.write(out.getvalue())
 
 
-def cmd_cg(args) -> int:
+def cmd_cg(args: argparse.Namespace) -> int:
     from .sweep import sweep
 
     track = load_track(args.vehicle, args.name)
@@ -403,7 +404,7 @@ def cmd_cg(args) -> int:
     return EXIT_OK
 
 
-def cmd_traction(args) -> int:
+def cmd_traction(args: argparse.Namespace) -> int:
     from .traction import traction
 
     track = load_track(args.vehicle, args.name)
@@ -453,7 +454,7 @@ def cmd_traction(args) -> int:
     return EXIT_OK
 
 
-def cmd_sensitivity(args) -> int:
+def cmd_sensitivity(args: argparse.Namespace) -> int:
     from .sensitivity import sensitivity
 
     track = load_track(args.vehicle, args.name)
@@ -471,7 +472,7 @@ def cmd_sensitivity(args) -> int:
     return EXIT_OK
 
 
-def cmd_vehicles(args) -> int:
+def cmd_vehicles(args: argparse.Namespace) -> int:
     found = load_vehicles(args.file) if args.file else {v: paper_vehicle(v) for v in PAPER_VEHICLES}
     for name, t in found.items():
         print(f"[{name}]")
@@ -481,7 +482,7 @@ def cmd_vehicles(args) -> int:
     return EXIT_OK
 
 
-def cmd_terrains(args) -> int:
+def cmd_terrains(args: argparse.Namespace) -> int:
     if args.file:
         for name, t in load_terrains(args.file).items():
             k = f"k = {t.k:g}" if t.k is not None else f"k_c = {t.k_c:g}  k_phi = {t.k_phi:g}"
@@ -494,7 +495,7 @@ def cmd_terrains(args) -> int:
     return EXIT_OK
 
 
-def cmd_paper(args) -> int:
+def cmd_paper(args: argparse.Namespace) -> int:
     from . import paper
 
     exact = paper.table2("exact")
@@ -521,7 +522,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"trackpressure {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    def vehicle_args(sp):
+    def vehicle_args(sp: argparse.ArgumentParser) -> None:
         sp.add_argument("vehicle", help=f"a paper vehicle ({', '.join(PAPER_VEHICLES)}) or a vehicle .toml file")
         sp.add_argument("--name", help="which vehicle of a file holding several")
         sp.add_argument("--terrain-file", metavar="FILE", help="a terrain .toml file to look --terrain names up in")
@@ -686,7 +687,7 @@ def main(argv: list[str] | None = None) -> int:
         for flag in ("out", "plot"):
             if getattr(args, flag, None) == "":
                 raise UsageError(f"--{flag} '' is empty: give a file name")
-        return args.func(args)
+        return int(args.func(args))
     except (UsageError, VehicleFileError, TerrainFileError, ValueError, TypeError) as e:
         print(f"trackpressure: error: {e}", file=sys.stderr)
         return EXIT_USAGE

@@ -29,7 +29,15 @@ def _chunk_points(chunk_points: int | None) -> int:
     return whole_lines(chunk_points, DEFAULT_CHUNK_POINTS, "chunk_points")
 
 
-def _solve_chunk(base: dict, arrays: dict, shape: tuple, lo: int, hi: int, geometry: str, threads: int) -> dict:
+def _solve_chunk(
+    base: dict[str, Any],
+    arrays: dict[str, np.ndarray],
+    shape: tuple[int, ...],
+    lo: int,
+    hi: int,
+    geometry: str,
+    threads: int,
+) -> dict[str, Any]:
     """Solve the points lo..hi of the C-ordered grid `shape` (runs on a worker)."""
     idx = np.unravel_index(np.arange(lo, hi), shape) if shape else ()
     pts = {}
@@ -43,7 +51,7 @@ def _solve_chunk(base: dict, arrays: dict, shape: tuple, lo: int, hi: int, geome
     return _core.solve_batch(base, pts, k, n, geometry, threads)
 
 
-def _prepare(track, k, n, geometry, vary):
+def _prepare(track: TrackSystem, k: Any, n: Any, geometry: str, vary: dict[str, Any]) -> Any:
     if not isinstance(track, TrackSystem):
         raise TypeError("the Dask sweep takes one trackpressure.TrackSystem (vary its fields with keywords)")
     check_geometry_and_fields(geometry, vary)
@@ -112,8 +120,8 @@ def sweep_lazy(
     (warm-start lines restart at block edges; see README, Sweeps). With ``as_dataset=True``
     the same as an ``xarray.Dataset`` backed by the dask arrays, labelled like
     :meth:`trackpressure.SweepResult.to_xarray` (``.to_zarr(...)`` streams it to disk)."""
-    import dask
     import dask.array as da
+    from dask.delayed import delayed
 
     arrays, shape = _prepare(track, k, n, geometry, vary)
     if not shape:
@@ -124,14 +132,14 @@ def sweep_lazy(
     base = track._core_dict()
     small = {name: a for name, a in arrays.items()}
     names = list(OUTPUTS) + ["status"]
-    blocks: dict[str, list] = {name: [] for name in names}
+    blocks: dict[str, list[Any]] = {name: [] for name in names}
     for r0 in range(0, shape[0], rows_per_block):
         r1 = min(shape[0], r0 + rows_per_block)
-        part = dask.delayed(_solve_chunk, pure=True)(base, small, shape, r0 * row, r1 * row, geometry, threads_per_task)
+        part = delayed(_solve_chunk, pure=True)(base, small, shape, r0 * row, r1 * row, geometry, threads_per_task)
         bshape = (r1 - r0,) + tuple(shape[1:])
         for name in names:
             dtype = np.uint8 if name == "status" else float
-            item = dask.delayed(_reshaped, pure=True)(part, name, bshape)
+            item = delayed(_reshaped, pure=True)(part, name, bshape)
             blocks[name].append(da.from_delayed(item, shape=bshape, dtype=dtype))
     lazy = {name: da.concatenate(b, axis=0) for name, b in blocks.items()}
     if not as_dataset:
@@ -141,6 +149,6 @@ def sweep_lazy(
     return dataset(shape, arrays, lazy, [], {"geometry": geometry})
 
 
-def _reshaped(out: dict, name: str, shape: tuple) -> np.ndarray:
+def _reshaped(out: dict[str, Any], name: str, shape: tuple[int, ...]) -> np.ndarray:
     column = out["status"] if name == "status" else out["table"][OUTPUTS.index(name)]
     return np.asarray(column).reshape(shape)

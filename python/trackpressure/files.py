@@ -31,7 +31,7 @@ class VehicleFileError(ValueError):
     """A vehicle file is malformed; the message names the file, the vehicle and the key."""
 
 
-def _read_toml(path, err=VehicleFileError) -> dict:
+def _read_toml(path: str | os.PathLike[str], err: type[ValueError] = VehicleFileError) -> dict[str, Any]:
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
@@ -45,7 +45,7 @@ def _read_toml(path, err=VehicleFileError) -> dict:
         raise err(f"{path}: cannot be read: {e}") from None
 
 
-def _track_from_table(table: dict, where: str) -> TrackSystem:
+def _track_from_table(table: dict[str, Any], where: str) -> TrackSystem:
     unknown = [k for k in table if k not in _ALL]
     if unknown:
         raise VehicleFileError(f"{where}: unknown key(s) {unknown}; allowed: {_ALL}")
@@ -70,7 +70,7 @@ def _track_from_table(table: dict, where: str) -> TrackSystem:
         raise VehicleFileError(f"{where}: {e}") from None
 
 
-def load_vehicles(path: str | os.PathLike) -> dict[str, TrackSystem]:
+def load_vehicles(path: str | os.PathLike[str]) -> dict[str, TrackSystem]:
     """All track systems of a vehicle file: either the fields at the top level (one
     vehicle, named after the file) or one table ``[vehicles.NAME]`` per vehicle."""
     data = _read_toml(path)
@@ -91,7 +91,7 @@ def load_vehicles(path: str | os.PathLike) -> dict[str, TrackSystem]:
     return {name: _track_from_table(data, f"{path}")}
 
 
-def load_vehicle(path: str | os.PathLike, name: str | None = None) -> TrackSystem:
+def load_vehicle(path: str | os.PathLike[str], name: str | None = None) -> TrackSystem:
     """One track system from a vehicle file (``name`` is needed when it holds several)."""
     found = load_vehicles(path)
     if name is None:

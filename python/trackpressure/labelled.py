@@ -49,7 +49,7 @@ INPUT_DOCS: dict[str, tuple[str, str]] = {
 STATUS_DOC = ("1", "0 converged, 1 invalid input, 2 not converged")
 
 
-def _xarray():
+def _xarray() -> Any:
     try:
         import xarray as xr
     except ImportError as e:
@@ -67,7 +67,9 @@ def _varying_axes(a: np.ndarray) -> tuple[int, ...]:
     return tuple(axes)
 
 
-def dimensions(shape: tuple, inputs: dict[str, np.ndarray], lead: list[tuple[str, list]]) -> tuple[list, dict]:
+def dimensions(
+    shape: tuple[int, ...], inputs: dict[str, np.ndarray], lead: list[tuple[str, list[Any]]]
+) -> tuple[list[str], dict[str, Any]]:
     """(dimension names, coordinates) for a sweep of ``shape`` whose leading axes are the
     list axes ``lead`` [(name, labels)], the rest spanned by the broadcast ``inputs``: an
     input that changes along one axis only names that axis and is its coordinate (the
@@ -103,7 +105,13 @@ def dimensions(shape: tuple, inputs: dict[str, np.ndarray], lead: list[tuple[str
     return dims, coords
 
 
-def dataset(shape: tuple, inputs: dict, variables: dict, lead: list[tuple[str, list]], attrs: dict):
+def dataset(
+    shape: tuple[int, ...],
+    inputs: dict[str, np.ndarray],
+    variables: dict[str, Any],
+    lead: list[tuple[str, list[Any]]],
+    attrs: dict[str, Any],
+) -> Any:
     """An xarray.Dataset of the sweep (variables numpy or dask arrays of ``shape``)."""
     xr = _xarray()
     dims, coords = dimensions(shape, inputs, lead)
@@ -119,7 +127,7 @@ def dataset(shape: tuple, inputs: dict, variables: dict, lead: list[tuple[str, l
     return xr.Dataset(data, coords=coords, attrs={"source": f"trackpressure {_core.__version__}", **attrs})
 
 
-def track_labels(tracks: list) -> list[str]:
+def track_labels(tracks: list[Any]) -> list[str]:
     """Names for the track systems of a list axis: a paper vehicle's name where it is one,
     else 'track <i>'."""
     from .model import PAPER_VEHICLES, paper_vehicle

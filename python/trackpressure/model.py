@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -54,7 +54,9 @@ class TrackSystem(TrackFields):
         object.__setattr__(self, "_core", core)
         object.__setattr__(self, "_periodic_layout", _core.is_periodic(core))
 
-    def __reduce__(self):  # the cached core objects are not pickled: rebuilt on load
+    def __reduce__(
+        self,
+    ) -> tuple[Any, tuple[dict[str, Any]]]:  # the cached core objects are not pickled: rebuilt on load
         return (_rebuild_track, (self.to_dict(),))
 
     @property
@@ -84,7 +86,7 @@ class TrackSystem(TrackFields):
         """A copy with some fields changed (validated like a new one)."""
         return dataclasses.replace(self, **changes)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """All fields as a plain dict."""
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
@@ -108,7 +110,7 @@ def _pressure(z: np.ndarray, k: float, n: float) -> np.ndarray:
         return np.where(np.isnan(z), np.nan, np.where(z > 0, k * np.abs(z) ** n, 0.0))
 
 
-def _rebuild_track(fields: dict) -> TrackSystem:
+def _rebuild_track(fields: dict[str, Any]) -> TrackSystem:
     return TrackSystem(**fields)
 
 
@@ -180,7 +182,7 @@ class Terrain:
         else:
             object.__setattr__(self, "k", _number("k", self.k))
             _core.validate_terrain(self.k, self.n)
-        checks = {
+        checks: dict[str, tuple[Callable[[float], bool], str]] = {
             "c": (lambda v: math.isfinite(v) and v >= 0, "a finite number >= 0 kPa"),
             "phi_deg": (lambda v: 0 < v < 90, "an angle strictly between 0 and 90 degrees"),
             "K": (lambda v: math.isfinite(v) and v > 0, "a finite number > 0 m"),
@@ -245,7 +247,7 @@ def check_geometry(geometry: Any) -> str:
     """The geometry name, checked (an InvalidParameterError naming it otherwise)."""
     if geometry not in GEOMETRIES:
         raise invalid("geometry", geometry, f"one of {GEOMETRIES}")
-    return geometry
+    return str(geometry)
 
 
 SEGMENTS = ("outer wheel", "terrain", "wheel", "flat")
@@ -410,7 +412,7 @@ class Result:
         """Sinkage z (m) at positions x (m from the front road-wheel axis); 0 outside the contact."""
         xa = np.require(np.asarray(x, dtype=float).ravel(), np.float64, ["C", "A"])
         z, _ = self._solution.sinkage_at(xa)
-        return z.reshape(np.shape(x))
+        return np.asarray(z.reshape(np.shape(x)))
 
     def pressure_at(self, x: Any) -> np.ndarray:
         """Pressure p = k z^n (kN/m²) at positions x (m from the front road-wheel axis)."""
@@ -422,7 +424,7 @@ class Result:
         xs = self.track.road_wheel_radius * math.sin(math.radians(self.outer_contact_angle_deg))
         return (-xs, self.track.road_wheel_span + xs)
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         """The outputs as a plain dict."""
         return {k: getattr(self, k) for k in _OUTPUT_NAMES}
 
@@ -470,7 +472,7 @@ def check_model(model: Any) -> str:
     """The model name, checked (an InvalidParameterError naming it otherwise)."""
     if model not in MODELS:
         raise invalid("model", model, f"one of {MODELS}")
-    return model
+    return str(model)
 
 
 #: how the general model passes the tension across a wheel's wrap
@@ -623,7 +625,7 @@ class GeneralResult:
         """Sinkage z (m) at positions x (m from the sprocket-end road-wheel axis); 0 outside."""
         xa = np.require(np.asarray(x, dtype=float).ravel(), np.float64, ["C", "A"])
         z, _ = self._solution.sinkage_at(xa)
-        return z.reshape(np.shape(x))
+        return np.asarray(z.reshape(np.shape(x)))
 
     def pressure_at(self, x: Any) -> np.ndarray:
         """Pressure p = k z^n (kN/m²) at positions x (m from the sprocket-end road-wheel axis)."""
@@ -634,7 +636,7 @@ class GeneralResult:
         """(x_min, x_max) of the contact, m from the sprocket-end road-wheel axis."""
         return (self.contact_start, self.contact_end)
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         """The outputs as a plain dict (arrays as lists)."""
         out = {}
         for k in GeneralResult.__annotations__:
@@ -644,7 +646,10 @@ class GeneralResult:
 
     def summary(self) -> str:
         """A readable table of the solution."""
-        mm = lambda a: " ".join(f"{v * 1e3:.2f}" for v in a)  # noqa: E731
+
+        def mm(a: np.ndarray) -> str:
+            return " ".join(f"{v * 1e3:.2f}" for v in a)
+
         rows = [
             ("terrain", f"k = {self.k:.6g} kN/m^{self.n + 2:g}, n = {self.n:g}", ""),
             ("model", f"general, cg_offset = {self.track.cg_offset:g} m", ""),

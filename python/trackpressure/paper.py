@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from .model import PAPER_VEHICLES, paper_vehicle, rowland_mmp, solve
+from .model import PAPER_VEHICLES, Result, paper_vehicle, rowland_mmp, solve
 from .model import Terrain as _Terrain
 
 #: Table 2 of the paper: MMP (kN/m²) at k = 350 and 8500 kN/m³ (n = 1) and Rowland's MMP.
@@ -46,8 +47,10 @@ class Comparison:
         return (self.ours_as_quoted / self.paper - 1) * 100
 
 
-def _mmp(name, k, geometry="exact"):
-    return solve(paper_vehicle(name), _Terrain(k=k, n=1.0), geometry=geometry)
+def _mmp(name: str, k: float, geometry: str = "exact") -> Result:
+    res = solve(paper_vehicle(name), _Terrain(k=k, n=1.0), geometry=geometry)
+    assert isinstance(res, Result)
+    return res
 
 
 def table2(geometry: str = "exact") -> list[Comparison]:
@@ -84,7 +87,7 @@ def slope_and_monotonicity(num: int = 40) -> tuple[float, bool]:
     return float(res.average_slope_deg.max()), bool(np.all(np.diff(res.mmp, axis=1) > 0))
 
 
-def format_report(rows_exact, rows_lin, ratios, slope, rising) -> str:
+def format_report(rows_exact: Any, rows_lin: Any, ratios: Any, slope: Any, rising: Any) -> str:
     out = ["Table 2 (n = 1): MMP in kN/m², ours beside Garber & Wong (1981)", ""]
     out.append(f"{'':24} {'paper':>8} {'exact':>9} {'dev %':>7} {'linearized':>11} {'dev %':>7}")
     for a, b in zip(rows_exact, rows_lin):
@@ -111,7 +114,7 @@ def write_figures(out_dir: str, dpi: int = 110) -> list[str]:
     os.makedirs(out_dir, exist_ok=True)
     paths = []
 
-    def save(fig, name):
+    def save(fig: Any, name: str) -> None:
         path = os.path.join(out_dir, name)
         fig.savefig(path, dpi=dpi)
         plt.close(fig)

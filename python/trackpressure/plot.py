@@ -7,7 +7,7 @@ none calls ``plt.show()``. Axes are labelled with units.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -16,7 +16,7 @@ from .errors import invalid
 from .model import GeneralResult, Result, TrackSystem
 
 
-def _plt():
+def _plt() -> Any:
     try:
         import matplotlib.pyplot as plt
     except ImportError as e:  # pragma: no cover - exercised only without the extra
@@ -24,7 +24,7 @@ def _plt():
     return plt
 
 
-def _new_ax(ax, figsize=(8, 4)):
+def _new_ax(ax: Any, figsize: tuple[float, float] = (8, 4)) -> Any:
     if ax is not None:
         return ax
     fig = _plt().figure(figsize=figsize)
@@ -79,7 +79,7 @@ def plot_pressure(
     return ax
 
 
-_QUANTITIES = {
+_QUANTITIES: dict[str, tuple[str, str, Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]]] = {
     "mmp": ("MMP (kN/m²)", "mean maximum pressure", lambda mmp, mgp, s: mmp),
     "mmp/mgp": ("MMP / MGP (–)", "non-uniformity of the pressure", lambda mmp, mgp, s: mmp / mgp),
     "sinkage": ("maximum sinkage s (cm)", "maximum sinkage", lambda mmp, mgp, s: s * 100),
@@ -149,7 +149,7 @@ def plot_vs_k(
     return plot_curves_vs_k(ks, curves, quantities=quantities, k_unit=f"kN/m^{n + 2:g}", fig=fig)
 
 
-def _belt_tangent(a, ra, b, rb):
+def _belt_tangent(a: Any, ra: float, b: Any, rb: float) -> Any:
     """Tangent points of the belt from circle a to circle b, both on the belt's left
     (the loop runs counter-clockwise)."""
     d = np.subtract(b, a)
@@ -161,7 +161,7 @@ def _belt_tangent(a, ra, b, rb):
     return np.asarray(a) + ra * nrm, np.asarray(b) + rb * nrm
 
 
-def _arc(center, radius, p_from, p_to, num=40):
+def _arc(center: Any, radius: float, p_from: Any, p_to: Any, num: int = 40) -> Any:
     """Counter-clockwise arc on a circle between the directions of two points; a point
     off the circle (the exaggerated contact end) is joined by a straight piece. A sweep
     of more than half a turn can only come from the exaggeration: join directly."""
@@ -250,7 +250,10 @@ def plot_side_view(
     for lam in spans[:-1]:
         xs_sup.append(xs_sup[-1] - lam)
     xs_sup.append(idler[0])
-    y_line = lambda x: top_s[1] + (top_i[1] - top_s[1]) * (sprocket[0] - x) / total  # noqa: E731
+
+    def y_line(x: Any) -> Any:
+        return top_s[1] + (top_i[1] - top_s[1]) * (sprocket[0] - x) / total
+
     roller_r = 0.25 * r
     for x in xs_sup[1:-1]:
         ax.add_patch(plt.Circle((x, y_line(x) - roller_r), roller_r, fc="#bbbbbb", ec="k", lw=1))

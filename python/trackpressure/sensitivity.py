@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -38,16 +39,16 @@ class Sensitivity:
     values: np.ndarray
     param_values: np.ndarray
     derivative: np.ndarray
-    steps: dict
-    steps_down: dict
-    counts: dict
+    steps: dict[str, dict[str, float] | None]
+    steps_down: dict[str, dict[str, float] | None]
+    counts: dict[str, int]
 
     @property
     def elasticity(self) -> np.ndarray:
         with np.errstate(divide="ignore", invalid="ignore"):
             e = self.derivative * self.param_values[None, :] / self.values[:, None]
         e[self.values == 0, :] = np.nan
-        return e
+        return np.asarray(e)
 
     def d(self, output: str, parameter: str) -> float:
         """d output / d parameter."""
@@ -57,12 +58,12 @@ class Sensitivity:
         """The elasticity (parameter / output) d output / d parameter."""
         return float(self.elasticity[self._oi(output), self._pi(parameter)])
 
-    def _oi(self, output):
+    def _oi(self, output: str) -> int:
         if output not in self.outputs:
             raise ValueError(f"output {output!r} is invalid: must be one of {self.outputs}")
         return self.outputs.index(output)
 
-    def _pi(self, parameter):
+    def _pi(self, parameter: str) -> int:
         if parameter not in self.parameters:
             raise ValueError(f"parameter {parameter!r} does not enter: the parameters are {self.parameters}")
         return self.parameters.index(parameter)
@@ -143,7 +144,7 @@ def sensitivity(track: TrackSystem, terrain: Terrain, geometry: str = "exact", m
     d = _core.sensitivity(track._core_dict(), terrain.k_for(track.track_width), terrain.n, geometry)
     outputs = tuple(d["outputs"])
 
-    def per_output(table):
+    def per_output(table: Any) -> dict[str, Any]:
         return {name: (None if ch is None else dict(zip(outputs, ch))) for name, ch in table.items()}
 
     steps, steps_down = per_output(d["steps"]), per_output(d["steps_down"])

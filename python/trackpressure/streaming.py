@@ -30,7 +30,7 @@ FORMAT = 1
 DEFAULT_CHUNK = 262_144
 
 
-def _zarr():
+def _zarr() -> Any:
     try:
         import zarr
     except ImportError as e:  # pragma: no cover - zarr is in the [xarray] and [test] extras
@@ -92,19 +92,19 @@ class StreamedSweep:
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
-    def messages(self) -> dict[tuple, str]:
+    def messages(self) -> dict[tuple[int, ...], str]:
         """{index tuple: message} of the failed points of the written chunks."""
-        out: dict[tuple, str] = {}
+        out: dict[tuple[int, ...], str] = {}
         for i in np.flatnonzero(self.done):
             with open(_messages_file(self.path, int(i)), encoding="utf-8") as fh:
                 for flat, msg in json.load(fh):
                     out[tuple(int(v) for v in np.unravel_index(flat, self.shape))] = msg
         return out
 
-    def to_xarray(self):
+    def to_xarray(self) -> Any:
         """A lazy ``xarray.Dataset`` over the store (needs xarray and dask): every output,
         ``status`` and the inputs as variables of the sweep's dimensions ``dim_0, ...``."""
-        import dask.array as da  # type: ignore[import-untyped]
+        import dask.array as da
         import xarray as xr
 
         dims = [f"dim_{i}" for i in range(len(self.shape))]
@@ -122,7 +122,9 @@ def _messages_file(path: str, chunk: int) -> str:
     return os.path.join(path, "_messages", f"{chunk}.json")
 
 
-def _fingerprint(base: dict, arrays: dict, geometry: str, kept: tuple, chunk: int) -> str:
+def _fingerprint(
+    base: dict[str, Any], arrays: dict[str, np.ndarray], geometry: str, kept: tuple[str, ...], chunk: int
+) -> str:
     h = hashlib.sha256()
     h.update(json.dumps(base, sort_keys=True, default=str).encode())
     h.update(json.dumps([geometry, list(kept), chunk]).encode())
@@ -139,7 +141,7 @@ def stream_sweep(
     k: Any,
     n: Any,
     geometry: str,
-    out: str | os.PathLike,
+    out: str | os.PathLike[str],
     *,
     threads: int | None = None,
     chunk_size: int | None = None,
@@ -198,7 +200,7 @@ def stream_sweep(
             }
         )
     done_flags = np.asarray(group["chunk_done"][:], dtype=bool)
-    done_points = int(sum(min(chunk, total - i * chunk) for i in np.flatnonzero(done_flags)))
+    done_points = sum(min(chunk, total - int(i) * chunk) for i in np.flatnonzero(done_flags))
     for c in range(nchunks):
         if done_flags[c]:
             continue

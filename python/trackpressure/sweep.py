@@ -49,7 +49,18 @@ class SweepResult:
         tracks, terrains: the track systems and terrains of the list axes (or the single ones).
     """
 
-    def __init__(self, shape, columns, status, flags, messages, inputs, tracks, terrains, geometry):
+    def __init__(
+        self,
+        shape: tuple[int, ...],
+        columns: dict[str, np.ndarray],
+        status: np.ndarray,
+        flags: np.ndarray,
+        messages: dict[tuple[int, ...], str],
+        inputs: dict[str, np.ndarray],
+        tracks: Any,
+        terrains: Any,
+        geometry: str,
+    ) -> None:
         self.shape = shape
         self._columns = columns
         self.status = status
@@ -61,15 +72,15 @@ class SweepResult:
         self.geometry = geometry
         #: with ``sensitivities=True``: {output: {parameter: array}} of derivatives and of
         #: elasticities; None otherwise
-        self.sensitivities: dict | None = None
-        self.elasticities: dict | None = None
+        self.sensitivities: dict[str, Any] | None = None
+        self.elasticities: dict[str, Any] | None = None
 
     def __getattr__(self, name: str) -> np.ndarray:
         """The output arrays, by name (``res.mmp``)."""
         if not name.startswith("_"):
             columns = self.__dict__.get("_columns", {})
             if name in columns:
-                return columns[name]
+                return np.asarray(columns[name])
             if name in OUTPUTS:
                 raise AttributeError(f"output {name!r} was not kept by this sweep (outputs={tuple(columns)})")
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
@@ -82,7 +93,7 @@ class SweepResult:
     @property
     def converged(self) -> np.ndarray:
         """Boolean array: the point converged."""
-        return self.status == CONVERGED
+        return np.asarray(self.status == CONVERGED)
 
     @property
     def size(self) -> int:
@@ -95,7 +106,7 @@ class SweepResult:
         counts = {STATUS_NAMES[s]: int(np.sum(self.status == s)) for s in STATUS_NAMES}
         return f"<trackpressure.SweepResult shape={self.shape} {counts}>"
 
-    def to_xarray(self, track_names: Sequence[str] | None = None):
+    def to_xarray(self, track_names: Sequence[str] | None = None) -> Any:
         """The sweep as an ``xarray.Dataset`` (needs xarray): one dimension per sweep axis,
         named after the input that spans it (``k``, ``n``, a varied field; ``track`` and
         ``terrain`` for list axes, labelled with the vehicles' names — a paper vehicle's, or
@@ -118,7 +129,7 @@ class SweepResult:
         variables["warning_flags"] = self.warning_flags
         return dataset(self.shape, self.inputs, variables, lead, {"geometry": self.geometry})
 
-    def to_pandas(self):
+    def to_pandas(self) -> Any:
         """A DataFrame with one row per point: inputs, outputs and status (needs pandas)."""
         try:
             import pandas as pd  # type: ignore[import-untyped]
@@ -130,7 +141,7 @@ class SweepResult:
         return pd.DataFrame(data)
 
 
-def _terrain_k_n(terr, flat: dict, tr: TrackSystem) -> tuple[np.ndarray, np.ndarray]:
+def _terrain_k_n(terr: Terrain | None, flat: dict[str, np.ndarray], tr: TrackSystem) -> tuple[np.ndarray, np.ndarray]:
     """k and n of a block of points: the given arrays, or a terrain's (a Bekker terrain's k
     for each point's track width)."""
     if terr is None:
@@ -143,7 +154,17 @@ def _terrain_k_n(terr, flat: dict, tr: TrackSystem) -> tuple[np.ndarray, np.ndar
     return np.ascontiguousarray(terr.k_c / width + terr.k_phi), nn
 
 
-def _inputs(k_used, n_used, arrays, shape, inner, tracks, terrains, track_axis, terrain_axis) -> dict:
+def _inputs(
+    k_used: np.ndarray,
+    n_used: np.ndarray,
+    arrays: dict[str, np.ndarray],
+    shape: tuple[int, ...],
+    inner: tuple[int, ...],
+    tracks: int,
+    terrains: int,
+    track_axis: bool,
+    terrain_axis: bool,
+) -> dict[str, np.ndarray]:
     """The inputs of every point, shaped: k and n as used, the varied fields, and the
     indices of the list axes."""
     inputs = {"k": k_used.reshape(shape), "n": n_used.reshape(shape)}
@@ -160,7 +181,7 @@ def _inputs(k_used, n_used, arrays, shape, inner, tracks, terrains, track_axis, 
     return inputs
 
 
-def _progress_bar(progress, total):
+def _progress_bar(progress: Any, total: int) -> tuple[Any, Any]:
     if callable(progress) and not isinstance(progress, bool):
         return None, progress
     show = progress if progress is not None else (total >= 200_000 and sys.stderr.isatty())
@@ -316,7 +337,7 @@ def sweep(
                 for lo in range(0, m, chunk):
                     hi = min(m, lo + chunk)
 
-                    def part(a, lo=lo, hi=hi):
+                    def part(a: np.ndarray, lo: int = lo, hi: int = hi) -> np.ndarray:
                         return a if len(a) == 1 else a[lo:hi]
 
                     out = _core.solve_batch(
@@ -379,7 +400,7 @@ def sweep(
     return res
 
 
-def _param_value(tracks, p, shape, track_axis):
+def _param_value(tracks: list[TrackSystem], p: str, shape: tuple[int, ...], track_axis: bool) -> np.ndarray:
     """The value of a non-varied parameter at every point (from the track of each point)."""
     if p.startswith("upper_spans["):
         i = int(p[len("upper_spans[") : -1])
@@ -392,7 +413,18 @@ def _param_value(tracks, p, shape, track_axis):
     return np.broadcast_to(v[0], shape)
 
 
-def _general_sweep(tracks, track_axis, terrains, terrain_axis, terrain, arrays, flat, inner, threads, outputs):
+def _general_sweep(
+    tracks: list[TrackSystem],
+    track_axis: bool,
+    terrains: list[Terrain | None],
+    terrain_axis: bool,
+    terrain: Any,
+    arrays: dict[str, np.ndarray],
+    flat: dict[str, np.ndarray],
+    inner: tuple[int, ...],
+    threads: int | None,
+    outputs: Any,
+) -> SweepResult:
     """The general model's sweep: one core call per (track, terrain) block."""
     names = GENERAL_OUTPUTS + GENERAL_WHEEL_OUTPUTS
     kept = names if outputs is None else tuple(outputs)
@@ -449,5 +481,5 @@ def _general_sweep(tracks, track_axis, terrains, terrain_axis, terrain, arrays, 
         (terrains if terrain_axis else terrains[0]) if terrain is not None else None,
         "exact",
     )
-    res.model = "general"
+    res.model = "general"  # type: ignore[attr-defined]  # the one general-only attribute
     return res

@@ -66,7 +66,7 @@ class TerrainFileError(ValueError):
     """A terrain file is malformed; the message names the file, the entry and the key."""
 
 
-def load_terrains(path: str | os.PathLike) -> dict[str, Terrain]:
+def load_terrains(path: str | os.PathLike[str]) -> dict[str, Terrain]:
     """Read terrains from a TOML file: tables ``[terrains.NAME]`` with ``n`` and either
     ``k`` (kN/m^(n+2)) or ``k_c`` and ``k_phi``; optional ``description`` and ``source``."""
     from .files import _read_toml
@@ -107,7 +107,7 @@ def load_terrains(path: str | os.PathLike) -> dict[str, Terrain]:
     return out
 
 
-def terrain(name: str, file: str | os.PathLike | None = None) -> Terrain:
+def terrain(name: str, file: str | os.PathLike[str] | None = None) -> Terrain:
     """A terrain by name from the built-in library (``LIBRARY``) or from a TOML file."""
     if file is not None:
         found = load_terrains(file)

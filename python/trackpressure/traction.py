@@ -55,7 +55,7 @@ class TractionResult:
     contact_length: float
     pressure: Any
     hitch_height: float | None = None
-    pressures: tuple | None = None
+    pressures: tuple[np.ndarray, ...] | None = None
 
 
 def _slips(slip: Any) -> np.ndarray:
@@ -69,7 +69,9 @@ def _slips(slip: Any) -> np.ndarray:
     return a
 
 
-def _parts(res: Any, track: TrackSystem, terrain: Terrain, slips: np.ndarray, front: str, points: int):
+def _parts(
+    res: Any, track: TrackSystem, terrain: Terrain, slips: np.ndarray, front: str, points: int
+) -> tuple[Any, ...]:
     c, tan_phi, k_shear = terrain.shear()
     b, k, n = track.track_width, res.k, res.n
     prof = res.profile(points)
@@ -144,13 +146,24 @@ def traction(
     return _result(track, slips, thrust, np.full(slips.shape, resistance), uniform, r_u, length, res, None, None)
 
 
-def _result(track, slips, thrust, resistance, uniform, r_u, length, res, hitch, pressures) -> TractionResult:
+def _result(
+    track: TrackSystem,
+    slips: np.ndarray,
+    thrust: np.ndarray,
+    resistance: Any,
+    uniform: np.ndarray,
+    r_u: float,
+    length: float,
+    res: Any,
+    hitch: float | None,
+    pressures: Any,
+) -> TractionResult:
     dp = thrust - resistance
     with np.errstate(divide="ignore", invalid="ignore"):
         eta = np.where(thrust > 0, dp * (1 - slips) / thrust, np.nan)
     return TractionResult(
         slip=slips,
-        compaction_resistance=resistance if np.ndim(resistance) else np.asarray(resistance),
+        compaction_resistance=np.asarray(resistance),
         thrust=thrust,
         drawbar_pull=dp,
         tractive_efficiency=eta,
@@ -165,7 +178,9 @@ def _result(track, slips, thrust, resistance, uniform, r_u, length, res, hitch, 
     )
 
 
-def _with_hitch(track, terrain, slips, h, front, points):
+def _with_hitch(
+    track: TrackSystem, terrain: Terrain, slips: np.ndarray, h: float, front: str, points: int
+) -> TractionResult:
     """At each slip, the drawbar pull DP at height h pitches the vehicle: the terrain's
     resultant moves toward the rear so that 2b ∫ p (x − x_G) dx = ∓ DP (h + s) (rear toward
     the smaller x when the idler leads). DP depends on the pressure through the thrust:
@@ -224,15 +239,15 @@ class TractionSweep:
     """
 
     slip: np.ndarray
-    shape: tuple
+    shape: tuple[int, ...]
     thrust: np.ndarray
     drawbar_pull: np.ndarray
     drawbar_pull_coefficient: np.ndarray
     tractive_efficiency: np.ndarray
     compaction_resistance: np.ndarray
     status: np.ndarray
-    messages: dict
-    inputs: dict
+    messages: dict[tuple[int, ...], str]
+    inputs: dict[str, np.ndarray]
 
 
 def traction_sweep(
@@ -278,7 +293,7 @@ def traction_sweep(
     resist = np.full(len(terrains) * m, np.nan)
     weight = np.full(len(terrains) * m, np.nan)
     status = np.zeros(len(terrains) * m, dtype=np.uint8)
-    messages: dict = {}
+    messages: dict[tuple[int, ...], str] = {}
     for ei, terr in enumerate(terrains):
         c, tan_phi, k_shear = terr.shear()
         kk, nn = _terrain_k_n(terr, flat, track)
