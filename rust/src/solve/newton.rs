@@ -1,0 +1,203 @@
+//! Newton's iteration with a backtracking line search, and its named outcome: a converged
+//! run or a failure with a [`FailureReason`].
+
+use super::{Problem, State, ACCEPT, TOLERANCE};
+use crate::error::Error;
+use nalgebra::{Matrix3, Vector3};
+
+impl Problem<'_> {
+    /// Newton's iteration from y0 with the analytic Jacobian and a backtracking line search
+    /// on the sum of squared scaled residuals. Once the residual is below [`TOLERANCE`] one
+    /// last step is taken by a value-only evaluation (kept if it is better), so that the
+    /// root is reached to round-off and different starts give the same digits; the
+    /// iteration stops at once at round-off ([`Problem::polished`]).
+    ///
+    /// Every state it returns is an evaluation at the returned unknowns, with that
+    /// evaluation's residuals; a run that ends without reaching [`TOLERANCE`] (line search
+    /// failed, stagnation, iteration limit) returns its last iterate only if that is within
+    /// [`ACCEPT`], and fails otherwise.
+    pub fn newton(&self, y0: Vector3<f64>, max_iter: usize) -> NewtonResult {
+        let mut y = y0;
+        let (mut st, mut jac) = match self.evaluate_with_jacobian(&y, None) {
+            Ok(s) => s,
+            Err(e) => {
+                return Err(NewtonFailure {
+                    iterations: 0,
+                    residual: f64::INFINITY,
+                    reason: FailureReason::StartNotAdmissible(reason_of(&e)),
+                })
+            }
+        };
+        let merit = |s: &State| s.f.iter().map(|v| v * v).sum::<f64>();
+        let mut it = 0;
+        let reason = loop {
+            if self.polished(&st) {
+                return Ok(Converged::new(y, st, it, jac));
+            }
+            if it == max_iter {
+                break FailureReason::IterationLimit;
+            }
+            let worst = st.residual();
+            let fv = Vector3::new(st.f[0], st.f[1], st.f[2]);
+            let Some(mut dy) = jac.lu().solve(&fv).map(|d| -d) else {
+                break FailureReason::SingularJacobian;
+            };
+            it += 1;
+            if worst < TOLERANCE {
+                // the last step to round-off: its value alone decides
+                if let Ok(next) = self.evaluate(&(y + dy), Some(&st)) {
+                    if next.residual() < worst {
+                        return Ok(Converged::new(y + dy, next, it, jac));
+                    }
+                }
+                return Ok(Converged::new(y, st, it, jac));
+            }
+            let caps = [1.0, 3.0, 2.0];
+            let mut scale: f64 = 1.0;
+            for i in 0..3 {
+                if dy[i].abs() > caps[i] {
+                    scale = scale.min(caps[i] / dy[i].abs());
+                }
+            }
+            dy *= scale;
+            let m0 = merit(&st);
+            let mut lam = 1.0;
+            let mut accepted = None;
+            for _ in 0..40 {
+                let yt = y + dy * lam;
+                if let Ok(trial) = self.evaluate_with_jacobian(&yt, Some(&st)) {
+                    let m = merit(&trial.0);
+                    if m < (1.0 - 1e-4 * lam) * m0 || (lam < 1e-3 && m < m0) {
+                        accepted = Some((yt, trial));
+                        break;
+                    }
+                }
+                lam *= 0.5;
+            }
+            let Some((yt, (s, j))) = accepted else {
+                break FailureReason::LineSearchFailed;
+            };
+            let tiny = (yt - y).amax() < 1e-15;
+            y = yt;
+            st = s;
+            jac = j;
+            if tiny && !self.polished(&st) && st.residual() >= TOLERANCE {
+                break FailureReason::Stagnated;
+            }
+        };
+        let worst = st.residual();
+        if worst <= ACCEPT {
+            return Ok(Converged::new(y, st, it, jac));
+        }
+        Err(NewtonFailure {
+            iterations: it,
+            residual: worst,
+            reason,
+        })
+    }
+}
+
+/// The short reason of a core error (without the "did not converge" preamble).
+pub(super) fn reason_of(e: &Error) -> String {
+    match e {
+        Error::NoConvergence { reason, .. } => reason.clone(),
+        other => other.to_string(),
+    }
+}
+/// A converged Newton run: the unknowns, the state evaluated there, the iterations, and
+/// the Jacobian at the last evaluation that had one (the returned point, or the point a
+/// last value-only step started from).
+#[derive(Debug, Clone)]
+pub struct Converged {
+    pub y: Vector3<f64>,
+    pub state: State,
+    pub iterations: usize,
+    pub jacobian: Matrix3<f64>,
+}
+
+impl Converged {
+    fn new(y: Vector3<f64>, state: State, iterations: usize, jacobian: Matrix3<f64>) -> Self {
+        Converged {
+            y,
+            state,
+            iterations,
+            jacobian,
+        }
+    }
+}
+
+/// Why a Newton run stopped short of a solution.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FailureReason {
+    /// The start could not be evaluated (outside the domain, the geometry failing there).
+    StartNotAdmissible(String),
+    /// The Jacobian could not be factored.
+    SingularJacobian,
+    /// No step along the Newton direction reduced the residuals.
+    LineSearchFailed,
+    /// The steps became vanishingly small above the tolerance.
+    Stagnated,
+    /// The iteration budget ran out.
+    IterationLimit,
+}
+
+impl std::fmt::Display for FailureReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FailureReason::StartNotAdmissible(why) => {
+                write!(f, "start point not admissible ({why})")
+            }
+            FailureReason::SingularJacobian => f.write_str("singular Jacobian"),
+            FailureReason::LineSearchFailed => f.write_str("line search failed"),
+            FailureReason::Stagnated => f.write_str("stagnated"),
+            FailureReason::IterationLimit => f.write_str("iteration limit"),
+        }
+    }
+}
+
+/// How a Newton run failed.
+#[derive(Debug, Clone)]
+pub struct NewtonFailure {
+    /// Iterations spent.
+    pub iterations: usize,
+    /// Largest relative residual at the last iterate.
+    pub residual: f64,
+    /// What went wrong.
+    pub reason: FailureReason,
+}
+
+/// Newton's outcome.
+pub type NewtonResult = std::result::Result<Converged, NewtonFailure>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{Geometry, Terrain};
+    use crate::presets::paper_vehicle;
+
+    /// Newton's outcomes are named: a start outside the domain, a budget of no iterations
+    /// from a start that is not a solution; a converged run's state is a fresh evaluation.
+    #[test]
+    fn newton_names_its_outcome() {
+        let t = paper_vehicle("I").unwrap();
+        let p = Problem::new(&t, Terrain { k: 2000.0, n: 0.8 }, Geometry::Exact).unwrap();
+        let bad = p.newton(Vector3::new(f64::NAN, 0.0, 0.0), 10).unwrap_err();
+        assert!(
+            matches!(bad.reason, FailureReason::StartNotAdmissible(_)),
+            "{bad:?}"
+        );
+        assert!(bad
+            .to_owned()
+            .reason
+            .to_string()
+            .starts_with("start point not admissible"));
+        let y0 = p.starting_points()[0];
+        let none = p.newton(y0, 0).unwrap_err();
+        assert_eq!(none.reason, FailureReason::IterationLimit);
+        assert!(none.residual > ACCEPT);
+        let ok = p.newton(y0, 60).unwrap();
+        let fresh = p.evaluate(&ok.y, None).unwrap();
+        assert!(ok.state.residual() < TOLERANCE && fresh.residual() < TOLERANCE);
+        assert!((ok.state.s / fresh.s - 1.0).abs() < 1e-13);
+    }
+}
