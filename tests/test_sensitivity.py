@@ -1,4 +1,4 @@
-"""Exact sensitivities (implicit differentiation) against finite differences of solves."""
+"""Sensitivities (implicit differentiation) against finite differences of solves."""
 
 import math
 import subprocess

@@ -109,8 +109,9 @@ GENERAL_SENS_OUTPUTS: tuple[str, ...] = tuple(_core.GENERAL_SENS_OUTPUTS)
 
 def sensitivity(track: TrackSystem, terrain: Terrain, geometry: str = "exact", model: str = "periodic") -> Sensitivity:
     """Derivatives of the outputs (see ``SENS_OUTPUTS``) with respect to every continuous
-    input, exact by implicit differentiation of the converged system, plus the finite
-    changes for one more road wheel or roller.
+    input, by implicit differentiation of the converged system (Newton's analytic Jacobian,
+    fourth-order differences of the residual and output functions at the solution: accurate
+    to ~1e-10, not exact), plus the finite changes for one more road wheel or roller.
 
     With ``model="general"``: the derivatives of ``GENERAL_SENS_OUTPUTS`` with respect to
     ``cg_offset``, every finite ``wheel_stiffness[i]``, the continuous track fields, k and n,

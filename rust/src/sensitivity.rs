@@ -1,9 +1,12 @@
-//! Exact sensitivities of the outputs to every input, by implicit differentiation of the
+//! Sensitivities of the outputs to every input, by implicit differentiation of the
 //! converged system: with F(y, θ) = 0 the residuals (18, 38, 45) in the unknowns y and the
 //! parameters θ, dy/dθ = −F_y⁻¹ F_θ and dg/dθ = g_y dy/dθ + g_θ for every output g(y, θ).
-//! F_y, F_θ, g_y and g_θ are partial derivatives of the residual and output functions at
-//! the converged y (central differences of those functions, no re-solving); the
-//! suspension geometry inside F is solved exactly at each evaluation, so it is
+//! F_y is Newton's analytic Jacobian at the converged y; F_θ, g_y and g_θ are partial
+//! derivatives of the residual and output functions there, by fourth-order (Richardson)
+//! central differences of those functions — no re-solving, truncation ~h⁴ with h ~ 1e−3
+//! relative, so ~1e−12, and round-off ~ε/h —: not exact, but accurate to ~1e−10 (tested
+//! against sixth-order differences of full solves to 1e−9, docs/model.md §7). The
+//! suspension geometry inside F is solved to round-off at each evaluation, so it is
 //! differentiated implicitly too. Count fields (road wheels, rollers) get the finite
 //! change to the next integer (a second solve) instead.
 
@@ -147,6 +150,24 @@ pub fn sensitivity(
     sensitivity_at(&base, sol, true)
 }
 
+/// The relative step of the partial derivatives: ~ε^{1/5}, where the fourth-order
+/// difference's truncation (~h⁴) and round-off (~ε/h) balance.
+const STEP: f64 = 1e-3;
+
+/// d/dx of a vector function at 0 by Richardson's extrapolation of central differences
+/// with steps h and h/2: (4 D(h/2) − D(h)) / 3, error O(h⁴).
+fn richardson(h: f64, f: impl Fn(f64) -> Result<Vec<f64>>) -> Result<Vec<f64>> {
+    let (p1, m1) = (f(h)?, f(-h)?);
+    let (p2, m2) = (f(0.5 * h)?, f(-0.5 * h)?);
+    Ok((0..p1.len())
+        .map(|i| {
+            let d1 = (p1[i] - m1[i]) / (2.0 * h);
+            let d2 = (p2[i] - m2[i]) / h;
+            (4.0 * d2 - d1) / 3.0
+        })
+        .collect())
+}
+
 /// Sensitivities around an already converged solution.
 /// `with_steps`: also the finite changes for one more road wheel / roller (two solves).
 pub fn sensitivity_at(base: &Problem, sol: Solution, with_steps: bool) -> Result<Sensitivity> {
@@ -159,25 +180,22 @@ pub fn sensitivity_at(base: &Problem, sol: Solution, with_steps: bool) -> Result
         residual: sol.residual,
         reason: format!("sensitivity: cannot evaluate the system {what}"),
     };
-    // F_y is Newton's (analytic) Jacobian at the solution; g_y by central differences
+    // F_y is Newton's (analytic) Jacobian at the solution; g_y by Richardson differences
     let fy = sol.jacobian;
     let mut gy = DMatrix::zeros(nout, 3);
     for j in 0..3 {
-        let h = 1e-5 * (1.0 + y[j].abs());
-        let mut yp = y;
-        let mut ym = y;
-        yp[j] += h;
-        ym[j] -= h;
-        let sp = base
-            .evaluate(&yp, Some(&sol.state))
-            .map_err(|_| fail("near the solution"))?;
-        let sm = base
-            .evaluate(&ym, Some(&sol.state))
-            .map_err(|_| fail("near the solution"))?;
-        let gp = output_vector(track, terrain, &sp);
-        let gm = output_vector(track, terrain, &sm);
+        let h = STEP * (1.0 + y[j].abs());
+        let g_at = |d: f64| -> Result<Vec<f64>> {
+            let mut yd = y;
+            yd[j] += d;
+            let st = base
+                .evaluate(&yd, Some(&sol.state))
+                .map_err(|_| fail("near the solution"))?;
+            Ok(output_vector(track, terrain, &st))
+        };
+        let d = richardson(h, |d| g_at(d))?;
         for i in 0..nout {
-            gy[(i, j)] = (gp[i] - gm[i]) / (2.0 * h);
+            gy[(i, j)] = d[i];
         }
     }
     let lu = fy.lu();
@@ -187,11 +205,13 @@ pub fn sensitivity_at(base: &Problem, sol: Solution, with_steps: bool) -> Result
     for (j, p) in params.iter().enumerate() {
         let v = p.get(track, &terrain);
         param_values.push(v);
-        let mut h = 1e-5 * v.abs().max(1e-3);
+        let mut h = STEP * v.abs().max(1e-3);
         if *p == Param::N && base.liftoff_capable() {
             h = h.min(0.25 * (1.0 - terrain.n)); // stay on this side of n = 1
         }
-        let eval = |val: f64| -> Result<(State, TrackSystem, Terrain)> {
+        // the residuals (3) and the outputs, as one vector, at the parameter moved by d
+        let f_and_g = |d: f64| -> Result<Vec<f64>> {
+            let val = v + d;
             let mut t = track.clone();
             let mut te = terrain;
             p.set(&mut t, &mut te, val)?;
@@ -199,20 +219,15 @@ pub fn sensitivity_at(base: &Problem, sol: Solution, with_steps: bool) -> Result
             let st = pr
                 .evaluate(&y, Some(&sol.state))
                 .map_err(|_| fail(&format!("at {} = {val}", p.name())))?;
-            Ok((st, t, te))
+            let mut out = st.f.iter().copied().collect::<Vec<f64>>();
+            out.extend(output_vector(&t, te, &st));
+            Ok(out)
         };
-        let (sp, tp_, tep) = eval(v + h)?;
-        let (sm, tm, tem) = eval(v - h)?;
-        let ft = Vector3::new(
-            (sp.f[0] - sm.f[0]) / (2.0 * h),
-            (sp.f[1] - sm.f[1]) / (2.0 * h),
-            (sp.f[2] - sm.f[2]) / (2.0 * h),
-        );
+        let d = richardson(h, f_and_g)?;
+        let ft = Vector3::new(d[0], d[1], d[2]);
         let dy = lu.solve(&ft).ok_or_else(|| fail("(singular Jacobian)"))? * -1.0;
-        let gp = output_vector(&tp_, tep, &sp);
-        let gm = output_vector(&tm, tem, &sm);
         for i in 0..nout {
-            let gt = (gp[i] - gm[i]) / (2.0 * h);
+            let gt = d[3 + i];
             derivative[(i, j)] = gt + (0..3).map(|c| gy[(i, c)] * dy[c]).sum::<f64>();
         }
     }
@@ -264,25 +279,45 @@ mod tests {
     use super::*;
     use crate::presets::paper_vehicle;
 
-    /// Every derivative against central differences of full solves.
+    /// Every derivative against sixth-order differences of full solves (each warm-started
+    /// from the base solution, so that all share its digits).
     fn check(track: &TrackSystem, terrain: Terrain) {
         let sens = sensitivity(track, terrain, Geometry::Exact).unwrap();
+        let base = Problem::new(track, terrain, Geometry::Exact).unwrap();
+        let start = crate::solve::Start {
+            y: sens.solution.unknowns,
+        };
         let mut worst: f64 = 0.0;
         for (j, p) in sens.params.iter().enumerate() {
             let v = sens.param_values[j];
-            let h = 1e-4 * v.abs().max(1e-2);
+            let mut h = 5e-3 * v.abs().max(1e-2);
+            if *p == Param::N && base.liftoff_capable() {
+                h = h.min(0.1 * (1.0 - terrain.n));
+            }
             let solve_at = |val: f64| {
                 let mut t = track.clone();
                 let mut te = terrain;
                 p.set(&mut t, &mut te, val).unwrap();
-                let s = crate::solve::solve(&t, te, Geometry::Exact).unwrap();
+                let pr = Problem::new(&t, te, Geometry::Exact).unwrap();
+                let s = solve_problem(&pr, Some(start)).unwrap();
                 output_vector(&t, te, &s.state)
             };
-            let (gp, gm) = (solve_at(v + h), solve_at(v - h));
+            let (p3, p2, p1) = (
+                solve_at(v + 3.0 * h),
+                solve_at(v + 2.0 * h),
+                solve_at(v + h),
+            );
+            let (m1, m2, m3) = (
+                solve_at(v - h),
+                solve_at(v - 2.0 * h),
+                solve_at(v - 3.0 * h),
+            );
             for i in 0..sens.values.len() {
-                let fd = (gp[i] - gm[i]) / (2.0 * h);
+                // sixth order: truncation ~h⁶, round-off of the solves ~1e-13 / h
+                let fd =
+                    (45.0 * (p1[i] - m1[i]) - 9.0 * (p2[i] - m2[i]) + (p3[i] - m3[i])) / (60.0 * h);
                 let an = sens.derivative[(i, j)];
-                // compare as elasticities (θ/y) dy/dθ: relative 1e-5, and 1e-7 absolute for
+                // compare as elasticities (θ/y) dy/dθ: relative 1e-9, and 1e-11 absolute for
                 // effects too small to resolve relatively (and identically zero outputs)
                 let y = sens.values[i].abs();
                 if y == 0.0 {
@@ -297,8 +332,8 @@ mod tests {
                 let err = (ea - ef).abs();
                 worst = worst.max(err / ef.abs().max(1e-2));
                 assert!(
-                    err <= 1e-5 * ef.abs() + 1e-7,
-                    "d {} / d {}: implicit {an:e} vs solves {fd:e} (elasticities {ea:e} {ef:e})",
+                    err <= 1e-9 * ef.abs() + 1e-11,
+                    "d {} / d {}: implicit {an:e} vs solves {fd:e} (elasticities {ea:e} {ef:e}, error {err:e})",
                     SENS_OUTPUTS[i],
                     p.name()
                 );
