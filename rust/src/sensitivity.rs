@@ -193,7 +193,7 @@ pub fn sensitivity_at(base: &Problem, sol: Solution, with_steps: bool) -> Result
                 .map_err(|_| fail("near the solution"))?;
             Ok(output_vector(track, terrain, &st))
         };
-        let d = richardson(h, |d| g_at(d))?;
+        let d = richardson(h, g_at)?;
         for i in 0..nout {
             gy[(i, j)] = d[i];
         }
@@ -219,7 +219,7 @@ pub fn sensitivity_at(base: &Problem, sol: Solution, with_steps: bool) -> Result
             let st = pr
                 .evaluate(&y, Some(&sol.state))
                 .map_err(|_| fail(&format!("at {} = {val}", p.name())))?;
-            let mut out = st.f.iter().copied().collect::<Vec<f64>>();
+            let mut out = st.f.as_slice().to_vec();
             out.extend(output_vector(&t, te, &st));
             Ok(out)
         };
