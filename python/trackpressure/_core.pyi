@@ -1,6 +1,6 @@
 """Type stubs of the Rust extension module (the binding layer of the core)."""
 
-from typing import Any, final
+from typing import Any, NotRequired, TypedDict, final
 
 import numpy as np
 import numpy.typing as npt
@@ -47,6 +47,60 @@ SENS_OUTPUTS: list[str]
 GENERAL_OUTPUTS: list[str]
 GENERAL_SENS_OUTPUTS: list[str]
 
+class _ParameterRow(TypedDict):
+    """One row of the parameter table."""
+
+    name: str
+    symbol: str
+    unit: str
+    kind: str
+    valid: str
+    required: bool
+    default: float | None
+    default_text: str
+    sweep: str
+    meaning: str
+
+class _BatchOutput(TypedDict):
+    """What ``solve_batch`` returns: the (columns x points) table and the per-point status."""
+
+    table: npt.NDArray[np.float64]
+    status: npt.NDArray[np.uint8]
+    flags: npt.NDArray[np.uint8]
+    messages: list[tuple[int, str]]
+    sensitivities: NotRequired[npt.NDArray[np.float64]]
+    sensitivity_params: NotRequired[list[str]]
+
+class _SensitivityOutput(TypedDict):
+    """What ``sensitivity`` returns."""
+
+    outputs: list[str]
+    params: list[str]
+    param_values: npt.NDArray[np.float64]
+    values: npt.NDArray[np.float64]
+    derivative: list[list[float]]
+    steps: dict[str, list[float] | None]
+    steps_down: dict[str, list[float] | None]
+
+class _GeneralSensitivityOutput(TypedDict):
+    """What ``general_sensitivity`` returns."""
+
+    outputs: list[str]
+    params: list[str]
+    values: list[float]
+    param_values: list[float]
+    derivative: list[list[float]]
+
+class _TractionBatchOutput(TypedDict):
+    """What ``traction_batch`` returns: (points x slips) tables and per-point values."""
+
+    thrust: npt.NDArray[np.float64]
+    drawbar_pull: npt.NDArray[np.float64]
+    compaction_resistance: npt.NDArray[np.float64]
+    weight: npt.NDArray[np.float64]
+    status: npt.NDArray[np.uint8]
+    messages: list[tuple[int, str]]
+
 class InvalidParameterError(ValueError):
     """An input outside its valid range; `name`, `value` and `valid` say which, what and why."""
 
@@ -87,12 +141,12 @@ def solve_batch(
     sensitivities: bool = False,
     columns: list[str] | None = None,
     neighbours: bool = False,
-) -> dict[str, Any]: ...
-def sensitivity(track: dict[str, Any], k: float, n: float, geometry: str = "exact") -> dict[str, Any]: ...
+) -> _BatchOutput: ...
+def sensitivity(track: dict[str, Any], k: float, n: float, geometry: str = "exact") -> _SensitivityOutput: ...
 def is_periodic(track: dict[str, Any]) -> bool:
     """Whether the periodic model represents a (valid) track system exactly."""
 
-def parameters() -> list[dict[str, Any]]:
+def parameters() -> list[_ParameterRow]:
     """The parameter table: one dict a parameter (name, symbol, unit, kind, valid, default,
     default_text, required, sweep, meaning), in table order."""
 
@@ -125,7 +179,7 @@ def general_sensitivity(
     track: dict[str, Any],
     k: float,
     n: float,
-) -> dict[str, Any]: ...
+) -> _GeneralSensitivityOutput: ...
 def thrust_per_width(
     x: npt.NDArray[np.float64],
     p: npt.NDArray[np.float64],
@@ -156,4 +210,4 @@ def traction_batch(
     shear_modulus: float,
     geometry: str = "exact",
     threads: int | None = None,
-) -> dict[str, Any]: ...
+) -> _TractionBatchOutput: ...

@@ -48,7 +48,7 @@ def _solve_chunk(
         pts[name] = np.require(b[idx] if shape else np.array(b).reshape(1), np.float64, ["C", "A", "O"])
     k = pts.pop("k")
     n = pts.pop("n")
-    return _core.solve_batch(base, pts, k, n, geometry, threads)
+    return dict(_core.solve_batch(base, pts, k, n, geometry, threads))
 
 
 def _prepare(track: TrackSystem, k: Any, n: Any, geometry: str, vary: dict[str, Any]) -> Any:

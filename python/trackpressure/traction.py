@@ -305,7 +305,8 @@ def traction_sweep(
         weight[sl] = np.broadcast_to(out["weight"], (m,))
         status[sl] = np.broadcast_to(out["status"], (m,))
         for i, msg in out["messages"]:
-            messages[np.unravel_index(ei * m + i, shape) if shape else ()] = msg
+            index = tuple(int(j) for j in np.unravel_index(ei * m + i, shape)) if shape else ()
+            messages[index] = msg
     with np.errstate(divide="ignore", invalid="ignore"):
         eta = np.where(thrust > 0, pull * (1 - slips) / thrust, np.nan)
     inputs = {name: np.broadcast_to(a, shape).copy() for name, a in arrays.items()}
