@@ -197,6 +197,9 @@ def uniform_thrust(
 class CoreTrack:
     """A validated track system held on the Rust side."""
 
+    @property
+    def is_periodic(self) -> bool: ...
+
 def core_track(track: dict[str, Any]) -> CoreTrack: ...
 def solve_core(track: CoreTrack, k: float, n: float, geometry: str = "exact") -> Solution: ...
 def traction_batch(

@@ -50,9 +50,10 @@ class TrackSystem(TrackFields):
                 object.__setattr__(self, name, _number(name, v))
         core = self.to_dict()
         # validated once; the core keeps its own copy for repeated solves
-        object.__setattr__(self, "_core_track", _core.core_track(core))
+        core_track = _core.core_track(core)
+        object.__setattr__(self, "_core_track", core_track)
         object.__setattr__(self, "_core", core)
-        object.__setattr__(self, "_periodic_layout", _core.is_periodic(core))
+        object.__setattr__(self, "_periodic_layout", core_track.is_periodic)
 
     def __reduce__(
         self,

@@ -603,6 +603,32 @@ impl TrackSystem {
     }
 }
 
+/// A track system checked once for the periodic model ([`TrackSystem::validate`] and
+/// [`TrackSystem::is_periodic`]): repeated solves of it skip the checks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PeriodicTrack(TrackSystem);
+
+impl PeriodicTrack {
+    /// Check `track` for the periodic model.
+    pub fn new(track: TrackSystem) -> Result<Self> {
+        track.validate()?;
+        if !track.is_periodic() {
+            return Err(Error::invalid(
+                "cg_offset",
+                track.cg_offset,
+                "0 with equal wheel spacing and equal springs for the periodic model \
+                 (this track system needs the general model)",
+            ));
+        }
+        Ok(PeriodicTrack(track))
+    }
+
+    /// The track system.
+    pub fn get(&self) -> &TrackSystem {
+        &self.0
+    }
+}
+
 impl Terrain {
     /// Check k and n.
     pub fn validate(&self) -> Result<()> {
@@ -672,6 +698,39 @@ mod tests {
                 other => panic!("{}: {other:?}", f.name()),
             }
         }
+    }
+
+    #[test]
+    fn the_periodic_model_refuses_a_layout_it_cannot_represent() {
+        let t = paper_vehicle("I").unwrap();
+        let terrain = Terrain { k: 2000.0, n: 0.9 };
+        let checked = PeriodicTrack::new(t.clone()).unwrap();
+        let a = crate::solve::solve_periodic(&checked, terrain, Geometry::Exact).unwrap();
+        let b = crate::solve::solve(&t, terrain, Geometry::Exact).unwrap();
+        assert_eq!(a.unknowns, b.unknowns);
+        let off = TrackSystem {
+            cg_offset: 0.2,
+            ..t.clone()
+        };
+        for e in [
+            PeriodicTrack::new(off.clone()).unwrap_err(),
+            crate::solve::solve(&off, terrain, Geometry::Exact).unwrap_err(),
+        ] {
+            match e {
+                Error::InvalidParameter { name, valid, .. } => {
+                    assert_eq!(name, "cg_offset");
+                    assert!(valid.contains("general model"), "{valid}");
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+        // explicit equal stations and equal springs are the periodic vehicle
+        let explicit = TrackSystem {
+            wheel_positions: Some((0..7).map(|i| 0.75 * i as f64).collect()),
+            wheel_stiffness: Some(vec![1500.0 / 7.0; 7]),
+            ..t
+        };
+        assert!(PeriodicTrack::new(explicit).is_ok());
     }
 
     #[test]

@@ -13,7 +13,7 @@ use trackpressure_core::general::{
 };
 use trackpressure_core::outputs::{rowland_mmp as core_rowland, Outputs, COLUMN_NAMES};
 use trackpressure_core::params::{
-    Default as ParamDefault, Geometry, Kind, Sweep, Terrain, TrackSystem, PARAMETERS,
+    Default as ParamDefault, Geometry, Kind, PeriodicTrack, Sweep, Terrain, TrackSystem, PARAMETERS,
 };
 use trackpressure_core::presets;
 use trackpressure_core::profile::{profile as core_profile, sinkage_at, Curve};
@@ -316,10 +316,21 @@ fn solve_track(
 }
 
 /// A validated track system held on the Rust side, so that repeated solves of the same
-/// track system skip the dict conversion (`TrackSystem` keeps one).
+/// track system skip the dict conversion and the checks (`TrackSystem` keeps one).
 #[pyclass(frozen, module = "trackpressure._core", name = "CoreTrack")]
 struct CoreTrack {
     t: TrackSystem,
+    /// The same, checked for the periodic model (None: only the general model takes it).
+    periodic: Option<PeriodicTrack>,
+}
+
+#[pymethods]
+impl CoreTrack {
+    /// Whether the periodic model represents this track system exactly.
+    #[getter]
+    fn is_periodic(&self) -> bool {
+        self.periodic.is_some()
+    }
 }
 
 /// The track system of a dict, validated, as a [`CoreTrack`].
@@ -327,7 +338,8 @@ struct CoreTrack {
 fn core_track(py: Python<'_>, track: &Bound<'_, PyDict>) -> PyResult<CoreTrack> {
     let t = track_from_dict(py, track)?;
     t.validate().map_err(|e| to_pyerr(py, e))?;
-    Ok(CoreTrack { t })
+    let periodic = PeriodicTrack::new(t.clone()).ok();
+    Ok(CoreTrack { t, periodic })
 }
 
 /// [`solve`] for a [`CoreTrack`].
@@ -340,7 +352,19 @@ fn solve_core(
     n: f64,
     geometry: &str,
 ) -> PyResult<PySolution> {
-    solve_track(py, &track.t, k, n, geometry)
+    let Some(periodic) = &track.periodic else {
+        // not periodic: the plain path says why
+        return solve_track(py, &track.t, k, n, geometry);
+    };
+    let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
+    let terrain = Terrain { k, n };
+    let t = periodic.get();
+    let out = py.detach(|| {
+        trackpressure_core::solve::solve_periodic(periodic, terrain, g)
+            .map(|sol| Outputs::new(t, terrain, &sol))
+    });
+    let out = out.map_err(|e| to_pyerr(py, e))?;
+    Ok(PySolution::new(t, terrain, out))
 }
 
 /// Rowland's empirical MMP (eq. 69), kN/m².

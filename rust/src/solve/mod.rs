@@ -28,7 +28,7 @@ pub use newton::{Converged, FailureReason, NewtonFailure, NewtonResult};
 pub use unknowns::{length_scale, State};
 
 use crate::error::{Error, Result};
-use crate::params::{Geometry, Terrain, TrackSystem};
+use crate::params::{Geometry, PeriodicTrack, Terrain, TrackSystem};
 use crate::suspension::Suspension;
 use nalgebra::{Matrix3, Vector3};
 
@@ -57,7 +57,6 @@ impl<'a> Problem<'a> {
     /// Validate and set up.
     pub fn new(track: &'a TrackSystem, terrain: Terrain, geometry: Geometry) -> Result<Self> {
         track.validate()?;
-        terrain.validate()?;
         if !track.is_periodic() {
             return Err(Error::invalid(
                 "cg_offset",
@@ -66,6 +65,20 @@ impl<'a> Problem<'a> {
                  (this track system needs the general model)",
             ));
         }
+        Self::checked(track, terrain, geometry)
+    }
+
+    /// Set up for a track system checked beforehand (the terrain is checked here).
+    pub fn for_periodic(
+        track: &'a PeriodicTrack,
+        terrain: Terrain,
+        geometry: Geometry,
+    ) -> Result<Self> {
+        Self::checked(track.get(), terrain, geometry)
+    }
+
+    fn checked(track: &'a TrackSystem, terrain: Terrain, geometry: Geometry) -> Result<Self> {
+        terrain.validate()?;
         Ok(Problem {
             track,
             terrain,
@@ -126,6 +139,15 @@ pub struct Solution {
 #[derive(Debug, Clone, Copy)]
 pub struct Start {
     pub y: Vector3<f64>,
+}
+
+/// [`solve`] for a track system checked beforehand.
+pub fn solve_periodic(
+    track: &PeriodicTrack,
+    terrain: Terrain,
+    geometry: Geometry,
+) -> Result<Solution> {
+    solve_problem(&Problem::for_periodic(track, terrain, geometry)?, None)
 }
 
 /// Solve one track system on one terrain, from no starting point.
