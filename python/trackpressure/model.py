@@ -587,14 +587,32 @@ class GeneralResult:
         self.k = k
         self.n = terrain.n
         self._solution = solution
-        values = solution.outputs()
-        for key, v in values.items():
-            if isinstance(v, np.ndarray):
-                v.setflags(write=False)
-            setattr(self, key, v)
-        self.span_regime = tuple(REGIMES[int(i)] for i in values["span_regime"])
-        #: the residuals evaluated afresh at the returned state are within 1e-9
-        self.converged = bool(self.residual <= _core.ACCEPT_RESIDUAL)
+        self._values: dict[str, Any] | None = None
+
+    def _outputs(self) -> dict[str, Any]:
+        # the core solution's outputs, read once (on first use), arrays read-only
+        if self._values is None:
+            values = self._solution.outputs()
+            for v in values.values():
+                if isinstance(v, np.ndarray):
+                    v.setflags(write=False)
+            values["span_regime"] = tuple(REGIMES[int(i)] for i in values["span_regime"])
+            self._values = values
+        return self._values
+
+    def __getattr__(self, name: str) -> Any:
+        # the outputs (the annotations above) are the core solution's
+        if name.startswith("_"):
+            raise AttributeError(name)
+        try:
+            return self._outputs()[name]
+        except KeyError:
+            raise AttributeError(f"'GeneralResult' object has no attribute {name!r}") from None
+
+    @property
+    def converged(self) -> bool:
+        """The residuals evaluated afresh at the returned state are within 1e-9."""
+        return bool(self.residual <= _core.ACCEPT_RESIDUAL)
 
     @property
     def warnings(self) -> tuple[str, ...]:
