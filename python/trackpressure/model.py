@@ -17,7 +17,7 @@ import numpy as np
 
 from . import _core
 from ._params import FIELDS_DOC, PARAMETERS, TrackFields
-from .errors import invalid
+from .errors import InvalidParameterError, invalid
 
 ConvergenceError = _core.ConvergenceError
 
@@ -514,9 +514,19 @@ def solve(
         raise TypeError(f"track must be a trackpressure.TrackSystem, not {type(track).__name__}")
     if not isinstance(terrain, Terrain):
         raise TypeError(f"terrain must be a trackpressure.Terrain, not {type(terrain).__name__}")
+    k = terrain.k_for(track.track_width)
+    if model == "periodic" and wrap_tension == "continuous":
+        # the single-solve path: the core checks the geometry name and whether the track
+        # system is periodic (its CoreTrack knows), the message is made here on failure
+        try:
+            solution = _core.solve_core(track._core_track, k, terrain.n, geometry)  # type: ignore[attr-defined]
+        except InvalidParameterError as e:
+            if e.name == "cg_offset" and not track.is_periodic:
+                raise _not_periodic(track) from None
+            raise
+        return Result(track, terrain, k, geometry, solution)
     check_geometry(geometry)
     check_model(model)
-    k = terrain.k_for(track.track_width)
     if wrap_tension not in WRAP_TENSIONS:
         raise invalid("wrap_tension", wrap_tension, f"one of {WRAP_TENSIONS}")
     if model == "general":
@@ -524,17 +534,16 @@ def solve(
             raise invalid("geometry", geometry, '"exact" with model="general"')
         sol = _core.solve_general(track._core_dict(), k, terrain.n, 0.0, wrap_tension == "exact")
         return GeneralResult(track, terrain, k, sol)
-    if wrap_tension != "continuous":
-        raise ValueError("wrap_tension = 'exact' needs model='general' (the periodic model is the paper's)")
-    if not track.is_periodic:
-        raise ValueError(
-            f"model = 'periodic' cannot represent this track system (cg_offset = {track.cg_offset} m, "
-            f"wheel_positions = {track.wheel_positions}, wheel_stiffness = {track.wheel_stiffness}): "
-            "the paper's model has the CG at the middle, equal spacing and equal springs; "
-            "use model='general'"
-        )
-    solution = _core.solve_core(track._core_track, k, terrain.n, geometry)  # type: ignore[attr-defined]
-    return Result(track, terrain, k, geometry, solution)
+    raise ValueError("wrap_tension = 'exact' needs model='general' (the periodic model is the paper's)")
+
+
+def _not_periodic(track: TrackSystem) -> ValueError:
+    return ValueError(
+        f"model = 'periodic' cannot represent this track system (cg_offset = {track.cg_offset} m, "
+        f"wheel_positions = {track.wheel_positions}, wheel_stiffness = {track.wheel_stiffness}): "
+        "the paper's model has the CG at the middle, equal spacing and equal springs; "
+        "use model='general'"
+    )
 
 
 REGIMES = ("valley", "surface", "monotone")
