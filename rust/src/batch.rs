@@ -8,7 +8,7 @@
 use crate::error::Error;
 use crate::outputs::Outputs;
 use crate::params::{Geometry, Terrain, TrackSystem};
-use crate::predictor::Predictor;
+use crate::predictor::{LocalLinear, Predictor};
 use crate::solve::{solve_from, solve_from_budget, Problem};
 use rayon::prelude::*;
 
@@ -92,6 +92,15 @@ impl BatchInput<'_> {
         Ok(t)
     }
 
+    /// The inputs that change from point to point, as the local model of an unstructured
+    /// sweep sees them: n, ln k and the overridden fields.
+    fn features(&self, i: usize, out: &mut Vec<f64>) {
+        out.clear();
+        out.push(Self::at(self.n, i));
+        out.push(Self::at(self.k, i).ln());
+        out.extend(self.overrides.iter().map(|(_, v)| Self::at(v, i)));
+    }
+
     /// The terrain of point i.
     pub fn terrain(&self, i: usize) -> Terrain {
         Terrain {
@@ -128,6 +137,8 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
     // the unknowns of the last solutions of the line, reset at a failure or when the
     // shape variable changes meaning (n crossing 1)
     let mut prev = Predictor::default();
+    let mut local = LocalLinear::new(2 + input.overrides.len());
+    let mut x = Vec::with_capacity(2 + input.overrides.len());
     let base_params = if input.sensitivities {
         crate::sensitivity::parameters(input.base)
     } else {
@@ -142,21 +153,29 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
     };
     for i in range {
         let terrain = input.terrain(i);
+        if input.neighbours {
+            input.features(i, &mut x);
+        }
+        let mut near = Near {
+            prev: &mut prev,
+            local: &mut local,
+            x: &x,
+        };
         let result = match &mut shared {
             Some(Ok(p)) => match p.set_terrain(terrain) {
-                Ok(()) => solve_point(input, p, &mut prev, &base_params),
+                Ok(()) => solve_point(input, p, &mut near, &base_params),
                 Err(e) => PointResult::Invalid(e.to_string()),
             },
             Some(Err(_)) => {
                 // the base track system or the first terrain is invalid: judge each point
                 match Problem::new(input.base, terrain, input.geometry) {
-                    Ok(p) => solve_point(input, &p, &mut prev, &base_params),
+                    Ok(p) => solve_point(input, &p, &mut near, &base_params),
                     Err(e) => PointResult::Invalid(e.to_string()),
                 }
             }
             None => match input.track(i) {
                 Ok(t) => match Problem::new(&t, terrain, input.geometry) {
-                    Ok(p) => solve_point(input, &p, &mut prev, &base_params),
+                    Ok(p) => solve_point(input, &p, &mut near, &base_params),
                     Err(e) => PointResult::Invalid(e.to_string()),
                 },
                 Err(e) => PointResult::Invalid(e.to_string()),
@@ -164,26 +183,44 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
         };
         if !matches!(result, PointResult::Ok(..)) {
             prev.clear();
+            local.clear();
         }
         out.push(result);
     }
     out
 }
 
+/// What a point of a line starts from: the line's predictor, and for neighbours (an
+/// unstructured sweep) the local linear model with the point's inputs.
+struct Near<'a> {
+    prev: &'a mut Predictor,
+    local: &'a mut LocalLinear,
+    x: &'a [f64],
+}
+
 /// Solve one point of a line from the predictor's starts, and record its solution.
 fn solve_point(
     input: &BatchInput,
     p: &Problem,
-    prev: &mut Predictor,
+    near: &mut Near,
     base_params: &[crate::sensitivity::Param],
 ) -> PointResult {
     let liftoff = p.liftoff_capable();
+    let prev = &mut *near.prev;
     if liftoff != prev.liftoff {
         prev.clear();
+        near.local.clear();
     }
     let result = if input.neighbours {
-        let last: Vec<_> = prev.last_start().into_iter().collect();
-        solve_from_budget(p, &last, 8)
+        // the local model's prediction, then the previous solution, each for a few
+        // iterations, then the generic starts
+        let starts: Vec<_> = near
+            .local
+            .predict(near.x)
+            .into_iter()
+            .chain(prev.last_start())
+            .collect();
+        solve_from_budget(p, &starts, 8)
     } else {
         solve_from(p, &prev.starts())
     };
@@ -191,6 +228,9 @@ fn solve_point(
         Ok(sol) => {
             prev.push(sol.unknowns);
             prev.liftoff = liftoff;
+            if input.neighbours {
+                near.local.push(near.x, sol.unknowns);
+            }
             let outputs = Box::new(Outputs::new(p.track, p.terrain, &sol));
             let sens = if input.sensitivities {
                 Some(Box::new(point_sensitivities(base_params, p, sol)))
