@@ -291,11 +291,12 @@ pub fn solve_batch(
             .flat_map_iter(|r| solve_line(input, r.clone()))
             .collect()
     };
-    // one thread (this pool's, or the global one's: RAYON_NUM_THREADS=1): on the caller's,
-    // which saves handing the work to a pool thread and waiting for it (the lines are
-    // independent, so the results are the same)
+    // one thread (this pool's, or the global one's: RAYON_NUM_THREADS=1), or one line: on
+    // the caller's, which saves handing the work to a pool thread and waiting for it to
+    // wake (tens of µs: most of a one-point sweep); the lines are independent, so the
+    // results are the same
     let threads = pool.map_or_else(rayon::current_num_threads, |p| p.current_num_threads());
-    if threads == 1 {
+    if threads == 1 || lines.len() <= 1 {
         return Ok(lines
             .iter()
             .flat_map(|r| solve_line(input, r.clone()))

@@ -564,7 +564,11 @@ fn field_arrays<'py>(
 
 /// The pool for `threads` (None: rayon's global one), checked against 4 x the cores.
 fn checked_pool(threads: Option<usize>) -> PyResult<Option<std::sync::Arc<rayon::ThreadPool>>> {
-    let most = 4 * std::thread::available_parallelism().map_or(1, |n| n.get());
+    // the cores, asked once: std reads the cgroup limits from /proc each time (~30 µs,
+    // most of a one-point sweep)
+    static CORES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    let cores = *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let most = 4 * cores;
     if let Some(t) = threads {
         if t == 0 || t > most {
             return Err(PyValueError::new_err(format!(
