@@ -575,6 +575,22 @@ impl TrackSystem {
         self.cg_offset != 0.0 || self.wheel_positions.is_some() || self.wheel_stiffness.is_some()
     }
 
+    /// [`TrackSystem::validate`], and an error naming `cg_offset` where the periodic model
+    /// cannot represent the track system ([`TrackSystem::is_periodic`]).
+    pub fn check_periodic(&self) -> Result<()> {
+        self.validate()?;
+        if self.is_periodic() {
+            Ok(())
+        } else {
+            Err(Error::invalid(
+                "cg_offset",
+                self.cg_offset,
+                "0 with equal wheel spacing and equal springs for the periodic model \
+                 (this track system needs the general model)",
+            ))
+        }
+    }
+
     /// The same track system with the layout fields at their defaults (the periodic
     /// vehicle the general model starts from).
     pub fn without_layout(&self) -> TrackSystem {
@@ -611,15 +627,7 @@ pub struct PeriodicTrack(TrackSystem);
 impl PeriodicTrack {
     /// Check `track` for the periodic model.
     pub fn new(track: TrackSystem) -> Result<Self> {
-        track.validate()?;
-        if !track.is_periodic() {
-            return Err(Error::invalid(
-                "cg_offset",
-                track.cg_offset,
-                "0 with equal wheel spacing and equal springs for the periodic model \
-                 (this track system needs the general model)",
-            ));
-        }
+        track.check_periodic()?;
         Ok(PeriodicTrack(track))
     }
 

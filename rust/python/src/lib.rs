@@ -257,13 +257,7 @@ impl PySolution {
     /// Sampled profile over the whole contact: (x, z, p, segment).
     fn profile<'py>(&self, py: Python<'py>, points_per_span: usize) -> ProfileArrays<'py> {
         let c = self.curve;
-        let p = py.detach(|| core_profile(&c, points_per_span));
-        (
-            p.x.into_pyarray(py),
-            p.z.into_pyarray(py),
-            p.p.into_pyarray(py),
-            p.segment.into_pyarray(py),
-        )
+        profile_arrays(py, py.detach(|| core_profile(&c, points_per_span)))
     }
 
     /// Sinkage and segment at positions x (m from the front road-wheel axis).
@@ -273,15 +267,10 @@ impl PySolution {
         x: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<SinkageArrays<'py>> {
         let c = self.curve;
-        let xs = x.as_slice()?;
-        let (z, seg): (Vec<f64>, Vec<u8>) = xs
-            .iter()
-            .map(|&xi| {
-                let (z, s) = sinkage_at(&c, xi);
-                (z, s as u8)
-            })
-            .unzip();
-        Ok((z.into_pyarray(py), seg.into_pyarray(py)))
+        sinkage_arrays(py, x, |xi| {
+            let (z, s) = sinkage_at(&c, xi);
+            (z, s as u8)
+        })
     }
 }
 
@@ -400,6 +389,27 @@ fn paper_vehicle<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict
     Ok(d)
 }
 
+/// A profile's arrays for Python.
+fn profile_arrays(py: Python<'_>, p: trackpressure_core::profile::Profile) -> ProfileArrays<'_> {
+    (
+        p.x.into_pyarray(py),
+        p.z.into_pyarray(py),
+        p.p.into_pyarray(py),
+        p.segment.into_pyarray(py),
+    )
+}
+
+/// Sinkage and segment at each x, by `at` (the GIL released).
+fn sinkage_arrays<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray1<'py, f64>,
+    at: impl Fn(f64) -> (f64, u8) + Sync,
+) -> PyResult<SinkageArrays<'py>> {
+    let xs = x.as_slice()?.to_vec();
+    let (z, seg): (Vec<f64>, Vec<u8>) = py.detach(|| xs.iter().map(|&xi| at(xi)).unzip());
+    Ok((z.into_pyarray(py), seg.into_pyarray(py)))
+}
+
 type ProfileArrays<'py> = (
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
@@ -482,13 +492,7 @@ impl PyGeneralSolution {
     /// (x, z, p, segment) over the whole contact, about `points_per_span` points per
     /// wheel spacing.
     fn profile<'py>(&self, py: Python<'py>, points_per_span: usize) -> ProfileArrays<'py> {
-        let p = py.detach(|| self.curve.profile(points_per_span));
-        (
-            p.x.into_pyarray(py),
-            p.z.into_pyarray(py),
-            p.p.into_pyarray(py),
-            p.segment.into_pyarray(py),
-        )
+        profile_arrays(py, py.detach(|| self.curve.profile(points_per_span)))
     }
 
     /// Sinkage and segment at positions x (m from the sprocket-end road-wheel axis).
@@ -497,16 +501,10 @@ impl PyGeneralSolution {
         py: Python<'py>,
         x: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<SinkageArrays<'py>> {
-        let xs = x.as_slice()?.to_vec();
-        let (z, seg): (Vec<f64>, Vec<u8>) = py.detach(|| {
-            xs.iter()
-                .map(|&xi| {
-                    let (z, s) = self.curve.sinkage_at(xi);
-                    (z, s as u8)
-                })
-                .unzip()
-        });
-        Ok((z.into_pyarray(py), seg.into_pyarray(py)))
+        sinkage_arrays(py, x, |xi| {
+            let (z, s) = self.curve.sinkage_at(xi);
+            (z, s as u8)
+        })
     }
 }
 

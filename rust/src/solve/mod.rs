@@ -27,7 +27,7 @@ pub use continuation::{solve_from, solve_from_budget};
 pub use newton::{Converged, FailureReason, NewtonFailure, NewtonResult};
 pub use unknowns::{length_scale, State};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::params::{Geometry, PeriodicTrack, Terrain, TrackSystem};
 use crate::suspension::Suspension;
 use nalgebra::{Matrix3, Vector3};
@@ -56,15 +56,7 @@ pub struct Problem<'a> {
 impl<'a> Problem<'a> {
     /// Validate and set up.
     pub fn new(track: &'a TrackSystem, terrain: Terrain, geometry: Geometry) -> Result<Self> {
-        track.validate()?;
-        if !track.is_periodic() {
-            return Err(Error::invalid(
-                "cg_offset",
-                track.cg_offset,
-                "0 with equal wheel spacing and equal springs for the periodic model \
-                 (this track system needs the general model)",
-            ));
-        }
+        track.check_periodic()?;
         Self::checked(track, terrain, geometry)
     }
 
