@@ -17,7 +17,7 @@ use crate::error::{Error, Result};
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::profile::{Curve, Profile, Segment};
 use crate::quadrature::gl16;
-use crate::section::{length_excess, shape_integral, x_minus_sin, Wheel};
+use crate::section::{length_excess, pw, shape_integral, x_minus_sin, Wheel};
 use crate::solve::{self, ACCEPT, POLISHED, TOLERANCE};
 use crate::suspension::{Suspension, SuspensionState};
 
@@ -363,9 +363,8 @@ struct Parts {
 /// pressure about the wheel axis), in closed form through dz = −r sin φ dφ.
 fn wrap_moment(r: f64, s: f64, z: f64, n: f64) -> f64 {
     let z = z.max(0.0);
-    ((s.powf(n + 2.0) - z.powf(n + 2.0)) / (n + 2.0)
-        + (r - s) * (s.powf(n + 1.0) - z.powf(n + 1.0)) / (n + 1.0))
-        / (r * r)
+    let (sp, zp) = (pw(s, n + 1.0), pw(z, n + 1.0));
+    ((sp * s - zp * z) / (n + 2.0) + (r - s) * (sp - zp) / (n + 1.0)) / (r * r)
 }
 
 /// The track's growth from the curved parts: ∫ (u^{n+1} − C)^{−1/2} du and
@@ -374,8 +373,8 @@ fn wrap_moment(r: f64, s: f64, z: f64, n: f64) -> f64 {
 /// Gauss–Legendre panels in w; otherwise as differences of the valley forms.
 fn monotone_integrals(n: f64, c: f64, a: f64, z_lo: f64, z_hi: f64) -> Option<(f64, f64)> {
     let np1 = n + 1.0;
-    let lo_p = z_lo.powf(np1);
-    if c.is_nan() || c >= lo_p || c >= z_hi.powf(np1) {
+    let lo_p = pw(z_lo, np1);
+    if c.is_nan() || c >= lo_p || c >= pw(z_hi, np1) {
         return None;
     }
     let theta = (-0.5 * np1).exp();
@@ -393,7 +392,7 @@ fn monotone_integrals(n: f64, c: f64, a: f64, z_lo: f64, z_hi: f64) -> Option<(f
         let a0 = w0 + h * i as f64;
         let v = g.integrate_n(a0, a0 + h, |w| {
             let u = w.exp();
-            let p = u.powf(np1) - c;
+            let p = pw(u, np1) - c;
             let sp = p.sqrt();
             [u / sp, u * sp / ((p + a * a).sqrt() + a)]
         });
@@ -416,8 +415,8 @@ fn valley_half(n: f64, c: f64, a: f64, z: f64) -> Option<(f64, f64)> {
         return None;
     }
     let lq = lq.min(0.0);
-    let shape = z.powf(0.5 * (1.0 - n)) * shape_integral(n, lq);
-    let cc = a / z.powf(0.5 * np1);
+    let shape = pw(z, 0.5 * (1.0 - n)) * shape_integral(n, lq);
+    let cc = a / pw(z, 0.5 * np1);
     let excess = z * length_excess(n, lq, cc);
     if shape.is_finite() && excess.is_finite() {
         Some((shape, excess))
@@ -581,7 +580,7 @@ impl<'a> GeneralProblem<'a> {
         let a2 = a * a;
         let gap = xs[j + 1] - xs[j];
         let (tl, tr) = (phi_l.tan(), phi_r.tan());
-        let (pl, pr) = (z_l.powf(np1), z_r.powf(np1));
+        let (pl, pr) = (pw(z_l, np1), pw(z_r, np1));
         let tangency = |t: f64, c: f64, p: f64| (a2 * t * t + c - p) / p;
         let (regime, c, flat, extent, excess, f_a, f_b) = match mode {
             SpanMode::Surface => {
@@ -615,7 +614,7 @@ impl<'a> GeneralProblem<'a> {
                         (c, tangency(tl, c, pl), omega)
                     }
                     _ => {
-                        let c = omega.exp() * (z_l * z_r).powf(0.5 * np1);
+                        let c = omega.exp() * pw(z_l * z_r, 0.5 * np1);
                         (c, tangency(tl, c, pl), tangency(tr, c, pr))
                     }
                 };

@@ -141,6 +141,22 @@ fn shape_integral_any(n: f64, lq: f64) -> f64 {
     total
 }
 
+/// x^e for x ≥ 0, by multiplication or a square root for the exponents n = 1 (the paper's
+/// terrain) gives (1, 2, 1/2): `powf` is the most frequent transcendental call of an
+/// evaluation.
+#[inline]
+pub(crate) fn pw(x: f64, e: f64) -> f64 {
+    if e == 2.0 {
+        x * x
+    } else if e == 1.0 {
+        x
+    } else if e == 0.5 {
+        x.sqrt()
+    } else {
+        x.powf(e)
+    }
+}
+
 /// x^a for x > 0 as exp(a ln x): about half the cost of `powf`, and as accurate here,
 /// where |a ln x| is of order one (the error is that of the exponent, ~1e-16 relative).
 #[inline]
@@ -458,7 +474,7 @@ impl Wheel {
                 break;
             }
         }
-        let sn = self.s.powf(n);
+        let sn = pw(self.s, n);
         let k3 = sn * self.sigma_s * sum;
         let dk3 = n * k3 / self.s + sn * (0.5 * sum + dsum) / (self.sigma_s * 2.0 * self.r);
         (k3, dk3)
@@ -612,7 +628,7 @@ impl Wheel {
                     zn * dphi / (4.0 * s2 * (1.0 - s2)),
                 ]
             });
-            let zcn = self.z_from_end(self.sigma_s - sigma_c).powf(n);
+            let zcn = pw(self.z_from_end(self.sigma_s - sigma_c), n);
             let drem = (zcn / phi_c.tan() - by_parts) / self.r;
             [k3.0 - rem, k3.1 - drem]
         }
