@@ -571,15 +571,17 @@ impl<'a> GeneralProblem<'a> {
         if phi_l.abs() > lim || phi_r.abs() > lim {
             return None;
         }
-        let z_l = sink[j] - 2.0 * r * (0.5 * phi_l).sin().powi(2);
-        let z_r = sink[j + 1] - 2.0 * r * (0.5 * phi_r).sin().powi(2);
+        // one sin_cos an angle: 2 sin²(φ/2) = sin²φ / (1 + cos φ) (no cancellation)
+        let ((sl, cl), (sr, cr)) = (phi_l.sin_cos(), phi_r.sin_cos());
+        let z_l = sink[j] - r * sl * sl / (1.0 + cl);
+        let z_r = sink[j + 1] - r * sr * sr / (1.0 + cr);
         if !(z_l > 0.0 && z_r > 0.0) {
             return None;
         }
         let a = (np1 * h / (2.0 * k)).sqrt();
         let a2 = a * a;
         let gap = xs[j + 1] - xs[j];
-        let (tl, tr) = (phi_l.tan(), phi_r.tan());
+        let (tl, tr) = (sl / cl, sr / cr);
         let (pl, pr) = (pw(z_l, np1), pw(z_r, np1));
         let tangency = |t: f64, c: f64, p: f64| (a2 * t * t + c - p) / p;
         let (regime, c, flat, extent, excess, f_a, f_b) = match mode {
@@ -634,8 +636,8 @@ impl<'a> GeneralProblem<'a> {
                 }
             }
         };
-        let x_l = xs[j] + r * phi_l.sin();
-        let x_r = xs[j + 1] - r * phi_r.sin();
+        let x_l = xs[j] + r * sl;
+        let x_r = xs[j + 1] - r * sr;
         let f_ext = (extent + flat - (x_r - x_l)) / gap;
         let span = Span {
             regime,
@@ -652,8 +654,8 @@ impl<'a> GeneralProblem<'a> {
             x_r,
             tan_l: tl,
             tan_r: tr,
-            ln_t_l: y[4 * j] - phi_l.cos().ln(),
-            ln_t_r: y[4 * j] - phi_r.cos().ln(),
+            ln_t_l: y[4 * j] - cl.ln(),
+            ln_t_r: y[4 * j] - cr.ln(),
         };
         Some((span, [f_a, f_b, f_ext]))
     }
