@@ -252,6 +252,9 @@ pub struct Span {
     pub tan_r: f64,
     pub ln_t_l: f64,
     pub ln_t_r: f64,
+    /// r (φ − sin φ) at both ends summed: the track's growth over the wheels' arcs (once a
+    /// span, not once a Jacobian column).
+    pub arc_growth: f64,
 }
 
 impl Span {
@@ -656,6 +659,7 @@ impl<'a> GeneralProblem<'a> {
             tan_r: tr,
             ln_t_l: y[4 * j] - cl.ln(),
             ln_t_r: y[4 * j] - cr.ln(),
+            arc_growth: r * (x_minus_sin(phi_l) + x_minus_sin(phi_r)),
         };
         Some((span, [f_a, f_b, f_ext]))
     }
@@ -861,11 +865,7 @@ impl<'a> GeneralProblem<'a> {
         let dz = sink[nw - 1] - sink[0];
         let dd = compression[nw - 1] - compression[0];
         let chord = (dz - dd) * (dz + dd) / ((l * l + dz * dz).sqrt() + (l * l + dd * dd).sqrt());
-        let gain: f64 = sp
-            .iter()
-            .map(|(s, _)| s.excess + r * (x_minus_sin(s.phi_l) + x_minus_sin(s.phi_r)))
-            .sum::<f64>()
-            - chord;
+        let gain: f64 = sp.iter().map(|(s, _)| s.excess + s.arc_growth).sum::<f64>() - chord;
         let scale = match length_scale {
             Some(v) => v,
             None => self.length_scale_at(
