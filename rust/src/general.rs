@@ -1307,8 +1307,10 @@ impl<'a> GeneralProblem<'a> {
                         let h_df = &*inv * &df;
                         let denom = step.dot(&h_df);
                         if denom.abs() > 1e-300 && denom.is_finite() {
-                            let row = step.transpose() * &*inv;
-                            *inv += (&step - &h_df) * row / denom;
+                            // H += (s − H Δf) (sᵀ H) / (sᵀ H Δf), as one rank-one update
+                            // in place (no temporary matrices)
+                            let row = inv.tr_mul(&step);
+                            inv.ger(1.0 / denom, &(&step - &h_df), &row, 1.0);
                         }
                     }
                     fresh = false;
