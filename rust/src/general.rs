@@ -1436,14 +1436,19 @@ pub fn invert(a: DMatrix<f64>) -> Option<DMatrix<f64>> {
         let (before, rest) = m.split_at_mut(c * w);
         let (pivot_row, after) = rest.split_at_mut(w);
         let pivot = &pivot_row[lo..hi];
-        for row in before.chunks_exact_mut(w).chain(after.chunks_exact_mut(w)) {
+        let eliminate = |row: &mut [f64]| {
             let f = row[c];
             if f != 0.0 {
-                for (x, &y) in row[lo..hi].iter_mut().zip(pivot) {
+                let dst = &mut row[lo..hi];
+                let len = dst.len();
+                // equal lengths, known to the compiler: the loop vectorizes
+                for (x, &y) in dst.iter_mut().zip(&pivot[..len]) {
                     *x -= f * y;
                 }
             }
-        }
+        };
+        before.chunks_exact_mut(w).for_each(eliminate);
+        after.chunks_exact_mut(w).for_each(eliminate);
     }
     let mut out = DMatrix::zeros(n, n);
     for i in 0..n {
