@@ -223,6 +223,18 @@ pub enum SpanMode {
     Surface,
 }
 
+/// A span element's inputs, bit for bit (see [`GeneralProblem::span_element_memo`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct SpanKey {
+    mode: SpanMode,
+    bits: [u64; 7],
+}
+
+/// The span elements computed in one Jacobian, by their inputs, with the station they
+/// were computed at.
+#[derive(Default)]
+struct SpanMemo(Vec<(SpanKey, (Span, [f64; 3]), f64)>);
+
 /// One span's solved shape.
 #[derive(Debug, Clone, Copy)]
 pub struct Span {
@@ -557,6 +569,43 @@ impl<'a> GeneralProblem<'a> {
     }
 
     /// Span j: its shape and its three residuals (two tangencies, the extent).
+    /// [`GeneralProblem::span_element`] through a memo of the element's inputs (its four
+    /// unknowns, end sinkages, spacing and mode): spans alike — every span of the periodic
+    /// start a cold solve begins from — are computed once a Jacobian, the copies moved to
+    /// their stations.
+    fn span_element_memo(
+        &self,
+        j: usize,
+        y: &DVector<f64>,
+        sink: &[f64],
+        mode: SpanMode,
+        memo: &mut SpanMemo,
+    ) -> Option<(Span, [f64; 3])> {
+        let xs = &self.layout.stations;
+        let key = SpanKey {
+            mode,
+            bits: [
+                y[4 * j].to_bits(),
+                y[4 * j + 1].to_bits(),
+                y[4 * j + 2].to_bits(),
+                y[4 * j + 3].to_bits(),
+                sink[j].to_bits(),
+                sink[j + 1].to_bits(),
+                (xs[j + 1] - xs[j]).to_bits(),
+            ],
+        };
+        if let Some((_, (span, f), x0)) = memo.0.iter().find(|(k, _, _)| *k == key) {
+            let shift = xs[j] - x0;
+            let mut span = *span;
+            span.x_l += shift;
+            span.x_r += shift;
+            return Some((span, *f));
+        }
+        let out = self.span_element(j, y, sink, mode)?;
+        memo.0.push((key, out, xs[j]));
+        Some(out)
+    }
+
     fn span_element(
         &self,
         j: usize,
@@ -1083,13 +1132,16 @@ impl<'a> GeneralProblem<'a> {
         let mut yp = y.clone();
         // one working copy, perturbed in place and restored from `base` after each column
         let mut work = base.clone();
+        let mut memo = SpanMemo::default();
         for c in 0..m {
             let h = 1e-7 * (1.0 + y[c].abs());
             let y0 = y[c];
             let mut column = None;
             for step in [h, -h] {
                 yp[c] = y0 + step;
-                let ok = self.perturb(&mut work, &yp, c, modes, st).is_some();
+                let ok = self
+                    .perturb(&mut work, &yp, c, modes, st, &mut memo)
+                    .is_some();
                 if ok {
                     column = Some((self.terms(&work, scale).f - &f0) / step);
                 }
@@ -1114,13 +1166,14 @@ impl<'a> GeneralProblem<'a> {
         c: usize,
         modes: &[SpanMode],
         st: &GeneralState,
+        memo: &mut SpanMemo,
     ) -> Option<()> {
         let nw = self.wheels();
         let ns = nw - 1;
         let hull = 4 * ns;
         let ends = if c < hull {
             let j = c / 4;
-            p.spans[j] = self.span_element(j, yp, &p.sink, modes[j])?;
+            p.spans[j] = self.span_element_memo(j, yp, &p.sink, modes[j], memo)?;
             match c % 4 {
                 1 => p.wheels[j] = self.wheel_element(j, p.sink[j], &p.spans)?,
                 2 => p.wheels[j + 1] = self.wheel_element(j + 1, p.sink[j + 1], &p.spans)?,
@@ -1133,7 +1186,7 @@ impl<'a> GeneralProblem<'a> {
             p.sink[i] = yp[c].exp();
             for j in [i.wrapping_sub(1), i] {
                 if j < ns {
-                    p.spans[j] = self.span_element(j, yp, &p.sink, modes[j])?;
+                    p.spans[j] = self.span_element_memo(j, yp, &p.sink, modes[j], memo)?;
                 }
             }
             p.wheels[i] = self.wheel_element(i, p.sink[i], &p.spans)?;
@@ -2070,6 +2123,40 @@ impl GeneralOutputs {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Spans alike come out of the memo as they would from their own evaluation: the
+    /// shape the same to the bit, the positions moved to the station and the extent
+    /// residual (a difference of positions) to round-off.
+    #[test]
+    fn span_memo_equals_direct_evaluation() {
+        let t = crate::presets::paper_vehicle("I").unwrap();
+        let terrain = Terrain { k: 2000.0, n: 0.8 };
+        let periodic = solve::solve(&t, terrain, Geometry::Exact).unwrap();
+        let p = GeneralProblem::new(&t, Layout::of(&t).unwrap(), terrain).unwrap();
+        let mut y = p.unknowns_from_periodic(&periodic.state);
+        let ns = t.road_wheels as usize - 1;
+        for j in 0..ns {
+            // a valley read by ω, as a cold solve starts it
+            y[4 * j + 3] = (terrain.n + 1.0) * periodic.state.ln_q;
+        }
+        let sink: Vec<f64> = (0..=ns).map(|i| y[4 * ns + i].exp()).collect();
+        let mode = SpanMode::Omega;
+        let mut memo = SpanMemo::default();
+        for j in 0..ns {
+            let (a, fa) = p.span_element(j, &y, &sink, mode).unwrap();
+            let (b, fb) = p.span_element_memo(j, &y, &sink, mode, &mut memo).unwrap();
+            assert_eq!((fa[0], fa[1]), (fb[0], fb[1]));
+            assert!((fa[2] - fb[2]).abs() <= 1e-14, "{j}: {fa:?} {fb:?}");
+            assert_eq!(
+                (a.h, a.c, a.excess, a.extent),
+                (b.h, b.c, b.excess, b.extent)
+            );
+            assert!((a.x_l - b.x_l).abs() <= 1e-14 * t.road_wheel_span, "{j}");
+            assert!((a.x_r - b.x_r).abs() <= 1e-14 * t.road_wheel_span, "{j}");
+        }
+        // every span alike: computed once
+        assert_eq!(memo.0.len(), 1);
+    }
 
     #[test]
     fn invert_matches_the_generic_inverse_and_refuses_singular_matrices() {
