@@ -127,7 +127,7 @@ def test_a_hitch_moves_the_load_to_the_rear_by_the_moment_balance():
     assert np.all(np.diff(tr.drawbar_pull) > 0)
     assert np.diff(tr.drawbar_pull)[-1] < 0.2 * np.diff(tr.drawbar_pull)[0]  # saturating
     # without a pull (pitching moment 0) the solve is the plain one, bit for bit
-    res0 = tp.GeneralResult(t, SANDY, SANDY.k_for(b), _core.solve_general(t._core_dict(), SANDY.k_for(b), SANDY.n, 0.0))
+    res0 = tp.GeneralResult(t, SANDY, SANDY.k_for(b), _core.solve_general(t._checked(), SANDY.k_for(b), SANDY.n, 0.0))
     np.testing.assert_array_equal(res0.wheel_sinkage, plain.pressure.wheel_sinkage)
 
 

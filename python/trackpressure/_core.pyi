@@ -162,7 +162,7 @@ class GeneralSolution:
     def sinkage_at(self, x: npt.NDArray[np.float64]) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.uint8]]: ...
 
 def solve_general(
-    track: dict[str, Any],
+    track: CoreTrack,
     k: float,
     n: float,
     pitch_moment: float = 0.0,

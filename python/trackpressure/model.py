@@ -67,6 +67,10 @@ class TrackSystem(TrackFields):
         stiffness)."""
         return bool(self._periodic_layout)  # type: ignore[attr-defined]
 
+    def _checked(self) -> _core.CoreTrack:
+        """The core's copy of this track system, checked at construction."""
+        return self.__dict__["_core_track"]  # type: ignore[no-any-return]
+
     def _core_dict(self) -> dict[str, Any]:
         return dict(self._core)  # type: ignore[attr-defined]
 
@@ -519,7 +523,7 @@ def solve(
         # the single-solve path: the core checks the geometry name and whether the track
         # system is periodic (its CoreTrack knows), the message is made here on failure
         try:
-            solution = _core.solve_core(track._core_track, k, terrain.n, geometry)  # type: ignore[attr-defined]
+            solution = _core.solve_core(track._checked(), k, terrain.n, geometry)
         except InvalidParameterError as e:
             if e.name == "cg_offset" and not track.is_periodic:
                 raise _not_periodic(track) from None
@@ -532,7 +536,7 @@ def solve(
     if model == "general":
         if geometry != "exact":
             raise invalid("geometry", geometry, '"exact" with model="general"')
-        sol = _core.solve_general(track._core_dict(), k, terrain.n, 0.0, wrap_tension == "exact")
+        sol = _core.solve_general(track._checked(), k, terrain.n, 0.0, wrap_tension == "exact")
         return GeneralResult(track, terrain, k, sol)
     raise ValueError("wrap_tension = 'exact' needs model='general' (the periodic model is the paper's)")
 

@@ -194,7 +194,7 @@ def _with_hitch(
         moment = 0.0
         dp_prev = math.inf
         for _ in range(50):
-            sol = _core.solve_general(track._core_dict(), k, terrain.n, moment)
+            sol = _core.solve_general(track._checked(), k, terrain.n, moment)
             res = GeneralResult(track, terrain, k, sol)
             f, r, u, r_u, length = _parts(res, track, terrain, np.array([i]), front, points)
             dp = float(f[0] - r)

@@ -508,28 +508,29 @@ impl PyGeneralSolution {
     }
 }
 
-/// Solve the general model (CG anywhere, a spring per road wheel; `pitch_moment`: an
+/// Solve the general model for a [`CoreTrack`] (CG anywhere, a spring per road wheel; `pitch_moment`: an
 /// external pitching moment per track, kN m, that the terrain's resultant balances).
 #[pyfunction]
 #[pyo3(signature = (track, k, n, pitch_moment = 0.0, exact_wraps = false))]
 fn solve_general(
     py: Python<'_>,
-    track: &Bound<'_, PyDict>,
+    track: &CoreTrack,
     k: f64,
     n: f64,
     pitch_moment: f64,
     exact_wraps: bool,
 ) -> PyResult<PyGeneralSolution> {
-    let (t, terrain, _) = inputs(py, track, k, n, "exact")?;
-    let layout = layout_of(py, &t)?
+    let t = &track.t;
+    let terrain = Terrain { k, n };
+    let layout = layout_of(py, t)?
         .with_pitch_moment(pitch_moment)
         .map_err(|e| to_pyerr(py, e))?
         .with_exact_wraps(exact_wraps);
     let solved = py.detach(|| {
-        core_general(&t, &layout, terrain).map(|sol| {
+        core_general(t, &layout, terrain).map(|sol| {
             (
-                GeneralOutputs::new(&t, &layout, terrain, &sol),
-                GeneralCurve::new(&t, &layout, terrain, &sol.state),
+                GeneralOutputs::new(t, &layout, terrain, &sol),
+                GeneralCurve::new(t, &layout, terrain, &sol.state),
             )
         })
     });
