@@ -23,6 +23,27 @@ pub struct GeneralBatchInput<'a> {
     pub len: usize,
 }
 
+/// The degree of the extrapolation along a line: exact through the last d + 1 solutions.
+/// Measured on 100 cg_offset × 1000 k (vehicle I): degree 2 4.2 Newton iterations a point,
+/// 3 2.5, 4 1.5, 5 1.45; on a coarse line (128 k over 300 … 10⁴) 8.4, 7.2, 6.2, 5.3.
+const EXTRAPOLATION_DEGREE: usize = 5;
+
+/// The next point of a line by exact polynomial extrapolation through `y` and the
+/// solutions before it (`prev`, most recent first), of the highest degree they allow up to
+/// [`EXTRAPOLATION_DEGREE`]: Σ_i (−1)^i C(d+1, i+1) y_{−i}.
+fn extrapolate(y: &DVector<f64>, prev: &[DVector<f64>]) -> DVector<f64> {
+    let d = prev.len().min(EXTRAPOLATION_DEGREE);
+    let mut out = y * (d as f64 + 1.0);
+    let mut binom = d as f64 + 1.0; // C(d+1, 1)
+    for (i, p) in prev[..d].iter().enumerate() {
+        // C(d+1, i+2) from C(d+1, i+1)
+        binom *= (d - i) as f64 / (i + 2) as f64;
+        let sign = if i % 2 == 0 { -1.0 } else { 1.0 };
+        out.axpy(sign * binom, p, 1.0);
+    }
+    out
+}
+
 /// What a point hands the next one in its line.
 struct Warm {
     y: DVector<f64>,
@@ -96,12 +117,9 @@ fn solve_warm(
     let wheels = t.road_wheels;
     if let Some(w) = warm.filter(|w| w.wheels == wheels) {
         let p = GeneralProblem::new(t, layout.clone(), terrain)?;
-        // polynomial extrapolation in the point index: quadratic from three, linear from two
-        let guess = match w.prev.as_slice() {
-            [p1, p2, ..] => &w.y * 3.0 - p1 * 3.0 + p2,
-            [p1] => &w.y * 2.0 - p1,
-            [] => w.y.clone(),
-        };
+        // polynomial extrapolation in the point index through the last solutions (degree
+        // up to EXTRAPOLATION_DEGREE): y_next = Σ_i (−1)^i C(d+1, i+1) y_{−i}
+        let guess = extrapolate(&w.y, &w.prev);
         let (out, lu) = p.newton_lu(guess, &w.modes, 20, w.lu);
         let sol = out.ok().map(|(y, st, it)| GeneralSolution {
             residual: st.residual(),
@@ -114,7 +132,7 @@ fn solve_warm(
         if let Some(sol) = sol.filter(|s| consistent(s, terrain.n)) {
             let mut prev = w.prev;
             prev.insert(0, w.y);
-            prev.truncate(2);
+            prev.truncate(EXTRAPOLATION_DEGREE);
             let next = Warm {
                 prev,
                 y: sol.unknowns.clone(),
@@ -176,4 +194,29 @@ pub fn solve_general_batch(inp: &GeneralBatchInput) -> Vec<Result<GeneralOutputs
 /// Whether an error is a bad input (status 1) rather than a failed solve (status 2).
 pub fn is_invalid(e: &Error) -> bool {
     matches!(e, Error::InvalidParameter { .. })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The extrapolation reproduces polynomials up to its degree exactly (and only those).
+    #[test]
+    fn extrapolation_is_exact_for_polynomials_of_its_degree() {
+        for d in 0..=EXTRAPOLATION_DEGREE {
+            let f = |x: f64, p: i32| DVector::from_vec(vec![x.powi(p), 1.0 + 2.0 * x.powi(p)]);
+            // the newest is x = 0, the ones before x = -1, -2, ...; the next is x = 1
+            let prev: Vec<_> = (1..=d).map(|i| f(-(i as f64), d as i32)).collect();
+            let got = extrapolate(&f(0.0, d as i32), &prev);
+            assert!((got - f(1.0, d as i32)).amax() < 1e-9, "degree {d}");
+            if d > 0 {
+                let q = |x: f64| DVector::from_vec(vec![x.powi(d as i32 + 1)]);
+                let prev: Vec<_> = (1..=d).map(|i| q(-(i as f64))).collect();
+                assert!(
+                    (extrapolate(&q(0.0), &prev) - q(1.0)).amax() > 1e-3,
+                    "degree {d}"
+                );
+            }
+        }
+    }
 }
