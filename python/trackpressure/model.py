@@ -50,14 +50,11 @@ class TrackSystem(TrackFields):
                 object.__setattr__(self, name, _number(name, v))
         core = self.to_dict()
         # validated once; the core keeps its own copy for repeated solves
-        core_track = _core.core_track(core)
-        object.__setattr__(self, "_core_track", core_track)
+        object.__setattr__(self, "_core_track", _core.core_track(core))
         object.__setattr__(self, "_core", core)
-        object.__setattr__(self, "_periodic_layout", core_track.is_periodic)
 
-    def __reduce__(
-        self,
-    ) -> tuple[Any, tuple[dict[str, Any]]]:  # the cached core objects are not pickled: rebuilt on load
+    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]:
+        # the cached core objects are not pickled: rebuilt on load
         return (_rebuild_track, (self.to_dict(),))
 
     @property
@@ -65,7 +62,7 @@ class TrackSystem(TrackFields):
         """Whether the paper's periodic model represents this track system exactly (CG at
         the middle, equal wheel spacing, equal springs adding up to the suspension
         stiffness)."""
-        return bool(self._periodic_layout)  # type: ignore[attr-defined]
+        return self._checked().is_periodic
 
     def _checked(self) -> _core.CoreTrack:
         """The core's copy of this track system, checked at construction."""
