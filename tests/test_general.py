@@ -416,3 +416,28 @@ def test_a_failure_short_of_the_full_offset_says_where_it_is_heading():
     t = tp.paper_vehicle("II").replace(suspension_stiffness=math.inf, cg_offset=1.056)
     with pytest.raises(tp.ConvergenceError, match="extrapolated to the full layout, road wheel 5"):
         tp.solve(t, tp.Terrain(k=167.3, n=0.387), model="general")
+
+
+def test_continuation_across_a_span_reaching_the_surface():
+    """Vehicle IV on firm ground with n < 1: moving the CG ~0.1 L makes the last span reach
+    the surface on the way; the continuation in the layout used to cycle between the two
+    regimes there and fail (though a sweep along cg_offset reached these points). Every
+    offset solves, each solution checked by its weight and moment from the profile, and a
+    sweep along cg_offset agrees with the cold solves."""
+    t = tp.paper_vehicle("IV")
+    big_l, b = t.road_wheel_span, t.track_width
+    terrain = tp.Terrain(k=8000.0, n=0.8)
+    offsets = [-0.35, -0.3, -0.25, 0.25, 0.3, 0.325]
+    swept = tp.sweep(t, terrain=terrain, cg_offset=np.array(offsets), model="general")
+    assert np.all(swept.status == 0)
+    regimes = set()
+    for i, c in enumerate(offsets):
+        res = tp.solve(t.replace(cg_offset=c), terrain, model="general")
+        regimes |= set(res.span_regime)
+        prof = res.profile(2000)
+        weight = 2 * b * np.trapezoid(prof.p, prof.x)
+        moment = 2 * b * np.trapezoid(prof.p * (prof.x - (big_l / 2 - c)), prof.x)
+        assert weight == pytest.approx(t.weight, rel=2e-5)
+        assert abs(moment) < 2e-5 * t.weight * big_l
+        assert swept.mmp[i] == pytest.approx(res.mmp, rel=1e-10)
+    assert "surface" in regimes

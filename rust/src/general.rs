@@ -1591,6 +1591,7 @@ pub fn solve_general(
     let start = Layout::periodic(track);
     let mut lam: f64 = 0.0;
     let mut step: f64 = 0.25;
+    let (y_start, modes_start) = (y0.clone(), modes0.clone());
     let mut y = y0;
     let mut modes = modes0;
     let mut prev: Option<(f64, DVector<f64>)> = None;
@@ -1606,9 +1607,13 @@ pub fn solve_general(
             Some((lp, yp)) => &y + (&y - yp) * ((next - lam) / (lam - lp)),
             None => y.clone(),
         };
+        // from the prediction, from the last layout's solution, and from the periodic start
+        // itself (past a span's change of regime — a valley reaching the surface — the
+        // carried modes can cycle where a start in the periodic modes does not)
         let attempt = p
             .run(guess, modes.clone(), 30)
-            .or_else(|_| p.run(y.clone(), modes.clone(), 30));
+            .or_else(|_| p.run(y.clone(), modes.clone(), 30))
+            .or_else(|_| p.run(y_start.clone(), modes_start.clone(), 40));
         match attempt {
             Ok((yn, st, it, run_modes)) => {
                 iterations += it;
