@@ -441,3 +441,27 @@ def test_continuation_across_a_span_reaching_the_surface():
         assert abs(moment) < 2e-5 * t.weight * big_l
         assert swept.mmp[i] == pytest.approx(res.mmp, rel=1e-10)
     assert "surface" in regimes
+
+
+def test_spans_just_off_the_surface_are_reached():
+    """Vehicle II on firm ground with n < 1: between ~0.03 L and ~0.11 L of CG offset a span
+    leaves the surface with C a tiny fraction of its ends' z^(n+1); started at e^-8 of it,
+    Newton cycled between the surface and valley readings, and a whole band of offsets
+    failed, cold and in sweeps. Every offset of the band solves now, each checked by its
+    weight and moment from the profile, and a sweep through it agrees with the cold solves."""
+    t = tp.paper_vehicle("II")
+    big_l, b = t.road_wheel_span, t.track_width
+    terrain = tp.Terrain(k=8000.0, n=0.8)
+    offsets = np.linspace(0.03, 0.12, 7) * big_l
+    swept = tp.sweep(t, terrain=terrain, cg_offset=np.concatenate([-offsets, offsets]), model="general")
+    assert np.all(swept.status == 0)
+    for i, c in enumerate(np.concatenate([-offsets, offsets])):
+        res = tp.solve(t.replace(cg_offset=float(c)), terrain, model="general")
+        # (a valley e^-80 of its ends' z^(n+1) deep polishes to ~1e-10, within ACCEPT)
+        assert res.converged and res.residual <= 1e-9
+        prof = res.profile(2000)
+        weight = 2 * b * np.trapezoid(prof.p, prof.x)
+        moment = 2 * b * np.trapezoid(prof.p * (prof.x - (big_l / 2 - c)), prof.x)
+        assert weight == pytest.approx(t.weight, rel=5e-5)
+        assert abs(moment) < 5e-5 * t.weight * big_l
+        assert swept.mmp[i] == pytest.approx(res.mmp, rel=1e-10)

@@ -1385,6 +1385,8 @@ impl<'a> GeneralProblem<'a> {
         let mut modes = modes;
         let mut spent = 0;
         let n = self.terrain.n;
+        // the spans already moved off the surface once in this run
+        let mut off_surface = vec![false; modes.len()];
         for _ in 0..6 {
             match self.newton(y.clone(), &modes, max_iter) {
                 Ok((yn, st, it)) => {
@@ -1402,8 +1404,12 @@ impl<'a> GeneralProblem<'a> {
                     y = self.remap(&yn, &st, &next);
                     for j in 0..next.len() {
                         if modes[j] == SpanMode::Surface && next[j] == SpanMode::Omega {
-                            // just off the surface: C a small fraction of the ends' z^{n+1}
-                            y[4 * j + 3] = -8.0;
+                            // just off the surface: C a small fraction of the ends' z^{n+1};
+                            // where the span has come back to the surface once already, a
+                            // far smaller one (for n < 1 a valley barely off the surface has
+                            // C ~ e^{-80} of it: starting at e^{-8} cycles between the modes)
+                            y[4 * j + 3] = if off_surface[j] { -80.0 } else { -8.0 };
+                            off_surface[j] = true;
                         }
                     }
                     modes = next;
