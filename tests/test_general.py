@@ -418,28 +418,36 @@ def test_a_failure_short_of_the_full_offset_says_where_it_is_heading():
         tp.solve(t, tp.Terrain(k=167.3, n=0.387), model="general")
 
 
+def _solved_along_cg(t: tp.TrackSystem, terrain: tp.Terrain, offsets, rel: float) -> set:
+    """Cold solves at every offset, each checked by its weight and moment from the profile
+    (to `rel`), and a sweep along cg_offset equal to them; the span regimes met."""
+    big_l, b = t.road_wheel_span, t.track_width
+    swept = tp.sweep(t, terrain=terrain, cg_offset=np.asarray(offsets, dtype=float), model="general")
+    assert np.all(swept.status == 0)
+    regimes: set = set()
+    for i, c in enumerate(offsets):
+        res = tp.solve(t.replace(cg_offset=float(c)), terrain, model="general")
+        # (a valley e^-80 of its ends' z^(n+1) deep polishes to ~1e-10, within ACCEPT)
+        assert res.converged and res.residual <= 1e-9
+        regimes |= set(res.span_regime)
+        prof = res.profile(2000)
+        weight = 2 * b * np.trapezoid(prof.p, prof.x)
+        moment = 2 * b * np.trapezoid(prof.p * (prof.x - (big_l / 2 - c)), prof.x)
+        assert weight == pytest.approx(t.weight, rel=rel)
+        assert abs(moment) < rel * t.weight * big_l
+        assert swept.mmp[i] == pytest.approx(res.mmp, rel=1e-10)
+    return regimes
+
+
 def test_continuation_across_a_span_reaching_the_surface():
     """Vehicle IV on firm ground with n < 1: moving the CG ~0.1 L makes the last span reach
     the surface on the way; the continuation in the layout used to cycle between the two
     regimes there and fail (though a sweep along cg_offset reached these points). Every
     offset solves, each solution checked by its weight and moment from the profile, and a
     sweep along cg_offset agrees with the cold solves."""
-    t = tp.paper_vehicle("IV")
-    big_l, b = t.road_wheel_span, t.track_width
-    terrain = tp.Terrain(k=8000.0, n=0.8)
-    offsets = [-0.35, -0.3, -0.25, 0.25, 0.3, 0.325]
-    swept = tp.sweep(t, terrain=terrain, cg_offset=np.array(offsets), model="general")
-    assert np.all(swept.status == 0)
-    regimes = set()
-    for i, c in enumerate(offsets):
-        res = tp.solve(t.replace(cg_offset=c), terrain, model="general")
-        regimes |= set(res.span_regime)
-        prof = res.profile(2000)
-        weight = 2 * b * np.trapezoid(prof.p, prof.x)
-        moment = 2 * b * np.trapezoid(prof.p * (prof.x - (big_l / 2 - c)), prof.x)
-        assert weight == pytest.approx(t.weight, rel=2e-5)
-        assert abs(moment) < 2e-5 * t.weight * big_l
-        assert swept.mmp[i] == pytest.approx(res.mmp, rel=1e-10)
+    regimes = _solved_along_cg(
+        tp.paper_vehicle("IV"), tp.Terrain(k=8000.0, n=0.8), [-0.35, -0.3, -0.25, 0.25, 0.3, 0.325], rel=2e-5
+    )
     assert "surface" in regimes
 
 
@@ -450,18 +458,5 @@ def test_spans_just_off_the_surface_are_reached():
     failed, cold and in sweeps. Every offset of the band solves now, each checked by its
     weight and moment from the profile, and a sweep through it agrees with the cold solves."""
     t = tp.paper_vehicle("II")
-    big_l, b = t.road_wheel_span, t.track_width
-    terrain = tp.Terrain(k=8000.0, n=0.8)
-    offsets = np.linspace(0.03, 0.12, 7) * big_l
-    swept = tp.sweep(t, terrain=terrain, cg_offset=np.concatenate([-offsets, offsets]), model="general")
-    assert np.all(swept.status == 0)
-    for i, c in enumerate(np.concatenate([-offsets, offsets])):
-        res = tp.solve(t.replace(cg_offset=float(c)), terrain, model="general")
-        # (a valley e^-80 of its ends' z^(n+1) deep polishes to ~1e-10, within ACCEPT)
-        assert res.converged and res.residual <= 1e-9
-        prof = res.profile(2000)
-        weight = 2 * b * np.trapezoid(prof.p, prof.x)
-        moment = 2 * b * np.trapezoid(prof.p * (prof.x - (big_l / 2 - c)), prof.x)
-        assert weight == pytest.approx(t.weight, rel=5e-5)
-        assert abs(moment) < 5e-5 * t.weight * big_l
-        assert swept.mmp[i] == pytest.approx(res.mmp, rel=1e-10)
+    offsets = np.linspace(0.03, 0.12, 7) * t.road_wheel_span
+    _solved_along_cg(t, tp.Terrain(k=8000.0, n=0.8), np.concatenate([-offsets, offsets]), rel=5e-5)

@@ -6,7 +6,6 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
-    "is_periodic",
     "parameters",
     "__version__",
     "ACCEPT_RESIDUAL",
@@ -26,7 +25,6 @@ __all__ = [
     "Solution",
     "rowland_mmp",
     "core_track",
-    "solve",
     "solve_batch",
     "solve_core",
     "solve_general",
@@ -35,7 +33,6 @@ __all__ = [
     "traction_batch",
     "uniform_thrust",
     "validate_terrain",
-    "validate_track",
 ]
 
 PAPER_VEHICLES: list[str]
@@ -114,7 +111,6 @@ class ConvergenceError(RuntimeError):
     residual: float
     iterations: int
 
-def validate_track(track: dict[str, Any]) -> None: ...
 def validate_terrain(k: float, n: float) -> None: ...
 
 @final
@@ -128,7 +124,6 @@ class Solution:
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.uint8]]: ...
     def sinkage_at(self, x: npt.NDArray[np.float64]) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.uint8]]: ...
 
-def solve(track: dict[str, Any], k: float, n: float, geometry: str = "exact") -> Solution: ...
 def rowland_mmp(track: dict[str, Any], track_pitch: float) -> float: ...
 def paper_vehicle(name: str) -> dict[str, Any]: ...
 def solve_batch(
@@ -143,9 +138,6 @@ def solve_batch(
     neighbours: bool = False,
 ) -> _BatchOutput: ...
 def sensitivity(track: dict[str, Any], k: float, n: float, geometry: str = "exact") -> _SensitivityOutput: ...
-def is_periodic(track: dict[str, Any]) -> bool:
-    """Whether the periodic model represents a (valid) track system exactly."""
-
 def parameters() -> list[_ParameterRow]:
     """The parameter table: one dict a parameter (name, symbol, unit, kind, valid, default,
     default_text, required, sweep, meaning), in table order."""

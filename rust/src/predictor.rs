@@ -146,8 +146,8 @@ pub struct LocalLinear {
     dim: usize,
     /// the most solutions kept
     cap: usize,
-    /// (inputs, unknowns), newest last
-    hist: std::collections::VecDeque<(Vec<f64>, Vector3<f64>)>,
+    /// (inputs, unknowns), newest last (inputs beyond `dim` unused)
+    hist: std::collections::VecDeque<([f64; LocalLinear::MAX_DIM], Vector3<f64>)>,
     /// whether the solutions are on the lift-off branch of the shape unknown (n < 1)
     pub liftoff: bool,
 }
@@ -170,13 +170,15 @@ impl LocalLinear {
 
     /// Record a solution at inputs `x`.
     pub fn push(&mut self, x: &[f64], y: Vector3<f64>) {
-        if x.len() != self.dim {
+        if x.len() != self.dim || self.dim > Self::MAX_DIM {
             return;
         }
         if self.hist.len() == self.cap {
             self.hist.pop_front();
         }
-        self.hist.push_back((x.to_vec(), y));
+        let mut xs = [0.0; Self::MAX_DIM];
+        xs[..x.len()].copy_from_slice(x);
+        self.hist.push_back((xs, y));
     }
 
     /// Forget the history.
@@ -193,7 +195,9 @@ impl LocalLinear {
         if x.len() != d || d > Self::MAX_DIM || m < d + 2 {
             return None;
         }
-        let mut mean = vec![0.0; d];
+        // fixed-size work arrays: this runs once a point of a sweep
+        const M: usize = LocalLinear::MAX_DIM;
+        let mut mean = [0.0; M];
         let mut ymean = Vector3::zeros();
         for (xi, yi) in &self.hist {
             for (a, b) in mean.iter_mut().zip(xi) {
@@ -203,29 +207,22 @@ impl LocalLinear {
         }
         mean.iter_mut().for_each(|a| *a /= m as f64);
         ymean /= m as f64;
-        let mut scale = vec![0.0; d];
+        let mut scale = [0.0; M];
         for (xi, _) in &self.hist {
             for j in 0..d {
                 scale[j] += (xi[j] - mean[j]).powi(2);
             }
         }
         // an input that does not vary in the history gets no slope
-        let scale: Vec<f64> = scale
-            .iter()
-            .map(|v| {
-                let sd = (v / m as f64).sqrt();
-                if sd > 0.0 {
-                    1.0 / sd
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        for v in &mut scale[..d] {
+            let sd = (*v / m as f64).sqrt();
+            *v = if sd > 0.0 { 1.0 / sd } else { 0.0 };
+        }
         // normal equations of the centred, scaled problem (slopes only: the intercept is
         // the mean), ridge 1e-8 on the unit-variance columns
-        let mut g = vec![0.0; d * d];
-        let mut rhs = vec![Vector3::zeros(); d];
-        let mut u = vec![0.0; d];
+        let mut g = [0.0; M * M];
+        let mut rhs = [Vector3::zeros(); M];
+        let mut u = [0.0; M];
         for (xi, yi) in &self.hist {
             for j in 0..d {
                 u[j] = (xi[j] - mean[j]) * scale[j];

@@ -196,13 +196,6 @@ fn inputs(
     Ok((t, Terrain { k, n }, g))
 }
 
-/// Check a track system dict; raises ValueError naming the bad field.
-#[pyfunction]
-fn validate_track(py: Python<'_>, track: &Bound<'_, PyDict>) -> PyResult<()> {
-    let t = track_from_dict(py, track)?;
-    t.validate().map_err(|e| to_pyerr(py, e))
-}
-
 /// Check terrain parameters; raises ValueError naming the bad one.
 #[pyfunction]
 fn validate_terrain(py: Python<'_>, k: f64, n: f64) -> PyResult<()> {
@@ -272,20 +265,6 @@ impl PySolution {
             (z, s as u8)
         })
     }
-}
-
-/// Solve one track system (a dict) on one terrain.
-#[pyfunction]
-#[pyo3(signature = (track, k, n, geometry = "exact"))]
-fn solve(
-    py: Python<'_>,
-    track: &Bound<'_, PyDict>,
-    k: f64,
-    n: f64,
-    geometry: &str,
-) -> PyResult<PySolution> {
-    let t = track_from_dict(py, track)?;
-    solve_track(py, &t, k, n, geometry)
 }
 
 fn solve_track(
@@ -422,14 +401,6 @@ type SinkageArrays<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<u8>>);
 /// The general model's layout from the track system's fields, validated.
 fn layout_of(py: Python<'_>, t: &TrackSystem) -> PyResult<Layout> {
     Layout::of(t).map_err(|e| to_pyerr(py, e))
-}
-
-/// Whether the periodic model represents a (valid) track system exactly.
-#[pyfunction]
-fn is_periodic(py: Python<'_>, track: &Bound<'_, PyDict>) -> PyResult<bool> {
-    let t = track_from_dict(py, track)?;
-    t.validate().map_err(|e| to_pyerr(py, e))?;
-    Ok(t.is_periodic())
 }
 
 /// A solved general model: its outputs and its curve, which answers profiles and sinkage
@@ -1097,9 +1068,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "InvalidParameterError",
         m.py().get_type::<InvalidParameterError>(),
     )?;
-    m.add_function(wrap_pyfunction!(validate_track, m)?)?;
     m.add_function(wrap_pyfunction!(validate_terrain, m)?)?;
-    m.add_function(wrap_pyfunction!(solve, m)?)?;
     m.add_function(wrap_pyfunction!(solve_core, m)?)?;
     m.add_function(wrap_pyfunction!(core_track, m)?)?;
     m.add_class::<CoreTrack>()?;
@@ -1114,7 +1083,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "GENERAL_SENS_OUTPUTS",
         trackpressure_core::general_sensitivity::GENERAL_SENS_OUTPUTS.to_vec(),
     )?;
-    m.add_function(wrap_pyfunction!(is_periodic, m)?)?;
     m.add_function(wrap_pyfunction!(parameters, m)?)?;
     m.add_class::<PyGeneralSolution>()?;
     m.add_function(wrap_pyfunction!(rowland_mmp, m)?)?;
