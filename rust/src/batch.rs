@@ -9,6 +9,7 @@ use crate::error::Error;
 use crate::outputs::Outputs;
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::predictor::{LocalLinear, Predictor};
+use crate::section::Accuracy;
 use crate::solve::{solve_from, solve_from_budget, Problem};
 use rayon::prelude::*;
 
@@ -220,7 +221,7 @@ fn solve_point(
             .into_iter()
             .chain(prev.last_start())
             .collect();
-        solve_from_budget(p, &starts, 8)
+        solve_from_budget(p, &starts, 8, Accuracy::relative(Accuracy::COARSEST))
     } else {
         solve_from(p, &prev.starts())
     };

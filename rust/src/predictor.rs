@@ -146,8 +146,17 @@ pub struct LocalLinear {
     dim: usize,
     /// the most solutions kept
     cap: usize,
-    /// (inputs, unknowns), newest last (inputs beyond `dim` unused)
+    /// (inputs less `origin`, unknowns), newest last (inputs beyond `dim` unused)
     hist: std::collections::VecDeque<([f64; LocalLinear::MAX_DIM], Vector3<f64>)>,
+    /// the inputs of the first solution since the last clear: the sums below are of the
+    /// inputs less it, so that they do not carry the inputs' size (only their spread)
+    origin: [f64; LocalLinear::MAX_DIM],
+    /// Σ u, Σ y, Σ u uᵀ (lower triangle), Σ u yᵀ over the history (u = x − origin): kept as
+    /// solutions come and go, so that a prediction costs O(dim³), not O(history · dim²)
+    su: [f64; LocalLinear::MAX_DIM],
+    sy: Vector3<f64>,
+    suu: [[f64; LocalLinear::MAX_DIM]; LocalLinear::MAX_DIM],
+    suy: [Vector3<f64>; LocalLinear::MAX_DIM],
     /// whether the solutions are on the lift-off branch of the shape unknown (n < 1)
     pub liftoff: bool,
 }
@@ -160,11 +169,31 @@ impl LocalLinear {
     /// A model over `dim` inputs.
     pub fn new(dim: usize) -> Self {
         let cap = (2 * (dim + 1)).clamp(12, 24);
+        const M: usize = LocalLinear::MAX_DIM;
         LocalLinear {
             dim,
             cap,
             hist: std::collections::VecDeque::with_capacity(cap),
+            origin: [0.0; M],
+            su: [0.0; M],
+            sy: Vector3::zeros(),
+            suu: [[0.0; M]; M],
+            suy: [Vector3::zeros(); M],
             liftoff: false,
+        }
+    }
+
+    /// Add (sign 1) or remove (sign −1) one solution's share of the sums.
+    fn accumulate(&mut self, u: &[f64; LocalLinear::MAX_DIM], y: &Vector3<f64>, sign: f64) {
+        let d = self.dim.min(Self::MAX_DIM);
+        self.sy += y * sign;
+        for a in 0..d {
+            let ua = sign * u[a];
+            self.su[a] += ua;
+            self.suy[a] += y * ua;
+            for (s, ub) in self.suu[a][..=a].iter_mut().zip(u) {
+                *s += ua * ub;
+            }
         }
     }
 
@@ -173,17 +202,29 @@ impl LocalLinear {
         if x.len() != self.dim || self.dim > Self::MAX_DIM {
             return;
         }
-        if self.hist.len() == self.cap {
-            self.hist.pop_front();
+        if self.hist.is_empty() {
+            self.origin[..x.len()].copy_from_slice(x);
         }
-        let mut xs = [0.0; Self::MAX_DIM];
-        xs[..x.len()].copy_from_slice(x);
-        self.hist.push_back((xs, y));
+        if self.hist.len() == self.cap {
+            if let Some((u, yo)) = self.hist.pop_front() {
+                self.accumulate(&u, &yo, -1.0);
+            }
+        }
+        let mut u = [0.0; Self::MAX_DIM];
+        for (j, v) in x.iter().enumerate() {
+            u[j] = v - self.origin[j];
+        }
+        self.accumulate(&u, &y, 1.0);
+        self.hist.push_back((u, y));
     }
 
     /// Forget the history.
     pub fn clear(&mut self) {
         self.hist.clear();
+        self.su = [0.0; Self::MAX_DIM];
+        self.sy = Vector3::zeros();
+        self.suu = [[0.0; Self::MAX_DIM]; Self::MAX_DIM];
+        self.suy = [Vector3::zeros(); Self::MAX_DIM];
     }
 
     /// The unknowns predicted at inputs `x`: the least-squares plane through the history
@@ -195,85 +236,72 @@ impl LocalLinear {
         if x.len() != d || d > Self::MAX_DIM || m < d + 2 {
             return None;
         }
-        // fixed-size work arrays: this runs once a point of a sweep
         const M: usize = LocalLinear::MAX_DIM;
+        let mf = m as f64;
         let mut mean = [0.0; M];
-        let mut ymean = Vector3::zeros();
-        for (xi, yi) in &self.hist {
-            for (a, b) in mean.iter_mut().zip(xi) {
-                *a += b;
-            }
-            ymean += yi;
-        }
-        mean.iter_mut().for_each(|a| *a /= m as f64);
-        ymean /= m as f64;
         let mut scale = [0.0; M];
-        for (xi, _) in &self.hist {
-            for j in 0..d {
-                scale[j] += (xi[j] - mean[j]).powi(2);
-            }
-        }
-        // an input that does not vary in the history gets no slope
-        for v in &mut scale[..d] {
-            let sd = (*v / m as f64).sqrt();
-            *v = if sd > 0.0 { 1.0 / sd } else { 0.0 };
+        let ymean = self.sy / mf;
+        for j in 0..d {
+            mean[j] = self.su[j] / mf;
+            // the centred variance; below the round-off of the sums the input does not
+            // vary in the history and gets no slope
+            let second = self.suu[j][j] / mf;
+            let var = second - mean[j] * mean[j];
+            scale[j] = if var > 1e-12 * second && var > 0.0 {
+                1.0 / var.sqrt()
+            } else {
+                0.0
+            };
         }
         // normal equations of the centred, scaled problem (slopes only: the intercept is
         // the mean), ridge 1e-8 on the unit-variance columns
-        let mut g = [0.0; M * M];
-        let mut rhs = [Vector3::zeros(); M];
-        let mut u = [0.0; M];
-        for (xi, yi) in &self.hist {
-            for j in 0..d {
-                u[j] = (xi[j] - mean[j]) * scale[j];
-            }
-            let dy = yi - ymean;
-            for a in 0..d {
-                rhs[a] += dy * u[a];
-                for b in 0..=a {
-                    g[a * d + b] += u[a] * u[b];
-                }
-            }
-        }
+        let mut g = [[0.0; M]; M];
+        let mut w = [Vector3::zeros(); M];
         for a in 0..d {
-            g[a * d + a] += 1e-8 * m as f64 + if scale[a] == 0.0 { 1.0 } else { 0.0 };
+            w[a] = (self.suy[a] - ymean * self.su[a]) * scale[a];
+            for b in 0..=a {
+                g[a][b] = (self.suu[a][b] - mf * mean[a] * mean[b]) * scale[a] * scale[b];
+            }
+            g[a][a] += 1e-8 * mf + if scale[a] == 0.0 { 1.0 } else { 0.0 };
         }
         // Cholesky, lower triangle in place
         for a in 0..d {
             for b in 0..=a {
-                let mut v = g[a * d + b];
-                for c in 0..b {
-                    v -= g[a * d + c] * g[b * d + c];
-                }
+                let (ga, gb) = (g[a], g[b]);
+                let v = g[a][b]
+                    - ga[..b]
+                        .iter()
+                        .zip(&gb[..b])
+                        .map(|(x, y)| x * y)
+                        .sum::<f64>();
                 if a == b {
                     if v <= 0.0 || !v.is_finite() {
                         return None;
                     }
-                    g[a * d + a] = v.sqrt();
+                    g[a][a] = v.sqrt();
                 } else {
-                    g[a * d + b] = v / g[b * d + b];
+                    g[a][b] = v / g[b][b];
                 }
             }
         }
         // forward and back substitution for the three unknowns at once
-        let mut w = rhs;
         for a in 0..d {
             let mut v = w[a];
             for c in 0..a {
-                v -= w[c] * g[a * d + c];
+                v -= w[c] * g[a][c];
             }
-            w[a] = v / g[a * d + a];
+            w[a] = v / g[a][a];
         }
         for a in (0..d).rev() {
             let mut v = w[a];
             for c in a + 1..d {
-                v -= w[c] * g[c * d + a];
+                v -= w[c] * g[c][a];
             }
-            w[a] = v / g[a * d + a];
+            w[a] = v / g[a][a];
         }
         let mut y = ymean;
         for j in 0..d {
-            y += w[j] * ((x[j] - mean[j]) * scale[j]);
+            y += w[j] * ((x[j] - self.origin[j] - mean[j]) * scale[j]);
         }
         y.iter().all(|v| v.is_finite()).then_some(Start { y })
     }

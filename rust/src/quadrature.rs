@@ -77,6 +77,18 @@ impl GaussLegendre {
     }
 }
 
+/// 5-point Gauss–Legendre on [0, 1] (coarse evaluations).
+pub fn gl5() -> &'static GaussLegendre {
+    static R: OnceLock<GaussLegendre> = OnceLock::new();
+    R.get_or_init(|| GaussLegendre::new(5))
+}
+
+/// 6-point Gauss–Legendre on [0, 1] (coarse evaluations).
+pub fn gl6() -> &'static GaussLegendre {
+    static R: OnceLock<GaussLegendre> = OnceLock::new();
+    R.get_or_init(|| GaussLegendre::new(6))
+}
+
 /// 8-point Gauss–Legendre on [0, 1].
 pub fn gl8() -> &'static GaussLegendre {
     static R: OnceLock<GaussLegendre> = OnceLock::new();

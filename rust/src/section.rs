@@ -4,7 +4,50 @@
 //! Everything is written in the ratio q = z_m / z_c ∈ [0, 1), passed as `lq = ln q`
 //! (`-inf` for q = 0, the lift-off regime of n < 1), so that z_m ≪ z_c loses no accuracy.
 
-use crate::quadrature::{gl10, gl12, gl16, gl8, tanh_sinh, GaussLegendre, TanhSinh};
+use crate::quadrature::{gl10, gl12, gl16, gl5, gl6, gl8, tanh_sinh, GaussLegendre, TanhSinh};
+
+/// How accurately the integrals of an evaluation are wanted. [`Accuracy::FULL`] (round-off)
+/// is what every public function gives; a solve asks for less on its first iterates, whose
+/// only use is the direction of the next step (docs/model.md §6, "Accuracy of the first
+/// iterates"): the power series stop at the tolerance instead of at 1e-17 and, from
+/// [`Accuracy::COARSE_RULES`] on, the quadratures take rules of fewer nodes (their error is
+/// below 1e-7 relative over the domain, as tested).
+#[derive(Debug, Clone, Copy, PartialEq, PartialOrd)]
+pub struct Accuracy(f64);
+
+impl Accuracy {
+    /// Round-off: the series run to 1e-17 of their sums and the rules are the fine ones.
+    pub const FULL: Accuracy = Accuracy(1e-17);
+    /// The tolerance from which the coarse quadrature rules are used.
+    pub const COARSE_RULES: f64 = 1e-7;
+    /// The coarsest accuracy an evaluation may ask for.
+    pub const COARSEST: f64 = 1e-6;
+
+    /// A relative tolerance, clamped to [1e-17, [`Accuracy::COARSEST`]].
+    pub fn relative(tol: f64) -> Self {
+        Accuracy(if tol.is_nan() {
+            1e-17
+        } else {
+            tol.clamp(1e-17, Self::COARSEST)
+        })
+    }
+
+    /// The relative tolerance.
+    pub fn tolerance(self) -> f64 {
+        self.0
+    }
+
+    /// Whether this is round-off accuracy.
+    pub fn is_full(self) -> bool {
+        self.0 <= 1e-17
+    }
+
+    /// Whether the quadratures may take their coarse rules.
+    #[inline]
+    fn coarse(self) -> bool {
+        self.0 >= Self::COARSE_RULES
+    }
+}
 
 /// exprel(x) = (e^x − 1)/x, with exprel(0) = 1.
 #[inline]
@@ -76,6 +119,12 @@ fn j_near(np1: f64, ym: f64) -> f64 {
     j_near_with(np1, ym, gl16(), 1)
 }
 
+/// [`j_near`] at an accuracy: 8 nodes instead of 16 for a coarse one up to n = 4.
+fn j_near_acc(np1: f64, ym: f64, acc: Accuracy) -> f64 {
+    let coarse = acc.coarse() && np1 <= 5.0;
+    j_near_with(np1, ym, if coarse { gl8() } else { gl16() }, 1)
+}
+
 /// [`j_near`] with a given rule on `panels` equal panels.
 fn j_near_with(np1: f64, ym: f64, g: &GaussLegendre, panels: usize) -> f64 {
     let f = |t: f64| 1.0 / d_ratio(np1, ym * t * t).sqrt();
@@ -96,6 +145,11 @@ const V0: f64 = 4.0;
 /// (1 − v^{−(n+1)})^{−1/2} integrated term by term in closed form. Exact for every q,
 /// including q → 0 (where I → 2/(1−n) for n < 1 and diverges for n ≥ 1).
 pub fn shape_integral(n: f64, lq: f64) -> f64 {
+    shape_integral_acc(n, lq, Accuracy::FULL)
+}
+
+/// [`shape_integral`] at an accuracy.
+pub fn shape_integral_acc(n: f64, lq: f64, acc: Accuracy) -> f64 {
     if !in_domain(n, lq, 1.0) {
         return f64::NAN;
     }
@@ -103,11 +157,41 @@ pub fn shape_integral(n: f64, lq: f64) -> f64 {
         // arccosh(1/q) = ln((1 + sqrt(1 − q²)) / q)
         return -lq + (-(2.0 * lq).exp_m1()).sqrt().ln_1p();
     }
-    shape_integral_any(n, lq)
+    shape_integral_any(n, lq, acc)
+}
+
+/// A value that depends on n alone, kept for the last n asked for on this thread: a solve
+/// (and a sweep point) evaluates its system many times at one n, so the n-only parts of
+/// the integrals are worked out once. The value is a function of n only, so the cache
+/// cannot change a result.
+struct PerN(std::cell::Cell<(f64, f64)>);
+
+impl PerN {
+    const fn new() -> Self {
+        PerN(std::cell::Cell::new((f64::NAN, f64::NAN)))
+    }
+
+    #[inline]
+    fn get(&self, n: f64, f: impl FnOnce(f64) -> f64) -> f64 {
+        let (n0, v0) = self.0.get();
+        if n0 == n {
+            return v0;
+        }
+        let v = f(n);
+        self.0.set((n, v));
+        v
+    }
+}
+
+thread_local! {
+    /// ∫_1^{V0} (v^{n+1} − 1)^{-1/2} dv of [`shape_integral_any`].
+    static J_V0: PerN = const { PerN::new() };
+    /// M_0 = (√π / 2) Γ(n+1) / Γ(n+3/2) of [`Wheel::k3_d`].
+    static BETA_M0: PerN = const { PerN::new() };
 }
 
 /// [`shape_integral`] without the closed form of n = 1.
-fn shape_integral_any(n: f64, lq: f64) -> f64 {
+fn shape_integral_any(n: f64, lq: f64, acc: Accuracy) -> f64 {
     let np1 = n + 1.0;
     if lq == f64::NEG_INFINITY {
         return 2.0 / (1.0 - n);
@@ -119,24 +203,39 @@ fn shape_integral_any(n: f64, lq: f64) -> f64 {
         return f64::INFINITY;
     }
     if xm1 <= V0 - 1.0 {
-        return (half1mn * lq).exp() * j_near(np1, xm1);
+        return (half1mn * lq).exp() * j_near_acc(np1, xm1, acc);
     }
     let lnv0 = V0.ln();
     let big_l = -lq - lnv0; // ln(X / V0) > 0
-    let mut total = (half1mn * lq).exp() * j_near(np1, V0 - 1.0);
+    let j_v0 = J_V0.with(|c| c.get(n, |n| j_near(n + 1.0, V0 - 1.0)));
+    let mut total = (half1mn * lq).exp() * j_v0;
     // j = 0: q^{(1−n)/2} ∫_{V0}^{X} v^{-(n+1)/2} dv
     total += big_l * exprel(-half1mn * big_l);
+    // term j: c_j q^{(1−n)/2} V0^{1−e} (1 − e^{−(e−1)L}) / (e − 1), e = (n+1)(j + 1/2); the two
+    // exponentials are geometric in j (ratios V0^{−(n+1)} and e^{−(n+1)L}), so they are
+    // carried by multiplication (each term's relative rounding grows ~j ε, on terms that
+    // shrink at least as fast as (1/2)^j); 1 − e^{−x} is taken by expm1 while x < 1
     let mut cj = 1.0;
+    let e1 = 1.5 * np1;
+    let mut a = (half1mn * lq + (1.0 - e1) * lnv0).exp();
+    let a_ratio = (-np1 * lnv0).exp();
+    let mut x = (e1 - 1.0) * big_l;
+    let mut d = (-x).exp();
+    let d_ratio = (-np1 * big_l).exp();
+    let mut e = e1;
     for j in 1..200 {
         let jf = j as f64;
         cj *= (2.0 * jf - 1.0) / (2.0 * jf);
-        let e = np1 * (jf + 0.5);
-        let term = cj * (half1mn * lq + (1.0 - e) * lnv0).exp() * (-(-(e - 1.0) * big_l).exp_m1())
-            / (e - 1.0);
+        let one_minus_d = if x < 1.0 { -(-x).exp_m1() } else { 1.0 - d };
+        let term = cj * a * one_minus_d / (e - 1.0);
         total += term;
-        if term.abs() <= 1e-17 * total.abs() {
+        if term.abs() <= acc.0 * total.abs() {
             break;
         }
+        a *= a_ratio;
+        d *= d_ratio;
+        x += np1 * big_l;
+        e += np1;
     }
     total
 }
@@ -202,7 +301,7 @@ pub fn length_excess_d(n: f64, lq: f64, c: f64) -> [f64; 3] {
     if !in_domain(n, lq, c) {
         return [f64::NAN; 3];
     }
-    excess_and_shape(n, lq, c).0
+    excess_and_shape(n, lq, c, Accuracy::FULL).0
 }
 
 /// Where the span integrals are defined: 0 < n ≤ 10 (the terrain's valid range: the
@@ -216,11 +315,21 @@ fn in_domain(n: f64, lq: f64, c: f64) -> bool {
 /// The integrals of a span, I = [`shape_integral`] and [Ê, ∂Ê/∂ln q, ∂Ê/∂c] of
 /// [`length_excess_d`]: [I, Ê, ∂Ê/∂ln q, ∂Ê/∂c].
 pub fn span_integrals(n: f64, lq: f64, c: f64) -> [f64; 4] {
+    span_integrals_acc(n, lq, c, Accuracy::FULL)
+}
+
+/// [`span_integrals`] at an accuracy.
+pub fn span_integrals_acc(n: f64, lq: f64, c: f64, acc: Accuracy) -> [f64; 4] {
     if !in_domain(n, lq, c) {
         return [f64::NAN; 4];
     }
-    let ([e, e_lq, e_c], i) = excess_and_shape(n, lq, c);
-    [i.unwrap_or_else(|| shape_integral(n, lq)), e, e_lq, e_c]
+    let ([e, e_lq, e_c], i) = excess_and_shape(n, lq, c, acc);
+    [
+        i.unwrap_or_else(|| shape_integral_acc(n, lq, acc)),
+        e,
+        e_lq,
+        e_c,
+    ]
 }
 
 /// q from which I rides on the nodes of Ê: 1/sqrt(P) is then smooth on them (the
@@ -230,11 +339,11 @@ const Q_SHARED_NODES: f64 = 0.25;
 
 /// [Ê, ∂Ê/∂ln q, ∂Ê/∂c], and I where it comes on the shared nodes (None: I needs its
 /// own evaluation).
-fn excess_and_shape(n: f64, lq: f64, c: f64) -> ([f64; 3], Option<f64>) {
-    if let Some([e, e_c]) = length_excess_on_surface(n, lq, c) {
+fn excess_and_shape(n: f64, lq: f64, c: f64, acc: Accuracy) -> ([f64; 3], Option<f64>) {
+    if let Some([e, e_c]) = length_excess_on_surface(n, lq, c, acc) {
         return ([e, 0.0, e_c], None);
     }
-    let [e, e_lq, e_c, i] = span_quadrature(n, lq, c);
+    let [e, e_lq, e_c, i] = span_quadrature(n, lq, c, acc);
     // (for n > 4 the panels of Ê are not sized for 1/sqrt(P): I on its own)
     let shared = lq >= Q_SHARED_NODES.ln() && n <= 4.0;
     ([e, e_lq, e_c], shared.then_some(i))
@@ -244,7 +353,7 @@ fn excess_and_shape(n: f64, lq: f64, c: f64) -> ([f64; 3], Option<f64>) {
 /// in closed form: with P = u^{2α}, α = (n+1)/2, the integrand is (S − c)/sqrt(P) =
 /// c Σ_{m≥1} C(1/2, m) (P/c²)^m / sqrt(P), so Ê = Σ_{m≥1} C(1/2, m) c^{1−2m} / (α(2m−1) + 1),
 /// a series in 1/c² ≤ 4/9. None where it does not apply.
-fn length_excess_on_surface(n: f64, lq: f64, c: f64) -> Option<[f64; 2]> {
+fn length_excess_on_surface(n: f64, lq: f64, c: f64, acc: Accuracy) -> Option<[f64; 2]> {
     if lq != f64::NEG_INFINITY || c < 1.5 {
         return None;
     }
@@ -258,7 +367,7 @@ fn length_excess_on_surface(n: f64, lq: f64, c: f64) -> Option<[f64; 2]> {
         let term = b * cp / (alpha * (2.0 * mf - 1.0) + 1.0);
         e += term;
         e_c += (1.0 - 2.0 * mf) * term / c;
-        if term.abs() <= 1e-17 * e.abs() {
+        if term.abs() <= acc.0 * e.abs() {
             break;
         }
         b *= (0.5 - mf) / (mf + 1.0);
@@ -268,7 +377,16 @@ fn length_excess_on_surface(n: f64, lq: f64, c: f64) -> Option<[f64; 2]> {
 }
 
 /// [Ê, ∂Ê/∂ln q, ∂Ê/∂c, I on the same nodes (valid for q ≥ [`Q_SHARED_NODES`] only)].
-fn span_quadrature(n: f64, lq: f64, c: f64) -> [f64; 4] {
+fn span_quadrature(n: f64, lq: f64, c: f64, acc: Accuracy) -> [f64; 4] {
+    // a coarse accuracy takes each rule's coarse partner (error below 1e-7, as tested)
+    let coarse = acc.coarse();
+    let pick = |fine: &'static GaussLegendre, rough: &'static GaussLegendre| {
+        if coarse {
+            rough
+        } else {
+            fine
+        }
+    };
     // one panel where the nearest singularities (u = 0 at t = ±i sqrt(q/(1−q)), P = −c²)
     // are far enough from [0, 1]; the rules and their ranges from a scan against a 40-point
     // rule with panels over 0.05 ≤ n ≤ 4, 1 ≤ c ≤ 60: worst 1e-14 (8 points, q ≥ 0.9),
@@ -277,16 +395,16 @@ fn span_quadrature(n: f64, lq: f64, c: f64) -> [f64; 4] {
         if c >= 1.0 {
             // (ln q from which the rule applies: ln 0.9, ln 0.8, ln 0.65)
             let single = [
-                (-0.105_360_515_657_826_3, gl8()),
-                (-0.223_143_551_314_209_7, gl10()),
-                (-0.430_782_916_092_454_2, gl12()),
+                (-0.105_360_515_657_826_3, pick(gl8(), gl5())),
+                (-0.223_143_551_314_209_7, pick(gl10(), gl6())),
+                (-0.430_782_916_092_454_2, pick(gl12(), gl6())),
             ];
             if let Some(&(_, g)) = single.iter().find(|(lq0, _)| lq >= *lq0) {
                 return length_excess_with(n, lq, c, g, 2.0, 1.0);
             }
         }
         if lq >= Q_SHARED_NODES.ln() && c >= 2.0 {
-            return length_excess_with(n, lq, c, gl16(), 2.0, 1.0);
+            return length_excess_with(n, lq, c, pick(gl16(), gl8()), 2.0, 1.0);
         }
     }
     // Geometric panels from the boundary layer up (below t = 10^(-16/(n+3)) the integrand,
@@ -298,12 +416,12 @@ fn span_quadrature(n: f64, lq: f64, c: f64) -> [f64; 4] {
     let base: f64 = if c < 2.0 { 2.0 } else { 4.0 };
     let floor = 10f64.powf(-16.0 / (n + 3.0));
     if n <= 1.0 {
-        return length_excess_with(n, lq, c, gl10(), base, floor);
+        return length_excess_with(n, lq, c, pick(gl10(), gl6()), base, floor);
     }
     let (k, g) = if n <= 4.0 {
-        ([0.8, 1.5], gl10())
+        ([0.8, 1.5], pick(gl10(), gl6()))
     } else {
-        ([1.5, 3.0], gl16())
+        ([1.5, 3.0], pick(gl16(), gl8()))
     };
     let k = if c < 2.0 { k[0] } else { k[1] };
     let ratio = base.min(1.0 + k * (std::f64::consts::FRAC_PI_2 / (n + 1.0)).sin());
@@ -445,6 +563,11 @@ impl Wheel {
     /// ∂K3/∂s = n ∫_0^{φ_s} z^{n−1} cos φ dφ; from the series, with u = s/(2r):
     /// K3 = s^n u^{1/2} S(u) and ∂K3/∂s = n K3 / s + s^n (S / (2 u^{1/2}) + u^{1/2} S′) / (2r).
     pub fn k3_d(&self, n: f64) -> (f64, f64) {
+        self.k3_d_acc(n, Accuracy::FULL)
+    }
+
+    /// [`Wheel::k3_d`] at an accuracy (the series' stopping point).
+    pub fn k3_d_acc(&self, n: f64, acc: Accuracy) -> (f64, f64) {
         if !self.in_domain(n, self.phi_s) {
             return (f64::NAN, f64::NAN);
         }
@@ -457,9 +580,12 @@ impl Wheel {
         }
         let u = self.sigma_s * self.sigma_s; // = s / (2r) < 1/2
                                              // M_0 = (√π / 2) Γ(n+1) / Γ(n+3/2)
-        let mut m = 0.5
-            * std::f64::consts::PI.sqrt()
-            * (libm::lgamma(n + 1.0) - libm::lgamma(n + 1.5)).exp();
+        let mut m = BETA_M0.with(|c| {
+            c.get(n, |n| {
+                0.5 * std::f64::consts::PI.sqrt()
+                    * (libm::lgamma(n + 1.0) - libm::lgamma(n + 1.5)).exp()
+            })
+        });
         let mut up = 1.0; // u^j
         let mut sum = H_COEFFS[0] * m;
         let mut dsum = 0.0; // u S'(u)
@@ -470,7 +596,7 @@ impl Wheel {
             let term = a_j * up * m;
             sum += term;
             dsum += jf * term;
-            if term.abs() <= 1e-17 * sum.abs() {
+            if term.abs() <= acc.0 * sum.abs() {
                 break;
             }
         }
@@ -506,6 +632,11 @@ impl Wheel {
     /// ([`Wheel::k2`], ∂/∂s at fixed φ_c) given ([`Wheel::k3`], ∂/∂s):
     /// ∂K2/∂s = n ∫_0^{φ_c} z^{n−1} cos φ dφ (∂K2/∂φ_c = z_c^n cos φ_c needs no integral).
     pub fn k2_d(&self, n: f64, phi_c: f64, k3: (f64, f64)) -> (f64, f64) {
+        self.k2_d_acc(n, phi_c, k3, Accuracy::FULL)
+    }
+
+    /// [`Wheel::k2_d`] at an accuracy (the series' stopping point).
+    pub fn k2_d_acc(&self, n: f64, phi_c: f64, k3: (f64, f64), acc: Accuracy) -> (f64, f64) {
         if !self.in_domain(n, phi_c) {
             return (f64::NAN, f64::NAN);
         }
@@ -513,7 +644,7 @@ impl Wheel {
             return self.linear(phi_c);
         }
         if self.s < self.r {
-            return self.k2_series(n, phi_c, k3);
+            return self.k2_series(n, phi_c, k3, acc.0);
         }
         let [k2, dk2] = self.k2_with(n, phi_c, k3, gl12(), tanh_sinh());
         (k2, dk2)
@@ -533,7 +664,7 @@ impl Wheel {
     ///   Σ q_j w^j (radius 1, positive terms), = Σ q_j w_c^{m+j+1}/(m+j+1).
     ///
     /// Either way the ratio of the series is at most 1/2: ≤ 60 terms to 1e-17.
-    fn k2_series(&self, n: f64, phi_c: f64, k3: (f64, f64)) -> (f64, f64) {
+    fn k2_series(&self, n: f64, phi_c: f64, k3: (f64, f64), tol: f64) -> (f64, f64) {
         let a = self.sigma_s * self.sigma_s;
         let sigma_c = (0.5 * phi_c).sin();
         let xc2 = (sigma_c / self.sigma_s).powi(2);
@@ -555,7 +686,7 @@ impl Wheel {
                 let (tn, tm) = (d * w, e * w);
                 i_n += tn;
                 i_m += tm;
-                if j > 2 && tn.abs() <= 1e-17 * i_n.abs() && tm.abs() <= 1e-17 * i_m.abs() {
+                if j > 2 && tn.abs() <= tol * i_n.abs() && tm.abs() <= tol * i_m.abs() {
                     break;
                 }
                 let g_next = (((1.0 + a) * jf - m + 0.5 * a) * g
@@ -586,7 +717,7 @@ impl Wheel {
                 inv = inv_next;
                 r_n += tn;
                 r_m += tm;
-                if tn <= 1e-17 * r_n && tm <= 1e-17 * r_m {
+                if tn <= tol * r_n && tm <= tol * r_m {
                     break;
                 }
                 let p_next = ((1.0 - beta) * (jf + 0.5) * p + beta * jf * p_prev) * recip;
@@ -645,8 +776,8 @@ mod tests {
     fn length_excess_n1_matches_the_general_rule() {
         for &lq in &[-1e-3, -0.1, -1.0, -3.0, -20.0] {
             for &c in &[0.3, 1.0, 2.5, 10.0] {
-                let [e1, e1q, e1c, i1] = span_quadrature(1.0, lq, c);
-                let [e, eq, ec, i] = span_quadrature(1.0 + 1e-13, lq, c);
+                let [e1, e1q, e1c, i1] = span_quadrature(1.0, lq, c, Accuracy::FULL);
+                let [e, eq, ec, i] = span_quadrature(1.0 + 1e-13, lq, c, Accuracy::FULL);
                 // (the derivatives relative to Ê's size: ∂Ê/∂ln q ~ q² vanishes with q;
                 // I is only meant on these nodes for q ≥ 1/4)
                 let i_meant = lq >= Q_SHARED_NODES.ln();
@@ -790,6 +921,78 @@ mod tests {
         eprintln!("worst relative deviation of the fast rules: {worst:e}");
     }
 
+    /// Every integral of a span and a wheel at a coarse accuracy against the full one, over
+    /// the scan above: within ten times the tolerance asked for (the coarse rules start at
+    /// [`Accuracy::COARSE_RULES`]), and the full accuracy is what the plain functions give.
+    #[test]
+    fn coarse_accuracies_keep_their_tolerance() {
+        let mut worst = [0.0f64; 3];
+        for (slot, &tol) in [1e-6, 1e-7, 1e-11].iter().enumerate() {
+            let acc = Accuracy::relative(tol);
+            // the coarse rules' own error is below 1e-7 (≤ the tolerances that use them), a
+            // series' tail a few times its last term
+            let bound = 10.0 * tol;
+            let mut check = |a: f64, b: f64, what: &str| {
+                // derivatives enter the Jacobian only (the direction of a step), and K2's for
+                // x_c² > 1/2 is a difference of K3's and the remainder's: looser
+                let bound = if what.starts_with('d') {
+                    1e4 * bound
+                } else {
+                    bound
+                };
+                if a == b {
+                    return; // (infinite where I diverges, n > 1 and q → 0)
+                }
+                let rel = (a / b - 1.0).abs();
+                if !what.starts_with('d') {
+                    worst[slot] = worst[slot].max(rel);
+                }
+                assert!(
+                    rel < bound,
+                    "{what} at tolerance {tol:e}: {a} vs {b} ({rel:e})"
+                );
+            };
+            for &n in &[
+                0.05, 0.2, 0.35, 0.5, 0.7, 0.9, 0.99, 1.01, 1.3, 1.6, 2.0, 4.0, 7.0,
+            ] {
+                let mut lqs = vec![
+                    -1e-4, -0.01, -0.1, -0.106, -0.2, -0.224, -0.4, -0.431, -0.5, -1.0, -1.386,
+                    -1.4, -3.0, -8.0, -20.0, -45.0, -100.0, -700.0,
+                ];
+                if n < 1.0 {
+                    lqs.push(f64::NEG_INFINITY);
+                }
+                for &lq in &lqs {
+                    for &c in &[0.3, 0.99, 1.0, 1.2, 1.7, 2.0, 3.0, 10.0, 40.0] {
+                        let coarse = span_integrals_acc(n, lq, c, acc);
+                        let full = span_integrals(n, lq, c);
+                        check(coarse[0], full[0], &format!("I n={n} lq={lq}"));
+                        check(coarse[1], full[1], &format!("E n={n} lq={lq} c={c}"));
+                    }
+                }
+                for &(r, s) in &[(0.35, 1e-4), (0.35, 0.03), (0.3, 0.2), (0.3, 0.299)] {
+                    let w = Wheel::new(r, s);
+                    let (k3, dk3) = w.k3_d_acc(n, acc);
+                    let k3f = w.k3_d(n);
+                    check(k3, k3f.0, &format!("K3 n={n} s={s}"));
+                    check(dk3, k3f.1, &format!("dK3/ds n={n} s={s}"));
+                    for &xc in &[1e-3, 0.3, 0.7, 0.72, 0.9, 0.99] {
+                        let phi = 2.0 * (xc * (0.5 * w.phi_s).sin()).asin();
+                        let (k2, dk2) = w.k2_d_acc(n, phi, (k3, dk3), acc);
+                        let (k2f, dk2f) = w.k2_d(n, phi, k3f);
+                        check(k2, k2f, &format!("K2 n={n} s={s} x_c={xc}"));
+                        check(dk2, dk2f, &format!("dK2/ds n={n} s={s} x_c={xc}"));
+                    }
+                }
+            }
+        }
+        eprintln!("worst relative deviation at 1e-6, 1e-7, 1e-11: {worst:?}");
+        // the coarse tolerance does change something (the test can fail)
+        assert!(worst[0] > 1e-13, "{worst:?}");
+        assert_eq!(Accuracy::relative(0.0), Accuracy::FULL);
+        assert_eq!(Accuracy::relative(1.0).tolerance(), Accuracy::COARSEST);
+    }
+
     /// I on the nodes of Ê (q ≥ 1/4) against the exact [`shape_integral`].
     #[test]
     fn shape_integral_on_the_length_excess_nodes() {
@@ -889,7 +1092,7 @@ mod tests {
             let lq = f64::ln(q);
             assert_relative_eq!(
                 shape_integral(1.0, lq),
-                shape_integral_any(1.0, lq),
+                shape_integral_any(1.0, lq, Accuracy::FULL),
                 max_relative = 1e-13
             );
         }

@@ -477,6 +477,19 @@ impl<'a> Suspension<'a> {
         geometry: Geometry,
         start: Option<SuspensionState>,
     ) -> Result<(SuspensionState, Trig)> {
+        self.solve_with_trig_tol(t0s, geometry, start, 1e-9)
+    }
+
+    /// [`Suspension::solve_with_trig`], the exact geometry's Newton iteration stopping at
+    /// a full step below `step_tol` (its error is then of order `step_tol`²; 1e-9 gives
+    /// round-off, a coarse evaluation of the track system takes a larger one).
+    pub fn solve_with_trig_tol(
+        &self,
+        t0s: f64,
+        geometry: Geometry,
+        start: Option<SuspensionState>,
+        step_tol: f64,
+    ) -> Result<(SuspensionState, Trig)> {
         let fail = |why: &str| Error::NoConvergence {
             iterations: 0,
             residual: f64::NAN,
@@ -549,7 +562,7 @@ impl<'a> Suspension<'a> {
                     trig = next_trig;
                     // a full step this small leaves an error of order step² (quadratic
                     // convergence): round-off
-                    if step * lam < 1e-15 || (lam == 1.0 && step < 1e-9) {
+                    if step * lam < 1e-15 || (lam == 1.0 && step < step_tol) {
                         return Ok((x, trig));
                     }
                 }

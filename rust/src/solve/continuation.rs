@@ -4,6 +4,7 @@
 use super::{finish, Converged, NewtonFailure, NewtonResult, Problem, Solution, Start, TOLERANCE};
 use crate::error::{Error, Result};
 use crate::params::Terrain;
+use crate::section::Accuracy;
 
 /// The attempts of one solve: iterations spent, the best failure, and the best run that
 /// ended within [`ACCEPT`] but not [`TOLERANCE`] (taken only if no start does better).
@@ -62,22 +63,33 @@ impl Attempts {
 /// Solve trying the given starting points first (each for a few iterations), then the
 /// generic ones, then a continuation in k.
 pub fn solve_from(p: &Problem, starts: &[Start]) -> Result<Solution> {
-    solve_from_budget(p, starts, 15)
+    solve_from_budget(p, starts, 15, Accuracy::FULL)
 }
 
-/// [`solve_from`] with `budget` Newton iterations for each given start.
-pub fn solve_from_budget(p: &Problem, starts: &[Start], budget: usize) -> Result<Solution> {
+/// [`solve_from`] with `budget` Newton iterations for each given start, and `first` the
+/// accuracy of a given start's first evaluation (coarse for a rough start, see
+/// [`Problem::newton_from`]; the generic starts always begin coarse).
+pub fn solve_from_budget(
+    p: &Problem,
+    starts: &[Start],
+    budget: usize,
+    first: Accuracy,
+) -> Result<Solution> {
     let mut tries = Attempts {
         iterations: 0,
         failure: None,
         fallback: None,
     };
     // the generic starting points are only worked out when the given ones fail
-    let given = starts.iter().map(|&s| (s, budget));
-    let generic = std::iter::once(())
-        .flat_map(|_| p.starting_points().into_iter().map(|y| (Start { y }, 60)));
-    for (s0, max_iter) in given.chain(generic) {
-        if let Some(c) = tries.record(p.newton(s0.y, max_iter)) {
+    let rough = Accuracy::relative(Accuracy::COARSEST);
+    let given = starts.iter().map(|&s| (s, budget, first));
+    let generic = std::iter::once(()).flat_map(|_| {
+        p.starting_points()
+            .into_iter()
+            .map(|y| (Start { y }, 60, rough))
+    });
+    for (s0, max_iter, acc) in given.chain(generic) {
+        if let Some(c) = tries.record(p.newton_from(s0.y, max_iter, acc)) {
             return Ok(finish(c, tries.iterations, false));
         }
     }
@@ -101,7 +113,7 @@ pub fn solve_from_budget(p: &Problem, starts: &[Start], budget: usize) -> Result
     let soft = at_k(k);
     let mut y = None;
     for y0 in soft.starting_points() {
-        match soft.newton(y0, 80) {
+        match soft.newton_from(y0, 80, rough) {
             Ok(c) => {
                 tries.iterations += c.iterations;
                 y = Some(c.y);
@@ -130,7 +142,7 @@ pub fn solve_from_budget(p: &Problem, starts: &[Start], budget: usize) -> Result
         } else {
             (k / ratio).max(k_target)
         };
-        match at_k(k_next).newton(y, 40) {
+        match at_k(k_next).newton_from(y, 40, rough) {
             Ok(c) => {
                 tries.iterations += c.iterations;
                 y = c.y;

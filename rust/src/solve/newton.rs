@@ -3,6 +3,7 @@
 
 use super::{Problem, State, ACCEPT, TOLERANCE};
 use crate::error::Error;
+use crate::section::Accuracy;
 use nalgebra::{Matrix3, Vector3};
 
 impl Problem<'_> {
@@ -13,12 +14,24 @@ impl Problem<'_> {
     /// iteration stops at once at round-off ([`Problem::polished`]).
     ///
     /// Every state it returns is an evaluation at the returned unknowns, with that
-    /// evaluation's residuals; a run that ends without reaching [`TOLERANCE`] (line search
-    /// failed, stagnation, iteration limit) returns its last iterate only if that is within
-    /// [`ACCEPT`], and fails otherwise.
+    /// evaluation's residuals, at full accuracy; a run that ends without reaching
+    /// [`TOLERANCE`] (line search failed, stagnation, iteration limit) returns its last
+    /// iterate only if that is within [`ACCEPT`], and fails otherwise.
     pub fn newton(&self, y0: Vector3<f64>, max_iter: usize) -> NewtonResult {
+        self.newton_from(y0, max_iter, Accuracy::FULL)
+    }
+
+    /// [`Problem::newton`] whose first evaluation is at accuracy `first` (a rough start: a
+    /// local model's prediction, a generic start). After it, each iterate is evaluated as
+    /// accurately as the step from it needs: the residual r of an iterate predicts about r²
+    /// at the next (quadratic convergence), and the step from there needs the residuals to
+    /// a few hundredths of its own error, so the next evaluation asks for 1e-3 r⁴ (round-off
+    /// from r ≈ 1e-4 on). A coarse state whose residual is within a thousand times its
+    /// accuracy says too little and is evaluated again, as accurately as that residual
+    /// needs; a coarse state is never returned.
+    pub fn newton_from(&self, y0: Vector3<f64>, max_iter: usize, first: Accuracy) -> NewtonResult {
         let mut y = y0;
-        let (mut st, mut jac) = match self.evaluate_with_jacobian(&y, None) {
+        let (mut st, mut jac) = match self.evaluate_with_jacobian_acc(&y, None, first) {
             Ok(s) => s,
             Err(e) => {
                 return Err(NewtonFailure {
@@ -31,6 +44,13 @@ impl Problem<'_> {
         let merit = |s: &State| s.f.iter().map(|v| v * v).sum::<f64>();
         let mut it = 0;
         let reason = loop {
+            if !st.accuracy.is_full() && st.residual() < 1e3 * st.accuracy.tolerance() {
+                match self.evaluate_with_jacobian_acc(&y, None, next_accuracy(st.residual())) {
+                    Ok((s, j)) => (st, jac) = (s, j),
+                    Err(e) => break FailureReason::StartNotAdmissible(reason_of(&e)),
+                }
+                continue;
+            }
             if self.polished(&st) {
                 return Ok(Converged::new(y, st, it, jac));
             }
@@ -61,11 +81,12 @@ impl Problem<'_> {
             }
             dy *= scale;
             let m0 = merit(&st);
+            let acc = next_accuracy(worst);
             let mut lam = 1.0;
             let mut accepted = None;
             for _ in 0..40 {
                 let yt = y + dy * lam;
-                if let Ok(trial) = self.evaluate_with_jacobian(&yt, Some(&st)) {
+                if let Ok(trial) = self.evaluate_with_jacobian_acc(&yt, Some(&st), acc) {
                     let m = merit(&trial.0);
                     if m < (1.0 - 1e-4 * lam) * m0 || (lam < 1e-3 && m < m0) {
                         accepted = Some((yt, trial));
@@ -85,6 +106,19 @@ impl Problem<'_> {
                 break FailureReason::Stagnated;
             }
         };
+        // judged at full accuracy only
+        if !st.accuracy.is_full() {
+            match self.evaluate_with_jacobian(&y, None) {
+                Ok((s, j)) => (st, jac) = (s, j),
+                Err(_) => {
+                    return Err(NewtonFailure {
+                        iterations: it,
+                        residual: f64::INFINITY,
+                        reason,
+                    })
+                }
+            }
+        }
         let worst = st.residual();
         if worst <= ACCEPT {
             return Ok(Converged::new(y, st, it, jac));
@@ -95,6 +129,13 @@ impl Problem<'_> {
             reason,
         })
     }
+}
+
+/// The accuracy the next iterate needs after one with relative residual r: 1e-3 r⁴ (see
+/// [`Problem::newton_from`]), clamped to [`Accuracy::relative`]'s range.
+fn next_accuracy(r: f64) -> Accuracy {
+    let r2 = r * r;
+    Accuracy::relative(1e-3 * r2 * r2)
 }
 
 /// The short reason of a core error (without the "did not converge" preamble).

@@ -4,14 +4,14 @@
 use super::{length_scale, Problem, State};
 use crate::error::{Error, Result};
 use crate::params::Terrain;
-use crate::section::{shape_integral_dlq, span_integrals, x_minus_sin, Wheel};
+use crate::section::{shape_integral_dlq, span_integrals_acc, x_minus_sin, Accuracy, Wheel};
 use crate::suspension::SuspensionState;
 use nalgebra::{Matrix3, Vector3};
 
 impl Problem<'_> {
     /// Evaluate the system at y (the suspension geometry solved from `near`'s, when given).
     pub fn evaluate(&self, y: &Vector3<f64>, near: Option<&State>) -> Result<State> {
-        self.evaluate_impl(y, near.map(Seed::from_state), false)
+        self.evaluate_impl(y, near.map(Seed::from_state), false, Accuracy::FULL)
             .map(|(st, _)| st)
     }
 
@@ -23,7 +23,18 @@ impl Problem<'_> {
         y: &Vector3<f64>,
         near: Option<&State>,
     ) -> Result<(State, Matrix3<f64>)> {
-        let (st, j) = self.evaluate_impl(y, near.map(Seed::from_state), true)?;
+        self.evaluate_with_jacobian_acc(y, near, Accuracy::FULL)
+    }
+
+    /// [`Problem::evaluate_with_jacobian`] at an accuracy: the state records it, and only
+    /// a full one is ever returned as a solution.
+    pub fn evaluate_with_jacobian_acc(
+        &self,
+        y: &Vector3<f64>,
+        near: Option<&State>,
+        acc: Accuracy,
+    ) -> Result<(State, Matrix3<f64>)> {
+        let (st, j) = self.evaluate_impl(y, near.map(Seed::from_state), true, acc)?;
         match j {
             Some(j) if j.iter().all(|v| v.is_finite()) => Ok((st, j)),
             _ => {
@@ -44,6 +55,7 @@ impl Problem<'_> {
         y: &Vector3<f64>,
         seed: Option<Seed>,
         want_jacobian: bool,
+        acc: Accuracy,
     ) -> Result<(State, Option<Matrix3<f64>>)> {
         let bad = |why: &str| Error::NoConvergence {
             iterations: 0,
@@ -74,21 +86,26 @@ impl Problem<'_> {
         let zcn = z_c.powf(n); // z_c^n
         let h = 2.0 * k * zcn * z_c * omq / (np1 * tan_c * tan_c);
         let c = omq.sqrt() / tan_c;
-        let [i_shape, e_hat, e_lq, e_c] = span_integrals(n, lq, c);
+        let [i_shape, e_hat, e_lq, e_c] = span_integrals_acc(n, lq, c, acc);
         let x_curve = z_c * c * i_shape;
         let x_c = self.l - r * phi_c.sin();
         let f18 = (x_c - x0 - x_curve) / self.l;
         let cos_c = phi_c.cos();
         let t0s = h / cos_c;
-        let (susp, trig) =
-            self.susp
-                .solve_with_trig(t0s, self.geometry, seed.map(|s| s.guess(t0s)))?;
+        // the geometry's Newton error is of order its last step squared
+        let step_tol = (0.1 * acc.tolerance().sqrt()).max(1e-9);
+        let (susp, trig) = self.susp.solve_with_trig_tol(
+            t0s,
+            self.geometry,
+            seed.map(|s| s.guess(t0s)),
+            step_tol,
+        )?;
         let take_up = self.susp.take_up(t0s, &susp, &trig);
         let (slope, susp_rate) = self.susp.take_up_slope(t0s, self.geometry, &susp, &trig)?;
         let e = z_c * e_hat;
         let gain = 2.0 * nm1 * (e + r * x_minus_sin(phi_c));
-        let k3 = wheel.k3_d(n);
-        let k2 = wheel.k2_d(n, phi_c, k3);
+        let k3 = wheel.k3_d_acc(n, acc);
+        let k2 = wheel.k2_d_acc(n, phi_c, k3, acc);
         let r1 = b * h * tan_c;
         let r2 = b * k * r * k2.0;
         let r3 = b * k * r * k3.0;
@@ -179,6 +196,7 @@ impl Problem<'_> {
                 length_take_up: take_up,
                 f,
                 rel,
+                accuracy: acc,
             },
             jac,
         ))

@@ -3,6 +3,7 @@
 
 use super::Problem;
 use crate::params::Terrain;
+use crate::section::Accuracy;
 use crate::suspension::SuspensionState;
 use nalgebra::Vector3;
 
@@ -47,6 +48,9 @@ pub struct State {
     /// length gain and T0s |d(take-up)/dT0s| (the relative change of T0s that would close
     /// the length balance, where that is the larger; see [`length_scale`]).
     pub rel: [f64; 3],
+    /// The accuracy the state was evaluated at ([`Accuracy::FULL`] for every state a solve
+    /// returns; coarser only for the first iterates of a solve).
+    pub accuracy: Accuracy,
 }
 
 /// The size that the residual of (38) is relative to: the larger of the length gain and
