@@ -71,3 +71,18 @@ def test_bad_points_keep_their_place(designs):
     res = tp.sweep(T, k=k[:500], n=n[:500], weight=w)
     assert res.status[123] == 1 and "weight" in res.messages[(123,)]
     assert np.sum(res.status != 0) == 1
+
+
+def test_sensitivities_of_unstructured_points_keep_their_place(designs):
+    """The derivatives of a reordered sweep land at their own points (they are written
+    straight to the user's order, like the outputs)."""
+    k, n, d = designs
+    m = 300  # above two lines: solved in the Morton order
+    w, r = d["weight"][:m], d["road_wheel_radius"][:m]
+    res = tp.sweep(T, k=k[:m], n=n[:m], weight=w, road_wheel_radius=r, sensitivities=True)
+    assert np.all(res.status == 0)
+    for i in (0, 17, 150, 299):
+        t = T.replace(weight=float(w[i]), road_wheel_radius=float(r[i]))
+        single = tp.sensitivity(t, tp.Terrain(k=float(k[i]), n=float(n[i])))
+        for p in ("weight", "k", "initial_tension"):
+            assert res.sensitivities["mmp"][p][i] == pytest.approx(single.d("mmp", p), rel=1e-6), (i, p)

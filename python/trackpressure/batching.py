@@ -145,15 +145,17 @@ class Collector:
         self.sens: np.ndarray | None = None
         self.sens_params: list[str] = []
 
-    def add(self, lo: int, width: int, out: dict[str, Any]) -> None:
+    def add(self, lo: int, width: int, out: dict[str, Any], positions: np.ndarray | None = None) -> None:
         """The core's answer for the flat points lo .. lo + width (a length-1 answer, when
-        every input was a scalar, broadcasts)."""
-        sl = slice(lo, lo + width)
+        every input was a scalar, broadcasts); with ``positions``, the answer's entry j is
+        for flat point ``positions[j]`` instead (points solved in another order)."""
+        sl: slice | np.ndarray = slice(lo, lo + width) if positions is None else positions
         self.table[:, sl] = out["table"]
         self.status[sl] = out["status"]
         self.flags[sl] = out["flags"]
         for i, msg in out["messages"]:
-            self.messages[np.unravel_index(lo + i, self.shape) if self.shape else ()] = msg
+            flat = lo + i if positions is None else int(positions[i])
+            self.messages[np.unravel_index(flat, self.shape) if self.shape else ()] = msg
         if "sensitivities" in out:
             # laid out by parameter name: track systems of a list may have different
             # parameter lists (an infinite stiffness is no parameter), so the columns are
@@ -168,28 +170,11 @@ class Collector:
                 self.sens_params += new
             cols = [self.sens_params.index(q) for q in params]
             block = out["sensitivities"].reshape(-1, len(SENS_OUTPUTS), len(params))
-            self.sens[sl][:, :, cols] = np.broadcast_to(block, (width,) + block.shape[1:])
-
-    def unpermute(self, order: np.ndarray, block: int) -> None:
-        """Back to the user's order: within every block of ``block`` flat points, entry j
-        was solved for point ``order[j]``."""
-        inv = np.empty_like(order)
-        inv[order] = np.arange(len(order))
-        for lo in range(0, len(self.status), block):
-            sl = slice(lo, lo + block)
-            self.table[:, sl] = self.table[:, sl][:, inv]
-            self.status[sl] = self.status[sl][inv]
-            self.flags[sl] = self.flags[sl][inv]
-            if self.sens is not None:
-                self.sens[sl] = self.sens[sl][inv]
-        remapped: dict[tuple[int, ...], str] = {}
-        for key, msg in self.messages.items():
-            flat = int(np.ravel_multi_index(key, self.shape)) if self.shape else 0
-            lo, j = divmod(flat, block)
-            orig = lo * block + int(order[j])
-            index = tuple(int(i) for i in np.unravel_index(orig, self.shape)) if self.shape else ()
-            remapped[index] = msg
-        self.messages = remapped
+            block = np.broadcast_to(block, (width,) + block.shape[1:])
+            if positions is None:
+                self.sens[lo : lo + width][:, :, cols] = block
+            else:
+                self.sens[np.ix_(positions, np.arange(len(SENS_OUTPUTS)), np.asarray(cols))] = block
 
     def result(self, inputs: dict[str, np.ndarray], tracks: Any, terrains: Any, geometry: str) -> SweepResult:
         from .sweep import SweepResult

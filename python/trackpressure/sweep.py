@@ -352,8 +352,10 @@ def sweep(
                         order is not None,
                     )
                     width = hi - lo
-                    collected.add(offset + lo, width, out)
-                    sl = slice(offset + lo, offset + hi)
+                    # results go straight to the user's order (points solved in the Morton one)
+                    positions = None if order is None else offset + order[lo:hi]
+                    collected.add(offset + lo, width, out, positions)
+                    sl = slice(offset + lo, offset + hi) if positions is None else positions
                     k_used[sl] = part(kk)
                     n_used[sl] = part(nn)
                     done += width
@@ -364,14 +366,6 @@ def sweep(
     finally:
         if bar is not None:
             bar.close()
-    if order is not None:
-        collected.unpermute(order, m)
-        inv = np.empty_like(order)
-        inv[order] = np.arange(m)
-        for lo in range(0, total, m):
-            k_used[lo : lo + m] = k_used[lo : lo + m][inv]
-            n_used[lo : lo + m] = n_used[lo : lo + m][inv]
-
     inputs = _inputs(k_used, n_used, arrays, shape, inner, len(tracks), len(terrains), track_axis, terrain_axis)
     res = collected.result(
         inputs,

@@ -26,7 +26,7 @@ impl Problem<'_> {
     /// accurately as the step from it needs: the residual r of an iterate predicts about r²
     /// at the next (quadratic convergence), and the step from there needs the residuals to
     /// a few hundredths of its own error, so the next evaluation asks for 1e-3 r⁴ (round-off
-    /// from r ≈ 1e-4 on). A coarse state whose residual is within a thousand times its
+    /// from r ≈ 1e-4 on). A coarse state whose residual is within ten times its
     /// accuracy says too little and is evaluated again, as accurately as that residual
     /// needs; a coarse state is never returned.
     pub fn newton_from(&self, y0: Vector3<f64>, max_iter: usize, first: Accuracy) -> NewtonResult {
@@ -44,7 +44,7 @@ impl Problem<'_> {
         let merit = |s: &State| s.f.iter().map(|v| v * v).sum::<f64>();
         let mut it = 0;
         let reason = loop {
-            if !st.accuracy.is_full() && st.residual() < 1e3 * st.accuracy.tolerance() {
+            if !st.accuracy.is_full() && st.residual() < 10.0 * st.accuracy.tolerance() {
                 match self.evaluate_with_jacobian_acc(&y, None, next_accuracy(st.residual())) {
                     Ok((s, j)) => (st, jac) = (s, j),
                     Err(e) => break FailureReason::StartNotAdmissible(reason_of(&e)),
