@@ -413,8 +413,10 @@ fn span_quadrature(n: f64, lq: f64, c: f64, acc: Accuracy) -> [f64; 4] {
     // t ≈ c^{1/(n+1)} e^{iπ/(2(n+1))}, comes closer to the real axis. Ratios and rules from
     // a scan against a 40-point rule with panels of ratio 1.1 over 1 ≤ n ≤ 10, q ≥ 1e-17,
     // 0.3 ≤ c ≤ 100: worst 4e-14 (10 points up to n = 4, 16 beyond)
-    let base: f64 = if c < 2.0 { 2.0 } else { 4.0 };
-    let floor = 10f64.powf(-16.0 / (n + 3.0));
+    // (coarse: the panels start where the integrand's part below carries 1e-9 of the total,
+    // not 1e-16, and grow twice as fast)
+    let base: f64 = if c < 2.0 { 2.0 } else { 4.0 } * if coarse { 2.0 } else { 1.0 };
+    let floor = 10f64.powf(if coarse { -9.0 } else { -16.0 } / (n + 3.0));
     if n <= 1.0 {
         return length_excess_with(n, lq, c, pick(gl10(), gl6()), base, floor);
     }

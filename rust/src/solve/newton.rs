@@ -241,4 +241,38 @@ mod tests {
         assert!(ok.state.residual() < TOLERANCE && fresh.residual() < TOLERANCE);
         assert!((ok.state.s / fresh.s - 1.0).abs() < 1e-13);
     }
+
+    /// A run whose first iterates are evaluated coarsely returns a full-accuracy state (a
+    /// fresh evaluation agrees), at the root the full-accuracy run finds; the coarse
+    /// evaluations really are coarse (the test can fail).
+    #[test]
+    fn coarse_first_iterates_are_never_returned() {
+        let t = paper_vehicle("I").unwrap();
+        let rough = Accuracy::relative(Accuracy::COARSEST);
+        for &(k, n) in &[(2000.0, 0.8), (600.0, 1.3), (8000.0, 0.4), (2000.0, 1.0)] {
+            let p = Problem::new(&t, Terrain { k, n }, Geometry::Exact).unwrap();
+            let y0 = p.starting_points()[0];
+            let coarse = p.newton_from(y0, 60, rough).unwrap();
+            let full = p.newton(y0, 60).unwrap();
+            assert!(coarse.state.accuracy.is_full());
+            let fresh = p.evaluate(&coarse.y, None).unwrap();
+            assert!(
+                fresh.residual() < TOLERANCE,
+                "{k} {n}: {}",
+                fresh.residual()
+            );
+            assert_eq!(fresh.s.to_bits(), coarse.state.s.to_bits());
+            assert!((coarse.state.s / full.state.s - 1.0).abs() < 1e-13);
+            assert!((coarse.state.t0s / full.state.t0s - 1.0).abs() < 1e-12);
+            let (st, _) = p.evaluate_with_jacobian_acc(&y0, None, rough).unwrap();
+            let exact = p.evaluate(&y0, None).unwrap();
+            assert!(!st.accuracy.is_full());
+            if n != 1.0 {
+                assert_ne!(st.f, exact.f, "{k} {n}");
+            }
+            for i in 0..3 {
+                assert!((st.f[i] - exact.f[i]).abs() < 1e-5 * (1.0 + exact.f[i].abs()));
+            }
+        }
+    }
 }
