@@ -77,40 +77,24 @@ impl GaussLegendre {
     }
 }
 
-/// 5-point Gauss–Legendre on [0, 1] (coarse evaluations).
-pub fn gl5() -> &'static GaussLegendre {
-    static R: OnceLock<GaussLegendre> = OnceLock::new();
-    R.get_or_init(|| GaussLegendre::new(5))
+/// The cached n-point Gauss–Legendre rules on [0, 1], one function each.
+macro_rules! gauss_legendre_rules {
+    ($($name:ident = $n:literal: $doc:literal;)*) => {$(
+        #[doc = $doc]
+        pub fn $name() -> &'static GaussLegendre {
+            static R: OnceLock<GaussLegendre> = OnceLock::new();
+            R.get_or_init(|| GaussLegendre::new($n))
+        }
+    )*};
 }
 
-/// 6-point Gauss–Legendre on [0, 1] (coarse evaluations).
-pub fn gl6() -> &'static GaussLegendre {
-    static R: OnceLock<GaussLegendre> = OnceLock::new();
-    R.get_or_init(|| GaussLegendre::new(6))
-}
-
-/// 8-point Gauss–Legendre on [0, 1].
-pub fn gl8() -> &'static GaussLegendre {
-    static R: OnceLock<GaussLegendre> = OnceLock::new();
-    R.get_or_init(|| GaussLegendre::new(8))
-}
-
-/// 10-point Gauss–Legendre on [0, 1].
-pub fn gl10() -> &'static GaussLegendre {
-    static R: OnceLock<GaussLegendre> = OnceLock::new();
-    R.get_or_init(|| GaussLegendre::new(10))
-}
-
-/// 12-point Gauss–Legendre on [0, 1].
-pub fn gl12() -> &'static GaussLegendre {
-    static R: OnceLock<GaussLegendre> = OnceLock::new();
-    R.get_or_init(|| GaussLegendre::new(12))
-}
-
-/// 16-point Gauss–Legendre on [0, 1].
-pub fn gl16() -> &'static GaussLegendre {
-    static R: OnceLock<GaussLegendre> = OnceLock::new();
-    R.get_or_init(|| GaussLegendre::new(16))
+gauss_legendre_rules! {
+    gl5 = 5: "5-point Gauss–Legendre on [0, 1] (coarse evaluations).";
+    gl6 = 6: "6-point Gauss–Legendre on [0, 1] (coarse evaluations).";
+    gl8 = 8: "8-point Gauss–Legendre on [0, 1].";
+    gl10 = 10: "10-point Gauss–Legendre on [0, 1].";
+    gl12 = 12: "12-point Gauss–Legendre on [0, 1].";
+    gl16 = 16: "16-point Gauss–Legendre on [0, 1].";
 }
 
 /// Tanh–sinh rule on [0, 1]; each node carries its distance to both ends, computed
