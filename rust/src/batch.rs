@@ -10,7 +10,7 @@ use crate::outputs::Outputs;
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::predictor::{LocalLinear, Predictor};
 use crate::section::Accuracy;
-use crate::solve::{solve_from, solve_from_budget, Problem};
+use crate::solve::{solve_from_budget, Problem, State};
 use rayon::prelude::*;
 
 /// Points per line (warm-start chain). Callers chunking a sweep must use multiples of it.
@@ -139,6 +139,9 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
     // shape variable changes meaning (n crossing 1)
     let mut prev = Predictor::default();
     let mut local = LocalLinear::new(2 + input.overrides.len());
+    // the last solution's state: the suspension geometry of a point's first evaluation
+    // starts from its
+    let mut last: Option<State> = None;
     let mut x = Vec::with_capacity(2 + input.overrides.len());
     let base_params = if input.sensitivities {
         crate::sensitivity::parameters(input.base)
@@ -161,6 +164,7 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
             prev: &mut prev,
             local: &mut local,
             x: &x,
+            last: &mut last,
         };
         let result = match &mut shared {
             Some(Ok(p)) => match p.set_terrain(terrain) {
@@ -185,6 +189,7 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
         if !matches!(result, PointResult::Ok(..)) {
             prev.clear();
             local.clear();
+            last = None;
         }
         out.push(result);
     }
@@ -197,6 +202,7 @@ struct Near<'a> {
     prev: &'a mut Predictor,
     local: &'a mut LocalLinear,
     x: &'a [f64],
+    last: &'a mut Option<State>,
 }
 
 /// Solve one point of a line from the predictor's starts, and record its solution.
@@ -221,12 +227,14 @@ fn solve_point(
             .into_iter()
             .chain(prev.last_start())
             .collect();
-        solve_from_budget(p, &starts, 8, Accuracy::relative(Accuracy::COARSEST))
+        let rough = Accuracy::relative(Accuracy::COARSEST);
+        solve_from_budget(p, &starts, 8, rough, near.last.as_ref())
     } else {
-        solve_from(p, &prev.starts())
+        solve_from_budget(p, &prev.starts(), 15, Accuracy::FULL, near.last.as_ref())
     };
     match result {
         Ok(sol) => {
+            *near.last = Some(sol.state.clone());
             prev.push(sol.unknowns);
             prev.liftoff = liftoff;
             if input.neighbours {

@@ -1,7 +1,9 @@
 //! A solve from starting points: the given ones, then the generic ones, then a
 //! continuation in k from soft terrain; the attempts and the failure they add up to.
 
-use super::{finish, Converged, NewtonFailure, NewtonResult, Problem, Solution, Start, TOLERANCE};
+use super::{
+    finish, Converged, NewtonFailure, NewtonResult, Problem, Solution, Start, State, TOLERANCE,
+};
 use crate::error::{Error, Result};
 use crate::params::Terrain;
 use crate::section::Accuracy;
@@ -63,17 +65,20 @@ impl Attempts {
 /// Solve trying the given starting points first (each for a few iterations), then the
 /// generic ones, then a continuation in k.
 pub fn solve_from(p: &Problem, starts: &[Start]) -> Result<Solution> {
-    solve_from_budget(p, starts, 15, Accuracy::FULL)
+    solve_from_budget(p, starts, 15, Accuracy::FULL, None)
 }
 
-/// [`solve_from`] with `budget` Newton iterations for each given start, and `first` the
+/// [`solve_from`] with `budget` Newton iterations for each given start, `first` the
 /// accuracy of a given start's first evaluation (coarse for a rough start, see
-/// [`Problem::newton_from`]; the generic starts always begin coarse).
+/// [`Problem::newton_from`]; the generic starts always begin coarse), and `near` a nearby
+/// solution whose suspension state the given starts' first evaluation starts from
+/// ([`Problem::newton_near`]).
 pub fn solve_from_budget(
     p: &Problem,
     starts: &[Start],
     budget: usize,
     first: Accuracy,
+    near: Option<&State>,
 ) -> Result<Solution> {
     let mut tries = Attempts {
         iterations: 0,
@@ -82,14 +87,14 @@ pub fn solve_from_budget(
     };
     // the generic starting points are only worked out when the given ones fail
     let rough = Accuracy::relative(Accuracy::COARSEST);
-    let given = starts.iter().map(|&s| (s, budget, first));
+    let given = starts.iter().map(|&s| (s, budget, first, near));
     let generic = std::iter::once(()).flat_map(|_| {
         p.starting_points()
             .into_iter()
-            .map(|y| (Start { y }, 60, rough))
+            .map(|y| (Start { y }, 60, rough, None))
     });
-    for (s0, max_iter, acc) in given.chain(generic) {
-        if let Some(c) = tries.record(p.newton_from(s0.y, max_iter, acc)) {
+    for (s0, max_iter, acc, near) in given.chain(generic) {
+        if let Some(c) = tries.record(p.newton_near(s0.y, max_iter, acc, near)) {
             return Ok(finish(c, tries.iterations, false));
         }
     }

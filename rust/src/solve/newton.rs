@@ -30,8 +30,22 @@ impl Problem<'_> {
     /// accuracy says too little and is evaluated again, as accurately as that residual
     /// needs; a coarse state is never returned.
     pub fn newton_from(&self, y0: Vector3<f64>, max_iter: usize, first: Accuracy) -> NewtonResult {
+        self.newton_near(y0, max_iter, first, None)
+    }
+
+    /// [`Problem::newton_from`] whose first evaluation solves the suspension geometry from
+    /// `near`'s (a nearby solution's: the previous point of a sweep) instead of from the
+    /// hard-ground state: 1.2 instead of 2.6 of its Newton steps, measured on random
+    /// designs.
+    pub fn newton_near(
+        &self,
+        y0: Vector3<f64>,
+        max_iter: usize,
+        first: Accuracy,
+        near: Option<&State>,
+    ) -> NewtonResult {
         let mut y = y0;
-        let (mut st, mut jac) = match self.evaluate_with_jacobian_acc(&y, None, first) {
+        let (mut st, mut jac) = match self.evaluate_with_jacobian_acc(&y, near, first) {
             Ok(s) => s,
             Err(e) => {
                 return Err(NewtonFailure {
@@ -45,7 +59,7 @@ impl Problem<'_> {
         let mut it = 0;
         let reason = loop {
             if !st.accuracy.is_full() && st.residual() < 10.0 * st.accuracy.tolerance() {
-                match self.evaluate_with_jacobian_acc(&y, None, next_accuracy(st.residual())) {
+                match self.evaluate_with_jacobian_acc(&y, Some(&st), next_accuracy(st.residual())) {
                     Ok((s, j)) => (st, jac) = (s, j),
                     Err(e) => break FailureReason::StartNotAdmissible(reason_of(&e)),
                 }
@@ -59,7 +73,7 @@ impl Problem<'_> {
             }
             let worst = st.residual();
             let fv = Vector3::new(st.f[0], st.f[1], st.f[2]);
-            let Some(mut dy) = jac.lu().solve(&fv).map(|d| -d) else {
+            let Some(mut dy) = solve3(&jac, &fv).map(|d| -d) else {
                 break FailureReason::SingularJacobian;
             };
             it += 1;
@@ -108,7 +122,7 @@ impl Problem<'_> {
         };
         // judged at full accuracy only
         if !st.accuracy.is_full() {
-            match self.evaluate_with_jacobian(&y, None) {
+            match self.evaluate_with_jacobian(&y, Some(&st)) {
                 Ok((s, j)) => (st, jac) = (s, j),
                 Err(_) => {
                     return Err(NewtonFailure {
@@ -129,6 +143,37 @@ impl Problem<'_> {
             reason,
         })
     }
+}
+
+/// x with J x = f for a 3×3 J: Gaussian elimination with partial pivoting, written out
+/// (nalgebra's general LU costs ~4× as much here, where it runs once a Newton step); None
+/// where J is singular or not finite.
+fn solve3(j: &Matrix3<f64>, f: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let mut a = [
+        [j[(0, 0)], j[(0, 1)], j[(0, 2)], f[0]],
+        [j[(1, 0)], j[(1, 1)], j[(1, 2)], f[1]],
+        [j[(2, 0)], j[(2, 1)], j[(2, 2)], f[2]],
+    ];
+    for c in 0..3 {
+        let p = (c..3).max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))?;
+        a.swap(c, p);
+        let piv = a[c][c];
+        if piv == 0.0 || !piv.is_finite() {
+            return None;
+        }
+        let pivot_row = a[c];
+        for row in a.iter_mut().skip(c + 1) {
+            let m = row[c] / piv;
+            for (v, p) in row.iter_mut().zip(pivot_row).skip(c) {
+                *v -= m * p;
+            }
+        }
+    }
+    let x2 = a[2][3] / a[2][2];
+    let x1 = (a[1][3] - a[1][2] * x2) / a[1][1];
+    let x0 = (a[0][3] - a[0][1] * x1 - a[0][2] * x2) / a[0][0];
+    let x = Vector3::new(x0, x1, x2);
+    x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
 /// The accuracy the next iterate needs after one with relative residual r: 1e-3 r⁴ (see
@@ -240,6 +285,33 @@ mod tests {
         let fresh = p.evaluate(&ok.y, None).unwrap();
         assert!(ok.state.residual() < TOLERANCE && fresh.residual() < TOLERANCE);
         assert!((ok.state.s / fresh.s - 1.0).abs() < 1e-13);
+    }
+
+    /// The 3×3 solve against nalgebra's LU on random and badly scaled systems, and None
+    /// for a singular one.
+    #[test]
+    fn solve3_matches_lu() {
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for i in 0..200 {
+            let scale = 10f64.powi(i % 7 - 3);
+            let j = Matrix3::from_fn(|_, c| rnd() * if c == 1 { scale } else { 1.0 });
+            let f = Vector3::new(rnd(), rnd(), rnd());
+            let want = j.lu().solve(&f).unwrap();
+            let got = solve3(&j, &f).unwrap();
+            assert!(
+                (got - want).amax() <= 1e-10 * want.amax(),
+                "{got} vs {want}"
+            );
+            assert!((j * got - f).amax() < 1e-12);
+        }
+        let singular = Matrix3::new(1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 1.0, 1.0);
+        assert!(solve3(&singular, &Vector3::new(1.0, 1.0, 1.0)).is_none());
     }
 
     /// A run whose first iterates are evaluated coarsely returns a full-accuracy state (a
