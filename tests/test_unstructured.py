@@ -86,3 +86,22 @@ def test_sensitivities_of_unstructured_points_keep_their_place(designs):
         single = tp.sensitivity(t, tp.Terrain(k=float(k[i]), n=float(n[i])))
         for p in ("weight", "k", "initial_tension"):
             assert res.sensitivities["mmp"][p][i] == pytest.approx(single.d("mmp", p), rel=1e-6), (i, p)
+
+
+def test_inputs_that_are_not_finite_mark_their_points_only(designs):
+    """NaN or infinite per-point inputs in an unstructured sweep are refused point by point
+    (the Morton order counts them as their input's lowest); the other points are solved as
+    without them."""
+    k, n, d = designs
+    m = 400
+    kk, nn, w = k[:m].copy(), n[:m].copy(), d["weight"][:m].copy()
+    kk[5], w[7], nn[300] = np.nan, np.inf, -np.inf
+    res = tp.sweep(T, k=kk, n=nn, weight=w, outputs=("mmp", "sinkage"))
+    bad = [5, 7, 300]
+    assert list(np.flatnonzero(res.status != 0)) == bad
+    assert all(res.status[i] == 1 for i in bad)
+    assert "k" in res.messages[(5,)] and "weight" in res.messages[(7,)] and "n" in res.messages[(300,)]
+    good = np.setdiff1d(np.arange(m), bad)
+    for i in good[::37]:
+        cold = tp.solve(T.replace(weight=float(w[i])), tp.Terrain(k=float(kk[i]), n=float(nn[i])))
+        assert res.mmp[i] == pytest.approx(cold.mmp, rel=1e-12), i

@@ -17,6 +17,7 @@ __all__ = [
     "GeneralSolution",
     "InvalidParameterError",
     "general_sensitivity",
+    "morton_order",
     "OUTPUT_COLUMNS",
     "PAPER_VEHICLES",
     "SENS_OUTPUTS",
@@ -137,6 +138,11 @@ def solve_batch(
     columns: list[str] | None = None,
     neighbours: bool = False,
 ) -> _BatchOutput: ...
+def morton_order(columns: list[npt.NDArray[np.float64]], threads: int | None = None) -> npt.NDArray[np.int64]:
+    """The order an unstructured sweep solves its points in (a Morton curve over the
+    columns, the first the most significant; values that are not finite count as the
+    lowest)."""
+
 def sensitivity(track: dict[str, Any], k: float, n: float, geometry: str = "exact") -> _SensitivityOutput: ...
 def parameters() -> list[_ParameterRow]:
     """The parameter table: one dict a parameter (name, symbol, unit, kind, valid, default,

@@ -108,28 +108,16 @@ def whole_lines(value: Any, default: int, name: str) -> int:
     return max(line, -(-c // line) * line)
 
 
-def solve_order(columns: list[np.ndarray]) -> np.ndarray:
+def solve_order(columns: list[np.ndarray], threads: int | None = None) -> np.ndarray:
     """An order of unstructured points (several inputs different from point to point) along
     a Morton (Z-order) curve over their inputs, each scaled to its range, the first column
     the most significant: neighbours in that order are neighbours in the input space, so
-    each point's warm start from the previous one works. Deterministic in the set of points
-    (a stable sort of the codes), so results do not depend on the order the user gave them
-    in beyond round-off."""
-    d = len(columns)
-    bits = max(1, min(16, 63 // d))
-    levels = 1 << bits
-    # the bits of a value spread to every d-th position, by table
-    spread = np.zeros(levels, dtype=np.uint64)
-    values = np.arange(levels, dtype=np.uint64)
-    for b in range(bits):
-        spread |= ((values >> np.uint64(b)) & np.uint64(1)) << np.uint64(b * d)
-    code = np.zeros(len(columns[0]), dtype=np.uint64)
-    for i, c in enumerate(columns):
-        lo, hi = float(np.min(c)), float(np.max(c))
-        scale = (levels - 1) / (hi - lo) if hi > lo else 0.0
-        q = ((c - lo) * scale).astype(np.int64)
-        code |= spread[q] << np.uint64(d - 1 - i)
-    return np.argsort(code, kind="stable")
+    each point's warm start from the previous one works. The codes are sorted with their
+    positions breaking ties, so results do not depend on the order the user gave the
+    points in beyond round-off. A value that is not finite counts as its input's lowest
+    (the point is refused when it is solved). Computed and sorted in the core."""
+    cols = [np.require(c, np.float64, ["C", "A"]).reshape(-1) for c in columns]
+    return _core.morton_order(cols, threads)
 
 
 class Collector:

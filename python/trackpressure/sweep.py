@@ -323,7 +323,7 @@ def sweep(
     order = None
     if len(inner) == 1 and m >= 2 * _core.BATCH_LINE and len(varying) >= 2:
         cols = [np.log(flat[v]) if v == "k" and np.all(flat[v] > 0) else flat[v] for v in varying]
-        order = solve_order(cols)
+        order = solve_order(cols, threads)
         flat = {name: (a[order] if len(a) == m else a) for name, a in flat.items()}
     bar, callback = _progress_bar(progress, total)
     done = 0

@@ -111,6 +111,53 @@ impl BatchInput<'_> {
     }
 }
 
+/// An order of unstructured points (several inputs different from point to point) along a
+/// Morton (Z-order) curve over their inputs, `columns[0]` the most significant: each input
+/// scaled to its range over the points (its finite values; a value that is not finite counts
+/// as the lowest, and its point is refused when it is solved), quantized to
+/// `min(16, 63 / columns)` bits, the bits interleaved. Points are sorted by their codes, ties
+/// by position, so neighbours in the order are neighbours in the input space and the order
+/// depends on the set of points (up to ties: points within one quantum of each other in
+/// every input).
+pub fn morton_order(columns: &[&[f64]]) -> Vec<usize> {
+    let m = columns.first().map_or(0, |c| c.len());
+    let d = columns.len().max(1);
+    let bits = (63 / d).clamp(1, 16);
+    let levels = 1u64 << bits;
+    // the bits of a level spread to every d-th position
+    let spread = |v: u64| -> u64 { (0..bits).fold(0, |acc, b| acc | (((v >> b) & 1) << (b * d))) };
+    let table: Vec<u64> = (0..levels).map(spread).collect();
+    let mut code = vec![0u64; m];
+    for (i, c) in columns.iter().enumerate() {
+        let (lo, hi) = c
+            .iter()
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+        let scale = if hi > lo {
+            (levels - 1) as f64 / (hi - lo)
+        } else {
+            0.0
+        };
+        let shift = d - 1 - i;
+        for (code, &v) in code.iter_mut().zip(c.iter()) {
+            // (truncation, as the level of the value's quantum; not finite: level 0)
+            let q = if v.is_finite() {
+                (((v - lo) * scale) as u64).min(levels - 1)
+            } else {
+                0
+            };
+            *code |= table[q as usize] << shift;
+        }
+    }
+    // (code, position) pairs sorted in place: contiguous, where sorting positions by their
+    // codes would look each code up at random
+    let mut keyed: Vec<(u64, usize)> = code.into_iter().zip(0..m).collect();
+    keyed.par_sort_unstable();
+    keyed.into_iter().map(|(_, j)| j).collect()
+}
+
 /// One point's outcome.
 #[derive(Debug, Clone)]
 pub enum PointResult {
@@ -400,6 +447,31 @@ mod tests {
                 other => panic!("{other:?}"),
             }
         }
+    }
+
+    /// The Morton order: the most significant input decides first, the next breaks its
+    /// ties, equal codes keep their positions; inputs that are not finite count as the
+    /// lowest; any permutation of the points gives the same points in the same order.
+    #[test]
+    fn morton_order_follows_the_inputs() {
+        let a = [0.9, 0.1, 0.5, 0.1, f64::NAN, 0.5];
+        let b = [0.0, 1.0, 0.0, 0.0, 0.5, 2.0];
+        let order = morton_order(&[&a, &b]);
+        // codes: a's bit above b's at every level; NaN at a's lowest level
+        assert_eq!(order.len(), 6);
+        let pos = |i: usize| order.iter().position(|&j| j == i).unwrap();
+        assert!(pos(3) < pos(1), "{order:?}"); // same a, lower b first
+        assert!(
+            pos(1) < pos(2) && pos(2) < pos(5) && pos(5) < pos(0),
+            "{order:?}"
+        );
+        assert!(pos(4) < pos(2), "{order:?}");
+        let perm = [5, 3, 0, 4, 1, 2];
+        let pa: Vec<f64> = perm.iter().map(|&i| a[i]).collect();
+        let pb: Vec<f64> = perm.iter().map(|&i| b[i]).collect();
+        let again: Vec<usize> = morton_order(&[&pa, &pb]).iter().map(|&j| perm[j]).collect();
+        assert_eq!(again, order);
+        assert!(morton_order(&[]).is_empty());
     }
 
     #[test]

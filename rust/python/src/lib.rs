@@ -6,7 +6,10 @@ use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use trackpressure_core::batch::{solve_batch as core_batch, BatchInput, Field, PointResult, LINE};
+use trackpressure_core::batch::{
+    morton_order as core_morton_order, solve_batch as core_batch, BatchInput, Field, PointResult,
+    LINE,
+};
 use trackpressure_core::error::Error;
 use trackpressure_core::general::{
     solve_general as core_general, GeneralCurve, GeneralOutputs, Layout,
@@ -691,6 +694,39 @@ fn solve_batch<'py>(
     Ok(d)
 }
 
+/// The order an unstructured sweep solves its points in: along a Morton curve over the
+/// given inputs (1-D float arrays of one length, the first the most significant), sorted on
+/// `threads` threads. Returns the point indices (int64) in that order.
+#[pyfunction]
+#[pyo3(signature = (columns, threads = None))]
+fn morton_order<'py>(
+    py: Python<'py>,
+    columns: Vec<PyReadonlyArray1<'py, f64>>,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    let slices: Vec<&[f64]> = columns
+        .iter()
+        .map(|c| c.as_slice())
+        .collect::<Result<_, _>>()?;
+    if let Some(bad) = slices.iter().position(|c| c.len() != slices[0].len()) {
+        return Err(PyValueError::new_err(format!(
+            "columns: column {bad} has {} values, column 0 {}: must have one length",
+            slices[bad].len(),
+            slices[0].len()
+        )));
+    }
+    let pool = checked_pool(threads)?;
+    let order = py.detach(|| match pool.as_deref() {
+        Some(p) => p.install(|| core_morton_order(&slices)),
+        None => core_morton_order(&slices),
+    });
+    Ok(order
+        .into_iter()
+        .map(|i| i as i64)
+        .collect::<Vec<_>>()
+        .into_pyarray(py))
+}
+
 /// Sensitivities of one solve: outputs, parameters, their values, the derivative matrix
 /// (outputs x parameters; per degree for angles), and the finite changes for one more
 /// road wheel / roller.
@@ -1089,6 +1125,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(paper_vehicle, m)?)?;
     m.add_class::<PySolution>()?;
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(morton_order, m)?)?;
     m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
     m.add("BATCH_LINE", LINE)?;
     m.add("ACCEPT_RESIDUAL", trackpressure_core::solve::ACCEPT)?;
