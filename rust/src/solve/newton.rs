@@ -28,7 +28,8 @@ impl Problem<'_> {
     /// a few hundredths of its own error, so the next evaluation asks for 1e-3 r⁴ (round-off
     /// from r ≈ 1e-4 on). A coarse state whose residual is within ten times its
     /// accuracy says too little and is evaluated again, as accurately as that residual
-    /// needs; a coarse state is never returned.
+    /// needs; so is a coarse state that is already polished: a coarse state is never
+    /// returned.
     pub fn newton_from(&self, y0: Vector3<f64>, max_iter: usize, first: Accuracy) -> NewtonResult {
         self.newton_near(y0, max_iter, first, None)
     }
@@ -58,7 +59,9 @@ impl Problem<'_> {
         let merit = |s: &State| s.f.iter().map(|v| v * v).sum::<f64>();
         let mut it = 0;
         let reason = loop {
-            if !st.accuracy.is_full() && st.residual() < 10.0 * st.accuracy.tolerance() {
+            // (a polished state is returned: at full accuracy only)
+            let vague = st.residual() < 10.0 * st.accuracy.tolerance() || self.polished(&st);
+            if !st.accuracy.is_full() && vague {
                 match self.evaluate_with_jacobian_acc(&y, Some(&st), next_accuracy(st.residual())) {
                     Ok((s, j)) => (st, jac) = (s, j),
                     Err(e) => break FailureReason::StartNotAdmissible(reason_of(&e)),
@@ -154,24 +157,37 @@ fn solve3(j: &Matrix3<f64>, f: &Vector3<f64>) -> Option<Vector3<f64>> {
         [j[(1, 0)], j[(1, 1)], j[(1, 2)], f[1]],
         [j[(2, 0)], j[(2, 1)], j[(2, 2)], f[2]],
     ];
-    for c in 0..3 {
-        let p = (c..3).max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))?;
-        a.swap(c, p);
-        let piv = a[c][c];
-        if piv == 0.0 || !piv.is_finite() {
-            return None;
-        }
-        let pivot_row = a[c];
-        for row in a.iter_mut().skip(c + 1) {
-            let m = row[c] / piv;
-            for (v, p) in row.iter_mut().zip(pivot_row).skip(c) {
-                *v -= m * p;
+    // the pivot of column c: the largest entry at or below row c, swapped up
+    fn pivot(a: &mut [[f64; 4]; 3], c: usize) -> Option<f64> {
+        let mut p = c;
+        for r in c + 1..3 {
+            if a[r][c].abs() > a[p][c].abs() {
+                p = r;
             }
         }
+        a.swap(c, p);
+        let v = a[c][c];
+        (v != 0.0 && v.is_finite()).then_some(v)
     }
-    let x2 = a[2][3] / a[2][2];
-    let x1 = (a[1][3] - a[1][2] * x2) / a[1][1];
-    let x0 = (a[0][3] - a[0][1] * x1 - a[0][2] * x2) / a[0][0];
+    // row r less m times row c (columns c.. only)
+    fn eliminate(a: &mut [[f64; 4]; 3], r: usize, c: usize, m: f64) {
+        let rc = a[c];
+        let row = &mut a[r];
+        for k in c..4 {
+            row[k] -= m * rc[k];
+        }
+    }
+    let p0 = pivot(&mut a, 0)?;
+    let (m1, m2) = (a[1][0] / p0, a[2][0] / p0);
+    eliminate(&mut a, 1, 0, m1);
+    eliminate(&mut a, 2, 0, m2);
+    let p1 = pivot(&mut a, 1)?;
+    let m = a[2][1] / p1;
+    eliminate(&mut a, 2, 1, m);
+    let p2 = pivot(&mut a, 2)?;
+    let x2 = a[2][3] / p2;
+    let x1 = (a[1][3] - a[1][2] * x2) / p1;
+    let x0 = (a[0][3] - a[0][1] * x1 - a[0][2] * x2) / p0;
     let x = Vector3::new(x0, x1, x2);
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
@@ -326,7 +342,7 @@ mod tests {
             let y0 = p.starting_points()[0];
             let coarse = p.newton_from(y0, 60, rough).unwrap();
             let full = p.newton(y0, 60).unwrap();
-            assert!(coarse.state.accuracy.is_full());
+            assert_eq!(coarse.state.accuracy, Accuracy::FULL);
             let fresh = p.evaluate(&coarse.y, None).unwrap();
             assert!(
                 fresh.residual() < TOLERANCE,
