@@ -36,8 +36,8 @@ impl Problem<'_> {
 
     /// [`Problem::newton_from`] whose first evaluation solves the suspension geometry from
     /// `near`'s (a nearby solution's: the previous point of a sweep) instead of from the
-    /// hard-ground state: 1.2 instead of 2.6 of its Newton steps, measured on random
-    /// designs.
+    /// hard-ground state (on random designs the geometry takes 1.35 Newton steps an
+    /// evaluation on average instead of 1.48).
     pub fn newton_near(
         &self,
         y0: Vector3<f64>,
