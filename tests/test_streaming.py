@@ -69,3 +69,49 @@ def test_streamed_sweep_restrictions(tmp_path):
         tp.sweep([T, T], k=KS, n=1.0, out=tmp_path / "x.zarr")
     with pytest.raises(ValueError, match="periodic"):
         tp.sweep(T, k=KS, n=1.0, out=tmp_path / "x.zarr", model="general")
+
+
+def test_streamed_unstructured_sweep_follows_neighbours(tmp_path):
+    """Random designs streamed to disk are solved, chunk by chunk, in a Morton order of the
+    chunk's points: as accurate as the in-memory sweep (to round-off: the orders differ),
+    with its few iterations instead of those of the input order, the same whatever the
+    order of the points within a chunk, and resumed to the same digits."""
+    rng = np.random.default_rng(161)
+    m = 3000
+    k = np.exp(rng.uniform(np.log(300.0), np.log(1e4), m))
+    n = rng.uniform(0.3, 1.6, m)
+    w = T.weight * rng.uniform(0.7, 1.3, m)
+    b = T.track_width * rng.uniform(0.7, 1.3, m)
+    outs = ("mmp", "sinkage", "track_tension", "iterations")
+    mem = tp.sweep(T, k=k, n=n, weight=w, track_width=b, outputs=outs)
+    res = tp.sweep(T, k=k, n=n, weight=w, track_width=b, outputs=outs, out=tmp_path / "u.zarr", chunk_size=1024)
+    assert np.all(res.status == 0)
+    for name in ("mmp", "sinkage", "track_tension"):
+        np.testing.assert_allclose(getattr(res, name), getattr(mem, name), rtol=1e-12)
+    # neighbours, not the input order (which takes ~6.6 iterations a point)
+    assert np.mean(res.iterations) < 1.25 * np.mean(mem.iterations)
+    # a permutation within each chunk: the same results, permuted
+    perm = np.concatenate([lo + rng.permutation(min(1024, m - lo)) for lo in range(0, m, 1024)])
+    again = tp.sweep(
+        T,
+        k=k[perm],
+        n=n[perm],
+        weight=w[perm],
+        track_width=b[perm],
+        outputs=outs,
+        out=tmp_path / "p.zarr",
+        chunk_size=1024,
+    )
+    np.testing.assert_allclose(again.mmp, res.mmp[perm], rtol=1e-12)
+
+    # interrupted after the first chunk and resumed: bit for bit the uninterrupted store
+    def stop_after_one(done, total):
+        if done >= 1024:
+            raise KeyboardInterrupt
+
+    path = tmp_path / "r.zarr"
+    with pytest.raises(KeyboardInterrupt):
+        tp.sweep(T, k=k, n=n, weight=w, track_width=b, outputs=outs, out=path, chunk_size=1024, progress=stop_after_one)
+    resumed = tp.sweep(T, k=k, n=n, weight=w, track_width=b, outputs=outs, out=path, chunk_size=1024)
+    assert resumed.complete
+    np.testing.assert_array_equal(resumed.mmp, res.mmp)

@@ -5,6 +5,7 @@ whole warm-start lines, and the collector that turns the core's answers into a
 
 from __future__ import annotations
 
+import math
 import os
 from typing import TYPE_CHECKING, Any
 
@@ -106,6 +107,29 @@ def whole_lines(value: Any, default: int, name: str) -> int:
         raise invalid(name, value, "an integer >= 1")
     line = _core.BATCH_LINE
     return max(line, -(-c // line) * line)
+
+
+def unstructured_inputs(arrays: dict[str, np.ndarray], shape: tuple[int, ...]) -> list[str]:
+    """The inputs an unstructured sweep is ordered by: for a 1-D sweep with two or more
+    per-point inputs (no grid structure to follow), their names, n first (it changes the
+    solution most), then k, then the fields; otherwise none."""
+    m = math.prod(shape)
+    if len(shape) != 1 or m < 2 * _core.BATCH_LINE:
+        return []
+    varying = sorted(
+        (name for name, a in arrays.items() if a.size == m and a.size > 1),
+        key=lambda v: {"n": 0, "k": 1}.get(v, 2),
+    )
+    return varying if len(varying) >= 2 else []
+
+
+def points_order(flat: dict[str, np.ndarray], names: list[str], threads: int | None) -> np.ndarray | None:
+    """The order to solve the flat points in (:func:`solve_order` over the inputs ``names``,
+    ln k for a positive k), or None when there are none or too few points to order."""
+    if not names or len(flat[names[0]]) < 2 * _core.BATCH_LINE:
+        return None
+    cols = [np.log(flat[v]) if v == "k" and np.all(flat[v] > 0) else flat[v] for v in names]
+    return solve_order(cols, threads)
 
 
 def solve_order(columns: list[np.ndarray], threads: int | None = None) -> np.ndarray:

@@ -21,7 +21,16 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from .batching import as_array, broadcast_shape, check_geometry_and_fields, check_threads, kept_outputs, whole_lines
+from .batching import (
+    as_array,
+    broadcast_shape,
+    check_geometry_and_fields,
+    check_threads,
+    kept_outputs,
+    points_order,
+    unstructured_inputs,
+    whole_lines,
+)
 from .model import TrackSystem
 
 #: the store format's version (group attribute ``trackpressure_sweep``)
@@ -199,6 +208,9 @@ def stream_sweep(
                 "track": {key: (None if v is None else v) for key, v in track.to_dict().items()},
             }
         )
+    # unstructured points: each chunk solved in a Morton order of its own points (results
+    # depend on the chunk size, which the store records, not on the order of the points)
+    ordered_by = unstructured_inputs(arrays, shape)
     done_flags = np.asarray(group["chunk_done"][:], dtype=bool)
     done_points = sum(min(chunk, total - int(i) * chunk) for i in np.flatnonzero(done_flags))
     for c in range(nchunks):
@@ -209,26 +221,37 @@ def stream_sweep(
         part = {
             name: np.ascontiguousarray(v[idx] if shape else v.reshape(1), dtype=np.float64) for name, v in views.items()
         }
+        order = points_order(part, ordered_by, threads)
+        solved = part if order is None else {name: a[order] for name, a in part.items()}
         answer = _core.solve_batch(
             base,
-            {name: a for name, a in part.items() if name not in ("k", "n")},
-            part["k"],
-            part["n"],
+            {name: a for name, a in solved.items() if name not in ("k", "n")},
+            solved["k"],
+            solved["n"],
             geometry,
             threads,
             False,
             None if outputs is None else list(kept),
+            order is not None,
         )
         width = hi - lo
         table = np.broadcast_to(answer["table"], (len(kept), width))
+        status = np.broadcast_to(answer["status"], (width,))
+        flags = np.broadcast_to(answer["flags"], (width,))
+        messages = [(int(i), msg) for i, msg in answer["messages"]]
+        if order is not None:
+            # back to the points' own order: entry j was solved for point order[j]
+            table, status, flags = np.empty_like(table), np.empty_like(status), np.empty_like(flags)
+            table[:, order], status[order], flags[order] = answer["table"], answer["status"], answer["flags"]
+            messages = [(int(order[i]), msg) for i, msg in messages]
         for i, name in enumerate(kept):
             group[name][lo:hi] = table[i]
         for name, a in part.items():
             group[name][lo:hi] = np.broadcast_to(a, (width,))
-        group["status"][lo:hi] = np.broadcast_to(answer["status"], (width,))
-        group["warning_flags"][lo:hi] = np.broadcast_to(answer["flags"], (width,))
+        group["status"][lo:hi] = status
+        group["warning_flags"][lo:hi] = flags
         with open(_messages_file(path, c), "w", encoding="utf-8") as fh:
-            json.dump([[lo + int(i), msg] for i, msg in answer["messages"]], fh)
+            json.dump([[lo + i, msg] for i, msg in messages], fh)
         group["chunk_done"][c] = True  # last: the chunk counts only once all of it is written
         done_points += width
         if progress is not None:

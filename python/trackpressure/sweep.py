@@ -18,7 +18,8 @@ from .batching import (
     check_geometry_and_fields,
     check_threads,
     kept_outputs,
-    solve_order,
+    points_order,
+    unstructured_inputs,
     whole_lines,
 )
 from .model import Terrain, TrackSystem, check_model
@@ -315,15 +316,8 @@ def sweep(
     n_used = np.empty(total)
     # unstructured points (several inputs varying from point to point, no grid): solved in
     # a Morton order over the inputs so that warm starts follow neighbours
-    # n first (it changes the solution most), then k, then the fields
-    varying = sorted(
-        (name for name, a in arrays.items() if a.size == m and a.size > 1),
-        key=lambda v: {"n": 0, "k": 1}.get(v, 2),
-    )
-    order = None
-    if len(inner) == 1 and m >= 2 * _core.BATCH_LINE and len(varying) >= 2:
-        cols = [np.log(flat[v]) if v == "k" and np.all(flat[v] > 0) else flat[v] for v in varying]
-        order = solve_order(cols, threads)
+    order = points_order(flat, unstructured_inputs(arrays, inner), threads)
+    if order is not None:
         flat = {name: (a[order] if len(a) == m else a) for name, a in flat.items()}
     bar, callback = _progress_bar(progress, total)
     done = 0
