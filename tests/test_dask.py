@@ -111,3 +111,20 @@ def test_all_scalar_inputs_like_a_local_sweep(client):
     loc = tp.sweep(T, k=2000.0, n=1.0)
     assert r.shape == loc.shape == ()
     assert r.mmp == loc.mmp and r.status == loc.status == tp.CONVERGED
+
+
+def test_random_designs_follow_neighbours_in_each_task(client):
+    """Random designs (per-point arrays) on the cluster: each task solves its own points in
+    a Morton order, as accurate as the local sweep (to round-off) and with its few
+    iterations, not those of the input order."""
+    rng = np.random.default_rng(9)
+    m = 2048
+    k = np.exp(rng.uniform(np.log(300.0), np.log(1e4), m))
+    n = rng.uniform(0.3, 1.6, m)
+    w = T.weight * rng.uniform(0.7, 1.3, m)
+    r = tpd.sweep(T, k, n, client=client, chunk_points=1024, weight=w)
+    loc = tp.sweep(T, k=k, n=n, weight=w)
+    assert np.all(r.status == 0)
+    for name in ("mmp", "sinkage", "track_tension"):
+        np.testing.assert_allclose(getattr(r, name), getattr(loc, name), rtol=1e-12)
+    assert np.mean(r.iterations) < 1.25 * np.mean(loc.iterations)

@@ -132,6 +132,34 @@ def points_order(flat: dict[str, np.ndarray], names: list[str], threads: int | N
     return solve_order(cols, threads)
 
 
+def solve_points(
+    base: dict[str, Any],
+    part: dict[str, np.ndarray],
+    ordered_by: list[str],
+    geometry: str,
+    threads: int | None,
+    columns: list[str] | None = None,
+) -> dict[str, Any]:
+    """The core's batch over the points ``part`` (k, n and the varied fields, arrays of one
+    length): solved in the order :func:`points_order` gives over the inputs ``ordered_by``
+    (none: as given), the answer (table, status, flags, messages) in the points' own order."""
+    order = points_order(part, ordered_by, threads)
+    solved = part if order is None else {name: a[order] for name, a in part.items()}
+    fields = {name: a for name, a in solved.items() if name not in ("k", "n")}
+    answer: dict[str, Any] = dict(
+        _core.solve_batch(base, fields, solved["k"], solved["n"], geometry, threads, False, columns, order is not None)
+    )
+    if order is not None:
+        # entry j was solved for point order[j]
+        for key in ("table", "status", "flags"):
+            solved_order = answer[key]
+            own = np.empty_like(solved_order)
+            own[..., order] = solved_order
+            answer[key] = own
+        answer["messages"] = [(int(order[i]), msg) for i, msg in answer["messages"]]
+    return answer
+
+
 def solve_order(columns: list[np.ndarray], threads: int | None = None) -> np.ndarray:
     """An order of unstructured points (several inputs different from point to point) along
     a Morton (Z-order) curve over their inputs, each scaled to its range, the first column

@@ -16,8 +16,16 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
-from .batching import OUTPUTS, Collector, as_array, broadcast_shape, check_geometry_and_fields, whole_lines
+from .batching import (
+    OUTPUTS,
+    Collector,
+    as_array,
+    broadcast_shape,
+    check_geometry_and_fields,
+    solve_points,
+    unstructured_inputs,
+    whole_lines,
+)
 from .model import TrackSystem
 from .sweep import SweepResult
 
@@ -38,7 +46,9 @@ def _solve_chunk(
     geometry: str,
     threads: int,
 ) -> dict[str, Any]:
-    """Solve the points lo..hi of the C-ordered grid `shape` (runs on a worker)."""
+    """Solve the points lo..hi of the C-ordered grid `shape` (runs on a worker); random
+    designs (a 1-D sweep of several per-point inputs) in a Morton order of the task's own
+    points."""
     idx = np.unravel_index(np.arange(lo, hi), shape) if shape else ()
     pts = {}
     for name, a in arrays.items():
@@ -46,9 +56,7 @@ def _solve_chunk(
         # an aligned, contiguous float64 copy: arrays that come through pickling (scattered
         # 0-d inputs) can be misaligned, which the core refuses
         pts[name] = np.require(b[idx] if shape else np.array(b).reshape(1), np.float64, ["C", "A", "O"])
-    k = pts.pop("k")
-    n = pts.pop("n")
-    return dict(_core.solve_batch(base, pts, k, n, geometry, threads))
+    return solve_points(base, pts, unstructured_inputs(arrays, shape), geometry, threads)
 
 
 def _prepare(track: TrackSystem, k: Any, n: Any, geometry: str, vary: dict[str, Any]) -> Any:

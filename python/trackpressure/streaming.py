@@ -20,14 +20,13 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
 from .batching import (
     as_array,
     broadcast_shape,
     check_geometry_and_fields,
     check_threads,
     kept_outputs,
-    points_order,
+    solve_points,
     unstructured_inputs,
     whole_lines,
 )
@@ -221,29 +220,12 @@ def stream_sweep(
         part = {
             name: np.ascontiguousarray(v[idx] if shape else v.reshape(1), dtype=np.float64) for name, v in views.items()
         }
-        order = points_order(part, ordered_by, threads)
-        solved = part if order is None else {name: a[order] for name, a in part.items()}
-        answer = _core.solve_batch(
-            base,
-            {name: a for name, a in solved.items() if name not in ("k", "n")},
-            solved["k"],
-            solved["n"],
-            geometry,
-            threads,
-            False,
-            None if outputs is None else list(kept),
-            order is not None,
-        )
+        answer = solve_points(base, part, ordered_by, geometry, threads, None if outputs is None else list(kept))
         width = hi - lo
         table = np.broadcast_to(answer["table"], (len(kept), width))
         status = np.broadcast_to(answer["status"], (width,))
         flags = np.broadcast_to(answer["flags"], (width,))
         messages = [(int(i), msg) for i, msg in answer["messages"]]
-        if order is not None:
-            # back to the points' own order: entry j was solved for point order[j]
-            table, status, flags = np.empty_like(table), np.empty_like(status), np.empty_like(flags)
-            table[:, order], status[order], flags[order] = answer["table"], answer["status"], answer["flags"]
-            messages = [(int(order[i]), msg) for i, msg in messages]
         for i, name in enumerate(kept):
             group[name][lo:hi] = table[i]
         for name, a in part.items():
