@@ -26,7 +26,7 @@ impl Problem<'_> {
     /// accurately as the step from it needs: the residual r of an iterate predicts about r²
     /// at the next (quadratic convergence), and the step from there needs the residuals to
     /// a few hundredths of its own error, so the next evaluation asks for 1e-3 r⁴ (round-off
-    /// from r ≈ 1e-4 on). A coarse state whose residual is within ten times its
+    /// from r ≈ 3e-4 on). A coarse state whose residual is within ten times its
     /// accuracy says too little and is evaluated again, as accurately as that residual
     /// needs; so is a coarse state that is already polished: a coarse state is never
     /// returned.
