@@ -4,9 +4,22 @@
 //! layer's Morton order); `points` of them, as whole lines of the sweep spread evenly over
 //! the file (a sample of the whole input space), are solved on one thread, `reps` times.
 //!
+//! The file of `benches/bench_unstructured.py`'s designs, in that order:
+//!
 //! ```text
+//! python - <<'PY'
+//! import numpy as np, trackpressure as tp
+//! from trackpressure.batching import solve_order
+//! t, m, rng = tp.paper_vehicle("I"), 10**6, np.random.default_rng(16)
+//! f = ["weight", "track_width", "initial_tension", "road_wheel_radius"]
+//! d = {x: getattr(t, x) * rng.uniform(0.7, 1.3, m) for x in f}
+//! d["road_wheel_radius"] = np.minimum(d["road_wheel_radius"], 0.37)
+//! k = np.exp(rng.uniform(np.log(300.0), np.log(1e4), m)); n = rng.uniform(0.3, 1.6, m)
+//! o = solve_order([n, np.log(k)] + [d[x] for x in f])
+//! np.stack([n[o], k[o]] + [d[x][o] for x in f]).astype("<f8").tofile("designs.bin")
+//! PY
 //! cargo build --release --example profile_unstructured
-//! valgrind --tool=callgrind target/release/examples/profile_unstructured designs.bin 20000
+//! valgrind --tool=callgrind target/release/examples/profile_unstructured designs.bin 30000
 //! ```
 //!
 //! Arguments: file [points reps] (defaults: all points, 1 rep).
