@@ -281,16 +281,19 @@ fn solve_point(
     };
     match result {
         Ok(sol) => {
-            *near.last = Some(sol.state.clone());
             prev.push(sol.unknowns);
             prev.liftoff = liftoff;
             if input.neighbours {
                 near.local.push(near.x, sol.unknowns);
             }
             let outputs = Box::new(Outputs::new(p.track, p.terrain, &sol));
+            // the state seeds the next point's geometry (moved, copied only where the
+            // sensitivities take the solution)
             let sens = if input.sensitivities {
+                *near.last = Some(sol.state.clone());
                 Some(Box::new(point_sensitivities(base_params, p, sol)))
             } else {
+                *near.last = Some(sol.state);
                 None
             };
             PointResult::Ok(outputs, sens)

@@ -30,19 +30,25 @@ const EXTRAPOLATION_DEGREE: usize = 5;
 
 /// The next point of a line by exact polynomial extrapolation through `y` and the
 /// solutions before it (`prev`, most recent first), of the highest degree they allow up to
-/// [`EXTRAPOLATION_DEGREE`]: Σ_i (−1)^i C(d+1, i+1) y_{−i}.
+/// [`EXTRAPOLATION_DEGREE`], with the periodic sweeps' weights
+/// ([`crate::predictor::exact_extrapolation`]).
 fn extrapolate(y: &DVector<f64>, prev: &[DVector<f64>]) -> DVector<f64> {
     let d = prev.len().min(EXTRAPOLATION_DEGREE);
-    let mut out = y * (d as f64 + 1.0);
-    let mut binom = d as f64 + 1.0; // C(d+1, 1)
+    let Some(w) = crate::predictor::exact_extrapolation(d) else {
+        return y.clone();
+    };
+    // weights oldest first: prev[d − 1], …, prev[0], y
+    let mut out = y * w[d];
     for (i, p) in prev[..d].iter().enumerate() {
-        // C(d+1, i+2) from C(d+1, i+1)
-        binom *= (d - i) as f64 / (i + 2) as f64;
-        let sign = if i % 2 == 0 { -1.0 } else { 1.0 };
-        out.axpy(sign * binom, p, 1.0);
+        out.axpy(w[d - 1 - i], p, 1.0);
     }
     out
 }
+
+const _: () = assert!(
+    EXTRAPOLATION_DEGREE <= 5,
+    "the predictor's exact rules go to degree 5"
+);
 
 /// What a point hands the next one in its line.
 struct Warm {

@@ -20,6 +20,15 @@ pub struct Predictor {
     pub liftoff: bool,
 }
 
+/// The weights (oldest first) of the exact polynomial extrapolation of degree `d` (1 to
+/// 5) through the last d + 1 equally spaced solutions, for the next one; None beyond.
+/// Shared with the general model's sweeps.
+pub fn exact_extrapolation(d: usize) -> Option<&'static [f64]> {
+    (1..=Predictor::MAX_DEGREE)
+        .contains(&d)
+        .then(|| rules()[d - 1].as_slice())
+}
+
 /// Extrapolation rules: weights on the last m solutions (oldest first) for the next one.
 fn rules() -> &'static [Vec<f64>] {
     static RULES: std::sync::OnceLock<Vec<Vec<f64>>> = std::sync::OnceLock::new();
@@ -157,8 +166,6 @@ pub struct LocalLinear {
     sy: Vector3<f64>,
     suu: [[f64; LocalLinear::MAX_DIM]; LocalLinear::MAX_DIM],
     suy: [Vector3<f64>; LocalLinear::MAX_DIM],
-    /// whether the solutions are on the lift-off branch of the shape unknown (n < 1)
-    pub liftoff: bool,
 }
 
 impl LocalLinear {
@@ -179,7 +186,6 @@ impl LocalLinear {
             sy: Vector3::zeros(),
             suu: [[0.0; M]; M],
             suy: [Vector3::zeros(); M],
-            liftoff: false,
         }
     }
 
@@ -333,7 +339,7 @@ mod tests {
         for i in 0..30 {
             let x = [rnd(), 5.0 + rnd(), 100.0 * rnd()];
             if i < 5 {
-                assert!(m.predict(&x).is_none() || i >= 5);
+                assert!(m.predict(&x).is_none(), "{i}");
             }
             m.push(&x, plane(&x));
         }

@@ -308,8 +308,15 @@ impl CoreTrack {
 #[pyfunction]
 fn core_track(py: Python<'_>, track: &Bound<'_, PyDict>) -> PyResult<CoreTrack> {
     let t = track_from_dict(py, track)?;
-    t.validate().map_err(|e| to_pyerr(py, e))?;
-    let periodic = PeriodicTrack::new(t.clone()).ok();
+    // validated once: as a periodic track system, or else (a layout the periodic model
+    // cannot represent, or an invalid field) by the plain check that names the field
+    let periodic = match PeriodicTrack::new(t.clone()) {
+        Ok(p) => Some(p),
+        Err(_) => {
+            t.validate().map_err(|e| to_pyerr(py, e))?;
+            None
+        }
+    };
     Ok(CoreTrack { t, periodic })
 }
 

@@ -349,7 +349,16 @@ mod tests {
                 "{k} {n}: {}",
                 fresh.residual()
             );
-            assert_eq!(fresh.s.to_bits(), coarse.state.s.to_bits());
+            // the returned state is an evaluation: quantities computed through it (the
+            // integrals, the geometry) agree with a fresh one to round-off
+            for (a, b) in [
+                (fresh.h, coarse.state.h),
+                (fresh.length_gain, coarse.state.length_gain),
+                (fresh.length_take_up, coarse.state.length_take_up),
+                (fresh.r2, coarse.state.r2),
+            ] {
+                assert!((a / b - 1.0).abs() < 1e-13, "{k} {n}: {a} vs {b}");
+            }
             assert!((coarse.state.s / full.state.s - 1.0).abs() < 1e-13);
             assert!((coarse.state.t0s / full.state.t0s - 1.0).abs() < 1e-12);
             let (st, _) = p.evaluate_with_jacobian_acc(&y0, None, rough).unwrap();
