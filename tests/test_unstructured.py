@@ -105,3 +105,31 @@ def test_inputs_that_are_not_finite_mark_their_points_only(designs):
     for i in good[::37]:
         cold = tp.solve(T.replace(weight=float(w[i])), tp.Terrain(k=float(kk[i]), n=float(nn[i])))
         assert res.mmp[i] == pytest.approx(cold.mmp, rel=1e-12), i
+
+
+def test_the_order_resolves_the_terrain_more_finely(designs):
+    """The solve order gives n and ln k two bits a round of the Morton interleaving: along
+    it, consecutive points are closer in n and ln k than with equal weights, and further
+    apart in the fields (the trade the weighting makes); bad weights are refused by name."""
+    from trackpressure import _core
+    from trackpressure.batching import TERRAIN_WEIGHT, points_order
+
+    k, n, d = designs
+    flat = {"n": n, "k": k, **d}
+    names = ["n", "k", *d]
+    order = points_order(flat, names, None)
+    cols = [n, np.log(k), *d.values()]
+    plain = _core.morton_order([np.ascontiguousarray(c) for c in cols])
+    assert TERRAIN_WEIGHT == 2 and sorted(order) == list(range(len(n)))
+
+    def step(o, c):
+        c = (c - c.min()) / np.ptp(c)
+        return float(np.median(np.abs(np.diff(c[o]))))
+
+    for c in cols[:2]:
+        assert step(order, c) < 0.7 * step(plain, c)
+    assert step(order, d["weight"]) > step(plain, d["weight"])
+    with pytest.raises(ValueError, match=r"weights\[1\] = 0 is outside the valid range 1 to 16"):
+        _core.morton_order([n, n], None, [1, 0])
+    with pytest.raises(ValueError, match="weights: 1 values for 2 columns"):
+        _core.morton_order([n, n], None, [1])

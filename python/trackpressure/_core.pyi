@@ -138,10 +138,12 @@ def solve_batch(
     columns: list[str] | None = None,
     neighbours: bool = False,
 ) -> _BatchOutput: ...
-def morton_order(columns: list[npt.NDArray[np.float64]], threads: int | None = None) -> npt.NDArray[np.int64]:
+def morton_order(
+    columns: list[npt.NDArray[np.float64]], threads: int | None = None, weights: list[int] | None = None
+) -> npt.NDArray[np.int64]:
     """The order an unstructured sweep solves its points in (a Morton curve over the
-    columns, the first the most significant; values that are not finite count as the
-    lowest)."""
+    columns, the first the most significant, ``weights[i]`` bits of column i a round of
+    the interleaving; values that are not finite count as the lowest)."""
 
 def sensitivity(track: dict[str, Any], k: float, n: float, geometry: str = "exact") -> _SensitivityOutput: ...
 def parameters() -> list[_ParameterRow]:

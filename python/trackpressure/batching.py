@@ -129,7 +129,7 @@ def points_order(flat: dict[str, np.ndarray], names: list[str], threads: int | N
     if not names or len(flat[names[0]]) < 2 * _core.BATCH_LINE:
         return None
     cols = [np.log(flat[v]) if v == "k" and np.all(flat[v] > 0) else flat[v] for v in names]
-    return solve_order(cols, threads)
+    return solve_order(cols, threads, [TERRAIN_WEIGHT if v in ("n", "k") else 1 for v in names])
 
 
 def solve_points(
@@ -160,16 +160,27 @@ def solve_points(
     return answer
 
 
-def solve_order(columns: list[np.ndarray], threads: int | None = None) -> np.ndarray:
+#: How much more finely an unstructured sweep's order resolves the terrain (n, ln k) than a
+#: track field: bits a round of the Morton interleaving. The solution curves most in n and
+#: ln k (the design fields enter nearly linearly, which the local model of the warm starts
+#: follows at any spacing), so neighbours closer in them predict better: on 1e6 random
+#: designs of vehicle I the share of predictions off by more than 0.03 falls from 27 % to
+#: 8 % at weight 2 (weight 3 is worse again).
+TERRAIN_WEIGHT = 2
+
+
+def solve_order(columns: list[np.ndarray], threads: int | None = None, weights: list[int] | None = None) -> np.ndarray:
     """An order of unstructured points (several inputs different from point to point) along
     a Morton (Z-order) curve over their inputs, each scaled to its range, the first column
     the most significant: neighbours in that order are neighbours in the input space, so
     each point's warm start from the previous one works. The codes are sorted with their
     positions breaking ties, so results do not depend on the order the user gave the
     points in beyond round-off. A value that is not finite counts as its input's lowest
-    (the point is refused when it is solved). Computed and sorted in the core."""
+    (the point is refused when it is solved). ``weights[i]``: bits of column i in each
+    round of the interleaving (default 1 each; a column of weight 2 is resolved twice as
+    finely). Computed and sorted in the core."""
     cols = [np.require(c, np.float64, ["C", "A"]).reshape(-1) for c in columns]
-    return _core.morton_order(cols, threads)
+    return _core.morton_order(cols, threads, weights)
 
 
 class Collector:

@@ -114,21 +114,43 @@ impl BatchInput<'_> {
 /// An order of unstructured points (several inputs different from point to point) along a
 /// Morton (Z-order) curve over their inputs, `columns[0]` the most significant: each input
 /// scaled to its range over the points (its finite values; a value that is not finite counts
-/// as the lowest, and its point is refused when it is solved), quantized to
-/// `min(16, 63 / columns)` bits, the bits interleaved. Points are sorted by their codes, ties
-/// by position, so neighbours in the order are neighbours in the input space and the order
-/// depends on the set of points (up to ties: points within one quantum of each other in
-/// every input).
-pub fn morton_order(columns: &[&[f64]]) -> Vec<usize> {
+/// as the lowest, and its point is refused when it is solved), quantized, the bits
+/// interleaved. Points are sorted by their codes, ties by position, so neighbours in the
+/// order are neighbours in the input space and the order depends on the set of points (up
+/// to ties: points within one quantum of each other in every input).
+///
+/// `weights[i]` (1 where missing or zero) is how many bits column i gives to each round of
+/// the interleaving: a column of weight 2 is resolved twice as finely (in bits) as one of
+/// weight 1 over the same stretch of the curve, so consecutive points are closer in it. The
+/// rounds fill up to 63 bits, a column at most 16 (beyond 63 bits a round, the last columns
+/// are left out of the code).
+pub fn morton_order(columns: &[&[f64]], weights: &[usize]) -> Vec<usize> {
     let m = columns.first().map_or(0, |c| c.len());
-    let d = columns.len().max(1);
-    let bits = (63 / d).clamp(1, 16);
-    let levels = 1u64 << bits;
-    // the bits of a level spread to every d-th position
-    let spread = |v: u64| -> u64 { (0..bits).fold(0, |acc, b| acc | (((v >> b) & 1) << (b * d))) };
-    let table: Vec<u64> = (0..levels).map(spread).collect();
+    let w: Vec<usize> = (0..columns.len())
+        .map(|i| weights.get(i).copied().unwrap_or(1).clamp(1, 16))
+        .collect();
+    let per_round: usize = w.iter().sum::<usize>().max(1);
+    // (no column beyond 16 bits: the rounds stop where the heaviest column has them)
+    let rounds = (63 / per_round)
+        .min(16 / w.iter().max().copied().unwrap_or(1))
+        .max(1);
     let mut code = vec![0u64; m];
+    // the columns after i take the lower positions of each round
+    let mut offset = per_round;
     for (i, c) in columns.iter().enumerate() {
+        offset -= w[i];
+        let bits = w[i] * rounds;
+        let levels = 1u64 << bits;
+        // bit j of a level (0 the least significant) goes to round j / w (from the bottom),
+        // place j % w of the column's share of it
+        let place = |j: usize| (j / w[i]) * per_round + offset + j % w[i];
+        let table: Vec<u64> = (0..levels)
+            .map(|v| {
+                (0..bits)
+                    .filter(|&j| place(j) < 64)
+                    .fold(0, |acc, j| acc | (((v >> j) & 1) << place(j)))
+            })
+            .collect();
         let (lo, hi) = c
             .iter()
             .filter(|v| v.is_finite())
@@ -140,7 +162,6 @@ pub fn morton_order(columns: &[&[f64]]) -> Vec<usize> {
         } else {
             0.0
         };
-        let shift = d - 1 - i;
         for (code, &v) in code.iter_mut().zip(c.iter()) {
             // (truncation, as the level of the value's quantum; not finite: level 0)
             let q = if v.is_finite() {
@@ -148,7 +169,7 @@ pub fn morton_order(columns: &[&[f64]]) -> Vec<usize> {
             } else {
                 0
             };
-            *code |= table[q as usize] << shift;
+            *code |= table[q as usize];
         }
     }
     // (code, position) pairs sorted in place: contiguous, where sorting positions by their
@@ -281,10 +302,12 @@ fn solve_point(
     };
     match result {
         Ok(sol) => {
-            prev.push(sol.unknowns);
             prev.liftoff = liftoff;
             if input.neighbours {
+                prev.push_last(sol.unknowns);
                 near.local.push(near.x, sol.unknowns);
+            } else {
+                prev.push(sol.unknowns);
             }
             let outputs = Box::new(Outputs::new(p.track, p.terrain, &sol));
             // the state seeds the next point's geometry (moved, copied only where the
@@ -459,7 +482,7 @@ mod tests {
     fn morton_order_follows_the_inputs() {
         let a = [0.9, 0.1, 0.5, 0.1, f64::NAN, 0.5];
         let b = [0.0, 1.0, 0.0, 0.0, 0.5, 2.0];
-        let order = morton_order(&[&a, &b]);
+        let order = morton_order(&[&a, &b], &[]);
         // codes: a's bit above b's at every level; NaN at a's lowest level
         assert_eq!(order.len(), 6);
         let pos = |i: usize| order.iter().position(|&j| j == i).unwrap();
@@ -472,9 +495,29 @@ mod tests {
         let perm = [5, 3, 0, 4, 1, 2];
         let pa: Vec<f64> = perm.iter().map(|&i| a[i]).collect();
         let pb: Vec<f64> = perm.iter().map(|&i| b[i]).collect();
-        let again: Vec<usize> = morton_order(&[&pa, &pb]).iter().map(|&j| perm[j]).collect();
+        let again: Vec<usize> = morton_order(&[&pa, &pb], &[])
+            .iter()
+            .map(|&j| perm[j])
+            .collect();
         assert_eq!(again, order);
-        assert!(morton_order(&[]).is_empty());
+        assert!(morton_order(&[], &[]).is_empty());
+    }
+
+    /// A column of weight 2 takes two bits of each round: its second bit outranks the
+    /// other column's first, where with equal weights the other column's first decides.
+    #[test]
+    fn morton_weights_resolve_a_column_more_finely() {
+        // a: the top two bits 00, 01 (1 is just below half its range) and 11; b: 0 or 1
+        let a = [1.0, 0.0, 2.0, 0.0];
+        let b = [0.0, 1.0, 0.0, 0.0];
+        // equal weights, a's top bit, b's, a's second: (0, 0), (1, 0), (0, 1), (2, 0)
+        assert_eq!(morton_order(&[&a, &b], &[1, 1]), vec![3, 0, 1, 2]);
+        // a of weight 2: both of a's bits before b's first
+        assert_eq!(morton_order(&[&a, &b], &[2, 1]), vec![3, 1, 0, 2]);
+        // missing weights are 1; an absurd round (beyond 63 bits) still orders, no panic
+        assert_eq!(morton_order(&[&a, &b], &[1]), morton_order(&[&a, &b], &[]));
+        let many: Vec<&[f64]> = (0..40).map(|_| &a[..]).collect();
+        assert_eq!(morton_order(&many, &[2; 40]).len(), 4);
     }
 
     #[test]

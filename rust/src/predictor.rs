@@ -137,6 +137,14 @@ impl Predictor {
         self.hist.push(y);
     }
 
+    /// Record a solution without choosing a rule (points that are neighbours, not a line:
+    /// only [`Predictor::last_start`] is asked for).
+    pub fn push_last(&mut self, y: Vector3<f64>) {
+        self.rule = None;
+        self.hist.clear();
+        self.hist.push(y);
+    }
+
     /// Forget the line (after a failure, or where the shape unknown changes meaning).
     pub fn clear(&mut self) {
         self.hist.clear();
@@ -273,13 +281,8 @@ impl LocalLinear {
         // Cholesky, lower triangle in place
         for a in 0..d {
             for b in 0..=a {
-                let (ga, gb) = (g[a], g[b]);
-                let v = g[a][b]
-                    - ga[..b]
-                        .iter()
-                        .zip(&gb[..b])
-                        .map(|(x, y)| x * y)
-                        .sum::<f64>();
+                // (rows by index: copying them costs more than the sum)
+                let v = g[a][b] - (0..b).map(|c| g[a][c] * g[b][c]).sum::<f64>();
                 if a == b {
                     if v <= 0.0 || !v.is_finite() {
                         return None;

@@ -703,14 +703,31 @@ fn solve_batch<'py>(
 
 /// The order an unstructured sweep solves its points in: along a Morton curve over the
 /// given inputs (1-D float arrays of one length, the first the most significant), sorted on
-/// `threads` threads. Returns the point indices (int64) in that order.
+/// `threads` threads; `weights[i]` bits of column i in each round of the interleaving
+/// (default 1 each: a column of weight 2 is resolved twice as finely). Returns the point
+/// indices (int64) in that order.
 #[pyfunction]
-#[pyo3(signature = (columns, threads = None))]
+#[pyo3(signature = (columns, threads = None, weights = None))]
 fn morton_order<'py>(
     py: Python<'py>,
     columns: Vec<PyReadonlyArray1<'py, f64>>,
     threads: Option<usize>,
+    weights: Option<Vec<usize>>,
 ) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    let weights = weights.unwrap_or_default();
+    if !weights.is_empty() && weights.len() != columns.len() {
+        return Err(PyValueError::new_err(format!(
+            "weights: {} values for {} columns: one for each column",
+            weights.len(),
+            columns.len()
+        )));
+    }
+    if let Some(bad) = weights.iter().position(|&w| !(1..=16).contains(&w)) {
+        return Err(PyValueError::new_err(format!(
+            "weights: weights[{bad}] = {} is outside the valid range 1 to 16",
+            weights[bad]
+        )));
+    }
     let slices: Vec<&[f64]> = columns
         .iter()
         .map(|c| c.as_slice())
@@ -724,8 +741,8 @@ fn morton_order<'py>(
     }
     let pool = checked_pool(threads)?;
     let order = py.detach(|| match pool.as_deref() {
-        Some(p) => p.install(|| core_morton_order(&slices)),
-        None => core_morton_order(&slices),
+        Some(p) => p.install(|| core_morton_order(&slices, &weights)),
+        None => core_morton_order(&slices, &weights),
     });
     Ok(order
         .into_iter()
