@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import trackpressure as tp
+from trackpressure import _core
 
 T = tp.paper_vehicle("I")
 
@@ -62,6 +63,10 @@ def test_threads_and_chunks_do_not_change_unstructured_results(designs):
     a = tp.sweep(T, k=k, n=n, threads=1, outputs=("mmp",), **d)
     b = tp.sweep(T, k=k, n=n, threads=2, chunk_size=1024, outputs=("mmp",), **d)
     np.testing.assert_array_equal(a.mmp, b.mmp)
+    # a chunk that is not a whole number of the core's unstructured lines is rounded up to one
+    c = tp.sweep(T, k=k, n=n, threads=2, chunk_size=3 * _core.BATCH_LINE, outputs=("mmp",), **d)
+    assert _core.BATCH_NEIGHBOUR_LINE % (3 * _core.BATCH_LINE) != 0
+    np.testing.assert_array_equal(a.mmp, c.mmp)
 
 
 def test_bad_points_keep_their_place(designs):
@@ -108,11 +113,11 @@ def test_inputs_that_are_not_finite_mark_their_points_only(designs):
 
 
 def test_the_order_resolves_the_terrain_more_finely(designs):
-    """The solve order gives n and ln k two bits a round of the Morton interleaving: along
-    it, consecutive points are closer in n and ln k than with equal weights, and further
-    apart in the fields (the trade the weighting makes); bad weights are refused by name."""
-    from trackpressure import _core
-    from trackpressure.batching import TERRAIN_WEIGHT, points_order
+    """The solve order gives n and ln k three bits a round of the Morton interleaving, the
+    weight and width two, the other fields one: along it, consecutive points are closer in
+    n and ln k than with equal weights, and further apart in a field of weight one (the
+    trade the weighting makes); bad weights are refused by name."""
+    from trackpressure.batching import ORDER_WEIGHTS, points_order
 
     k, n, d = designs
     flat = {"n": n, "k": k, **d}
@@ -120,7 +125,8 @@ def test_the_order_resolves_the_terrain_more_finely(designs):
     order = points_order(flat, names, None)
     cols = [n, np.log(k), *d.values()]
     plain = _core.morton_order([np.ascontiguousarray(c) for c in cols])
-    assert TERRAIN_WEIGHT == 2 and sorted(order) == list(range(len(n)))
+    assert [ORDER_WEIGHTS.get(v, 1) for v in names] == [3, 3, 2, 2, 1, 1]
+    assert sorted(order) == list(range(len(n)))
 
     def step(o, c):
         c = (c - c.min()) / np.ptp(c)
@@ -128,7 +134,7 @@ def test_the_order_resolves_the_terrain_more_finely(designs):
 
     for c in cols[:2]:
         assert step(order, c) < 0.7 * step(plain, c)
-    assert step(order, d["weight"]) > step(plain, d["weight"])
+    assert step(order, d["initial_tension"]) > step(plain, d["initial_tension"])
     with pytest.raises(ValueError, match=r"weights\[1\] = 0 is outside the valid range 1 to 16"):
         _core.morton_order([n, n], None, [1, 0])
     with pytest.raises(ValueError, match="weights: 1 values for 2 columns"):

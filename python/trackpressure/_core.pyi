@@ -10,6 +10,7 @@ __all__ = [
     "__version__",
     "ACCEPT_RESIDUAL",
     "BATCH_LINE",
+    "BATCH_NEIGHBOUR_LINE",
     "ConvergenceError",
     "CoreTrack",
     "GENERAL_OUTPUTS",
@@ -40,6 +41,7 @@ PAPER_VEHICLES: list[str]
 ACCEPT_RESIDUAL: float
 __version__: str
 BATCH_LINE: int
+BATCH_NEIGHBOUR_LINE: int
 OUTPUT_COLUMNS: list[str]
 SENS_OUTPUTS: list[str]
 GENERAL_OUTPUTS: list[str]

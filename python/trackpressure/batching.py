@@ -99,13 +99,15 @@ def broadcast_shape(arrays: dict[str, np.ndarray]) -> tuple[int, ...]:
         raise ValueError(f"the sweep inputs do not broadcast together: shapes {shapes}") from None
 
 
-def whole_lines(value: Any, default: int, name: str) -> int:
+def whole_lines(value: Any, default: int, name: str, line: int | None = None) -> int:
     """Points per call into the core, rounded up to whole warm-start lines (so that the
-    results do not depend on it)."""
+    results do not depend on it): lines of ``line`` points (default the core's lines of a
+    grid; an unstructured sweep's are ``_core.BATCH_NEIGHBOUR_LINE``, whole lines of a
+    grid's too)."""
     c = default if value is None else value
     if isinstance(c, bool) or not isinstance(c, int) or c < 1:
         raise invalid(name, value, "an integer >= 1")
-    line = _core.BATCH_LINE
+    line = _core.BATCH_LINE if line is None else line
     return max(line, -(-c // line) * line)
 
 
@@ -129,7 +131,7 @@ def points_order(flat: dict[str, np.ndarray], names: list[str], threads: int | N
     if not names or len(flat[names[0]]) < 2 * _core.BATCH_LINE:
         return None
     cols = [np.log(flat[v]) if v == "k" and np.all(flat[v] > 0) else flat[v] for v in names]
-    return solve_order(cols, threads, [TERRAIN_WEIGHT if v in ("n", "k") else 1 for v in names])
+    return solve_order(cols, threads, [ORDER_WEIGHTS.get(v, 1) for v in names])
 
 
 def solve_points(
@@ -160,13 +162,16 @@ def solve_points(
     return answer
 
 
-#: How much more finely an unstructured sweep's order resolves the terrain (n, ln k) than a
-#: track field: bits a round of the Morton interleaving. The solution curves most in n and
-#: ln k (the design fields enter nearly linearly, which the local model of the warm starts
-#: follows at any spacing), so neighbours closer in them predict better: on 1e6 random
-#: designs of vehicle I the share of predictions off by more than 0.03 falls from 27 % to
-#: 8 % at weight 2 (weight 3 is worse again).
-TERRAIN_WEIGHT = 2
+#: Bits a round of an unstructured sweep's Morton interleaving, by input: how finely the
+#: order resolves it relative to the others. The solution curves most in the terrain (n,
+#: ln k); of the track fields, those of the nominal pressure W / (2 b l) set the sinkage
+#: scale and curve with the terrain (on random designs of vehicle I a quadratic fit's
+#: largest field terms are ln k ln b and ln k ln W); the other fields enter nearly linearly,
+#: which the local model of the warm starts follows at any spacing. Neighbours closer in
+#: the inputs that curve predict better: on 1e6 random designs of vehicle I (weight, width,
+#: tension, wheel radius, k, n) 3.45 iterations a point with equal weights, 3.13 with the
+#: terrain at 2, 3.07 with these (terrain 3 alone is worse again).
+ORDER_WEIGHTS = {"n": 3, "k": 3, "weight": 2, "track_width": 2, "road_wheel_span": 2}
 
 
 def solve_order(columns: list[np.ndarray], threads: int | None = None, weights: list[int] | None = None) -> np.ndarray:

@@ -301,7 +301,12 @@ def sweep(
     m = math.prod(inner)
     total = m * len(tracks) * len(terrains)
 
-    chunk = whole_lines(chunk_size, 16 * 1024, "chunk_size")
+    # unstructured points (several inputs varying from point to point, no grid): solved in
+    # a Morton order over the inputs so that warm starts follow neighbours, in the core's
+    # longer lines of such points (chunks of whole lines: the results do not depend on them)
+    ordered_by = unstructured_inputs(arrays, inner)
+    line = _core.BATCH_NEIGHBOUR_LINE if ordered_by else None
+    chunk = whole_lines(chunk_size, 16 * 1024, "chunk_size", line)
 
     flat = {
         name: np.require(np.broadcast_to(a, inner), np.float64, ["C", "A"]).reshape(-1) for name, a in arrays.items()
@@ -314,9 +319,7 @@ def sweep(
     collected = Collector(total, shape, kept)
     k_used = np.empty(total)
     n_used = np.empty(total)
-    # unstructured points (several inputs varying from point to point, no grid): solved in
-    # a Morton order over the inputs so that warm starts follow neighbours
-    order = points_order(flat, unstructured_inputs(arrays, inner), threads)
+    order = points_order(flat, ordered_by, threads)
     if order is not None:
         flat = {name: (a[order] if len(a) == m else a) for name, a in flat.items()}
     bar, callback = _progress_bar(progress, total)

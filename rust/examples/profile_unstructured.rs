@@ -42,7 +42,7 @@ fn main() {
         .min(total);
     let reps: usize = args.get(3).map_or(1, |s| s.parse().expect("reps"));
     // whole lines, evenly spread
-    let line = trackpressure_core::batch::LINE;
+    let line = trackpressure_core::batch::NEIGHBOUR_LINE;
     let lines = m.div_ceil(line).max(1);
     let stride = ((total / line) / lines).max(1);
     let pick: Vec<usize> = (0..lines)

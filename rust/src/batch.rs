@@ -16,6 +16,11 @@ use rayon::prelude::*;
 /// Points per line (warm-start chain). Callers chunking a sweep must use multiples of it.
 pub const LINE: usize = 128;
 
+/// The line of an unstructured sweep (`neighbours`: points in a Morton order): longer,
+/// since each line's local model starts empty and needs dim + 2 solutions before it
+/// predicts (the first points of a line cost 4.3–5.5 iterations against 3.4 after).
+pub const NEIGHBOUR_LINE: usize = 4 * LINE;
+
 /// Per-point status of a batch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u8)]
@@ -364,8 +369,13 @@ pub fn solve_batch(
     pool: Option<&rayon::ThreadPool>,
 ) -> Result<Vec<PointResult>, Error> {
     let p = input.checked_len()?;
-    let lines: Vec<std::ops::Range<usize>> = (0..p.div_ceil(LINE))
-        .map(|j| j * LINE..((j + 1) * LINE).min(p))
+    let line = if input.neighbours {
+        NEIGHBOUR_LINE
+    } else {
+        LINE
+    };
+    let lines: Vec<std::ops::Range<usize>> = (0..p.div_ceil(line))
+        .map(|j| j * line..((j + 1) * line).min(p))
         .collect();
     let run = || -> Vec<PointResult> {
         lines

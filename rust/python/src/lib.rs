@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use trackpressure_core::batch::{
     morton_order as core_morton_order, solve_batch as core_batch, BatchInput, Field, PointResult,
-    LINE,
+    LINE, NEIGHBOUR_LINE,
 };
 use trackpressure_core::error::Error;
 use trackpressure_core::general::{
@@ -1152,6 +1152,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(morton_order, m)?)?;
     m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
     m.add("BATCH_LINE", LINE)?;
+    m.add("BATCH_NEIGHBOUR_LINE", NEIGHBOUR_LINE)?;
     m.add("ACCEPT_RESIDUAL", trackpressure_core::solve::ACCEPT)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("OUTPUT_COLUMNS", COLUMN_NAMES.to_vec())?;
