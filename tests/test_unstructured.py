@@ -139,3 +139,15 @@ def test_the_order_resolves_the_terrain_more_finely(designs):
         _core.morton_order([n, n], None, [1, 0])
     with pytest.raises(ValueError, match="weights: 1 values for 2 columns"):
         _core.morton_order([n, n], None, [1])
+
+
+def test_take_equals_numpy_indexing_and_refuses_bad_indices():
+    rng = np.random.default_rng(3)
+    a, b = rng.random(5000), rng.random(5000)
+    idx = rng.permutation(5000)[:3000].astype(np.int64)
+    got = _core.take([a, b], idx, 2)
+    np.testing.assert_array_equal(got[0], a[idx])
+    np.testing.assert_array_equal(got[1], b[idx])
+    for bad in (5000, -1):
+        with pytest.raises(ValueError, match=r"index: every entry must be in \[0, 5000\)"):
+            _core.take([a, b], np.array([0, bad], dtype=np.int64))

@@ -206,7 +206,12 @@ class Collector:
         every input was a scalar, broadcasts); with ``positions``, the answer's entry j is
         for flat point ``positions[j]`` instead (points solved in another order)."""
         sl: slice | np.ndarray = slice(lo, lo + width) if positions is None else positions
-        self.table[:, sl] = out["table"]
+        if positions is None:
+            self.table[:, sl] = out["table"]
+        else:
+            # row by row: numpy's 2-D scatter table[:, positions] costs ~6x as much
+            for row, values in zip(self.table, out["table"]):
+                row[positions] = values
         self.status[sl] = out["status"]
         self.flags[sl] = out["flags"]
         for i, msg in out["messages"]:

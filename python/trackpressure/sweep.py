@@ -222,9 +222,9 @@ def sweep(
         terrain: instead of k and n, a Terrain or a list of them (a sweep axis after the
             tracks); Bekker terrains get k = k_c/b + k_phi for each point's track width.
         threads: worker threads (default: RAYON_NUM_THREADS, else all cores).
-        chunk_size: points per call into the core (progress and Ctrl-C granularity);
-            rounded up to a multiple of the core's warm-start line, so results do not
-            depend on it.
+        chunk_size: points per call into the core (progress and Ctrl-C granularity;
+            default 16,384, 65,536 for unstructured points); rounded up to a multiple of
+            the core's warm-start line, so results do not depend on it.
         sensitivities: also the derivatives of the outputs of ``trackpressure.sensitivity``
             with respect to the continuous parameters, per point (``.sensitivities[output][param]``,
             ``.elasticities[output][param]``, arrays of the sweep's shape), computed in Rust.
@@ -306,7 +306,8 @@ def sweep(
     # longer lines of such points (chunks of whole lines: the results do not depend on them)
     ordered_by = unstructured_inputs(arrays, inner)
     line = _core.BATCH_NEIGHBOUR_LINE if ordered_by else None
-    chunk = whole_lines(chunk_size, 16 * 1024, "chunk_size", line)
+    # (unstructured: 64k points a call, ~0.2 s: 32 lines of 512 for the threads to share)
+    chunk = whole_lines(chunk_size, 64 * 1024 if ordered_by else 16 * 1024, "chunk_size", line)
 
     flat = {
         name: np.require(np.broadcast_to(a, inner), np.float64, ["C", "A"]).reshape(-1) for name, a in arrays.items()
@@ -320,8 +321,11 @@ def sweep(
     k_used = np.empty(total)
     n_used = np.empty(total)
     order = points_order(flat, ordered_by, threads)
+    user_flat = flat
     if order is not None:
-        flat = {name: (a[order] if len(a) == m else a) for name, a in flat.items()}
+        # (taken in the core, in parallel)
+        whole = [name for name, a in flat.items() if len(a) == m]
+        flat = {**flat, **dict(zip(whole, _core.take([flat[v] for v in whole], order, threads)))}
     bar, callback = _progress_bar(progress, total)
     done = 0
     try:
@@ -330,6 +334,11 @@ def sweep(
             for ei, terr in enumerate(terrains):
                 offset = (ti * len(terrains) + ei) * m
                 kk, nn = _terrain_k_n(terr, flat, tr)
+                # the inputs as used, in the user's order (whole, not chunk by chunk: the
+                # points of a chunk solved in a Morton order are scattered over them)
+                uk, un = _terrain_k_n(terr, user_flat, tr) if order is not None else (kk, nn)
+                k_used[offset : offset + m] = uk
+                n_used[offset : offset + m] = un
                 over = {name: a for name, a in flat.items() if name not in ("k", "n")}
                 for lo in range(0, m, chunk):
                     hi = min(m, lo + chunk)
@@ -352,9 +361,6 @@ def sweep(
                     # results go straight to the user's order (points solved in the Morton one)
                     positions = None if order is None else offset + order[lo:hi]
                     collected.add(offset + lo, width, out, positions)
-                    sl = slice(offset + lo, offset + hi) if positions is None else positions
-                    k_used[sl] = part(kk)
-                    n_used[sl] = part(nn)
                     done += width
                     if bar is not None:
                         bar.update(width)

@@ -184,6 +184,21 @@ pub fn morton_order(columns: &[&[f64]], weights: &[usize]) -> Vec<usize> {
     keyed.into_iter().map(|(_, j)| j).collect()
 }
 
+/// The columns taken at `index` (each `out[c][j] = columns[c][index[j]]`), in parallel: the
+/// inputs of unstructured points in their solve order. None if an index is out of range.
+pub fn take(columns: &[&[f64]], index: &[usize]) -> Option<Vec<Vec<f64>>> {
+    let m = columns.iter().map(|c| c.len()).min().unwrap_or(0);
+    if index.par_iter().any(|&i| i >= m) {
+        return None;
+    }
+    Some(
+        columns
+            .iter()
+            .map(|c| index.par_iter().with_min_len(4096).map(|&i| c[i]).collect())
+            .collect(),
+    )
+}
+
 /// One point's outcome.
 #[derive(Debug, Clone)]
 pub enum PointResult {
@@ -528,6 +543,21 @@ mod tests {
         assert_eq!(morton_order(&[&a, &b], &[1]), morton_order(&[&a, &b], &[]));
         let many: Vec<&[f64]> = (0..40).map(|_| &a[..]).collect();
         assert_eq!(morton_order(&many, &[2; 40]).len(), 4);
+    }
+
+    /// Taking columns at an index reorders every column alike; an index out of range is
+    /// refused, not read.
+    #[test]
+    fn take_reorders_columns() {
+        let a = [10.0, 11.0, 12.0];
+        let b = [0.5, 1.5, 2.5];
+        let got = take(&[&a, &b], &[2, 0, 1, 2]).unwrap();
+        assert_eq!(
+            got,
+            vec![vec![12.0, 10.0, 11.0, 12.0], vec![2.5, 0.5, 1.5, 2.5]]
+        );
+        assert!(take(&[&a, &b[..2]], &[2]).is_none());
+        assert_eq!(take(&[], &[]).unwrap(), Vec::<Vec<f64>>::new());
     }
 
     #[test]

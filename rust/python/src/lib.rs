@@ -7,8 +7,8 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use trackpressure_core::batch::{
-    morton_order as core_morton_order, solve_batch as core_batch, BatchInput, Field, PointResult,
-    LINE, NEIGHBOUR_LINE,
+    morton_order as core_morton_order, solve_batch as core_batch, take as core_take, BatchInput,
+    Field, PointResult, LINE, NEIGHBOUR_LINE,
 };
 use trackpressure_core::error::Error;
 use trackpressure_core::general::{
@@ -701,6 +701,40 @@ fn solve_batch<'py>(
     Ok(d)
 }
 
+/// The columns (1-D float arrays) taken at `index` (int64, each in [0, the shortest
+/// column's length)), on `threads` threads: `out[c][j] = columns[c][index[j]]`.
+#[pyfunction]
+#[pyo3(signature = (columns, index, threads = None))]
+fn take<'py>(
+    py: Python<'py>,
+    columns: Vec<PyReadonlyArray1<'py, f64>>,
+    index: PyReadonlyArray1<'py, i64>,
+    threads: Option<usize>,
+) -> PyResult<Vec<Bound<'py, PyArray1<f64>>>> {
+    let slices: Vec<&[f64]> = columns
+        .iter()
+        .map(|c| c.as_slice())
+        .collect::<Result<_, _>>()?;
+    let m = slices.iter().map(|c| c.len()).min().unwrap_or(0);
+    let idx: Vec<usize> = index
+        .as_slice()?
+        .iter()
+        .map(|&i| usize::try_from(i).ok().filter(|&u| u < m))
+        .collect::<Option<_>>()
+        .ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "index: every entry must be in [0, {m}) (the columns' length)"
+            ))
+        })?;
+    let pool = checked_pool(threads)?;
+    let out = py.detach(|| match pool.as_deref() {
+        Some(p) => p.install(|| core_take(&slices, &idx)),
+        None => core_take(&slices, &idx),
+    });
+    let out = out.ok_or_else(|| PyValueError::new_err("index: out of range"))?;
+    Ok(out.into_iter().map(|v| v.into_pyarray(py)).collect())
+}
+
 /// The order an unstructured sweep solves its points in: along a Morton curve over the
 /// given inputs (1-D float arrays of one length, the first the most significant), sorted on
 /// `threads` threads; `weights[i]` bits of column i in each round of the interleaving
@@ -1150,6 +1184,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySolution>()?;
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
     m.add_function(wrap_pyfunction!(morton_order, m)?)?;
+    m.add_function(wrap_pyfunction!(take, m)?)?;
     m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
     m.add("BATCH_LINE", LINE)?;
     m.add("BATCH_NEIGHBOUR_LINE", NEIGHBOUR_LINE)?;
