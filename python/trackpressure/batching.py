@@ -146,7 +146,11 @@ def solve_points(
     length): solved in the order :func:`points_order` gives over the inputs ``ordered_by``
     (none: as given), the answer (table, status, flags, messages) in the points' own order."""
     order = points_order(part, ordered_by, threads)
-    solved = part if order is None else {name: a[order] for name, a in part.items()}
+    solved = part
+    if order is not None:
+        names = list(part)
+        cols = [np.ascontiguousarray(part[v], dtype=np.float64) for v in names]
+        solved = dict(zip(names, _core.take(cols, order, threads)))
     fields = {name: a for name, a in solved.items() if name not in ("k", "n")}
     answer: dict[str, Any] = dict(
         _core.solve_batch(base, fields, solved["k"], solved["n"], geometry, threads, False, columns, order is not None)
@@ -156,7 +160,11 @@ def solve_points(
         for key in ("table", "status", "flags"):
             solved_order = answer[key]
             own = np.empty_like(solved_order)
-            own[..., order] = solved_order
+            if own.ndim == 2:
+                for row, values in zip(own, solved_order):  # (row by row: see Collector.add)
+                    row[order] = values
+            else:
+                own[order] = solved_order
             answer[key] = own
         answer["messages"] = [(int(order[i]), msg) for i, msg in answer["messages"]]
     return answer
