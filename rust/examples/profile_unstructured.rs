@@ -9,13 +9,13 @@
 //! ```text
 //! python - <<'PY'
 //! import numpy as np, trackpressure as tp
-//! from trackpressure.batching import solve_order
+//! from trackpressure.batching import ORDER_WEIGHTS, solve_order
 //! t, m, rng = tp.paper_vehicle("I"), 10**6, np.random.default_rng(16)
 //! f = ["weight", "track_width", "initial_tension", "road_wheel_radius"]
 //! d = {x: getattr(t, x) * rng.uniform(0.7, 1.3, m) for x in f}
 //! d["road_wheel_radius"] = np.minimum(d["road_wheel_radius"], 0.37)
 //! k = np.exp(rng.uniform(np.log(300.0), np.log(1e4), m)); n = rng.uniform(0.3, 1.6, m)
-//! o = solve_order([n, np.log(k)] + [d[x] for x in f])
+//! o = solve_order([n, np.log(k)] + [d[x] for x in f], None, [ORDER_WEIGHTS.get(v, 1) for v in ["n", "k"] + f])
 //! np.stack([n[o], k[o]] + [d[x][o] for x in f]).astype("<f8").tofile("designs.bin")
 //! PY
 //! cargo build --release --example profile_unstructured
