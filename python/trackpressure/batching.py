@@ -134,6 +134,24 @@ def points_order(flat: dict[str, np.ndarray], names: list[str], threads: int | N
     return solve_order(cols, threads, [ORDER_WEIGHTS.get(v, 1) for v in names])
 
 
+def in_order(arrays: dict[str, np.ndarray], order: np.ndarray, threads: int | None) -> dict[str, np.ndarray]:
+    """The points' inputs taken in ``order`` (in the core, in parallel); an array of one
+    value (broadcast to every point) stays as it is."""
+    whole = [name for name, a in arrays.items() if len(a) == len(order)]
+    cols = [np.ascontiguousarray(arrays[v], dtype=np.float64) for v in whole]
+    return {**arrays, **dict(zip(whole, _core.take(cols, order, threads)))}
+
+
+def put(dst: np.ndarray, positions: np.ndarray, values: np.ndarray) -> None:
+    """``dst[..., positions] = values`` for a 1-D or 2-D ``dst``: a 2-D one row by row
+    (numpy's 2-D scatter ``dst[:, positions]`` costs ~6x as much)."""
+    if dst.ndim == 2:
+        for row, v in zip(dst, values):
+            row[positions] = v
+    else:
+        dst[positions] = values
+
+
 def solve_points(
     base: dict[str, Any],
     part: dict[str, np.ndarray],
@@ -146,11 +164,7 @@ def solve_points(
     length): solved in the order :func:`points_order` gives over the inputs ``ordered_by``
     (none: as given), the answer (table, status, flags, messages) in the points' own order."""
     order = points_order(part, ordered_by, threads)
-    solved = part
-    if order is not None:
-        names = list(part)
-        cols = [np.ascontiguousarray(part[v], dtype=np.float64) for v in names]
-        solved = dict(zip(names, _core.take(cols, order, threads)))
+    solved = part if order is None else in_order(part, order, threads)
     fields = {name: a for name, a in solved.items() if name not in ("k", "n")}
     answer: dict[str, Any] = dict(
         _core.solve_batch(base, fields, solved["k"], solved["n"], geometry, threads, False, columns, order is not None)
@@ -160,11 +174,7 @@ def solve_points(
         for key in ("table", "status", "flags"):
             solved_order = answer[key]
             own = np.empty_like(solved_order)
-            if own.ndim == 2:
-                for row, values in zip(own, solved_order):  # (row by row: see Collector.add)
-                    row[order] = values
-            else:
-                own[order] = solved_order
+            put(own, order, solved_order)
             answer[key] = own
         answer["messages"] = [(int(order[i]), msg) for i, msg in answer["messages"]]
     return answer
@@ -217,9 +227,7 @@ class Collector:
         if positions is None:
             self.table[:, sl] = out["table"]
         else:
-            # row by row: numpy's 2-D scatter table[:, positions] costs ~6x as much
-            for row, values in zip(self.table, out["table"]):
-                row[positions] = values
+            put(self.table, positions, out["table"])
         self.status[sl] = out["status"]
         self.flags[sl] = out["flags"]
         for i, msg in out["messages"]:

@@ -17,6 +17,7 @@ from .batching import (
     broadcast_shape,
     check_geometry_and_fields,
     check_threads,
+    in_order,
     kept_outputs,
     points_order,
     unstructured_inputs,
@@ -323,9 +324,7 @@ def sweep(
     order = points_order(flat, ordered_by, threads)
     user_flat = flat
     if order is not None:
-        # (taken in the core, in parallel)
-        whole = [name for name, a in flat.items() if len(a) == m]
-        flat = {**flat, **dict(zip(whole, _core.take([flat[v] for v in whole], order, threads)))}
+        flat = in_order(flat, order, threads)
     bar, callback = _progress_bar(progress, total)
     done = 0
     try:

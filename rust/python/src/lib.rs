@@ -701,6 +701,27 @@ fn solve_batch<'py>(
     Ok(d)
 }
 
+/// The slices of 1-D float arrays (contiguous ones; others are refused by numpy's error).
+fn as_slices<'a>(columns: &'a [PyReadonlyArray1<'_, f64>]) -> PyResult<Vec<&'a [f64]>> {
+    columns
+        .iter()
+        .map(|c| c.as_slice().map_err(PyErr::from))
+        .collect()
+}
+
+/// `f` without the GIL, on `threads` threads (None: rayon's global pool).
+fn detached_in_pool<T: Send>(
+    py: Python<'_>,
+    threads: Option<usize>,
+    f: impl FnOnce() -> T + Send,
+) -> PyResult<T> {
+    let pool = checked_pool(threads)?;
+    Ok(py.detach(|| match pool.as_deref() {
+        Some(p) => p.install(f),
+        None => f(),
+    }))
+}
+
 /// The columns (1-D float arrays) taken at `index` (int64, each in [0, the shortest
 /// column's length)), on `threads` threads: `out[c][j] = columns[c][index[j]]`.
 #[pyfunction]
@@ -711,27 +732,19 @@ fn take<'py>(
     index: PyReadonlyArray1<'py, i64>,
     threads: Option<usize>,
 ) -> PyResult<Vec<Bound<'py, PyArray1<f64>>>> {
-    let slices: Vec<&[f64]> = columns
-        .iter()
-        .map(|c| c.as_slice())
-        .collect::<Result<_, _>>()?;
-    let m = slices.iter().map(|c| c.len()).min().unwrap_or(0);
+    let slices = as_slices(&columns)?;
+    // (a negative index becomes one out of range, which the core refuses)
     let idx: Vec<usize> = index
         .as_slice()?
         .iter()
-        .map(|&i| usize::try_from(i).ok().filter(|&u| u < m))
-        .collect::<Option<_>>()
-        .ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "index: every entry must be in [0, {m}) (the columns' length)"
-            ))
-        })?;
-    let pool = checked_pool(threads)?;
-    let out = py.detach(|| match pool.as_deref() {
-        Some(p) => p.install(|| core_take(&slices, &idx)),
-        None => core_take(&slices, &idx),
-    });
-    let out = out.ok_or_else(|| PyValueError::new_err("index: out of range"))?;
+        .map(|&i| usize::try_from(i).unwrap_or(usize::MAX))
+        .collect();
+    let out = detached_in_pool(py, threads, || core_take(&slices, &idx))?.ok_or_else(|| {
+        let m = slices.iter().map(|c| c.len()).min().unwrap_or(0);
+        PyValueError::new_err(format!(
+            "index: every entry must be in [0, {m}) (the columns' length)"
+        ))
+    })?;
     Ok(out.into_iter().map(|v| v.into_pyarray(py)).collect())
 }
 
@@ -762,10 +775,7 @@ fn morton_order<'py>(
             weights[bad]
         )));
     }
-    let slices: Vec<&[f64]> = columns
-        .iter()
-        .map(|c| c.as_slice())
-        .collect::<Result<_, _>>()?;
+    let slices = as_slices(&columns)?;
     if let Some(bad) = slices.iter().position(|c| c.len() != slices[0].len()) {
         return Err(PyValueError::new_err(format!(
             "columns: column {bad} has {} values, column 0 {}: must have one length",
@@ -773,11 +783,7 @@ fn morton_order<'py>(
             slices[0].len()
         )));
     }
-    let pool = checked_pool(threads)?;
-    let order = py.detach(|| match pool.as_deref() {
-        Some(p) => p.install(|| core_morton_order(&slices, &weights)),
-        None => core_morton_order(&slices, &weights),
-    });
+    let order = detached_in_pool(py, threads, || core_morton_order(&slices, &weights))?;
     Ok(order
         .into_iter()
         .map(|i| i as i64)
