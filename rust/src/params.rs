@@ -96,6 +96,7 @@ impl Spec {
     }
 
     /// Whether `v` (at the edge: degrees for angles) is in range.
+    #[inline]
     pub fn admits(&self, v: f64) -> bool {
         match self.range {
             Range::Positive => v.is_finite() && v > 0.0,
@@ -109,12 +110,21 @@ impl Spec {
         }
     }
 
+    #[inline]
     fn check(&self, v: f64) -> Result<()> {
         if self.admits(v) {
             Ok(())
         } else {
-            Err(Error::invalid(self.name, v, &self.valid()))
+            self.refuse(v)
         }
+    }
+
+    /// The error for a value out of range (out of line: the check runs for every point of
+    /// a sweep, the error almost never).
+    #[cold]
+    #[inline(never)]
+    fn refuse(&self, v: f64) -> Result<()> {
+        Err(Error::invalid(self.name, v, &self.valid()))
     }
 }
 
@@ -128,6 +138,7 @@ trait Slot {
     where
         Self: Sized;
     /// Check the value against the parameter's row (each element, for a list).
+    #[inline]
     fn check(&self, spec: &Spec) -> Result<()> {
         match self.list() {
             Some(list) => match list.iter().position(|&v| !spec.admits(v)) {

@@ -246,16 +246,35 @@ impl LocalLinear {
     /// slopes), None while the history is too short or the fit is not finite.
     pub fn predict(&self, x: &[f64]) -> Option<Start> {
         let d = self.dim;
-        let m = self.hist.len();
-        if x.len() != d || d > Self::MAX_DIM || m < d + 2 {
+        if x.len() != d || d > Self::MAX_DIM || self.hist.len() < d + 2 {
             return None;
         }
-        const M: usize = LocalLinear::MAX_DIM;
-        let mf = m as f64;
-        let mut mean = [0.0; M];
-        let mut scale = [0.0; M];
+        // (one copy a dimension: loops of known length, unrolled and unchecked; the fit of
+        // a point costs about half as much as with the dimension a runtime bound)
+        match d {
+            1 => self.fit::<1>(x),
+            2 => self.fit::<2>(x),
+            3 => self.fit::<3>(x),
+            4 => self.fit::<4>(x),
+            5 => self.fit::<5>(x),
+            6 => self.fit::<6>(x),
+            7 => self.fit::<7>(x),
+            8 => self.fit::<8>(x),
+            9 => self.fit::<9>(x),
+            10 => self.fit::<10>(x),
+            11 => self.fit::<11>(x),
+            12 => self.fit::<12>(x),
+            _ => None,
+        }
+    }
+
+    /// [`LocalLinear::predict`] for D inputs (D = `self.dim`, checked by the caller).
+    fn fit<const D: usize>(&self, x: &[f64]) -> Option<Start> {
+        let mf = self.hist.len() as f64;
+        let mut mean = [0.0; D];
+        let mut scale = [0.0; D];
         let ymean = self.sy / mf;
-        for j in 0..d {
+        for j in 0..D {
             mean[j] = self.su[j] / mf;
             // the centred variance; below the round-off of the sums the input does not
             // vary in the history and gets no slope
@@ -269,9 +288,9 @@ impl LocalLinear {
         }
         // normal equations of the centred, scaled problem (slopes only: the intercept is
         // the mean), ridge 1e-8 on the unit-variance columns
-        let mut g = [[0.0; M]; M];
-        let mut w = [Vector3::zeros(); M];
-        for a in 0..d {
+        let mut g = [[0.0; D]; D];
+        let mut w = [Vector3::zeros(); D];
+        for a in 0..D {
             w[a] = (self.suy[a] - ymean * self.su[a]) * scale[a];
             for b in 0..=a {
                 g[a][b] = (self.suu[a][b] - mf * mean[a] * mean[b]) * scale[a] * scale[b];
@@ -279,9 +298,8 @@ impl LocalLinear {
             g[a][a] += 1e-8 * mf + if scale[a] == 0.0 { 1.0 } else { 0.0 };
         }
         // Cholesky, lower triangle in place
-        for a in 0..d {
+        for a in 0..D {
             for b in 0..=a {
-                // (rows by index: copying them costs more than the sum)
                 let v = g[a][b] - (0..b).map(|c| g[a][c] * g[b][c]).sum::<f64>();
                 if a == b {
                     if v <= 0.0 || !v.is_finite() {
@@ -294,22 +312,22 @@ impl LocalLinear {
             }
         }
         // forward and back substitution for the three unknowns at once
-        for a in 0..d {
+        for a in 0..D {
             let mut v = w[a];
             for c in 0..a {
                 v -= w[c] * g[a][c];
             }
             w[a] = v / g[a][a];
         }
-        for a in (0..d).rev() {
+        for a in (0..D).rev() {
             let mut v = w[a];
-            for c in a + 1..d {
+            for c in a + 1..D {
                 v -= w[c] * g[c][a];
             }
             w[a] = v / g[a][a];
         }
         let mut y = ymean;
-        for j in 0..d {
+        for j in 0..D {
             y += w[j] * ((x[j] - self.origin[j] - mean[j]) * scale[j]);
         }
         y.iter().all(|v| v.is_finite()).then_some(Start { y })
@@ -359,6 +377,48 @@ mod tests {
         assert!(p.iter().all(|v| v.is_finite()));
         assert!((p[0] - 2.1f64 * 2.1).abs() > 1e-3);
         assert!((p[1] - 1.0).abs() < 1e-9);
+    }
+
+    /// Every dimension the model is fitted for (each its own copy of the fit) reproduces a
+    /// plane in that many inputs; beyond the largest it says nothing.
+    #[test]
+    fn local_linear_fits_every_dimension() {
+        let mut seed = 3u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for d in 1..=LocalLinear::MAX_DIM + 1 {
+            let plane = |x: &[f64]| {
+                let s: f64 = x
+                    .iter()
+                    .enumerate()
+                    .map(|(j, v)| (j as f64 + 1.0) * v)
+                    .sum();
+                Vector3::new(1.0 + s, 2.0 - 0.5 * s, x[0])
+            };
+            let mut m = LocalLinear::new(d);
+            let mut x = vec![0.0; d];
+            for _ in 0..2 * d + 4 {
+                x.iter_mut().for_each(|v| *v = rnd());
+                m.push(&x, plane(&x));
+            }
+            x.iter_mut().for_each(|v| *v = rnd());
+            match m.predict(&x) {
+                Some(p) if d <= LocalLinear::MAX_DIM => {
+                    assert!(
+                        (p.y - plane(&x)).amax() < 1e-6,
+                        "{d}: {} vs {}",
+                        p.y,
+                        plane(&x)
+                    )
+                }
+                None => assert!(d > LocalLinear::MAX_DIM, "{d}"),
+                Some(_) => panic!("{d}: a prediction beyond the largest dimension"),
+            }
+        }
     }
 
     /// Every rule reproduces polynomials up to its degree (the exact ones of degree p, the
