@@ -26,7 +26,8 @@ impl Problem<'_> {
     /// accurately as the step from it needs: the residual r of an iterate predicts about r²
     /// at the next (quadratic convergence), and the step from there needs the residuals to
     /// a few hundredths of its own error, so the next evaluation asks for 1e-3 r⁴ (round-off
-    /// from r ≈ 3e-4 on). A coarse state whose residual is within ten times its
+    /// from r ≈ 3e-4 on; no finer than the coarse rules while two more steps are needed in
+    /// any case, see [`next_accuracy`]). A coarse state whose residual is within ten times its
     /// accuracy says too little and is evaluated again, as accurately as that residual
     /// needs; so is a coarse state that is already polished: a coarse state is never
     /// returned.
@@ -193,11 +194,25 @@ fn solve3(j: &Matrix3<f64>, f: &Vector3<f64>) -> Option<Vector3<f64>> {
 }
 
 /// The accuracy the next iterate needs after one with relative residual r: 1e-3 r⁴ (see
-/// [`Problem::newton_from`]), clamped to [`Accuracy::relative`]'s range.
+/// [`Problem::newton_from`]), clamped to [`Accuracy::relative`]'s range; but no finer
+/// than [`Accuracy::COARSE_RULES`] while r > [`TWO_STEPS_LEFT`]: the next iterate (~r²/2)
+/// and the one after (~r⁴/8 > 1e-11) are then both above round-off, so the step from the
+/// next iterate need only land within one step of round-off, which an error of 1e-7
+/// leaves it (~1e-7 → ~1e-14), and the coarse quadrature rules serve it (on random
+/// designs of vehicle I: 2.7 % fewer instructions a point, the same iterations).
 fn next_accuracy(r: f64) -> Accuracy {
     let r2 = r * r;
-    Accuracy::relative(1e-3 * r2 * r2)
+    let tol = 1e-3 * r2 * r2;
+    Accuracy::relative(if r > TWO_STEPS_LEFT {
+        tol.max(Accuracy::COARSE_RULES)
+    } else {
+        tol
+    })
 }
+
+/// The residual above which two more Newton steps are needed in any case (see
+/// [`next_accuracy`]).
+const TWO_STEPS_LEFT: f64 = 3e-3;
 
 /// The short reason of a core error (without the "did not converge" preamble).
 pub(super) fn reason_of(e: &Error) -> String {
