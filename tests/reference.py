@@ -158,17 +158,25 @@ def shape_integrals(zm, zc, n, A):
     A times the first, and the second is how much longer the track is than that extent
     (written as 1 / (sqrt(1 + A^2 F^2) + A F), so nothing cancels)."""
 
-    def P(z):
+    def log_p(z):
+        """ln P, P = z^(n+1) - z_m^(n+1): without cancellation next to z_m, and without the
+        underflow of z_m^(n+1) where z_m is tiny (1e-172 m on firm ground at n just below 1,
+        where q^((1-n)/2) is still ~1e-3)."""
         if zm == 0:
-            return z ** (n + 1)
-        # z^(n+1) - z_m^(n+1) without cancellation next to z_m
-        return zm ** (n + 1) * math.expm1((n + 1) * math.log1p((z - zm) / zm))
+            return (n + 1) * math.log(z)
+        if z >= 2 * zm:
+            return (n + 1) * math.log(z) + math.log(-math.expm1((n + 1) * math.log(zm / z)))
+        return (n + 1) * math.log(zm) + math.log(math.expm1((n + 1) * math.log1p((z - zm) / zm)))
+
+    def inv_sqrt_p(z):
+        return math.exp(-0.5 * log_p(z))
 
     def excess(z):
-        pz = P(z)
-        if z <= zm or pz <= 0:
+        if z <= zm:
             return 0.0
-        af = A / math.sqrt(pz)
+        af = A * inv_sqrt_p(z)
+        if math.isinf(af):
+            return 0.0
         return 1.0 / (math.sqrt(1 + af * af) + af)
 
     opts = dict(epsabs=0, epsrel=1e-13, limit=200)
@@ -183,7 +191,7 @@ def shape_integrals(zm, zc, n, A):
     g0 = 1.0 / math.sqrt((n + 1) * zm**n)
 
     def g(z):  # F sqrt(z - z_m), finite at z_m
-        return math.sqrt((z - zm) / P(z)) if z > zm else g0
+        return math.exp(0.5 * (math.log(z - zm) - log_p(z))) if z > zm else g0
 
     pts = _split_points(zm, zc)
     i_f = 0.0
@@ -193,7 +201,7 @@ def shape_integrals(zm, zc, n, A):
             # weight (z - z_m)^(-1/2) handled exactly by QAWS
             i_f += integrate.quad(g, lo, hi, weight="alg", wvar=(-0.5, 0.0), **opts)[0]
         else:
-            i_f += integrate.quad(lambda z: P(z) ** -0.5, lo, hi, **opts)[0]
+            i_f += integrate.quad(inv_sqrt_p, lo, hi, **opts)[0]
         i_ex += integrate.quad(excess, lo, hi, **opts)[0]
     return i_f, i_ex
 

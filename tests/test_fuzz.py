@@ -74,3 +74,34 @@ def test_residual_is_recomputed_not_trusted():
     assert r.residual < 1e-12
     assert fuzz.independent_residual(r) < 1e-11
     assert math.isfinite(r.residual)
+
+
+def test_a_vanishing_minimum_sinkage_is_checked_too():
+    """Firm ground at n just below 1 (fuzz seed 22): the span's minimum sinkage z_m is
+    ~1e-172 m, yet q^((1-n)/2) ~ 1e-3 still shapes the span. The reference evaluated
+    z_m^(n+1) (1e-338: underflow) and could not judge the result; in logarithms it does,
+    and the result is a solution (z_m is no rounding of 0: the state at z_m = 0 misses
+    eq. 18 by 7e-4)."""
+    f = {
+        "weight": 1281.4403944676474,
+        "track_width": 0.5838785411498773,
+        "road_wheel_span": 9.104432319872727,
+        "road_wheel_radius": 0.4977413851707099,
+        "road_wheels": 6,
+        "sprocket_angle_deg": 46.438178588078046,
+        "idler_angle_deg": 69.80420138062625,
+        "idler_height": 0.1886752866679853,
+        "sprocket_radius": 0.3208844216482943,
+        "idler_radius": 0.2448725113808357,
+        "suspension_stiffness": 2758.008701689834,
+        "tensioner_stiffness": math.inf,
+        "track_weight": 1.471929126493611,
+        "rollers": 2,
+        "initial_tension": 8.421950438670022,
+    }
+    r = tp.solve(tp.TrackSystem(**f), tp.Terrain(k=34016.20563728936, n=0.9638242209124428))
+    assert 0 < r.min_sinkage < 1e-150
+    assert fuzz.independent_residual(r) <= fuzz.WRONG
+    p = fuzz.ref.params_from_track(r.track)
+    at_zero, _ = fuzz.ref.relative_residuals(p, r.k, r.n, r.sinkage, math.radians(r.junction_angle_deg), 0.0, x0=0.0)
+    assert np.max(np.abs(at_zero)) > 1e-5
