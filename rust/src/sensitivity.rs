@@ -180,8 +180,11 @@ pub fn sensitivity_at(base: &Problem, sol: Solution, with_steps: bool) -> Result
         residual: sol.residual,
         reason: format!("sensitivity: cannot evaluate the system {what}"),
     };
-    // F_y is Newton's (analytic) Jacobian at the solution; g_y by Richardson differences
-    let fy = sol.jacobian;
+    // F_y: the analytic Jacobian, evaluated at the solution (Newton's last step to
+    // round-off is value-only, so it carries none); g_y by Richardson differences
+    let (_, fy) = base
+        .evaluate_with_jacobian(&y, Some(&sol.state))
+        .map_err(|_| fail("at the solution"))?;
     let mut gy = DMatrix::zeros(nout, 3);
     for j in 0..3 {
         let h = STEP * (1.0 + y[j].abs());

@@ -30,7 +30,7 @@ pub use unknowns::{length_scale, State};
 use crate::error::Result;
 use crate::params::{Geometry, PeriodicTrack, Terrain, TrackSystem};
 use crate::suspension::Suspension;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
 /// Relative residual at which Newton's iteration counts as converged (it then goes on
 /// while the residual still shrinks, down to [`POLISHED`]).
@@ -116,9 +116,6 @@ pub struct Solution {
     pub state: State,
     /// The unknowns y = (ln s, logit θ, v) at the solution.
     pub unknowns: Vector3<f64>,
-    /// The Jacobian of the scaled residuals in y at the last evaluation that had one (the
-    /// solution, or the point a last value-only step started from).
-    pub jacobian: Matrix3<f64>,
     pub iterations: usize,
     /// Largest relative residual of (18), (38), (45) of the state, which is an evaluation
     /// at [`Solution::unknowns`]: at most [`ACCEPT`], as a rule below [`TOLERANCE`].
@@ -153,7 +150,6 @@ fn finish(c: Converged, iterations: usize, continuation: bool) -> Solution {
     Solution {
         state: c.state,
         unknowns: c.y,
-        jacobian: c.jacobian,
         iterations,
         residual,
         continuation,

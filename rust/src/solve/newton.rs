@@ -70,7 +70,7 @@ impl Problem<'_> {
                 continue;
             }
             if self.polished(&st) {
-                return Ok(Converged::new(y, st, it, jac));
+                return Ok(Converged::new(y, st, it));
             }
             if it == max_iter {
                 break FailureReason::IterationLimit;
@@ -85,10 +85,20 @@ impl Problem<'_> {
                 // the last step to round-off: its value alone decides
                 if let Ok(next) = self.evaluate(&(y + dy), Some(&st)) {
                     if next.residual() < worst {
-                        return Ok(Converged::new(y + dy, next, it, jac));
+                        return Ok(Converged::new(y + dy, next, it));
                     }
                 }
-                return Ok(Converged::new(y, st, it, jac));
+                return Ok(Converged::new(y, st, it));
+            }
+            if worst < LAST_STEP && st.accuracy.is_full() {
+                // a full step from here is expected at round-off (~r²/2 < 1e-14): tried by
+                // its value alone, kept if polished; otherwise the step is taken as usual
+                // (the one case where an evaluation is spent twice)
+                if let Ok(next) = self.evaluate(&(y + dy), Some(&st)) {
+                    if self.polished(&next) {
+                        return Ok(Converged::new(y + dy, next, it));
+                    }
+                }
             }
             let caps = [1.0, 3.0, 2.0];
             let mut scale: f64 = 1.0;
@@ -126,8 +136,8 @@ impl Problem<'_> {
         };
         // judged at full accuracy only
         if !st.accuracy.is_full() {
-            match self.evaluate_with_jacobian(&y, Some(&st)) {
-                Ok((s, j)) => (st, jac) = (s, j),
+            match self.evaluate(&y, Some(&st)) {
+                Ok(s) => st = s,
                 Err(_) => {
                     return Err(NewtonFailure {
                         iterations: it,
@@ -139,7 +149,7 @@ impl Problem<'_> {
         }
         let worst = st.residual();
         if worst <= ACCEPT {
-            return Ok(Converged::new(y, st, it, jac));
+            return Ok(Converged::new(y, st, it));
         }
         Err(NewtonFailure {
             iterations: it,
@@ -214,6 +224,10 @@ fn next_accuracy(r: f64) -> Accuracy {
 /// [`next_accuracy`]).
 const TWO_STEPS_LEFT: f64 = 3e-3;
 
+/// The residual below which a full Newton step is expected to reach round-off (~r²/2 <
+/// 1e-14 < [`POLISHED`](super::POLISHED)): the step is tried by a value-only evaluation.
+const LAST_STEP: f64 = 1e-7;
+
 /// The short reason of a core error (without the "did not converge" preamble).
 pub(super) fn reason_of(e: &Error) -> String {
     match e {
@@ -221,24 +235,23 @@ pub(super) fn reason_of(e: &Error) -> String {
         other => other.to_string(),
     }
 }
-/// A converged Newton run: the unknowns, the state evaluated there, the iterations, and
-/// the Jacobian at the last evaluation that had one (the returned point, or the point a
-/// last value-only step started from).
+/// A converged Newton run: the unknowns, the state evaluated there (at full accuracy) and
+/// the iterations. (The Jacobian is not carried: the last step to round-off is taken by a
+/// value-only evaluation, so the last Jacobian is of the point before; what needs the one
+/// at the solution, the sensitivities, evaluates it there.)
 #[derive(Debug, Clone)]
 pub struct Converged {
     pub y: Vector3<f64>,
     pub state: State,
     pub iterations: usize,
-    pub jacobian: Matrix3<f64>,
 }
 
 impl Converged {
-    fn new(y: Vector3<f64>, state: State, iterations: usize, jacobian: Matrix3<f64>) -> Self {
+    fn new(y: Vector3<f64>, state: State, iterations: usize) -> Self {
         Converged {
             y,
             state,
             iterations,
-            jacobian,
         }
     }
 }
