@@ -80,6 +80,29 @@ def test_bad_points_get_a_status_and_the_sweep_goes_on():
     assert list(r.status) == [0, 1, 0]
 
 
+def test_large_and_small_calls_answer_alike():
+    """A call of the core large enough to fill its answer on the pool's threads (>= 16,384
+    points) gives the same table, status, flags and messages as small calls, which fill it
+    on the caller's: bad points (invalid, not converged) in place, the iterations and
+    residual of a failed point kept."""
+    m = 20_000
+    ks = np.geomspace(300.0, 9000.0, m)
+    ns = np.full(m, 0.9)
+    weights = np.full(m, 138.0)
+    ns[[5, 17_000]] = -1.0
+    ks[[9, 18_500]], weights[[9, 18_500]] = 1e9, 1e-6
+    outs = ("mmp", "sinkage", "iterations", "residual")
+    big = tp.sweep(T, k=ks, n=ns, weight=weights, outputs=outs, chunk_size=m)
+    small = tp.sweep(T, k=ks, n=ns, weight=weights, outputs=outs, chunk_size=1024)
+    assert list(big.status[[5, 9, 17_000, 18_500]]) == [tp.INVALID_INPUT, tp.NOT_CONVERGED] * 2
+    for name in outs:
+        np.testing.assert_array_equal(getattr(big, name), getattr(small, name))
+    np.testing.assert_array_equal(big.status, small.status)
+    np.testing.assert_array_equal(big.warning_flags, small.warning_flags)
+    assert big.messages == small.messages and set(big.messages) == {(5,), (9,), (17_000,), (18_500,)}
+    assert big.iterations[9] > 0 and np.isfinite(big.residual[9]) and np.isnan(big.mmp[9])
+
+
 def test_thread_count_and_chunking_do_not_change_results():
     ks = np.geomspace(350, 8500, 300)
     a = tp.sweep(T, k=ks, n=0.9, threads=1)

@@ -395,6 +395,7 @@ pub fn solve_batch(
     let run = || -> Vec<PointResult> {
         lines
             .par_iter()
+            .with_max_len(1)
             .flat_map_iter(|r| solve_line(input, r.clone()))
             .collect()
     };

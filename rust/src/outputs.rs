@@ -189,6 +189,11 @@ impl Outputs {
     pub fn columns(&self) -> [f64; 25] {
         COLUMNS.map(|(_, get)| get(self))
     }
+
+    /// Output j of [`Outputs::columns`] alone.
+    pub fn column(&self, j: usize) -> f64 {
+        (COLUMNS[j].1)(self)
+    }
 }
 
 /// Rowland's empirical MMP (eq. 69): 1.26 W / (2 N b sqrt(t_p · 2r)), kN/m².

@@ -6,6 +6,7 @@ use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use rayon::prelude::*;
 use trackpressure_core::batch::{
     morton_order as core_morton_order, solve_batch as core_batch, take as core_take, BatchInput,
     Field, PointResult, LINE, NEIGHBOUR_LINE,
@@ -630,61 +631,35 @@ fn solve_batch<'py>(
     };
     let len = input.checked_len().map_err(|e| to_pyerr(py, e))?;
     let pool = checked_pool(threads)?;
-    let results = py
-        .detach(|| core_batch(&input, pool.as_deref()))
-        .map_err(|e| to_pyerr(py, e))?;
-    // one (columns x points) table: one allocation and one copy on the Python side
     let ncol = keep.len();
-    let mut table = vec![f64::NAN; ncol * len];
-    let mut status = Vec::with_capacity(len);
-    let mut flags = Vec::with_capacity(len);
-    let mut messages: Vec<(usize, String)> = Vec::new();
     let params = trackpressure_core::sensitivity::parameters(&base);
     let nsens = trackpressure_core::sensitivity::SENS_OUTPUTS.len() * params.len();
-    let mut sens: Vec<f64> = if sensitivities {
-        Vec::with_capacity(len * nsens)
-    } else {
-        Vec::new()
-    };
-    for (i, r) in results.iter().enumerate() {
-        status.push(r.status() as u8);
-        if sensitivities {
-            match r {
-                // row-major: outputs x parameters
-                PointResult::Ok(_, Some(m)) => sens.extend(m.transpose().iter()),
-                _ => sens.extend(std::iter::repeat_n(f64::NAN, nsens)),
+    // the solve and the answer's arrays without the GIL; a large batch's table filled (and
+    // its results freed) on the pool's threads too (serial, they cost ~4 % of an
+    // unstructured sweep), a small one's on the caller's (see `core_batch`: handing a
+    // one-point sweep to the pool costs most of it)
+    let parallel = len >= 4 * PARALLEL_ANSWER;
+    let answer = py.detach(|| {
+        let work = |pool: Option<&rayon::ThreadPool>| -> Result<BatchAnswer, Error> {
+            let results = core_batch(&input, pool)?;
+            let answer = batch_answer(&results, &keep, sensitivities.then_some(nsens), parallel);
+            if parallel {
+                results.into_par_iter().for_each(drop);
             }
+            Ok(answer)
+        };
+        match pool.as_deref() {
+            Some(p) if parallel => p.install(|| work(None)),
+            p => work(p),
         }
-        let mut set = |c: usize, v: f64| table[c * len + i] = v;
-        match r {
-            PointResult::Ok(o, _) => {
-                let all = o.columns();
-                for (c, &j) in keep.iter().enumerate() {
-                    set(c, all[j]);
-                }
-                flags.push(o.flags);
-            }
-            PointResult::Invalid(m) => {
-                flags.push(0);
-                messages.push((i, m.clone()));
-            }
-            PointResult::NotConverged {
-                iterations,
-                residual,
-                reason,
-            } => {
-                for (c, name) in keep.iter().map(|&j| COLUMN_NAMES[j]).enumerate() {
-                    match name {
-                        "iterations" => set(c, *iterations as f64),
-                        "residual" => set(c, *residual),
-                        _ => {}
-                    }
-                }
-                flags.push(0);
-                messages.push((i, format!("did not converge: {reason}")));
-            }
-        }
-    }
+    });
+    let BatchAnswer {
+        table,
+        status,
+        flags,
+        messages,
+        sens,
+    } = answer.map_err(|e| to_pyerr(py, e))?;
     let d = PyDict::new(py);
     let table = PyArray1::from_vec(py, table).reshape([ncol, len])?;
     d.set_item("table", table)?;
@@ -699,6 +674,100 @@ fn solve_batch<'py>(
         )?;
     }
     Ok(d)
+}
+
+/// A batch's answer as the Python side takes it: the kept columns (columns x points), the
+/// status and warning flags of each point, the messages of the points that have one, and
+/// the sensitivities (points x outputs x parameters, row-major) when asked for.
+struct BatchAnswer {
+    table: Vec<f64>,
+    status: Vec<u8>,
+    flags: Vec<u8>,
+    messages: Vec<(usize, String)>,
+    sens: Vec<f64>,
+}
+
+/// Points a thread fills at a time in a parallel [`batch_answer`].
+const PARALLEL_ANSWER: usize = 4096;
+
+/// [`BatchAnswer`] of `results`, the columns `keep` (indices into `COLUMN_NAMES`), the
+/// table filled in parallel (on the current pool) if `parallel`; `nsens`: the
+/// sensitivities' values a point, when asked for.
+fn batch_answer(
+    results: &[PointResult],
+    keep: &[usize],
+    nsens: Option<usize>,
+    parallel: bool,
+) -> BatchAnswer {
+    let len = results.len();
+    // column j of some points
+    let fill = |col: &mut [f64], rs: &[PointResult], j: usize| {
+        for (v, r) in col.iter_mut().zip(rs) {
+            *v = match r {
+                PointResult::Ok(o, _) => o.column(j),
+                PointResult::NotConverged {
+                    iterations,
+                    residual,
+                    ..
+                } => match COLUMN_NAMES[j] {
+                    "iterations" => *iterations as f64,
+                    "residual" => *residual,
+                    _ => f64::NAN,
+                },
+                PointResult::Invalid(_) => f64::NAN,
+            }
+        }
+    };
+    let mut table = vec![f64::NAN; keep.len() * len];
+    if len > 0 {
+        let columns = table.chunks_mut(len).zip(keep);
+        if parallel {
+            columns.par_bridge().for_each(|(col, &j)| {
+                col.par_chunks_mut(PARALLEL_ANSWER)
+                    .zip(results.par_chunks(PARALLEL_ANSWER))
+                    .for_each(|(c, rs)| fill(c, rs, j))
+            });
+        } else {
+            columns.for_each(|(col, &j)| fill(col, results, j));
+        }
+    }
+    let status = results.iter().map(|r| r.status() as u8).collect();
+    let flags = results
+        .iter()
+        .map(|r| match r {
+            PointResult::Ok(o, _) => o.flags,
+            _ => 0,
+        })
+        .collect();
+    let messages = results
+        .iter()
+        .enumerate()
+        .filter_map(|(i, r)| match r {
+            PointResult::Ok(..) => None,
+            PointResult::Invalid(m) => Some((i, m.clone())),
+            PointResult::NotConverged { reason, .. } => {
+                Some((i, format!("did not converge: {reason}")))
+            }
+        })
+        .collect();
+    let mut sens = Vec::new();
+    if let Some(nsens) = nsens {
+        sens.reserve(len * nsens);
+        for r in results {
+            match r {
+                // row-major: outputs x parameters
+                PointResult::Ok(_, Some(m)) => sens.extend(m.transpose().iter()),
+                _ => sens.extend(std::iter::repeat_n(f64::NAN, nsens)),
+            }
+        }
+    }
+    BatchAnswer {
+        table,
+        status,
+        flags,
+        messages,
+        sens,
+    }
 }
 
 /// The slices of 1-D float arrays (contiguous ones; others are refused by numpy's error).
