@@ -157,25 +157,33 @@ pub fn morton_order(columns: &[&[f64]], weights: &[usize]) -> Vec<usize> {
             })
             .collect();
         let (lo, hi) = c
-            .iter()
+            .par_iter()
             .filter(|v| v.is_finite())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-                (lo.min(v), hi.max(v))
-            });
+            .fold(
+                || (f64::INFINITY, f64::NEG_INFINITY),
+                |(lo, hi), &v| (lo.min(v), hi.max(v)),
+            )
+            .reduce(
+                || (f64::INFINITY, f64::NEG_INFINITY),
+                |a, b| (a.0.min(b.0), a.1.max(b.1)),
+            );
         let scale = if hi > lo {
             (levels - 1) as f64 / (hi - lo)
         } else {
             0.0
         };
-        for (code, &v) in code.iter_mut().zip(c.iter()) {
-            // (truncation, as the level of the value's quantum; not finite: level 0)
-            let q = if v.is_finite() {
-                (((v - lo) * scale) as u64).min(levels - 1)
-            } else {
-                0
-            };
-            *code |= table[q as usize];
-        }
+        code.par_iter_mut()
+            .zip(c.par_iter())
+            .with_min_len(1 << 14)
+            .for_each(|(code, &v)| {
+                // (truncation, as the level of the value's quantum; not finite: level 0)
+                let q = if v.is_finite() {
+                    (((v - lo) * scale) as u64).min(levels - 1)
+                } else {
+                    0
+                };
+                *code |= table[q as usize];
+            });
     }
     // (code, position) pairs sorted in place: contiguous, where sorting positions by their
     // codes would look each code up at random
