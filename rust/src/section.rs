@@ -416,7 +416,9 @@ fn span_quadrature(n: f64, lq: f64, c: f64, acc: Accuracy) -> [f64; 4] {
     // (coarse: the panels start where the integrand's part below carries 1e-9 of the total,
     // not 1e-16, and grow twice as fast)
     let base: f64 = if c < 2.0 { 2.0 } else { 4.0 } * if coarse { 2.0 } else { 1.0 };
-    let floor = 10f64.powf(if coarse { -9.0 } else { -16.0 } / (n + 3.0));
+    // (10^x as e^{x ln 10}, and c^{1/(n+1)} below likewise: panel ends, for which pow's
+    // last bit does not matter)
+    let floor = (std::f64::consts::LN_10 * if coarse { -9.0 } else { -16.0 } / (n + 3.0)).exp();
     if n <= 1.0 {
         return length_excess_with(n, lq, c, pick(gl10(), gl6()), base, floor);
     }
@@ -468,7 +470,7 @@ pub fn length_excess_with(
     // where P ~ c² (the integrand's near singularity at P = −c²) if that is lower
     let mut a = 0.0;
     let mut tau = if floor < 1.0 {
-        (q / omq).sqrt().min(0.5 * c.powf(1.0 / np1)).max(floor)
+        (q / omq).sqrt().min(0.5 * pow_pos(c, 1.0 / np1)).max(floor)
     } else {
         1.0 // one panel
     };

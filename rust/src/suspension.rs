@@ -351,12 +351,18 @@ pub struct Suspension<'a> {
 impl<'a> Suspension<'a> {
     pub fn new(t: &'a TrackSystem) -> Self {
         let d0 = t.idler_height + t.idler_radius - t.sprocket_radius;
-        let c0 = idler_distance(t, t.idler_height, t.idler_angle);
-        let e0 = sprocket_distance(t, d0, t.sprocket_angle);
-        let spans = spans_with(t, c0, e0);
-        let equal_head = spans[..spans.len() - 1].windows(2).all(|w| w[0] == w[1]);
         let (sin_a0, cos_a0) = t.sprocket_angle.sin_cos();
         let (sin_b0, cos_b0) = t.idler_angle.sin_cos();
+        // (idler_distance and sprocket_distance, with the angles' sines and cosines)
+        let c0 = wheel_distance(
+            t.idler_height,
+            t.road_wheel_radius - t.idler_radius,
+            sin_b0,
+            cos_b0,
+        );
+        let e0 = wheel_distance(d0, t.road_wheel_radius - t.sprocket_radius, sin_a0, cos_a0);
+        let spans = spans_with(t, c0, e0);
+        let equal_head = spans[..spans.len() - 1].windows(2).all(|w| w[0] == w[1]);
         Suspension {
             t,
             d0,

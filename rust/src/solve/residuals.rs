@@ -74,23 +74,23 @@ impl Problem<'_> {
         let wheel = Wheel::new(r, s);
         let phi_s = wheel.phi_s;
         let phi_c = theta * phi_s;
+        let (sin_c, cos_c) = phi_c.sin_cos();
+        let tan_c = sin_c / cos_c;
         let z_c = if s < r {
             2.0 * r * (0.5 * phi_s * (1.0 + theta)).sin() * (0.5 * phi_s * omt).sin()
         } else {
-            (s - r) + r * phi_c.cos()
+            (s - r) + r * cos_c
         };
         let q = lq.exp();
         let qn1 = (np1 * lq).exp(); // q^{n+1}
         let omq = -(np1 * lq).exp_m1(); // 1 − q^{n+1}
-        let tan_c = phi_c.tan();
         let zcn = z_c.powf(n); // z_c^n
         let h = 2.0 * k * zcn * z_c * omq / (np1 * tan_c * tan_c);
         let c = omq.sqrt() / tan_c;
         let [i_shape, e_hat, e_lq, e_c] = span_integrals_acc(n, lq, c, acc);
         let x_curve = z_c * c * i_shape;
-        let x_c = self.l - r * phi_c.sin();
+        let x_c = self.l - r * sin_c;
         let f18 = (x_c - x0 - x_curve) / self.l;
-        let cos_c = phi_c.cos();
         let t0s = h / cos_c;
         // the geometry's Newton error is of order its last step squared
         let step_tol = (0.1 * acc.tolerance().sqrt()).max(1e-9);
@@ -121,7 +121,7 @@ impl Problem<'_> {
         let jac = if want_jacobian {
             // partial derivatives in the physical variables (s, φ_c, ln q, x0) ...
             let sec2 = 1.0 + tan_c * tan_c;
-            let (dz_s, dz_phi) = (1.0, -r * phi_c.sin());
+            let (dz_s, dz_phi) = (1.0, -r * sin_c);
             let domq = -np1 * qn1; // ∂(1 − q^{n+1})/∂ln q
             let dh = [
                 h * np1 / z_c * dz_s,

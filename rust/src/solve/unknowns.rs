@@ -73,8 +73,10 @@ impl Problem<'_> {
     /// (s, θ, 1 − θ, ln q, x0) from the unknowns; None if outside the physical domain.
     pub(super) fn decode(&self, y: &Vector3<f64>) -> Option<(f64, f64, f64, f64, f64)> {
         let s = y[0].exp();
-        let theta = 1.0 / (1.0 + (-y[1]).exp());
-        let omt = 1.0 / (1.0 + y[1].exp());
+        // θ = 1/(1 + e^{−y1}), 1 − θ = e^{−y1} θ (both without cancellation)
+        let e = (-y[1]).exp();
+        let theta = 1.0 / (1.0 + e);
+        let omt = e * theta;
         let n = self.terrain.n;
         let (lq, x0) = if self.liftoff_capable() {
             let v = y[2];
