@@ -141,13 +141,20 @@ def test_the_order_resolves_the_terrain_more_finely(designs):
         _core.morton_order([n, n], None, [1])
 
 
-def test_take_equals_numpy_indexing_and_refuses_bad_indices():
+def test_a_batch_read_through_an_index_equals_the_gathered_batch_and_refuses_bad_indices():
+    t = tp.paper_vehicle("I")
     rng = np.random.default_rng(3)
-    a, b = rng.random(5000), rng.random(5000)
-    idx = rng.permutation(5000)[:3000].astype(np.int64)
-    got = _core.take([a, b], idx, 2)
-    np.testing.assert_array_equal(got[0], a[idx])
-    np.testing.assert_array_equal(got[1], b[idx])
-    for bad in (5000, -1):
-        with pytest.raises(ValueError, match=r"index: every entry must be in \[0, 5000\)"):
-            _core.take([a, b], np.array([0, bad], dtype=np.int64))
+    m = 3000
+    k = np.exp(rng.uniform(np.log(300.0), np.log(1e4), m))
+    n = rng.uniform(0.3, 1.6, m)
+    w = t.weight * rng.uniform(0.7, 1.3, m)
+    idx = rng.permutation(m)[:2000].astype(np.int64)
+    base = t._core_dict()
+    through = _core.solve_batch(base, {"weight": w}, k, n, "exact", 2, False, ["mmp", "sinkage"], True, idx)
+    gathered = _core.solve_batch(base, {"weight": w[idx]}, k[idx], n[idx], "exact", 2, False, ["mmp", "sinkage"], True)
+    np.testing.assert_array_equal(through["table"], gathered["table"])
+    np.testing.assert_array_equal(through["status"], gathered["status"])
+    assert through["table"].shape == (2, 2000)
+    for bad in (m, -1):
+        with pytest.raises(ValueError, match=r"index = \d+ is invalid: must be integers in \[0, 3000\)"):
+            _core.solve_batch(base, {"weight": w}, k, n, "exact", 2, False, None, True, np.array([0, bad]))

@@ -19,7 +19,6 @@ __all__ = [
     "InvalidParameterError",
     "general_sensitivity",
     "morton_order",
-    "take",
     "OUTPUT_COLUMNS",
     "PAPER_VEHICLES",
     "SENS_OUTPUTS",
@@ -140,6 +139,7 @@ def solve_batch(
     sensitivities: bool = False,
     columns: list[str] | None = None,
     neighbours: bool = False,
+    index: npt.NDArray[np.int64] | None = None,
 ) -> _BatchOutput: ...
 def morton_order(
     columns: list[npt.NDArray[np.float64]], threads: int | None = None, weights: list[int] | None = None
@@ -147,11 +147,6 @@ def morton_order(
     """The order an unstructured sweep solves its points in (a Morton curve over the
     columns, the first the most significant, ``weights[i]`` bits of column i a round of
     the interleaving; values that are not finite count as the lowest)."""
-
-def take(
-    columns: list[npt.NDArray[np.float64]], index: npt.NDArray[np.int64], threads: int | None = None
-) -> list[npt.NDArray[np.float64]]:
-    """The columns taken at ``index`` (``out[c][j] = columns[c][index[j]]``), in parallel."""
 
 def sensitivity(track: dict[str, Any], k: float, n: float, geometry: str = "exact") -> _SensitivityOutput: ...
 def parameters() -> list[_ParameterRow]:

@@ -134,14 +134,6 @@ def points_order(flat: dict[str, np.ndarray], names: list[str], threads: int | N
     return solve_order(cols, threads, [ORDER_WEIGHTS.get(v, 1) for v in names])
 
 
-def in_order(arrays: dict[str, np.ndarray], order: np.ndarray, threads: int | None) -> dict[str, np.ndarray]:
-    """The points' inputs taken in ``order`` (in the core, in parallel); an array of one
-    value (broadcast to every point) stays as it is."""
-    whole = [name for name, a in arrays.items() if len(a) == len(order)]
-    cols = [np.ascontiguousarray(arrays[v], dtype=np.float64) for v in whole]
-    return {**arrays, **dict(zip(whole, _core.take(cols, order, threads)))}
-
-
 def put(dst: np.ndarray, positions: np.ndarray, values: np.ndarray) -> None:
     """``dst[..., positions] = values`` for a 1-D or 2-D ``dst``: a 2-D one row by row
     (numpy's 2-D scatter ``dst[:, positions]`` costs ~6x as much)."""
@@ -164,10 +156,12 @@ def solve_points(
     length): solved in the order :func:`points_order` gives over the inputs ``ordered_by``
     (none: as given), the answer (table, status, flags, messages) in the points' own order."""
     order = points_order(part, ordered_by, threads)
-    solved = part if order is None else in_order(part, order, threads)
-    fields = {name: a for name, a in solved.items() if name not in ("k", "n")}
+    fields = {name: a for name, a in part.items() if name not in ("k", "n")}
+    # (in an order, the core reads the inputs through it in place)
     answer: dict[str, Any] = dict(
-        _core.solve_batch(base, fields, solved["k"], solved["n"], geometry, threads, False, columns, order is not None)
+        _core.solve_batch(
+            base, fields, part["k"], part["n"], geometry, threads, False, columns, order is not None, order
+        )
     )
     if order is not None:
         # entry j was solved for point order[j]

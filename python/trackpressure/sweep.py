@@ -17,7 +17,6 @@ from .batching import (
     broadcast_shape,
     check_geometry_and_fields,
     check_threads,
-    in_order,
     kept_outputs,
     points_order,
     unstructured_inputs,
@@ -321,10 +320,8 @@ def sweep(
     collected = Collector(total, shape, kept)
     k_used = np.empty(total)
     n_used = np.empty(total)
+    # (the core reads each chunk of the order from the inputs in place: nothing gathered)
     order = points_order(flat, ordered_by, threads)
-    user_flat = flat
-    if order is not None:
-        flat = in_order(flat, order, threads)
     bar, callback = _progress_bar(progress, total)
     done = 0
     try:
@@ -333,17 +330,15 @@ def sweep(
             for ei, terr in enumerate(terrains):
                 offset = (ti * len(terrains) + ei) * m
                 kk, nn = _terrain_k_n(terr, flat, tr)
-                # the inputs as used, in the user's order (whole, not chunk by chunk: the
-                # points of a chunk solved in a Morton order are scattered over them)
-                uk, un = _terrain_k_n(terr, user_flat, tr) if order is not None else (kk, nn)
-                k_used[offset : offset + m] = uk
-                n_used[offset : offset + m] = un
+                k_used[offset : offset + m] = kk
+                n_used[offset : offset + m] = nn
                 over = {name: a for name, a in flat.items() if name not in ("k", "n")}
                 for lo in range(0, m, chunk):
                     hi = min(m, lo + chunk)
 
                     def part(a: np.ndarray, lo: int = lo, hi: int = hi) -> np.ndarray:
-                        return a if len(a) == 1 else a[lo:hi]
+                        # (points solved in an order: the whole inputs, read through it)
+                        return a if len(a) == 1 or order is not None else a[lo:hi]
 
                     out = _core.solve_batch(
                         base,
@@ -355,6 +350,7 @@ def sweep(
                         sensitivities,
                         None if outputs is None else list(kept),
                         order is not None,
+                        None if order is None else order[lo:hi],
                     )
                     width = hi - lo
                     # results go straight to the user's order (points solved in the Morton one)

@@ -103,6 +103,7 @@ fn batch(c: &mut Criterion) {
                 geometry: Geometry::Exact,
                 sensitivities: false,
                 neighbours: false,
+                index: None,
             };
             solve_batch(&input, None).unwrap()
         })

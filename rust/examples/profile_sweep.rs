@@ -37,6 +37,7 @@ fn main() {
         geometry: Geometry::Exact,
         sensitivities: false,
         neighbours: false,
+        index: None,
     };
     for _ in 0..reps {
         std::hint::black_box(solve_batch(&input, Some(&pool)).expect("a batch"));

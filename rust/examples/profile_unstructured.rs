@@ -72,6 +72,7 @@ fn main() {
         geometry: Geometry::Exact,
         sensitivities: false,
         neighbours: true,
+        index: None,
     };
     for _ in 0..reps {
         let t0 = std::time::Instant::now();

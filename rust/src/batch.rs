@@ -46,11 +46,20 @@ pub struct BatchInput<'a> {
     /// order), not a line: each starts from the previous solution only, with a short
     /// budget, instead of from an extrapolation along the line.
     pub neighbours: bool,
+    /// Point i of the batch is entry `index[i]` of the per-point inputs (None: entry i):
+    /// the inputs can then be a whole sweep's and the batch a chunk of its solve order,
+    /// read in place instead of gathered first.
+    pub index: Option<&'a [usize]>,
 }
 
 impl BatchInput<'_> {
     /// Number of points.
     pub fn len(&self) -> usize {
+        self.index.map_or_else(|| self.inputs_len(), |ix| ix.len())
+    }
+
+    /// The per-point inputs' common length (the longest).
+    fn inputs_len(&self) -> usize {
         let mut p = self.k.len().max(self.n.len());
         for (_, v) in &self.overrides {
             p = p.max(v.len());
@@ -58,9 +67,10 @@ impl BatchInput<'_> {
         p
     }
 
-    /// Check that every per-point input has the batch length or length 1; the length.
+    /// Check that every per-point input has one common length or length 1, and that the
+    /// index (if any) stays within it; the number of points.
     pub fn checked_len(&self) -> Result<usize, Error> {
-        let len = self.len();
+        let len = self.inputs_len();
         let inputs = [("k", self.k.len()), ("n", self.n.len())]
             .into_iter()
             .chain(self.overrides.iter().map(|(f, v)| (f.name(), v.len())));
@@ -73,7 +83,16 @@ impl BatchInput<'_> {
                 ));
             }
         }
-        Ok(len)
+        if let Some(ix) = self.index {
+            if let Some(&bad) = ix.iter().find(|&&i| i >= len) {
+                return Err(Error::invalid(
+                    "index",
+                    bad,
+                    &format!("integers in [0, {len}) (the inputs' length)"),
+                ));
+            }
+        }
+        Ok(self.len())
     }
 
     /// Whether there are no points.
@@ -81,11 +100,14 @@ impl BatchInput<'_> {
         self.len() == 0
     }
 
-    fn at(v: &[f64], i: usize) -> f64 {
+    /// Point i's value of a per-point input (through the index; a length-1 input is every
+    /// point's).
+    #[inline]
+    fn at(&self, v: &[f64], i: usize) -> f64 {
         if v.len() == 1 {
             v[0]
         } else {
-            v[i]
+            v[self.index.map_or(i, |ix| ix[i])]
         }
     }
 
@@ -93,7 +115,7 @@ impl BatchInput<'_> {
     pub fn track(&self, i: usize) -> Result<TrackSystem, Error> {
         let mut t = self.base.clone();
         for (f, v) in &self.overrides {
-            f.apply(&mut t, Self::at(v, i))?;
+            f.apply(&mut t, self.at(v, i))?;
         }
         Ok(t)
     }
@@ -102,16 +124,16 @@ impl BatchInput<'_> {
     /// sweep sees them: n, ln k and the overridden fields.
     fn features(&self, i: usize, out: &mut Vec<f64>) {
         out.clear();
-        out.push(Self::at(self.n, i));
-        out.push(Self::at(self.k, i).ln());
-        out.extend(self.overrides.iter().map(|(_, v)| Self::at(v, i)));
+        out.push(self.at(self.n, i));
+        out.push(self.at(self.k, i).ln());
+        out.extend(self.overrides.iter().map(|(_, v)| self.at(v, i)));
     }
 
     /// The terrain of point i.
     pub fn terrain(&self, i: usize) -> Terrain {
         Terrain {
-            k: Self::at(self.k, i),
-            n: Self::at(self.n, i),
+            k: self.at(self.k, i),
+            n: self.at(self.n, i),
         }
     }
 }
@@ -192,21 +214,6 @@ pub fn morton_order(columns: &[&[f64]], weights: &[usize]) -> Vec<usize> {
     keyed.into_iter().map(|(_, j)| j).collect()
 }
 
-/// The columns taken at `index` (each `out[c][j] = columns[c][index[j]]`), in parallel: the
-/// inputs of unstructured points in their solve order. None if an index is out of range.
-pub fn take(columns: &[&[f64]], index: &[usize]) -> Option<Vec<Vec<f64>>> {
-    let m = columns.iter().map(|c| c.len()).min().unwrap_or(0);
-    if index.par_iter().any(|&i| i >= m) {
-        return None;
-    }
-    Some(
-        columns
-            .iter()
-            .map(|c| index.par_iter().with_min_len(4096).map(|&i| c[i]).collect())
-            .collect(),
-    )
-}
-
 /// One point's outcome.
 #[derive(Debug, Clone)]
 pub enum PointResult {
@@ -230,6 +237,30 @@ impl PointResult {
 }
 
 fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointResult> {
+    if let Some(index) = input.index {
+        // the line's inputs gathered first: in a tight loop many loads are in flight at
+        // once, where read point by point between solves each would miss the cache alone
+        // (on 1e6 random designs: ~4 % of the solve time)
+        let ix = &index[range];
+        let pick = |v: &[f64]| -> Vec<f64> {
+            if v.len() == 1 {
+                v.to_vec()
+            } else {
+                ix.iter().map(|&i| v[i]).collect()
+            }
+        };
+        let (k, n) = (pick(input.k), pick(input.n));
+        let fields: Vec<(Field, Vec<f64>)> =
+            input.overrides.iter().map(|(f, v)| (*f, pick(v))).collect();
+        let line = BatchInput {
+            overrides: fields.iter().map(|(f, v)| (*f, &v[..])).collect(),
+            k: &k,
+            n: &n,
+            index: None,
+            ..*input
+        };
+        return solve_line(&line, 0..ix.len());
+    }
     let mut out = Vec::with_capacity(range.len());
     // the unknowns of the last solutions of the line, reset at a failure or when the
     // shape variable changes meaning (n crossing 1)
@@ -444,6 +475,7 @@ mod tests {
             geometry: Geometry::Exact,
             sensitivities: false,
             neighbours: false,
+            index: None,
         };
         let out = solve_batch(&input, None).unwrap();
         assert_eq!(out.len(), 70);
@@ -483,6 +515,7 @@ mod tests {
             geometry: Geometry::Exact,
             sensitivities: false,
             neighbours: false,
+            index: None,
         };
         let st: Vec<Status> = solve_batch(&input, None)
             .unwrap()
@@ -554,19 +587,69 @@ mod tests {
         assert_eq!(morton_order(&many, &[2; 40]).len(), 4);
     }
 
-    /// Taking columns at an index reorders every column alike; an index out of range is
-    /// refused, not read.
+    /// A batch read through an index gives the bits of the batch over the inputs gathered
+    /// at it (a neighbour sweep and a line sweep alike); an entry out of range is refused
+    /// by name, not read.
     #[test]
-    fn take_reorders_columns() {
-        let a = [10.0, 11.0, 12.0];
-        let b = [0.5, 1.5, 2.5];
-        let got = take(&[&a, &b], &[2, 0, 1, 2]).unwrap();
-        assert_eq!(
-            got,
-            vec![vec![12.0, 10.0, 11.0, 12.0], vec![2.5, 0.5, 1.5, 2.5]]
-        );
-        assert!(take(&[&a, &b[..2]], &[2]).is_none());
-        assert_eq!(take(&[], &[]).unwrap(), Vec::<Vec<f64>>::new());
+    fn an_index_reads_the_inputs_in_place() {
+        let t = paper_vehicle("I").unwrap();
+        let m = 700;
+        let k: Vec<f64> = (0..m)
+            .map(|i| 400.0 + 13.0 * ((i * 37) % m) as f64)
+            .collect();
+        let n: Vec<f64> = (0..m)
+            .map(|i| 0.5 + 0.001 * ((i * 53) % m) as f64)
+            .collect();
+        let w: Vec<f64> = (0..m)
+            .map(|i| 480.0 + 0.1 * ((i * 91) % m) as f64)
+            .collect();
+        let index: Vec<usize> = (0..m).map(|i| (i * 241) % m).rev().take(600).collect();
+        let gather = |v: &[f64]| index.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+        let (gk, gn, gw) = (gather(&k), gather(&n), gather(&w));
+        for neighbours in [true, false] {
+            let through = BatchInput {
+                base: &t,
+                overrides: vec![(Field::Weight, &w)],
+                k: &k,
+                n: &n,
+                geometry: Geometry::Exact,
+                sensitivities: false,
+                neighbours,
+                index: Some(&index),
+            };
+            let gathered = BatchInput {
+                overrides: vec![(Field::Weight, &gw)],
+                k: &gk,
+                n: &gn,
+                index: None,
+                ..through
+            };
+            let a = solve_batch(&through, None).unwrap();
+            let b = solve_batch(&gathered, None).unwrap();
+            assert_eq!(a.len(), 600);
+            for (x, y) in a.iter().zip(&b) {
+                let (PointResult::Ok(x, _), PointResult::Ok(y, _)) = (x, y) else {
+                    panic!("{x:?} {y:?}")
+                };
+                assert_eq!(x.mmp.to_bits(), y.mmp.to_bits());
+                assert_eq!(x.sinkage.to_bits(), y.sinkage.to_bits());
+            }
+        }
+        let bad = [3, m];
+        let input = BatchInput {
+            base: &t,
+            overrides: vec![(Field::Weight, &w)],
+            k: &k,
+            n: &n,
+            geometry: Geometry::Exact,
+            sensitivities: false,
+            neighbours: true,
+            index: Some(&bad),
+        };
+        match solve_batch(&input, None) {
+            Err(crate::Error::InvalidParameter { name, .. }) => assert_eq!(name, "index"),
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]
@@ -580,6 +663,7 @@ mod tests {
             geometry: Geometry::Exact,
             sensitivities: false,
             neighbours: false,
+            index: None,
         };
         match solve_batch(&input, None) {
             Err(crate::Error::InvalidParameter { name, .. }) => assert_eq!(name, "k"),
@@ -603,6 +687,7 @@ mod tests {
             geometry: Geometry::Exact,
             sensitivities: false,
             neighbours: false,
+            index: None,
         };
         let one = rayon::ThreadPoolBuilder::new()
             .num_threads(1)

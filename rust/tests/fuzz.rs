@@ -130,6 +130,7 @@ proptest! {
             geometry: Geometry::Exact,
             sensitivities: false,
             neighbours: false,
+            index: None,
         };
         for r in solve_batch(&input, None).unwrap() {
             if let PointResult::Ok(o, _) = r {

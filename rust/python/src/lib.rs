@@ -8,8 +8,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 use trackpressure_core::batch::{
-    morton_order as core_morton_order, solve_batch as core_batch, take as core_take, BatchInput,
-    Field, PointResult, LINE, NEIGHBOUR_LINE,
+    morton_order as core_morton_order, solve_batch as core_batch, BatchInput, Field, PointResult,
+    LINE, NEIGHBOUR_LINE,
 };
 use trackpressure_core::error::Error;
 use trackpressure_core::general::{
@@ -584,8 +584,11 @@ fn pool(threads: usize) -> PyResult<std::sync::Arc<rayon::ThreadPool>> {
 /// float arrays of the batch length, or length 1); `k`, `n` likewise. Returns a dict with
 /// `table`, a (len(OUTPUT_COLUMNS), points) float array, 1-D `status` and `flags`, and
 /// `messages`, a list of (index, message) for the points that failed. Runs on `threads` threads (None: RAYON_NUM_THREADS or all cores).
+/// `index` (int64): point i of the batch is entry `index[i]` of the per-point inputs (a
+/// chunk of a sweep's solve order read from the whole sweep's inputs, without gathering
+/// them first); the answer is in the batch's order.
 #[pyfunction]
-#[pyo3(signature = (track, overrides, k, n, geometry = "exact", threads = None, sensitivities = false, columns = None, neighbours = false))]
+#[pyo3(signature = (track, overrides, k, n, geometry = "exact", threads = None, sensitivities = false, columns = None, neighbours = false, index = None))]
 #[allow(clippy::too_many_arguments)]
 fn solve_batch<'py>(
     py: Python<'py>,
@@ -598,8 +601,19 @@ fn solve_batch<'py>(
     sensitivities: bool,
     columns: Option<Vec<String>>,
     neighbours: bool,
+    index: Option<PyReadonlyArray1<'py, i64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let base = track_from_dict(py, track)?;
+    // (a negative entry becomes one out of range, which the core refuses by name)
+    let index: Option<Vec<usize>> = index
+        .map(|ix| {
+            ix.as_slice().map(|v| {
+                v.iter()
+                    .map(|&i| usize::try_from(i).unwrap_or(usize::MAX))
+                    .collect()
+            })
+        })
+        .transpose()?;
     // the output columns to keep (all by default): the table holds only those
     let keep: Vec<usize> = match &columns {
         None => (0..COLUMN_NAMES.len()).collect(),
@@ -628,6 +642,7 @@ fn solve_batch<'py>(
         geometry: g,
         sensitivities,
         neighbours,
+        index: index.as_deref(),
     };
     let len = input.checked_len().map_err(|e| to_pyerr(py, e))?;
     let pool = checked_pool(threads)?;
@@ -789,32 +804,6 @@ fn detached_in_pool<T: Send>(
         Some(p) => p.install(f),
         None => f(),
     }))
-}
-
-/// The columns (1-D float arrays) taken at `index` (int64, each in [0, the shortest
-/// column's length)), on `threads` threads: `out[c][j] = columns[c][index[j]]`.
-#[pyfunction]
-#[pyo3(signature = (columns, index, threads = None))]
-fn take<'py>(
-    py: Python<'py>,
-    columns: Vec<PyReadonlyArray1<'py, f64>>,
-    index: PyReadonlyArray1<'py, i64>,
-    threads: Option<usize>,
-) -> PyResult<Vec<Bound<'py, PyArray1<f64>>>> {
-    let slices = as_slices(&columns)?;
-    // (a negative index becomes one out of range, which the core refuses)
-    let idx: Vec<usize> = index
-        .as_slice()?
-        .iter()
-        .map(|&i| usize::try_from(i).unwrap_or(usize::MAX))
-        .collect();
-    let out = detached_in_pool(py, threads, || core_take(&slices, &idx))?.ok_or_else(|| {
-        let m = slices.iter().map(|c| c.len()).min().unwrap_or(0);
-        PyValueError::new_err(format!(
-            "index: every entry must be in [0, {m}) (the columns' length)"
-        ))
-    })?;
-    Ok(out.into_iter().map(|v| v.into_pyarray(py)).collect())
 }
 
 /// The order an unstructured sweep solves its points in: along a Morton curve over the
@@ -1152,6 +1141,7 @@ fn traction_batch<'py>(
         geometry: g,
         sensitivities: false,
         neighbours: false,
+        index: None,
     };
     let len = input.checked_len().map_err(|e| to_pyerr(py, e))?;
     let slips = slips.as_slice()?.to_vec();
@@ -1259,7 +1249,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySolution>()?;
     m.add_function(wrap_pyfunction!(solve_batch, m)?)?;
     m.add_function(wrap_pyfunction!(morton_order, m)?)?;
-    m.add_function(wrap_pyfunction!(take, m)?)?;
     m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
     m.add("BATCH_LINE", LINE)?;
     m.add("BATCH_NEIGHBOUR_LINE", NEIGHBOUR_LINE)?;
