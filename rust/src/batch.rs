@@ -214,10 +214,12 @@ pub fn morton_order(columns: &[&[f64]], weights: &[usize]) -> Vec<usize> {
     keyed.into_iter().map(|(_, j)| j).collect()
 }
 
-/// One point's outcome.
+/// One point's outcome (the outputs held in place: a batch's results are one allocation,
+/// not one a point).
 #[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)]
 pub enum PointResult {
-    Ok(Box<Outputs>, Option<Box<nalgebra::DMatrix<f64>>>),
+    Ok(Outputs, Option<Box<nalgebra::DMatrix<f64>>>),
     Invalid(String),
     NotConverged {
         iterations: usize,
@@ -236,7 +238,14 @@ impl PointResult {
     }
 }
 
-fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointResult> {
+/// Solve the points `range` of a line, each result written to its slot of `out` (as long
+/// as the range).
+fn solve_line(
+    input: &BatchInput,
+    range: std::ops::Range<usize>,
+    out: &mut [std::mem::MaybeUninit<PointResult>],
+) {
+    assert_eq!(out.len(), range.len(), "a slot for each point of the line");
     if let Some(index) = input.index {
         // the line's inputs gathered first: in a tight loop many loads are in flight at
         // once, where read point by point between solves each would miss the cache alone
@@ -259,9 +268,9 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
             index: None,
             ..*input
         };
-        return solve_line(&line, 0..ix.len());
+        return solve_line(&line, 0..ix.len(), out);
     }
-    let mut out = Vec::with_capacity(range.len());
+    let first = range.start;
     // the unknowns of the last solutions of the line, reset at a failure or when the
     // shape variable changes meaning (n crossing 1)
     let mut prev = Predictor::default();
@@ -318,9 +327,8 @@ fn solve_line(input: &BatchInput, range: std::ops::Range<usize>) -> Vec<PointRes
             local.clear();
             last = None;
         }
-        out.push(result);
+        out[i - first].write(result);
     }
-    out
 }
 
 /// What a point of a line starts from: the line's predictor, and for neighbours (an
@@ -368,7 +376,7 @@ fn solve_point(
             } else {
                 prev.push(sol.unknowns);
             }
-            let outputs = Box::new(Outputs::new(p.track, p.terrain, &sol));
+            let outputs = Outputs::new(p.track, p.terrain, &sol);
             // the state seeds the next point's geometry (moved, copied only where the
             // sensitivities take the solution)
             let sens = if input.sensitivities {
@@ -428,31 +436,35 @@ pub fn solve_batch(
     } else {
         LINE
     };
-    let lines: Vec<std::ops::Range<usize>> = (0..p.div_ceil(line))
-        .map(|j| j * line..((j + 1) * line).min(p))
-        .collect();
-    let run = || -> Vec<PointResult> {
-        lines
-            .par_iter()
+    // the results written in place, line by line: one allocation for the batch, no copy
+    let mut results: Vec<PointResult> = Vec::with_capacity(p);
+    let slots = &mut results.spare_capacity_mut()[..p];
+    let run = |slots: &mut [std::mem::MaybeUninit<PointResult>]| {
+        slots
+            .par_chunks_mut(line)
+            .enumerate()
             .with_max_len(1)
-            .flat_map_iter(|r| solve_line(input, r.clone()))
-            .collect()
+            .for_each(|(j, out)| solve_line(input, j * line..j * line + out.len(), out));
     };
     // one thread (this pool's, or the global one's: RAYON_NUM_THREADS=1), or one line: on
     // the caller's, which saves handing the work to a pool thread and waiting for it to
     // wake (tens of µs: most of a one-point sweep); the lines are independent, so the
     // results are the same
     let threads = pool.map_or_else(rayon::current_num_threads, |p| p.current_num_threads());
-    if threads == 1 || lines.len() <= 1 {
-        return Ok(lines
-            .iter()
-            .flat_map(|r| solve_line(input, r.clone()))
-            .collect());
+    if threads == 1 || p <= line {
+        for (j, out) in slots.chunks_mut(line).enumerate() {
+            solve_line(input, j * line..j * line + out.len(), out);
+        }
+    } else {
+        match pool {
+            Some(pool) => pool.install(|| run(slots)),
+            None => run(slots),
+        }
     }
-    Ok(match pool {
-        Some(pool) => pool.install(run),
-        None => run(),
-    })
+    // SAFETY: every slot of the first p was written (each line fills its chunk, asserted);
+    // a panic before this point leaves the length 0, leaking the results written so far
+    unsafe { results.set_len(p) };
+    Ok(results)
 }
 
 #[cfg(test)]
