@@ -89,6 +89,7 @@ macro_rules! gauss_legendre_rules {
 }
 
 gauss_legendre_rules! {
+    gl4 = 4: "4-point Gauss–Legendre on [0, 1] (rough evaluations).";
     gl5 = 5: "5-point Gauss–Legendre on [0, 1] (coarse evaluations).";
     gl6 = 6: "6-point Gauss–Legendre on [0, 1] (coarse evaluations).";
     gl8 = 8: "8-point Gauss–Legendre on [0, 1].";

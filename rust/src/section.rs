@@ -4,7 +4,7 @@
 //! Everything is written in the ratio q = z_m / z_c ∈ [0, 1), passed as `lq = ln q`
 //! (`-inf` for q = 0, the lift-off regime of n < 1), so that z_m ≪ z_c loses no accuracy.
 
-use crate::quadrature::{gl10, gl12, gl16, gl5, gl6, gl8, tanh_sinh, GaussLegendre, TanhSinh};
+use crate::quadrature::{gl10, gl12, gl16, gl4, gl5, gl6, gl8, tanh_sinh, GaussLegendre, TanhSinh};
 
 /// How accurately the integrals of an evaluation are wanted. [`Accuracy::FULL`] (round-off)
 /// is what every public function gives; a solve asks for less on its first iterates, whose
@@ -22,6 +22,9 @@ impl Accuracy {
     pub const COARSE_RULES: f64 = 1e-7;
     /// The coarsest accuracy an evaluation may ask for.
     pub const COARSEST: f64 = 1e-6;
+    /// The tolerance from which the rough quadrature rules are used (the first evaluation
+    /// of a rough start: error ~2e-6 at most, as tested).
+    pub const ROUGH_RULES: f64 = 1e-6;
 
     /// A relative tolerance, clamped to [1e-17, [`Accuracy::COARSEST`]].
     pub fn relative(tol: f64) -> Self {
@@ -46,6 +49,12 @@ impl Accuracy {
     #[inline]
     fn coarse(self) -> bool {
         self.0 >= Self::COARSE_RULES
+    }
+
+    /// Whether the quadratures may take their rough rules.
+    #[inline]
+    fn rough(self) -> bool {
+        self.0 >= Self::ROUGH_RULES
     }
 }
 
@@ -121,8 +130,16 @@ fn j_near(np1: f64, ym: f64) -> f64 {
 
 /// [`j_near`] at an accuracy: 8 nodes instead of 16 for a coarse one up to n = 4.
 fn j_near_acc(np1: f64, ym: f64, acc: Accuracy) -> f64 {
-    let coarse = acc.coarse() && np1 <= 5.0;
-    j_near_with(np1, ym, if coarse { gl8() } else { gl16() }, 1)
+    let g = if np1 > 5.0 {
+        gl16()
+    } else if acc.rough() {
+        gl6()
+    } else if acc.coarse() {
+        gl8()
+    } else {
+        gl16()
+    };
+    j_near_with(np1, ym, g, 1)
 }
 
 /// [`j_near`] with a given rule on `panels` equal panels.
@@ -378,11 +395,16 @@ fn length_excess_on_surface(n: f64, lq: f64, c: f64, acc: Accuracy) -> Option<[f
 
 /// [Ê, ∂Ê/∂ln q, ∂Ê/∂c, I on the same nodes (valid for q ≥ [`Q_SHARED_NODES`] only)].
 fn span_quadrature(n: f64, lq: f64, c: f64, acc: Accuracy) -> [f64; 4] {
-    // a coarse accuracy takes each rule's coarse partner (error below 1e-7, as tested)
-    let coarse = acc.coarse();
-    let pick = |fine: &'static GaussLegendre, rough: &'static GaussLegendre| {
-        if coarse {
-            rough
+    // a coarse accuracy takes each rule's coarse partner (error below 1e-7, as tested), a
+    // rough one (the first evaluation of a rough start) its rough one (~2e-6 at most)
+    let (coarse, rough) = (acc.coarse(), acc.rough());
+    let pick = |fine: &'static GaussLegendre,
+                partner: &'static GaussLegendre,
+                rougher: &'static GaussLegendre| {
+        if rough {
+            rougher
+        } else if coarse {
+            partner
         } else {
             fine
         }
@@ -395,16 +417,16 @@ fn span_quadrature(n: f64, lq: f64, c: f64, acc: Accuracy) -> [f64; 4] {
         if c >= 1.0 {
             // (ln q from which the rule applies: ln 0.9, ln 0.8, ln 0.65)
             let single = [
-                (-0.105_360_515_657_826_3, pick(gl8(), gl5())),
-                (-0.223_143_551_314_209_7, pick(gl10(), gl6())),
-                (-0.430_782_916_092_454_2, pick(gl12(), gl6())),
+                (-0.105_360_515_657_826_3, pick(gl8(), gl5(), gl4())),
+                (-0.223_143_551_314_209_7, pick(gl10(), gl6(), gl5())),
+                (-0.430_782_916_092_454_2, pick(gl12(), gl6(), gl5())),
             ];
             if let Some(&(_, g)) = single.iter().find(|(lq0, _)| lq >= *lq0) {
                 return length_excess_with(n, lq, c, g, 2.0, 1.0);
             }
         }
         if lq >= Q_SHARED_NODES.ln() && c >= 2.0 {
-            return length_excess_with(n, lq, c, pick(gl16(), gl8()), 2.0, 1.0);
+            return length_excess_with(n, lq, c, pick(gl16(), gl8(), gl6()), 2.0, 1.0);
         }
     }
     // Geometric panels from the boundary layer up (below t = 10^(-16/(n+3)) the integrand,
@@ -415,17 +437,31 @@ fn span_quadrature(n: f64, lq: f64, c: f64, acc: Accuracy) -> [f64; 4] {
     // 0.3 ≤ c ≤ 100: worst 4e-14 (10 points up to n = 4, 16 beyond)
     // (coarse: the panels start where the integrand's part below carries 1e-9 of the total,
     // not 1e-16, and grow twice as fast)
-    let base: f64 = if c < 2.0 { 2.0 } else { 4.0 } * if coarse { 2.0 } else { 1.0 };
+    let base: f64 = if c < 2.0 { 2.0 } else { 4.0 }
+        * if rough && c >= 2.0 {
+            4.0
+        } else if coarse {
+            2.0
+        } else {
+            1.0
+        };
     // (10^x as e^{x ln 10}, and c^{1/(n+1)} below likewise: panel ends, for which pow's
     // last bit does not matter)
-    let floor = (std::f64::consts::LN_10 * if coarse { -9.0 } else { -16.0 } / (n + 3.0)).exp();
+    let digits = if rough {
+        -7.0
+    } else if coarse {
+        -9.0
+    } else {
+        -16.0
+    };
+    let floor = (std::f64::consts::LN_10 * digits / (n + 3.0)).exp();
     if n <= 1.0 {
-        return length_excess_with(n, lq, c, pick(gl10(), gl6()), base, floor);
+        return length_excess_with(n, lq, c, pick(gl10(), gl6(), gl5()), base, floor);
     }
     let (k, g) = if n <= 4.0 {
-        ([0.8, 1.5], pick(gl10(), gl6()))
+        ([0.8, 1.5], pick(gl10(), gl6(), gl5()))
     } else {
-        ([1.5, 3.0], pick(gl16(), gl8()))
+        ([1.5, 3.0], pick(gl16(), gl8(), gl6()))
     };
     let k = if c < 2.0 { k[0] } else { k[1] };
     let ratio = base.min(1.0 + k * (std::f64::consts::FRAC_PI_2 / (n + 1.0)).sin());
@@ -991,8 +1027,10 @@ mod tests {
             }
         }
         eprintln!("worst relative deviation at 1e-6, 1e-7, 1e-11: {worst:?}");
-        // the coarse tolerance does change something (the test can fail)
+        // the coarse tolerance does change something (the test can fail), and 1e-6 takes
+        // the rough rules, rougher than the coarse ones
         assert!(worst[0] > 1e-13, "{worst:?}");
+        assert!(worst[0] > 2.0 * worst[1], "{worst:?}");
         assert_eq!(Accuracy::relative(0.0), Accuracy::FULL);
         assert_eq!(Accuracy::relative(1.0).tolerance(), Accuracy::COARSEST);
     }
