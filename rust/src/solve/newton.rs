@@ -206,10 +206,11 @@ fn solve3(j: &Matrix3<f64>, f: &Vector3<f64>) -> Option<Vector3<f64>> {
 /// The accuracy the next iterate needs after one with relative residual r: 1e-3 r⁴ (see
 /// [`Problem::newton_from`]), clamped to [`Accuracy::relative`]'s range; but no finer
 /// than [`Accuracy::COARSE_RULES`] while r > [`TWO_STEPS_LEFT`]: the next iterate (~r²/2)
-/// and the one after (~r⁴/8 > 1e-11) are then both above round-off, so the step from the
+/// and the one after (~r⁴/8 > 2e-12) are then both above round-off, so the step from the
 /// next iterate need only land within one step of round-off, which an error of 1e-7
 /// leaves it (~1e-7 → ~1e-14), and the coarse quadrature rules serve it (on random
-/// designs of vehicle I: 2.7 % fewer instructions a point, the same iterations).
+/// designs of vehicle I: 2.7 % fewer instructions a point, the same iterations; 0.4 %
+/// fewer again with the bound at 2e-3 rather than 3e-3, on two samples of designs).
 fn next_accuracy(r: f64) -> Accuracy {
     let r2 = r * r;
     let tol = 1e-3 * r2 * r2;
@@ -222,7 +223,7 @@ fn next_accuracy(r: f64) -> Accuracy {
 
 /// The residual above which two more Newton steps are needed in any case (see
 /// [`next_accuracy`]).
-const TWO_STEPS_LEFT: f64 = 3e-3;
+const TWO_STEPS_LEFT: f64 = 2e-3;
 
 /// The residual below which a full Newton step is expected to reach round-off (~r²/2 <
 /// 1e-14 < [`POLISHED`](super::POLISHED)): the step is tried by a value-only evaluation.
