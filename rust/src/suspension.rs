@@ -238,14 +238,43 @@ pub fn longest_span(t: &TrackSystem, c0: f64, e0: f64) -> f64 {
     }
 }
 
-/// The m + 1 upper-run spans λ_i (given, or m + 1 equal spans over the hard-ground
-/// sprocket–idler distance L + c(a0, β0) + e(d0, α0)).
-fn spans_with(t: &TrackSystem, c0: f64, e0: f64) -> Vec<f64> {
-    match &t.upper_spans {
-        Some(v) => v.clone(),
-        None => {
-            let m1 = t.rollers as usize + 1;
-            vec![(t.road_wheel_span + c0 + e0) / m1 as f64; m1]
+/// The m + 1 upper-run spans λ_i: given (borrowed from the track system), or m + 1 equal
+/// spans over the hard-ground sprocket–idler distance L + c(a0, β0) + e(d0, α0), held as
+/// that one value (a suspension is set up for every point of a sweep of track systems:
+/// no allocation).
+#[derive(Debug, Clone, Copy)]
+pub enum Spans<'a> {
+    Given(&'a [f64]),
+    Equal { span: f64, count: usize },
+}
+
+impl<'a> Spans<'a> {
+    fn of(t: &'a TrackSystem, c0: f64, e0: f64) -> Self {
+        match &t.upper_spans {
+            Some(v) => Spans::Given(v),
+            None => {
+                let m1 = t.rollers as usize + 1;
+                Spans::Equal {
+                    span: (t.road_wheel_span + c0 + e0) / m1 as f64,
+                    count: m1,
+                }
+            }
+        }
+    }
+
+    /// The spans, λ_0 first.
+    pub fn to_vec(&self) -> Vec<f64> {
+        match *self {
+            Spans::Given(v) => v.to_vec(),
+            Spans::Equal { span, count } => vec![span; count],
+        }
+    }
+
+    /// The last span (the one the tensioner shortens).
+    pub fn last(&self) -> f64 {
+        match *self {
+            Spans::Given(v) => v[v.len() - 1],
+            Spans::Equal { span, .. } => span,
         }
     }
 }
@@ -343,7 +372,7 @@ pub struct Suspension<'a> {
     cos_b0: f64,
     pub inv_ks: f64,
     pub inv_kt: f64,
-    pub spans: Vec<f64>,
+    pub spans: Spans<'a>,
     /// Whether the spans before the last are all equal.
     equal_head: bool,
 }
@@ -361,8 +390,11 @@ impl<'a> Suspension<'a> {
             cos_b0,
         );
         let e0 = wheel_distance(d0, t.road_wheel_radius - t.sprocket_radius, sin_a0, cos_a0);
-        let spans = spans_with(t, c0, e0);
-        let equal_head = spans[..spans.len() - 1].windows(2).all(|w| w[0] == w[1]);
+        let spans = Spans::of(t, c0, e0);
+        let equal_head = match spans {
+            Spans::Given(v) => v[..v.len() - 1].windows(2).all(|w| w[0] == w[1]),
+            Spans::Equal { .. } => true,
+        };
         Suspension {
             t,
             d0,
@@ -384,11 +416,17 @@ impl<'a> Suspension<'a> {
     /// Σ f(λ_i) over the upper-run spans before the last, plus g(λ_last); equal spans
     /// before the last (the default) are counted, not summed one by one.
     fn over_spans(&self, f: impl Fn(f64) -> f64, g: impl Fn(f64) -> f64) -> f64 {
-        let (head, last) = self.spans.split_at(self.spans.len() - 1);
-        let tail = g(last[0]);
-        match head.first() {
-            Some(&lam) if self.equal_head => head.len() as f64 * f(lam) + tail,
-            _ => head.iter().map(|&lam| f(lam)).sum::<f64>() + tail,
+        let tail = g(self.spans.last());
+        match self.spans {
+            Spans::Equal { span, count } if count > 1 => (count - 1) as f64 * f(span) + tail,
+            Spans::Equal { .. } => tail,
+            Spans::Given(v) => {
+                let head = &v[..v.len() - 1];
+                match head.first() {
+                    Some(&lam) if self.equal_head => head.len() as f64 * f(lam) + tail,
+                    _ => head.iter().map(|&lam| f(lam)).sum::<f64>() + tail,
+                }
+            }
         }
     }
 
@@ -813,8 +851,7 @@ impl<'a> Suspension<'a> {
             |lam| catenary_length_dtension(t, t0s, lam),
             |lam| catenary_length_dtension(t, t0s, lam - x.dc),
         );
-        let last = self.spans.len() - 1;
-        let d_ef = ef_t - catenary_length_dspan(t, t0s, self.spans[last] - x.dc) * ddc;
+        let d_ef = ef_t - catenary_length_dspan(t, t0s, self.spans.last() - x.dc) * ddc;
         Ok((-(d_ae + d_fj + d_ef), [dda, ddc, dalpha, dbeta]))
     }
 }
@@ -932,8 +969,8 @@ mod tests {
                     - length_ae(&t, t.idler_height - x.da, beta)
                     + length_fj(&t, d0, t.sprocket_angle)
                     - length_fj(&t, d0 - x.da, alpha)
-                    + length_ef(&t, &s.spans, t.initial_tension, 0.0)
-                    - length_ef(&t, &s.spans, t0s, x.dc)
+                    + length_ef(&t, &s.spans.to_vec(), t.initial_tension, 0.0)
+                    - length_ef(&t, &s.spans.to_vec(), t0s, x.dc)
             };
             let x = SuspensionState {
                 da: 0.02,
@@ -1027,7 +1064,7 @@ mod tests {
             assert!((got / plain - 1.0).abs() < 1e-9, "{got} vs {plain}");
         }
         let s = Suspension::new(&t);
-        let longest = s.spans.iter().cloned().fold(0.0, f64::max);
+        let longest = s.spans.to_vec().into_iter().fold(0.0, f64::max);
         let clearance = t.road_wheel_radius + t.idler_height + t.idler_radius;
         // the tension at which the sag equals the clearance, by bisection (sag falls with T)
         let (mut lo, mut hi) = (1e-3, t.initial_tension);
