@@ -64,7 +64,7 @@ struct Angle {
 impl Angle {
     /// θ0 + δθ from sin θ0, cos θ0 and δθ: one sin_cos of δθ/2 gives the differences.
     fn new(sin0: f64, cos0: f64, d: f64) -> Self {
-        let (sh, ch) = (0.5 * d).sin_cos();
+        let (sh, ch) = small_sin_cos(0.5 * d);
         let sin_d = 2.0 * sh * ch;
         let vers = 2.0 * sh * sh; // 1 − cos δθ
         let sin_diff = cos0 * sin_d - sin0 * vers;
@@ -79,6 +79,30 @@ impl Angle {
             cos_diff,
         }
     }
+}
+
+/// (sin x, cos x), by their Taylor polynomials where |x| ≤ 1/8 (the half-angles of the
+/// suspension's small angle changes, nearly always: terms to x¹¹ and x¹², the first left
+/// out below 3e-22; within an ulp or two of `sin_cos`, as tested, at a third of its
+/// instructions), by `sin_cos` beyond.
+#[inline]
+fn small_sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() > 0.125 {
+        return x.sin_cos();
+    }
+    let z = x * x;
+    let s = x + x
+        * z
+        * (-1.0 / 6.0
+            + z * (1.0 / 120.0
+                + z * (-1.0 / 5040.0 + z * (1.0 / 362_880.0 - z * (1.0 / 39_916_800.0)))));
+    let c = 1.0
+        + z * (-0.5
+            + z * (1.0 / 24.0
+                + z * (-1.0 / 720.0
+                    + z * (1.0 / 40_320.0
+                        + z * (-1.0 / 3_628_800.0 + z * (1.0 / 479_001_600.0))))));
+    (s, c)
 }
 
 /// How far the track rises from its tangent point on the end road wheel to its tangent
@@ -858,6 +882,27 @@ impl<'a> Suspension<'a> {
 
 #[cfg(test)]
 mod tests {
+    use super::small_sin_cos;
+
+    /// The small-angle sine and cosine agree with `sin_cos` to an ulp or two over their
+    /// range (and are `sin_cos` beyond it).
+    #[test]
+    fn small_sin_cos_matches_sin_cos() {
+        let mut worst: f64 = 0.0;
+        for i in -20_000..=20_000 {
+            let x = 0.13 * i as f64 / 20_000.0;
+            let (s, c) = small_sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            if x != 0.0 {
+                worst = worst.max((s / s0 - 1.0).abs());
+            }
+            worst = worst.max((c / c0 - 1.0).abs());
+        }
+        assert!(worst < 5e-16, "{worst:e}");
+        assert_eq!(small_sin_cos(0.0), (0.0, 1.0));
+        assert_eq!(small_sin_cos(0.3), 0.3f64.sin_cos());
+    }
+
     use super::*;
     use crate::presets::paper_vehicle;
 
