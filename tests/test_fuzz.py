@@ -105,3 +105,39 @@ def test_a_vanishing_minimum_sinkage_is_checked_too():
     p = fuzz.ref.params_from_track(r.track)
     at_zero, _ = fuzz.ref.relative_residuals(p, r.k, r.n, r.sinkage, math.radians(r.junction_angle_deg), 0.0, x0=0.0)
     assert np.max(np.abs(at_zero)) > 1e-5
+
+
+def test_a_state_at_a_track_angle_of_zero_is_not_returned():
+    """A soft, light design at 4.3 times its initial tension (fuzz seed 23): the geometry
+    has no admissible state above T0s ~ 34.358 kN/m, where the sprocket angle reaches 0.
+    One solver path once converged at that limit with alpha = 9e-16 rad (alpha0 + dalpha
+    at the rounding of alpha0), a state the independent equations cannot evaluate. Angles
+    within 1e-6 rad of 0 or 90 degrees are outside the model: the design is refused with
+    the geometry's diagnosis, or solved at a state the reference confirms."""
+    f = {
+        "weight": 239.3730067482333,
+        "track_width": 0.5836351925384802,
+        "road_wheel_span": 7.448178923924619,
+        "road_wheel_radius": 0.3538577431294488,
+        "road_wheels": 9,
+        "sprocket_angle_deg": 37.05194239273697,
+        "idler_angle_deg": 72.87744281015244,
+        "idler_height": 0.28921693217638467,
+        "sprocket_radius": 0.4343144666195674,
+        "idler_radius": 0.25316121064748315,
+        "suspension_stiffness": 425.02737125212366,
+        "tensioner_stiffness": 6340.792933164808,
+        "track_weight": 1.2041019645998776,
+        "rollers": 5,
+        "initial_tension": 8.059349465045308,
+    }
+    terrain = tp.Terrain(k=92.55936513647862, n=0.41440189513107917)
+    try:
+        r = tp.solve(tp.TrackSystem(**f), terrain)
+    except tp.ConvergenceError as e:
+        assert "no admissible state above a span tension of 34.35" in str(e)
+    else:
+        assert r.as_dict()["sprocket_angle_deg"] > math.degrees(1e-6)
+        assert fuzz.independent_residual(r) <= fuzz.WRONG
+    res = tp.sweep(tp.TrackSystem(**f), k=[terrain.k], n=[terrain.n])
+    assert res.status[0] != tp.CONVERGED or res.sprocket_angle_deg[0] > math.degrees(1e-6)

@@ -105,6 +105,20 @@ fn small_sin_cos(x: f64) -> (f64, f64) {
     (s, c)
 }
 
+/// How close (rad) a track angle may come to 0° or 90° in an admissible state. At the
+/// limit the run to the sprocket or tensioning wheel is horizontal or vertical, 1/sin or
+/// 1/cos of the angle enters (27)–(32) and the residuals are too ill-conditioned to judge
+/// a solution: a random design once converged there with α = 9e-16 rad (α0 + δα at the
+/// rounding of α0), a state the independent equations cannot evaluate. 1e-6 rad
+/// (5.7e-5°) leaves out no design inside the model.
+pub const ANGLE_MARGIN: f64 = 1e-6;
+
+/// Whether a track angle (rad) is inside the model: in (0°, 90°) by [`ANGLE_MARGIN`].
+#[inline]
+fn angle_in_model(v: f64) -> bool {
+    v > ANGLE_MARGIN && v < std::f64::consts::FRAC_PI_2 - ANGLE_MARGIN
+}
+
 /// How far the track rises from its tangent point on the end road wheel to its tangent
 /// point on the sprocket or tensioning wheel, `h + δ cos θ` (h the height of that wheel's
 /// centre above the road wheel's, δ = r − r_w). Eqs 27, 28 (and 31, 32) have a second root
@@ -509,17 +523,16 @@ impl<'a> Suspension<'a> {
         (f, j)
     }
 
-    /// Whether a state is inside the model: both angles in (0°, 90°), the suspension not
-    /// compressed past the idler height, and the track rising from the end road wheel to
-    /// the sprocket and to the tensioning wheel ([`track_rise`] > 0: the root of (31), (32)
-    /// that the hard-ground state is on).
+    /// Whether a state is inside the model: both angles in (0°, 90°) by at least
+    /// [`ANGLE_MARGIN`], the suspension not compressed past the idler height, and the
+    /// track rising from the end road wheel to the sprocket and to the tensioning wheel
+    /// ([`track_rise`] > 0: the root of (31), (32) that the hard-ground state is on).
     fn admissible(&self, x: &SuspensionState, trig: &Trig) -> bool {
         let t = self.t;
         let (alpha, beta) = self.angles(x);
-        let in_range = |v: f64| v > 0.0 && v < std::f64::consts::FRAC_PI_2;
         let r = t.road_wheel_radius;
-        in_range(alpha)
-            && in_range(beta)
+        angle_in_model(alpha)
+            && angle_in_model(beta)
             && x.da < t.idler_height
             && x.da.is_finite()
             && x.dc.is_finite()
@@ -699,9 +712,8 @@ impl<'a> Suspension<'a> {
         let dt = t_u - t.initial_tension;
         let ok = |x: &SuspensionState, tr: &Trig| {
             let (alpha, beta) = self.angles(x);
-            let in_range = |v: f64| v > 0.0 && v < std::f64::consts::FRAC_PI_2;
-            in_range(alpha)
-                && in_range(beta)
+            angle_in_model(alpha)
+                && angle_in_model(beta)
                 && da_s < self.d0
                 && da_i < t.idler_height
                 && x.dc.is_finite()
