@@ -618,17 +618,26 @@ mod tests {
         let index: Vec<usize> = (0..m).map(|i| (i * 241) % m).rev().take(600).collect();
         let gather = |v: &[f64]| index.iter().map(|&i| v[i]).collect::<Vec<f64>>();
         let (gk, gn, gw) = (gather(&k), gather(&n), gather(&w));
-        for neighbours in [true, false] {
-            let through = BatchInput {
-                base: &t,
-                overrides: vec![(Field::Weight, &w)],
-                k: &k,
-                n: &n,
+        // the batch of vehicle I at weights w on terrains (k, n), read through `index`
+        fn through<'a>(
+            t: &'a TrackSystem,
+            [w, k, n]: [&'a [f64]; 3],
+            neighbours: bool,
+            index: &'a [usize],
+        ) -> BatchInput<'a> {
+            BatchInput {
+                base: t,
+                overrides: vec![(Field::Weight, w)],
+                k,
+                n,
                 geometry: Geometry::Exact,
                 sensitivities: false,
                 neighbours,
-                index: Some(&index),
-            };
+                index: Some(index),
+            }
+        }
+        for neighbours in [true, false] {
+            let through = through(&t, [&w, &k, &n], neighbours, &index);
             let gathered = BatchInput {
                 overrides: vec![(Field::Weight, &gw)],
                 k: &gk,
@@ -648,17 +657,7 @@ mod tests {
             }
         }
         let bad = [3, m];
-        let input = BatchInput {
-            base: &t,
-            overrides: vec![(Field::Weight, &w)],
-            k: &k,
-            n: &n,
-            geometry: Geometry::Exact,
-            sensitivities: false,
-            neighbours: true,
-            index: Some(&bad),
-        };
-        match solve_batch(&input, None) {
+        match solve_batch(&through(&t, [&w, &k, &n], true, &bad), None) {
             Err(crate::Error::InvalidParameter { name, .. }) => assert_eq!(name, "index"),
             other => panic!("{other:?}"),
         }
