@@ -505,7 +505,13 @@ impl TrackSystem {
             }
         }
         // hard-ground horizontal distances road wheel -> idler / sprocket must be positive
-        let c0 = crate::suspension::idler_distance(self, self.idler_height, self.idler_angle);
+        // (the angles' sines and cosines as the suspension's set-up takes them: memoized)
+        use crate::suspension::{end_angle_sin_cos, wheel_distance};
+        let (sin_a0, cos_a0) = end_angle_sin_cos(self.sprocket_angle);
+        let (sin_b0, cos_b0) = end_angle_sin_cos(self.idler_angle);
+        let r = self.road_wheel_radius;
+        // c(a0, β0), e(d0, α0) of eqs 27, 28
+        let c0 = wheel_distance(self.idler_height, r - self.idler_radius, sin_b0, cos_b0);
         if c0.is_nan() || c0 <= 0.0 {
             return Err(Error::invalid(
                 "idler_height",
@@ -514,7 +520,7 @@ impl TrackSystem {
             ));
         }
         let d0 = self.idler_height + self.idler_radius - self.sprocket_radius;
-        let e0 = crate::suspension::sprocket_distance(self, d0, self.sprocket_angle);
+        let e0 = wheel_distance(d0, r - self.sprocket_radius, sin_a0, cos_a0);
         if e0.is_nan() || e0 <= 0.0 {
             return Err(Error::invalid(
                 "sprocket_radius",
@@ -524,12 +530,12 @@ impl TrackSystem {
         }
         // the track must rise from the end road wheel to the sprocket and to the idler:
         // on the other root of eqs 27, 28 it would run backwards between them
-        let r = self.road_wheel_radius;
         let ends = [
             (
                 "sprocket",
                 "sprocket_angle_deg",
                 self.sprocket_angle,
+                cos_a0,
                 d0,
                 self.sprocket_radius,
                 "d0 + (r - r_s) cos(alpha0)",
@@ -538,13 +544,14 @@ impl TrackSystem {
                 "idler",
                 "idler_angle_deg",
                 self.idler_angle,
+                cos_b0,
                 self.idler_height,
                 self.idler_radius,
                 "a0 + (r - r_t) cos(beta0)",
             ),
         ];
-        for (wheel, name, angle, height, radius, formula) in ends {
-            let rise = crate::suspension::track_rise(height, r - radius, angle.cos());
+        for (wheel, name, angle, cos, height, radius, formula) in ends {
+            let rise = crate::suspension::track_rise(height, r - radius, cos);
             if rise.is_nan() || rise <= 0.0 {
                 return Err(Error::invalid(
                     name,

@@ -17,10 +17,33 @@ pub fn sprocket_distance(t: &TrackSystem, d: f64, alpha: f64) -> f64 {
     wheel_distance(d, t.road_wheel_radius - t.sprocket_radius, sa, ca)
 }
 
+/// (sin, cos) of a track system's hard-ground angle, the last two asked for on this thread
+/// kept: a sweep of track systems validates and sets up every point's, and its angles
+/// seldom change from point to point (sin_cos of the same value: the memo cannot change a
+/// result).
+pub(crate) fn end_angle_sin_cos(x: f64) -> (f64, f64) {
+    type Memo = std::cell::Cell<[(f64, (f64, f64)); 2]>;
+    thread_local! {
+        static LAST: Memo = const { std::cell::Cell::new([(f64::NAN, (0.0, 0.0)); 2]) };
+    }
+    LAST.with(|m| {
+        let [a, b] = m.get();
+        if a.0 == x {
+            return a.1;
+        }
+        if b.0 == x {
+            return b.1;
+        }
+        let v = x.sin_cos();
+        m.set([(x, v), a]);
+        v
+    })
+}
+
 /// h / tan θ + δ / sin θ, the form of eqs 27 and 28 (h the height, δ the radius
 /// difference), given sin θ and cos θ.
 #[inline]
-fn wheel_distance(h: f64, delta: f64, sin: f64, cos: f64) -> f64 {
+pub(crate) fn wheel_distance(h: f64, delta: f64, sin: f64, cos: f64) -> f64 {
     (h * cos + delta) / sin
 }
 
@@ -418,8 +441,8 @@ pub struct Suspension<'a> {
 impl<'a> Suspension<'a> {
     pub fn new(t: &'a TrackSystem) -> Self {
         let d0 = t.idler_height + t.idler_radius - t.sprocket_radius;
-        let (sin_a0, cos_a0) = t.sprocket_angle.sin_cos();
-        let (sin_b0, cos_b0) = t.idler_angle.sin_cos();
+        let (sin_a0, cos_a0) = end_angle_sin_cos(t.sprocket_angle);
+        let (sin_b0, cos_b0) = end_angle_sin_cos(t.idler_angle);
         // (idler_distance and sprocket_distance, with the angles' sines and cosines)
         let c0 = wheel_distance(
             t.idler_height,
