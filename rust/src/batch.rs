@@ -358,7 +358,7 @@ fn solve_point(
         // iterations, then the generic starts
         let starts: Vec<_> = near
             .local
-            .predict(near.x)
+            .predict_reusing(near.x)
             .into_iter()
             .chain(prev.last_start())
             .collect();

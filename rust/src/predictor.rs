@@ -174,9 +174,26 @@ pub struct LocalLinear {
     sy: Vector3<f64>,
     suu: [[f64; LocalLinear::MAX_DIM]; LocalLinear::MAX_DIM],
     suy: [Vector3<f64>; LocalLinear::MAX_DIM],
+    /// solutions pushed since the last clear, and the slopes of the last fit (the inputs'
+    /// scales and the weights) with the count it was made at: see
+    /// [`LocalLinear::predict_reusing`]
+    pushes: usize,
+    slopes: Option<(usize, Slopes)>,
+}
+
+/// A fit's slopes: y ≈ ȳ + Σ_j w_j (x_j − x̄_j) s_j (s_j the inverse spread of input j).
+#[derive(Debug, Clone, Copy)]
+struct Slopes {
+    scale: [f64; LocalLinear::MAX_DIM],
+    w: [Vector3<f64>; LocalLinear::MAX_DIM],
 }
 
 impl LocalLinear {
+    /// Solutions after which [`LocalLinear::predict_reusing`] fits the slopes again (in
+    /// between, 1–2 of the 12–24 solutions of the history have changed). On random
+    /// designs of vehicle I: 3.2 % fewer instructions a point for 0.4 % more iterations
+    /// (every 2: 2.3 %, every 6: 3.5 % for 0.9 %).
+    pub const REFIT_EVERY: usize = 3;
     /// The largest input dimension the model is fitted for (beyond it a fit costs more
     /// than the iterations it saves).
     pub const MAX_DIM: usize = 12;
@@ -194,6 +211,8 @@ impl LocalLinear {
             sy: Vector3::zeros(),
             suu: [[0.0; M]; M],
             suy: [Vector3::zeros(); M],
+            pushes: 0,
+            slopes: None,
         }
     }
 
@@ -230,10 +249,12 @@ impl LocalLinear {
         }
         self.accumulate(&u, &y, 1.0);
         self.hist.push_back((u, y));
+        self.pushes += 1;
     }
 
     /// Forget the history.
     pub fn clear(&mut self) {
+        self.slopes = None;
         self.hist.clear();
         self.su = [0.0; Self::MAX_DIM];
         self.sy = Vector3::zeros();
@@ -251,25 +272,63 @@ impl LocalLinear {
         }
         // (one copy a dimension: loops of known length, unrolled and unchecked; the fit of
         // a point costs about half as much as with the dimension a runtime bound)
-        match d {
-            1 => self.fit::<1>(x),
-            2 => self.fit::<2>(x),
-            3 => self.fit::<3>(x),
-            4 => self.fit::<4>(x),
-            5 => self.fit::<5>(x),
-            6 => self.fit::<6>(x),
-            7 => self.fit::<7>(x),
-            8 => self.fit::<8>(x),
-            9 => self.fit::<9>(x),
-            10 => self.fit::<10>(x),
-            11 => self.fit::<11>(x),
-            12 => self.fit::<12>(x),
+        self.predict_with(x, None)
+    }
+
+    /// [`LocalLinear::predict`], the slopes fitted afresh only every
+    /// [`LocalLinear::REFIT_EVERY`] solutions: in between the last fit's slopes about the
+    /// history's current means (the intercept always the current one). Deterministic in
+    /// the line's solutions, so a sweep's results still do not depend on threads or
+    /// chunks.
+    pub fn predict_reusing(&mut self, x: &[f64]) -> Option<Start> {
+        let d = self.dim;
+        if x.len() != d || d > Self::MAX_DIM || self.hist.len() < d + 2 {
+            return None;
+        }
+        if let Some((at, sl)) = &self.slopes {
+            if self.pushes < at + Self::REFIT_EVERY {
+                let mf = self.hist.len() as f64;
+                let y = x
+                    .iter()
+                    .zip(&self.origin)
+                    .zip(&self.su)
+                    .zip(sl.w.iter().zip(&sl.scale))
+                    .fold(self.sy / mf, |y, (((xj, oj), sj), (wj, cj))| {
+                        y + wj * ((xj - oj - sj / mf) * cj)
+                    });
+                return y.iter().all(|v| v.is_finite()).then_some(Start { y });
+            }
+        }
+        let mut sl = Slopes {
+            scale: [0.0; Self::MAX_DIM],
+            w: [Vector3::zeros(); Self::MAX_DIM],
+        };
+        let start = self.predict_with(x, Some(&mut sl));
+        self.slopes = start.map(|_| (self.pushes, sl));
+        start
+    }
+
+    /// [`LocalLinear::fit`] for the model's dimension, the slopes into `slopes` if given.
+    fn predict_with(&self, x: &[f64], slopes: Option<&mut Slopes>) -> Option<Start> {
+        match self.dim {
+            1 => self.fit::<1>(x, slopes),
+            2 => self.fit::<2>(x, slopes),
+            3 => self.fit::<3>(x, slopes),
+            4 => self.fit::<4>(x, slopes),
+            5 => self.fit::<5>(x, slopes),
+            6 => self.fit::<6>(x, slopes),
+            7 => self.fit::<7>(x, slopes),
+            8 => self.fit::<8>(x, slopes),
+            9 => self.fit::<9>(x, slopes),
+            10 => self.fit::<10>(x, slopes),
+            11 => self.fit::<11>(x, slopes),
+            12 => self.fit::<12>(x, slopes),
             _ => None,
         }
     }
 
     /// [`LocalLinear::predict`] for D inputs (D = `self.dim`, checked by the caller).
-    fn fit<const D: usize>(&self, x: &[f64]) -> Option<Start> {
+    fn fit<const D: usize>(&self, x: &[f64], slopes: Option<&mut Slopes>) -> Option<Start> {
         let mf = self.hist.len() as f64;
         let mut mean = [0.0; D];
         let mut scale = [0.0; D];
@@ -330,6 +389,10 @@ impl LocalLinear {
         for j in 0..D {
             y += w[j] * ((x[j] - self.origin[j] - mean[j]) * scale[j]);
         }
+        if let Some(sl) = slopes {
+            sl.scale[..D].copy_from_slice(&scale);
+            sl.w[..D].copy_from_slice(&w);
+        }
         y.iter().all(|v| v.is_finite()).then_some(Start { y })
     }
 }
@@ -377,6 +440,53 @@ mod tests {
         assert!(p.iter().all(|v| v.is_finite()));
         assert!((p[0] - 2.1f64 * 2.1).abs() > 1e-3);
         assert!((p[1] - 1.0).abs() < 1e-9);
+    }
+
+    /// The reusing prediction is the fresh fit's at each refit, the last fit's slopes about
+    /// the current means in between (so it differs from a fresh fit of a curved map there,
+    /// and still reproduces a plane); it starts afresh after a clear.
+    #[test]
+    fn the_reusing_prediction_refits_every_few_solutions() {
+        let curved = |x: &[f64]| Vector3::new(x[0] * x[0] + x[1], (2.0 * x[1]).sin(), x[0]);
+        let plane = |x: &[f64]| Vector3::new(1.0 + 2.0 * x[0] - x[1], 0.5 * x[1], 3.0);
+        for (f, curved_map) in [
+            (&curved as &dyn Fn(&[f64]) -> Vector3<f64>, true),
+            (&plane, false),
+        ] {
+            let mut m = LocalLinear::new(2);
+            let (mut refits, mut between) = (0, 0);
+            for i in 0..40 {
+                let x = [0.05 * i as f64, (0.37 * i as f64).sin()];
+                let fresh = m.predict(&x);
+                let reused = m.predict_reusing(&x);
+                assert_eq!(fresh.is_some(), reused.is_some(), "{i}");
+                if let (Some(a), Some(b)) = (fresh, reused) {
+                    let diff = (a.y - b.y).amax();
+                    if m.slopes.is_some_and(|(at, _)| at == m.pushes) {
+                        assert_eq!(a.y, b.y, "{i}: a refit is the fresh fit");
+                        refits += 1;
+                    } else if curved_map {
+                        assert!(diff > 1e-12, "{i}: stale slopes differ from a fresh fit");
+                        between += 1;
+                    } else {
+                        // (within the ridge's bias of a fit over the first few solutions:
+                        // the fresh fits here are off by up to ~6e-7)
+                        assert!(
+                            (b.y - f(&x)).amax() < 1e-5,
+                            "{i}: a plane whatever the slopes' age"
+                        );
+                    }
+                }
+                m.push(&x, f(&x));
+            }
+            assert!(
+                refits >= 10 && (between >= 20 || !curved_map),
+                "{refits} {between}"
+            );
+            m.clear();
+            assert!(m.predict_reusing(&[0.0, 0.0]).is_none());
+            assert!(m.slopes.is_none());
+        }
     }
 
     /// Every dimension the model is fitted for (each its own copy of the fit) reproduces a
