@@ -356,14 +356,20 @@ fn solve_point(
     let result = if input.neighbours {
         // the local model's prediction, then the previous solution, each for a few
         // iterations, then the generic starts
-        let starts: Vec<_> = near
-            .local
-            .predict_reusing(near.x)
+        // (on the stack: at most two)
+        let mut starts = [crate::solve::Start {
+            y: Default::default(),
+        }; 2];
+        let mut given = 0;
+        for s in [near.local.predict_reusing(near.x), prev.last_start()]
             .into_iter()
-            .chain(prev.last_start())
-            .collect();
+            .flatten()
+        {
+            starts[given] = s;
+            given += 1;
+        }
         let rough = Accuracy::relative(Accuracy::COARSEST);
-        solve_from_budget(p, &starts, 8, rough, near.last.as_ref())
+        solve_from_budget(p, &starts[..given], 8, rough, near.last.as_ref())
     } else {
         solve_from_budget(p, &prev.starts(), 15, Accuracy::FULL, near.last.as_ref())
     };
