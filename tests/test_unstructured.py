@@ -155,6 +155,6 @@ def test_a_batch_read_through_an_index_equals_the_gathered_batch_and_refuses_bad
     np.testing.assert_array_equal(through["table"], gathered["table"])
     np.testing.assert_array_equal(through["status"], gathered["status"])
     assert through["table"].shape == (2, 2000)
-    for bad in (m, -1):
-        with pytest.raises(ValueError, match=r"index = \d+ is invalid: must be integers in \[0, 3000\)"):
+    for bad, valid in ((m, r"in \[0, 3000\)"), (-1, ">= 0")):
+        with pytest.raises(ValueError, match=rf"index = {bad} is invalid: must be integers {valid}"):
             _core.solve_batch(base, {"weight": w}, k, n, "exact", 2, False, None, True, np.array([0, bad]))

@@ -505,13 +505,15 @@ impl TrackSystem {
             }
         }
         // hard-ground horizontal distances road wheel -> idler / sprocket must be positive
-        // (the angles' sines and cosines as the suspension's set-up takes them: memoized)
-        use crate::suspension::{end_angle_sin_cos, wheel_distance};
-        let (sin_a0, cos_a0) = end_angle_sin_cos(self.sprocket_angle);
-        let (sin_b0, cos_b0) = end_angle_sin_cos(self.idler_angle);
+        let crate::suspension::HardGround {
+            d0,
+            cos_a0,
+            cos_b0,
+            c0,
+            e0,
+            ..
+        } = crate::suspension::HardGround::of(self);
         let r = self.road_wheel_radius;
-        // c(a0, β0), e(d0, α0) of eqs 27, 28
-        let c0 = wheel_distance(self.idler_height, r - self.idler_radius, sin_b0, cos_b0);
         if c0.is_nan() || c0 <= 0.0 {
             return Err(Error::invalid(
                 "idler_height",
@@ -519,8 +521,6 @@ impl TrackSystem {
                 &format!("such that the idler lies ahead of the end road wheel: c(a0, beta0) = {c0} m must be > 0"),
             ));
         }
-        let d0 = self.idler_height + self.idler_radius - self.sprocket_radius;
-        let e0 = wheel_distance(d0, r - self.sprocket_radius, sin_a0, cos_a0);
         if e0.is_nan() || e0 <= 0.0 {
             return Err(Error::invalid(
                 "sprocket_radius",

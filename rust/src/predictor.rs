@@ -266,13 +266,16 @@ impl LocalLinear {
     /// (inputs centred and scaled by the history's own spread, a small ridge on the
     /// slopes), None while the history is too short or the fit is not finite.
     pub fn predict(&self, x: &[f64]) -> Option<Start> {
-        let d = self.dim;
-        if x.len() != d || d > Self::MAX_DIM || self.hist.len() < d + 2 {
+        if !self.ready(x) {
             return None;
         }
-        // (one copy a dimension: loops of known length, unrolled and unchecked; the fit of
-        // a point costs about half as much as with the dimension a runtime bound)
-        self.predict_with(x, None)
+        self.slopes_for().and_then(|sl| self.apply(&sl, x))
+    }
+
+    /// Whether the model predicts at inputs `x`: of its dimension, with dim + 2 solutions.
+    fn ready(&self, x: &[f64]) -> bool {
+        let d = self.dim;
+        x.len() == d && d <= Self::MAX_DIM && self.hist.len() >= d + 2
     }
 
     /// [`LocalLinear::predict`], the slopes fitted afresh only every
@@ -281,54 +284,52 @@ impl LocalLinear {
     /// the line's solutions, so a sweep's results still do not depend on threads or
     /// chunks.
     pub fn predict_reusing(&mut self, x: &[f64]) -> Option<Start> {
-        let d = self.dim;
-        if x.len() != d || d > Self::MAX_DIM || self.hist.len() < d + 2 {
+        if !self.ready(x) {
             return None;
         }
-        if let Some((at, sl)) = &self.slopes {
-            if self.pushes < at + Self::REFIT_EVERY {
-                let mf = self.hist.len() as f64;
-                let y = x
-                    .iter()
-                    .zip(&self.origin)
-                    .zip(&self.su)
-                    .zip(sl.w.iter().zip(&sl.scale))
-                    .fold(self.sy / mf, |y, (((xj, oj), sj), (wj, cj))| {
-                        y + wj * ((xj - oj - sj / mf) * cj)
-                    });
-                return y.iter().all(|v| v.is_finite()).then_some(Start { y });
+        let sl = match self.slopes {
+            Some((at, sl)) if self.pushes < at + Self::REFIT_EVERY => sl,
+            _ => {
+                let sl = self.slopes_for()?;
+                self.slopes = Some((self.pushes, sl));
+                sl
             }
-        }
-        let mut sl = Slopes {
-            scale: [0.0; Self::MAX_DIM],
-            w: [Vector3::zeros(); Self::MAX_DIM],
         };
-        let start = self.predict_with(x, Some(&mut sl));
-        self.slopes = start.map(|_| (self.pushes, sl));
-        start
+        self.apply(&sl, x)
     }
 
-    /// [`LocalLinear::fit`] for the model's dimension, the slopes into `slopes` if given.
-    fn predict_with(&self, x: &[f64], slopes: Option<&mut Slopes>) -> Option<Start> {
-        match self.dim {
-            1 => self.fit::<1>(x, slopes),
-            2 => self.fit::<2>(x, slopes),
-            3 => self.fit::<3>(x, slopes),
-            4 => self.fit::<4>(x, slopes),
-            5 => self.fit::<5>(x, slopes),
-            6 => self.fit::<6>(x, slopes),
-            7 => self.fit::<7>(x, slopes),
-            8 => self.fit::<8>(x, slopes),
-            9 => self.fit::<9>(x, slopes),
-            10 => self.fit::<10>(x, slopes),
-            11 => self.fit::<11>(x, slopes),
-            12 => self.fit::<12>(x, slopes),
-            _ => None,
+    /// The prediction at `x` from slopes: ȳ + Σ_j w_j (x_j − x̄_j) s_j over the history's
+    /// current means; None if not finite.
+    fn apply(&self, sl: &Slopes, x: &[f64]) -> Option<Start> {
+        let mf = self.hist.len() as f64;
+        let y = x
+            .iter()
+            .zip(&self.origin)
+            .zip(&self.su)
+            .zip(sl.w.iter().zip(&sl.scale))
+            .fold(self.sy / mf, |y, (((xj, oj), sj), (wj, cj))| {
+                y + wj * ((xj - oj - sj / mf) * cj)
+            });
+        y.iter().all(|v| v.is_finite()).then_some(Start { y })
+    }
+
+    /// The least-squares slopes of the history (the caller checks that it is long enough),
+    /// one copy of the fit a dimension: loops of known length, unrolled and unchecked (the
+    /// fit costs about half as much as with the dimension a runtime bound).
+    fn slopes_for(&self) -> Option<Slopes> {
+        macro_rules! by_dim {
+            ($($d:literal)*) => {
+                match self.dim {
+                    $($d => self.fit::<$d>(),)*
+                    _ => None,
+                }
+            };
         }
+        by_dim!(1 2 3 4 5 6 7 8 9 10 11 12)
     }
 
-    /// [`LocalLinear::predict`] for D inputs (D = `self.dim`, checked by the caller).
-    fn fit<const D: usize>(&self, x: &[f64], slopes: Option<&mut Slopes>) -> Option<Start> {
+    /// [`LocalLinear::slopes_for`] for D inputs (D = `self.dim`, checked by the caller).
+    fn fit<const D: usize>(&self) -> Option<Slopes> {
         let mf = self.hist.len() as f64;
         let mut mean = [0.0; D];
         let mut scale = [0.0; D];
@@ -385,15 +386,13 @@ impl LocalLinear {
             }
             w[a] = v / g[a][a];
         }
-        let mut y = ymean;
-        for j in 0..D {
-            y += w[j] * ((x[j] - self.origin[j] - mean[j]) * scale[j]);
-        }
-        if let Some(sl) = slopes {
-            sl.scale[..D].copy_from_slice(&scale);
-            sl.w[..D].copy_from_slice(&w);
-        }
-        y.iter().all(|v| v.is_finite()).then_some(Start { y })
+        let mut sl = Slopes {
+            scale: [0.0; Self::MAX_DIM],
+            w: [Vector3::zeros(); Self::MAX_DIM],
+        };
+        sl.scale[..D].copy_from_slice(&scale);
+        sl.w[..D].copy_from_slice(&w);
+        Some(sl)
     }
 }
 

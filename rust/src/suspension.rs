@@ -3,15 +3,17 @@
 use crate::error::{Error, Result};
 use crate::params::{Geometry, TrackSystem};
 
-/// c(a, β): horizontal distance road-wheel centre → tensioning-wheel centre (eq. 27).
-#[inline]
+/// c(a, β): horizontal distance road-wheel centre → tensioning-wheel centre (eq. 27). The
+/// solver uses its change from hard ground ([`HardGround`], the geometry's residuals); this
+/// plain form (like [`sprocket_distance`]) is compiled for the tests that check against it.
+#[cfg(test)]
 pub fn idler_distance(t: &TrackSystem, a: f64, beta: f64) -> f64 {
     let (sb, cb) = beta.sin_cos();
     wheel_distance(a, t.road_wheel_radius - t.idler_radius, sb, cb)
 }
 
 /// e(d, α): horizontal distance road-wheel centre → sprocket centre (eq. 28).
-#[inline]
+#[cfg(test)]
 pub fn sprocket_distance(t: &TrackSystem, d: f64, alpha: f64) -> f64 {
     let (sa, ca) = alpha.sin_cos();
     wheel_distance(d, t.road_wheel_radius - t.sprocket_radius, sa, ca)
@@ -21,7 +23,7 @@ pub fn sprocket_distance(t: &TrackSystem, d: f64, alpha: f64) -> f64 {
 /// kept: a sweep of track systems validates and sets up every point's, and its angles
 /// seldom change from point to point (sin_cos of the same value: the memo cannot change a
 /// result).
-pub(crate) fn end_angle_sin_cos(x: f64) -> (f64, f64) {
+fn end_angle_sin_cos(x: f64) -> (f64, f64) {
     type Memo = std::cell::Cell<[(f64, (f64, f64)); 2]>;
     thread_local! {
         static LAST: Memo = const { std::cell::Cell::new([(f64::NAN, (0.0, 0.0)); 2]) };
@@ -40,10 +42,42 @@ pub(crate) fn end_angle_sin_cos(x: f64) -> (f64, f64) {
     })
 }
 
+/// A track system's hard-ground geometry: d0 = a0 + r_t − r_s, the angles' sines and
+/// cosines, and c(a0, β0), e(d0, α0) of eqs 27, 28; worked out once for the validation and
+/// once for the suspension's set-up (each point of a sweep of track systems runs both).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct HardGround {
+    pub d0: f64,
+    pub sin_a0: f64,
+    pub cos_a0: f64,
+    pub sin_b0: f64,
+    pub cos_b0: f64,
+    pub c0: f64,
+    pub e0: f64,
+}
+
+impl HardGround {
+    pub fn of(t: &TrackSystem) -> Self {
+        let d0 = t.idler_height + t.idler_radius - t.sprocket_radius;
+        let (sin_a0, cos_a0) = end_angle_sin_cos(t.sprocket_angle);
+        let (sin_b0, cos_b0) = end_angle_sin_cos(t.idler_angle);
+        let r = t.road_wheel_radius;
+        HardGround {
+            d0,
+            sin_a0,
+            cos_a0,
+            sin_b0,
+            cos_b0,
+            c0: wheel_distance(t.idler_height, r - t.idler_radius, sin_b0, cos_b0),
+            e0: wheel_distance(d0, r - t.sprocket_radius, sin_a0, cos_a0),
+        }
+    }
+}
+
 /// h / tan θ + δ / sin θ, the form of eqs 27 and 28 (h the height, δ the radius
 /// difference), given sin θ and cos θ.
 #[inline]
-pub(crate) fn wheel_distance(h: f64, delta: f64, sin: f64, cos: f64) -> f64 {
+fn wheel_distance(h: f64, delta: f64, sin: f64, cos: f64) -> f64 {
     (h * cos + delta) / sin
 }
 
@@ -440,17 +474,15 @@ pub struct Suspension<'a> {
 
 impl<'a> Suspension<'a> {
     pub fn new(t: &'a TrackSystem) -> Self {
-        let d0 = t.idler_height + t.idler_radius - t.sprocket_radius;
-        let (sin_a0, cos_a0) = end_angle_sin_cos(t.sprocket_angle);
-        let (sin_b0, cos_b0) = end_angle_sin_cos(t.idler_angle);
-        // (idler_distance and sprocket_distance, with the angles' sines and cosines)
-        let c0 = wheel_distance(
-            t.idler_height,
-            t.road_wheel_radius - t.idler_radius,
+        let HardGround {
+            d0,
+            sin_a0,
+            cos_a0,
             sin_b0,
             cos_b0,
-        );
-        let e0 = wheel_distance(d0, t.road_wheel_radius - t.sprocket_radius, sin_a0, cos_a0);
+            c0,
+            e0,
+        } = HardGround::of(t);
         let spans = Spans::of(t, c0, e0);
         let equal_head = match spans {
             Spans::Given(v) => v[..v.len() - 1].windows(2).all(|w| w[0] == w[1]),

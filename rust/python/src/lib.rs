@@ -604,16 +604,22 @@ fn solve_batch<'py>(
     index: Option<PyReadonlyArray1<'py, i64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let base = track_from_dict(py, track)?;
-    // (a negative entry becomes one out of range, which the core refuses by name)
-    let index: Option<Vec<usize>> = index
-        .map(|ix| {
-            ix.as_slice().map(|v| {
-                v.iter()
-                    .map(|&i| usize::try_from(i).unwrap_or(usize::MAX))
-                    .collect()
-            })
-        })
-        .transpose()?;
+    // (the core refuses an entry beyond the inputs by name; a negative one is refused here)
+    let index: Option<Vec<usize>> = match index {
+        None => None,
+        Some(ix) => Some(
+            ix.as_slice()?
+                .iter()
+                .map(|&i| {
+                    usize::try_from(i).map_err(|_| {
+                        PyValueError::new_err(format!(
+                            "index = {i} is invalid: must be integers >= 0 (positions in the inputs)"
+                        ))
+                    })
+                })
+                .collect::<PyResult<_>>()?,
+        ),
+    };
     // the output columns to keep (all by default): the table holds only those
     let keep: Vec<usize> = match &columns {
         None => (0..COLUMN_NAMES.len()).collect(),
