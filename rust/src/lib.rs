@@ -24,3 +24,19 @@ pub use error::{Error, Result};
 pub use outputs::{rowland_mmp, Outputs};
 pub use params::{Geometry, Terrain, TrackSystem};
 pub use solve::{solve, Solution, State};
+
+/// Helpers shared by the unit tests.
+#[cfg(test)]
+pub(crate) mod testing {
+    /// Uniform numbers in [0, 1) from a 64-bit LCG (Knuth's constants): reproducible
+    /// inputs without a dependency.
+    pub fn uniform(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+}

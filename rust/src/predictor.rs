@@ -412,13 +412,7 @@ mod tests {
             )
         };
         let mut m = LocalLinear::new(3);
-        let mut seed = 1u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = crate::testing::uniform(1);
         for i in 0..30 {
             let x = [rnd(), 5.0 + rnd(), 100.0 * rnd()];
             if i < 5 {
@@ -492,13 +486,7 @@ mod tests {
     /// plane in that many inputs; beyond the largest it says nothing.
     #[test]
     fn local_linear_fits_every_dimension() {
-        let mut seed = 3u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = crate::testing::uniform(3);
         for d in 1..=LocalLinear::MAX_DIM + 1 {
             let plane = |x: &[f64]| {
                 let s: f64 = x

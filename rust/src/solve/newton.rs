@@ -336,13 +336,8 @@ mod tests {
     /// for a singular one.
     #[test]
     fn solve3_matches_lu() {
-        let mut seed = 7u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut u = crate::testing::uniform(7);
+        let mut rnd = || u() - 0.5;
         for i in 0..200 {
             let scale = 10f64.powi(i % 7 - 3);
             let j = Matrix3::from_fn(|_, c| rnd() * if c == 1 { scale } else { 1.0 });
