@@ -58,6 +58,9 @@ def main() -> None:
         f"{100 * np.mean(u.status == 0):.2f} % converged, {100 * np.mean(u.status == 1):.2f} % invalid designs"
     )
     print(f"ratio unstructured / grid: {fr / gr:.2f} (targets: >= 400,000/s and >= 0.5)")
+    # (each repetition's own ratio: the spread the medians smooth over)
+    reps = ", ".join(f"{f / g:.2f}" for g, f in zip(grid, free))
+    print(f"ratios of the {args.repeat} repetitions (grid then unstructured, back to back): {reps}")
 
 
 if __name__ == "__main__":
