@@ -181,3 +181,58 @@ def test_outputs_keeps_exactly_the_chosen_columns():
         tp.sweep(t, k=ks, n=1.0, outputs=("mmp", "nonsense"))
     with pytest.raises(tp.InvalidParameterError, match="outputs = "):
         tp.sweep(t, k=ks, n=1.0, outputs=())
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(k=2000.0, n=1.0),
+        dict(k=2000, n=np.float64(0.8), initial_tension=30.0, weight=np.float32(180.5)),
+        dict(k=900.0, n=0.6, outputs=("mmp", "iterations"), geometry="linearized"),
+        dict(k=-5.0, n=1.0),  # an invalid point: status and message, no exception
+        dict(k=2000.0, n=1.0, road_wheel_radius=5.0),  # wheels overlapping: invalid
+    ],
+)
+def test_a_one_point_sweep_of_scalars_is_the_general_sweep_of_that_point(kwargs):
+    """Scalars take a short path past the broadcasting and chunking (a one-point sweep then
+    costs a few microseconds more than a solve); the same inputs as 0-d arrays take the
+    general one. Everything a result holds must be the same."""
+    t = tp.paper_vehicle("I")
+    fast = tp.sweep(t, **kwargs)
+    as_arrays = {
+        name: (np.array(v, dtype=np.float64) if name not in ("outputs", "geometry") else v)
+        for name, v in kwargs.items()
+    }
+    general = tp.sweep(t, **as_arrays)
+    assert fast.shape == general.shape == ()
+    assert fast.outputs == general.outputs
+    for name in fast.outputs:
+        a, b = getattr(fast, name), getattr(general, name)
+        assert a.shape == b.shape == () and a.dtype == b.dtype
+        assert np.array_equal(a, b, equal_nan=True), name
+    for name in ("status", "warning_flags"):
+        a, b = getattr(fast, name), getattr(general, name)
+        assert a.shape == () and a.dtype == b.dtype and a == b
+    assert fast.messages == general.messages
+    assert fast.inputs.keys() == general.inputs.keys()
+    for name, a in fast.inputs.items():
+        b = general.inputs[name]
+        assert a.shape == b.shape and a.dtype == b.dtype and np.array_equal(a, b), name
+    assert fast.tracks is general.tracks is t and fast.terrains is general.terrains is None
+    assert fast.geometry == general.geometry and repr(fast) == repr(general)
+    if kwargs["k"] < 0:
+        assert fast.status == tp.INVALID_INPUT and "k = -5" in fast.messages[()]
+
+
+def test_the_core_takes_a_checked_track_or_its_fields_alike():
+    from trackpressure import _core
+
+    t = tp.paper_vehicle("II")
+    k, n = np.geomspace(400.0, 6000.0, 40), np.linspace(0.5, 1.4, 40)
+    over = {"initial_tension": np.linspace(10.0, 60.0, 40)}
+    a = _core.solve_batch(t._checked(), over, k, n)
+    b = _core.solve_batch(t._core_dict(), over, k, n)
+    assert np.array_equal(a["table"], b["table"], equal_nan=True)
+    assert np.array_equal(a["status"], b["status"]) and a["messages"] == b["messages"]
+    with pytest.raises(TypeError):
+        _core.solve_batch([1, 2], over, k, n)

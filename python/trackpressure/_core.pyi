@@ -130,7 +130,7 @@ class Solution:
 def rowland_mmp(track: dict[str, Any], track_pitch: float) -> float: ...
 def paper_vehicle(name: str) -> dict[str, Any]: ...
 def solve_batch(
-    track: dict[str, Any],
+    track: CoreTrack | dict[str, Any],
     overrides: dict[str, npt.NDArray[np.float64]],
     k: npt.NDArray[np.float64],
     n: npt.NDArray[np.float64],

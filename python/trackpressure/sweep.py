@@ -259,10 +259,13 @@ def sweep(
         return stream_sweep(
             track, k, n, geometry, out, threads=threads, chunk_size=chunk_size, outputs=outputs, progress=cb, **vary
         )
-    tracks = [track] if isinstance(track, TrackSystem) else list(track)
-    track_axis = not isinstance(track, TrackSystem)
-    if not tracks or not all(isinstance(t, TrackSystem) for t in tracks):
-        raise TypeError("track must be a trackpressure.TrackSystem or a non-empty list of them")
+    tracks: list[TrackSystem]
+    if isinstance(track, TrackSystem):
+        tracks, track_axis = [track], False
+    else:
+        tracks, track_axis = list(track), True
+        if not tracks or not all(isinstance(t, TrackSystem) for t in tracks):
+            raise TypeError("track must be a trackpressure.TrackSystem or a non-empty list of them")
     terrains: list[Terrain | None]
     if terrain is not None:
         if k is not None or n is not None:
@@ -292,6 +295,21 @@ def sweep(
         if geometry != "exact":
             raise ValueError(f"geometry = {geometry!r} is invalid with model='general': must be 'exact'")
 
+    # one point of plain numbers (the common call in a loop or an optimizer): straight to
+    # the core, without the broadcasting and chunking that arrays need
+    if (
+        terrain is None
+        and not track_axis
+        and not sensitivities
+        and model == "periodic"
+        and chunk_size is None
+        and not progress
+        and _plain_real(k)
+        and _plain_real(n)
+        and all(_plain_real(v) for v in vary.values())
+    ):
+        fields = {name: float(v) for name, v in vary.items()}
+        return _one_point(tracks[0], float(k), float(n), fields, geometry, threads, outputs)
     arrays = {name: as_array(name, v) for name, v in vary.items()}
     if terrain is None:
         arrays = {"k": as_array("k", k), "n": as_array("n", n), **arrays}
@@ -326,7 +344,7 @@ def sweep(
     done = 0
     try:
         for ti, tr in enumerate(tracks):
-            base = tr._core_dict()
+            base = tr._checked()
             for ei, terr in enumerate(terrains):
                 offset = (ti * len(terrains) + ei) * m
                 kk, nn = _terrain_k_n(terr, flat, tr)
@@ -390,6 +408,48 @@ def sweep(
                 with np.errstate(divide="ignore", invalid="ignore"):
                     res.elasticities[o][p] = np.where(y != 0, dv * theta / y, np.nan)
     return res
+
+
+def _plain_real(v: Any) -> bool:
+    """Whether a sweep input is a plain real number (a Python or numpy float, or an integer
+    that converts exactly), which a one-point sweep takes without numpy's broadcasting."""
+    if type(v) is float or isinstance(v, np.floating):
+        return True
+    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) and abs(int(v)) <= 2**53
+
+
+def _one_point(
+    track: TrackSystem,
+    k: float,
+    n: float,
+    fields: dict[str, float],
+    geometry: str,
+    threads: int | None,
+    outputs: Any,
+) -> SweepResult:
+    """The sweep of one point given by scalars: the core's batch of that point and the
+    result the general path builds for shape (), without the broadcasting and chunking it
+    needs for arrays (a one-point sweep costs a few microseconds more than a solve, not
+    several times as much). The same core call as any sweep's, so the same numbers."""
+    kept = kept_outputs(outputs)
+    one = {name: np.array([v]) for name, v in fields.items()}
+    kk, nn = np.array([k]), np.array([n])
+    out = _core.solve_batch(
+        track._checked(), one, kk, nn, geometry, threads, False, None if outputs is None else list(kept), False, None
+    )
+    messages: dict[tuple[int, ...], str] = {(): msg for _, msg in out["messages"][:1]}  # noqa: B035 (the one index)
+    inputs = {"k": kk.reshape(()), "n": nn.reshape(()), **{name: a.reshape(()) for name, a in one.items()}}
+    return SweepResult(
+        (),
+        dict(zip(kept, out["table"].reshape(len(kept)))),
+        out["status"].reshape(()),
+        out["flags"].reshape(()),
+        messages,
+        inputs,
+        track,
+        None,
+        geometry,
+    )
 
 
 def _param_value(tracks: list[TrackSystem], p: str, shape: tuple[int, ...], track_axis: bool) -> np.ndarray:

@@ -580,7 +580,7 @@ fn pool(threads: usize) -> PyResult<std::sync::Arc<rayon::ThreadPool>> {
     Ok(p)
 }
 
-/// Solve many points: `overrides` maps TrackSystem field names to per-point values (1-D
+/// Solve many points of `track` (a CoreTrack, or a dict of TrackSystem fields): `overrides` maps TrackSystem field names to per-point values (1-D
 /// float arrays of the batch length, or length 1); `k`, `n` likewise. Returns a dict with
 /// `table`, a (len(OUTPUT_COLUMNS), points) float array, 1-D `status` and `flags`, and
 /// `messages`, a list of (index, message) for the points that failed. Runs on `threads` threads (None: RAYON_NUM_THREADS or all cores).
@@ -592,7 +592,7 @@ fn pool(threads: usize) -> PyResult<std::sync::Arc<rayon::ThreadPool>> {
 #[allow(clippy::too_many_arguments)]
 fn solve_batch<'py>(
     py: Python<'py>,
-    track: &Bound<'py, PyDict>,
+    track: &Bound<'py, PyAny>,
     overrides: &Bound<'py, PyDict>,
     k: PyReadonlyArray1<'py, f64>,
     n: PyReadonlyArray1<'py, f64>,
@@ -603,7 +603,11 @@ fn solve_batch<'py>(
     neighbours: bool,
     index: Option<PyReadonlyArray1<'py, i64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let base = track_from_dict(py, track)?;
+    // a CoreTrack (checked when it was made) or a dict of the fields
+    let base = match track.extract::<PyRef<'py, CoreTrack>>() {
+        Ok(c) => c.t.clone(),
+        Err(_) => track_from_dict(py, &track.extract::<Bound<'py, PyDict>>()?)?,
+    };
     // (the core refuses an entry beyond the inputs by name; a negative one is refused here)
     let index: Option<Vec<usize>> = match index {
         None => None,
