@@ -205,6 +205,10 @@ thread_local! {
     static J_V0: PerN = const { PerN::new() };
     /// M_0 = (√π / 2) Γ(n+1) / Γ(n+3/2) of [`Wheel::k3_d`].
     static BETA_M0: PerN = const { PerN::new() };
+    /// V0^{1 − 3(n+1)/2} and V0^{−(n+1)}: the first term's factor and the ratio of the
+    /// series of [`shape_integral_any`].
+    static V0_FIRST: PerN = const { PerN::new() };
+    static V0_RATIO: PerN = const { PerN::new() };
 }
 
 /// [`shape_integral`] without the closed form of n = 1.
@@ -225,7 +229,8 @@ fn shape_integral_any(n: f64, lq: f64, acc: Accuracy) -> f64 {
     let lnv0 = V0.ln();
     let big_l = -lq - lnv0; // ln(X / V0) > 0
     let j_v0 = J_V0.with(|c| c.get(n, |n| j_near(n + 1.0, V0 - 1.0)));
-    let mut total = (half1mn * lq).exp() * j_v0;
+    let q_half = (half1mn * lq).exp(); // q^{(1−n)/2}
+    let mut total = q_half * j_v0;
     // j = 0: q^{(1−n)/2} ∫_{V0}^{X} v^{-(n+1)/2} dv
     total += big_l * exprel(-half1mn * big_l);
     // term j: c_j q^{(1−n)/2} V0^{1−e} (1 − e^{−(e−1)L}) / (e − 1), e = (n+1)(j + 1/2); the two
@@ -234,8 +239,9 @@ fn shape_integral_any(n: f64, lq: f64, acc: Accuracy) -> f64 {
     // shrink at least as fast as (1/2)^j); 1 − e^{−x} is taken by expm1 while x < 1
     let mut cj = 1.0;
     let e1 = 1.5 * np1;
-    let mut a = (half1mn * lq + (1.0 - e1) * lnv0).exp();
-    let a_ratio = (-np1 * lnv0).exp();
+    // (V0^{1−e1} and V0^{−(n+1)} depend on n alone)
+    let mut a = q_half * V0_FIRST.with(|c| c.get(n, |n| ((1.0 - 1.5 * (n + 1.0)) * lnv0).exp()));
+    let a_ratio = V0_RATIO.with(|c| c.get(n, |n| (-(n + 1.0) * lnv0).exp()));
     let mut x = (e1 - 1.0) * big_l;
     let mut d = (-x).exp();
     let d_ratio = (-np1 * big_l).exp();
@@ -569,6 +575,13 @@ impl Wheel {
             phi_s,
             sigma_s,
         }
+    }
+
+    /// sin φ_s = 2 σ_s sqrt(1 − σ_s²) (σ_s = sin(φ_s/2) ≤ 1/√2: no cancellation), without
+    /// a sine.
+    #[inline]
+    pub fn sin_phi_s(&self) -> f64 {
+        2.0 * self.sigma_s * (1.0 - self.sigma_s * self.sigma_s).sqrt()
     }
 
     /// z at σ = σ_s − d (d ≥ 0 the distance to the end of the contact), accurate for small d.
@@ -1105,6 +1118,20 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// sin φ_s from σ_s = sin(φ_s/2) agrees with the sine of φ_s over the contact angles
+    /// s < r gives (φ_s < 90°).
+    #[test]
+    fn the_sine_of_the_contact_angle_from_its_half_angle() {
+        let mut worst: f64 = 0.0;
+        for i in 1..=10_000 {
+            let w = Wheel::new(0.3, 0.3 * i as f64 / 10_001.0);
+            worst = worst.max((w.sin_phi_s() / w.phi_s.sin() - 1.0).abs());
+        }
+        assert!(worst < 1e-15, "{worst:e}");
+        let tiny = Wheel::new(0.3, 1e-12);
+        assert!((tiny.sin_phi_s() / tiny.phi_s.sin() - 1.0).abs() < 1e-15);
     }
 
     #[test]

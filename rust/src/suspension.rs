@@ -225,6 +225,22 @@ impl Trig {
     }
 }
 
+/// cosh x, by its Taylor polynomial where |x| ≤ 1/8 (the catenary arguments ρλ/(2bT) of
+/// the upper run, nearly always: terms to x¹², the first left out below 3e-24; within an
+/// ulp of `cosh`, as tested, at a fraction of its instructions), by `cosh` beyond.
+#[inline]
+fn small_cosh(x: f64) -> f64 {
+    if x.abs() > 0.125 {
+        return x.cosh();
+    }
+    let z = x * x;
+    1.0 + z
+        * (0.5
+            + z * (1.0 / 24.0
+                + z * (1.0 / 720.0
+                    + z * (1.0 / 40_320.0 + z * (1.0 / 3_628_800.0 + z / 479_001_600.0)))))
+}
+
 /// sinh(x)/x − 1 to full relative precision (the series below |x| = 1).
 #[inline]
 fn sinhc_m1(x: f64) -> f64 {
@@ -310,7 +326,7 @@ fn catenary_length_dtension(t: &TrackSystem, tension: f64, lambda: f64) -> f64 {
 /// ∂/∂λ of [`catenary_length`]: cosh(ρλ/(2bT)).
 #[inline]
 fn catenary_length_dspan(t: &TrackSystem, tension: f64, lambda: f64) -> f64 {
-    (t.track_weight * lambda / (2.0 * t.track_width * tension)).cosh()
+    small_cosh(t.track_weight * lambda / (2.0 * t.track_width * tension))
 }
 
 /// The mid-span sag of a catenary span of horizontal extent λ at tension T (kN/m), m:
@@ -875,7 +891,7 @@ impl<'a> Suspension<'a> {
         // the last span at T0s: (2bT/ρ)[sinh y − sinh(y − δ)] = Δc sinhc(δ/2) cosh(y − δ/2)
         let last = |lam: f64| {
             let (y, d) = (c * lam / t0s, c * dc / t0s);
-            tension_drop(lam) + dc * (1.0 + sinhc_m1(0.5 * d)) * (y - 0.5 * d).cosh()
+            tension_drop(lam) + dc * (1.0 + sinhc_m1(0.5 * d)) * small_cosh(y - 0.5 * d)
         };
         self.over_spans(tension_drop, last)
     }
@@ -968,6 +984,21 @@ mod tests {
         assert!(worst < 5e-16, "{worst:e}");
         assert_eq!(small_sin_cos(0.0), (0.0, 1.0));
         assert_eq!(small_sin_cos(0.3), 0.3f64.sin_cos());
+    }
+
+    /// The small-argument cosh agrees with `cosh` to an ulp over its range (and is `cosh`
+    /// beyond it).
+    #[test]
+    fn small_cosh_matches_cosh() {
+        let mut worst: f64 = 0.0;
+        for i in -20_000..=20_000 {
+            let x = 0.13 * i as f64 / 20_000.0;
+            worst = worst.max((super::small_cosh(x) / x.cosh() - 1.0).abs());
+        }
+        assert!(worst < 3e-16, "{worst:e}");
+        assert_eq!(super::small_cosh(0.0), 1.0);
+        assert_eq!(super::small_cosh(0.3), 0.3f64.cosh());
+        assert_eq!(super::small_cosh(-2.0), 2.0f64.cosh());
     }
 
     use super::*;

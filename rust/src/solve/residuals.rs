@@ -161,7 +161,11 @@ impl Problem<'_> {
             }
             dp[(0, 1)] -= r * cos_c / self.l;
             // ... and the physical variables in the unknowns y
-            let dphis_ds = if s < r { 1.0 / (r * phi_s.sin()) } else { 0.0 };
+            let dphis_ds = if s < r {
+                1.0 / (r * wheel.sin_phi_s())
+            } else {
+                0.0
+            };
             let (dlq_dv, dx0_dv) = self.shape_derivatives(y[2]);
             let mut dy = Matrix3::zeros();
             dy[(0, 0)] = s;
