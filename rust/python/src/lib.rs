@@ -580,10 +580,12 @@ fn pool(threads: usize) -> PyResult<std::sync::Arc<rayon::ThreadPool>> {
     Ok(p)
 }
 
-/// Solve many points of `track` (a CoreTrack, or a dict of TrackSystem fields): `overrides` maps TrackSystem field names to per-point values (1-D
-/// float arrays of the batch length, or length 1); `k`, `n` likewise. Returns a dict with
-/// `table`, a (len(OUTPUT_COLUMNS), points) float array, 1-D `status` and `flags`, and
-/// `messages`, a list of (index, message) for the points that failed. Runs on `threads` threads (None: RAYON_NUM_THREADS or all cores).
+/// Solve many points of `track` (a CoreTrack, or a dict of TrackSystem fields): `overrides`
+/// maps TrackSystem field names to per-point values (1-D float arrays of the batch length,
+/// or length 1); `k`, `n` likewise. Returns a dict with `table`, a (len(OUTPUT_COLUMNS),
+/// points) float array, 1-D `status` and `flags`, and `messages`, a list of (index,
+/// message) for the points that failed. Runs on `threads` threads (None: RAYON_NUM_THREADS
+/// or all cores).
 /// `index` (int64): point i of the batch is entry `index[i]` of the per-point inputs (a
 /// chunk of a sweep's solve order read from the whole sweep's inputs, without gathering
 /// them first); the answer is in the batch's order.
