@@ -437,7 +437,8 @@ def _one_point(
     out = _core.solve_batch(
         track._checked(), one, kk, nn, geometry, threads, False, None if outputs is None else list(kept), False, None
     )
-    messages: dict[tuple[int, ...], str] = {(): msg for _, msg in out["messages"][:1]}  # noqa: B035 (the one index)
+    # (the SweepResult built here, not by a Collector: that costs ~4 µs more, a third of the call)
+    messages: dict[tuple[int, ...], str] = {(): out["messages"][0][1]} if out["messages"] else {}
     inputs = {"k": kk.reshape(()), "n": nn.reshape(()), **{name: a.reshape(()) for name, a in one.items()}}
     return SweepResult(
         (),

@@ -240,8 +240,8 @@ fn shape_integral_any(n: f64, lq: f64, acc: Accuracy) -> f64 {
     let mut cj = 1.0;
     let e1 = 1.5 * np1;
     // (V0^{1−e1} and V0^{−(n+1)} depend on n alone)
-    let mut a = q_half * V0_FIRST.with(|c| c.get(n, |n| ((1.0 - 1.5 * (n + 1.0)) * lnv0).exp()));
-    let a_ratio = V0_RATIO.with(|c| c.get(n, |n| (-(n + 1.0) * lnv0).exp()));
+    let mut a = q_half * V0_FIRST.with(|c| c.get(n, |_| ((1.0 - e1) * lnv0).exp()));
+    let a_ratio = V0_RATIO.with(|c| c.get(n, |_| (-np1 * lnv0).exp()));
     let mut x = (e1 - 1.0) * big_l;
     let mut d = (-x).exp();
     let d_ratio = (-np1 * big_l).exp();

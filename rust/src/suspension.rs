@@ -227,7 +227,9 @@ impl Trig {
 
 /// cosh x, by its Taylor polynomial where |x| ≤ 1/8 (the catenary arguments ρλ/(2bT) of
 /// the upper run, nearly always: terms to x¹², the first left out below 3e-24; within an
-/// ulp of `cosh`, as tested, at a fraction of its instructions), by `cosh` beyond.
+/// ulp of `cosh`, as tested, at a fraction of its instructions), by `cosh` beyond. (The
+/// cosine's polynomial of [`small_sin_cos`] at −x² gives the same bits, but costs 0.5 %
+/// more instructions on the unstructured bench: written out.)
 #[inline]
 fn small_cosh(x: f64) -> f64 {
     if x.abs() > 0.125 {
@@ -373,7 +375,8 @@ impl<'a> Spans<'a> {
         }
     }
 
-    /// The spans, λ_0 first.
+    /// The spans, λ_0 first (for the tests' plain sums).
+    #[cfg(test)]
     pub fn to_vec(&self) -> Vec<f64> {
         match *self {
             Spans::Given(v) => v.to_vec(),
@@ -965,8 +968,6 @@ impl<'a> Suspension<'a> {
 
 #[cfg(test)]
 mod tests {
-    use super::small_sin_cos;
-
     /// The small-angle sine and cosine agree with `sin_cos` to an ulp or two over their
     /// range (and are `sin_cos` beyond it).
     #[test]
@@ -993,12 +994,12 @@ mod tests {
         let mut worst: f64 = 0.0;
         for i in -20_000..=20_000 {
             let x = 0.13 * i as f64 / 20_000.0;
-            worst = worst.max((super::small_cosh(x) / x.cosh() - 1.0).abs());
+            worst = worst.max((small_cosh(x) / x.cosh() - 1.0).abs());
         }
         assert!(worst < 3e-16, "{worst:e}");
-        assert_eq!(super::small_cosh(0.0), 1.0);
-        assert_eq!(super::small_cosh(0.3), 0.3f64.cosh());
-        assert_eq!(super::small_cosh(-2.0), 2.0f64.cosh());
+        assert_eq!(small_cosh(0.0), 1.0);
+        assert_eq!(small_cosh(0.3), 0.3f64.cosh());
+        assert_eq!(small_cosh(-2.0), 2.0f64.cosh());
     }
 
     use super::*;
