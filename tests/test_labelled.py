@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import trackpressure as tp
-from trackpressure.sweep import OUTPUTS
+from trackpressure.batching import OUTPUTS
 
 xr = pytest.importorskip("xarray")  # the [test] extra installs it: never skipped in CI
 

@@ -169,7 +169,7 @@ def test_solve_command_general_model(tmp_path):
     assert proc.returncode == 0 and png.stat().st_size > 10_000
     # the periodic model refuses an offset: exit 2, one line saying what to use
     proc = _run("solve", "I", "--terrain", "k=2000,n=1", "--cg-offset", "0.2")
-    assert proc.returncode == 2 and "model='general'" in proc.stderr and "Traceback" not in proc.stderr
+    assert proc.returncode == 2 and "--model general" in proc.stderr and "Traceback" not in proc.stderr
 
 
 def test_general_side_view_draws_each_wheel_at_its_sinkage():
@@ -181,3 +181,56 @@ def test_general_side_view_draws_each_wheel_at_its_sinkage():
     ys = np.array([c.center[1] for c in circles])
     np.testing.assert_allclose(ys, t.road_wheel_radius - 3.0 * res.wheel_sinkage)
     plt.close("all")
+
+
+def _cli_without(module: str, *argv: str) -> subprocess.CompletedProcess[str]:
+    """The command line run with an optional package missing (its import fails)."""
+    code = (
+        f"import sys; sys.modules[{module!r}] = None; from trackpressure.cli import main; "
+        f"sys.exit(main({list(argv)!r}))"
+    )
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+
+
+@pytest.mark.parametrize(
+    ("module", "argv", "extra"),
+    [
+        ("matplotlib", ["paper", "--out", "figs"], "plot"),
+        ("matplotlib", ["sweep", "I", "--k", "350,8500", "--n", "1", "--plot", "c.png"], "plot"),
+        ("xarray", ["sweep", "I", "--k", "350,8500", "--n", "1", "--out", "s.nc"], "xarray"),
+        ("matplotlib", ["solve", "I", "--terrain", "k=2000,n=1", "--plot", "p.png"], "plot"),
+    ],
+)
+def test_a_missing_optional_package_is_one_line_before_any_output(tmp_path, monkeypatch, module, argv, extra):
+    monkeypatch.chdir(tmp_path)
+    r = _cli_without(module, *argv)
+    assert r.returncode == 2 and r.stdout == "" and "Traceback" not in r.stderr
+    assert f"trackpressure[{extra}]" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_cg_command_reports_failed_points_apart_and_fails():
+    r = subprocess.run(
+        [sys.executable, "-m", "trackpressure", "cg", "I", "--terrain", "k=1000,n=1", "--range", "-0.2,0,0.2,1.6"],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 1, r.stderr
+    lines = r.stdout.splitlines()
+    assert any(line.split()[:1] == ["0.000"] for line in lines) and "-0.000" not in r.stdout
+    assert any("1.600" in line and len(line) < 80 for line in lines)
+    assert "cg_offset = 1.600 m" in r.stderr
+
+
+def test_sweep_command_general_model_writes_a_column_per_wheel(tmp_path):
+    out = tmp_path / "g.csv"
+    r = subprocess.run(
+        [sys.executable, "-m", "trackpressure", "sweep", "I", "--k", "1000,2000", "--n", "1", "--model", "general",
+         "--vary", "cg_offset=-0.2:0.2:3", "--out", str(out)],
+        capture_output=True,
+        text=True,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    header = out.read_text().splitlines()[0].split(",")
+    assert "wheel_load_1" in header and "wheel_load_7" in header and "pitch_deg" in header
+    assert len(out.read_text().splitlines()) == 1 + 6

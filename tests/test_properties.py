@@ -45,7 +45,14 @@ def track_and_terrain(draw):
 @given(track_and_terrain(), st.sampled_from(["exact", "linearized"]))
 def test_random_valid_systems_converge_in_equilibrium(case, geometry):
     track, terrain = case
-    r = tp.solve(track, terrain, geometry=geometry)
+    try:
+        r = tp.solve(track, terrain, geometry=geometry)
+    except tp.ConvergenceError as e:
+        # on the softest terrains drawn (uniform sinkage up to the wheel radius) soft springs
+        # can compress the suspension until the track no longer reaches the sprocket or idler
+        # on a tangent: the solver says so, and such a design is outside this property
+        assume("leaves the model" not in str(e))
+        raise
     assert r.converged and r.residual < 1e-10
     load = 4 * ((track.road_wheels - 1) * (r.R1 + r.R2) + r.R3)
     assert load == pytest.approx(track.weight, rel=1e-9)

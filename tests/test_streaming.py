@@ -67,8 +67,10 @@ def test_failed_points_and_messages_are_stored(tmp_path):
 def test_streamed_sweep_restrictions(tmp_path):
     with pytest.raises(ValueError, match="one track system"):
         tp.sweep([T, T], k=KS, n=1.0, out=tmp_path / "x.zarr")
-    with pytest.raises(ValueError, match="periodic"):
-        tp.sweep(T, k=KS, n=1.0, out=tmp_path / "x.zarr", model="general")
+    with pytest.raises(ValueError, match="model='general'"):
+        tp.sweep(T.replace(cg_offset=0.2), k=KS, n=1.0, out=tmp_path / "x.zarr")
+    with pytest.raises(ValueError, match="sensitivities"):
+        tp.sweep(T, k=KS, n=1.0, out=tmp_path / "y.zarr", sensitivities=True)
 
 
 def test_streamed_unstructured_sweep_follows_neighbours(tmp_path):

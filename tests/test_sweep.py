@@ -176,7 +176,9 @@ def test_outputs_keeps_exactly_the_chosen_columns():
     assert not hasattr(some, "track_tension") and some.outputs == ("mmp", "sinkage", "residual")
     with pytest.raises(AttributeError, match="not kept"):
         _ = some.track_tension
-    assert some._columns["mmp"].base.nbytes == 3 * full.size * 8  # only three columns stored
+    # only three columns stored, each in a buffer of its own
+    assert all(c.base is None or c.base.nbytes == full.size * 8 for c in some._columns.values())
+    assert sum(c.nbytes for c in some._columns.values()) == 3 * full.size * 8
     with pytest.raises(tp.InvalidParameterError, match="outputs = "):
         tp.sweep(t, k=ks, n=1.0, outputs=("mmp", "nonsense"))
     with pytest.raises(tp.InvalidParameterError, match="outputs = "):

@@ -11,7 +11,10 @@ Bekker terrain ``p = k z^n``, solved in Rust for any n > 0.
 
 from . import streaming
 from ._params import PARAMETERS, Parameter
-from .errors import InvalidParameterError
+from ._sensitivity import Sensitivity, sensitivity
+from ._sweep import CONVERGED, INVALID_INPUT, NOT_CONVERGED, OUTSIDE_MODEL, SweepResult, sweep
+from ._traction import TractionResult, TractionSweep, traction, traction_sweep
+from .errors import InvalidParameterError, OutsideModelError
 from .files import VehicleFileError, load_vehicles
 from .model import (
     MODELS,
@@ -27,12 +30,9 @@ from .model import (
     rowland_mmp,
     solve,
 )
-from .sensitivity import Sensitivity, sensitivity
 from .streaming import StreamedSweep
-from .sweep import CONVERGED, INVALID_INPUT, NOT_CONVERGED, SweepResult, sweep
 from .terrains import LIBRARY as TERRAINS
 from .terrains import TerrainFileError, load_terrains, terrain
-from .traction import TractionResult, TractionSweep, traction, traction_sweep
 
 __all__ = [
     "PARAMETERS",
@@ -53,6 +53,8 @@ __all__ = [
     "CONVERGED",
     "INVALID_INPUT",
     "NOT_CONVERGED",
+    "OUTSIDE_MODEL",
+    "OutsideModelError",
     "SweepResult",
     "StreamedSweep",
     "streaming",

@@ -13,7 +13,9 @@ __all__ = [
     "BATCH_NEIGHBOUR_LINE",
     "ConvergenceError",
     "CoreTrack",
-    "GENERAL_OUTPUTS",
+    "OUTSIDE_REASONS",
+    "OutsideModelError",
+    "output_table",
     "GENERAL_SENS_OUTPUTS",
     "GeneralSolution",
     "InvalidParameterError",
@@ -44,7 +46,7 @@ BATCH_LINE: int
 BATCH_NEIGHBOUR_LINE: int
 OUTPUT_COLUMNS: list[str]
 SENS_OUTPUTS: list[str]
-GENERAL_OUTPUTS: list[str]
+OUTSIDE_REASONS: list[str]
 GENERAL_SENS_OUTPUTS: list[str]
 
 class _ParameterRow(TypedDict):
@@ -114,6 +116,26 @@ class ConvergenceError(RuntimeError):
     residual: float
     iterations: int
 
+class OutsideModelError(ConvergenceError):
+    """The design leaves what the model represents; `reason` names the limit reached
+    ("wheel_lifts_off" or "hull_meets_terrain") and `wheel` the road
+    wheel concerned (from 1 at the sprocket end, or None)."""
+
+    reason: str
+    wheel: int | None
+
+class _OutputRow(TypedDict):
+    """One row of a model's output table."""
+
+    name: str
+    unit: str
+    long_name: str
+    per: str
+
+def output_table(model: str) -> list[_OutputRow]:
+    """The outputs of a model ("periodic" or "general"): one dict a row (name, unit,
+    long_name, per: "" for one value a solve, "wheel" or "span")."""
+
 def validate_terrain(k: float, n: float) -> None: ...
 
 @final
@@ -172,12 +194,17 @@ def solve_general(
     exact_wraps: bool = False,
 ) -> GeneralSolution: ...
 def solve_general_batch(
-    track: dict[str, Any],
+    track: CoreTrack | dict[str, Any],
     overrides: dict[str, npt.NDArray[np.float64]],
     k: npt.NDArray[np.float64],
     n: npt.NDArray[np.float64],
     threads: int | None = None,
-) -> dict[str, Any]: ...
+    columns: list[str] | None = None,
+    wheels: int | None = None,
+) -> dict[str, Any]:
+    """A sweep of the general model: status, flags, messages and ``columns`` {output:
+    array of the points, per-wheel and per-span ones as (points x width) tables}."""
+
 def general_sensitivity(
     track: dict[str, Any],
     k: float,

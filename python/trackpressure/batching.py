@@ -1,7 +1,7 @@
-"""The batch layer that local sweeps (:mod:`trackpressure.sweep`) and Dask sweeps
-(:mod:`trackpressure.dask`) share: input checks and conversion, broadcasting, chunking in
-whole warm-start lines, and the collector that turns the core's answers into a
-:class:`~trackpressure.SweepResult`."""
+"""The batch layer that local, streamed and Dask sweeps share, for both models: input
+checks and conversion, broadcasting, chunking in whole warm-start lines, each model's
+output table and its call into the core (:class:`Engine`), and the collector that turns
+the core's answers into a :class:`~trackpressure.SweepResult`."""
 
 from __future__ import annotations
 
@@ -13,18 +13,108 @@ import numpy as np
 
 from . import _core
 from ._params import PARAMETERS
+from ._sensitivity import SENS_OUTPUTS
 from .errors import invalid
 from .model import check_geometry
-from .sensitivity import SENS_OUTPUTS
 
 if TYPE_CHECKING:
-    from .sweep import SweepResult
+    from ._sweep import SweepResult
 
 #: the TrackSystem fields a sweep can vary (those of sweep "general" only with model="general")
 VARIABLE = tuple(name for name, spec in PARAMETERS.items() if spec.sweep != "no")
 GENERAL_ONLY = tuple(name for name, spec in PARAMETERS.items() if spec.sweep == "general")
 #: the outputs of a solve, in the core's column order
 OUTPUTS: tuple[str, ...] = tuple(_core.OUTPUT_COLUMNS)
+
+#: Per-point status codes of a sweep.
+CONVERGED, INVALID_INPUT, NOT_CONVERGED, OUTSIDE_MODEL = 0, 1, 2, 3
+STATUS_NAMES = {
+    CONVERGED: "converged",
+    INVALID_INPUT: "invalid input",
+    NOT_CONVERGED: "not converged",
+    OUTSIDE_MODEL: "outside the model",
+}
+STATUS_DOC = ("1", "0 converged, 1 invalid input, 2 not converged, 3 outside the model (OutsideModelError)")
+FLAGS_DOC = ("1", "bit 1: sinkage >= wheel radius, bit 2: slope > 20 deg")
+
+
+class Engine:
+    """One model as a sweep sees it: its output table (name, unit, long name, and the
+    extra dimension: none, ``wheel`` or ``span``, from the core) and its batch call."""
+
+    def __init__(self, model: str):
+        self.model = model
+        table = _core.output_table(model)
+        self.outputs: tuple[str, ...] = tuple(r["name"] for r in table)
+        #: {output: (unit, long name)}
+        self.docs: dict[str, tuple[str, str]] = {r["name"]: (r["unit"], r["long_name"]) for r in table}
+        #: {output: "" | "wheel" | "span"}
+        self.per: dict[str, str] = {r["name"]: r["per"] for r in table}
+
+    def kept(self, outputs: Any) -> tuple[str, ...]:
+        """The outputs a sweep keeps: all, or the named ones (each once, in the order given)."""
+        if outputs is None:
+            return self.outputs
+        if isinstance(outputs, str):
+            outputs = (outputs,)
+        names = tuple(outputs)
+        bad = [o for o in names if o not in self.outputs]
+        if bad or not names or len(set(names)) != len(names):
+            raise invalid(
+                "outputs",
+                outputs,
+                f"a non-empty sequence of distinct output names of the {self.model} model from {self.outputs} "
+                "(not an output of it: " + ", ".join(map(repr, bad)) + ")",
+            )
+        return names
+
+    def extra(self, name: str, wheels: int) -> tuple[int, ...]:
+        """The extra trailing shape of output ``name`` for track systems of at most ``wheels``
+        road wheels."""
+        per = self.per[name]
+        return (wheels,) if per == "wheel" else (wheels - 1,) if per == "span" else ()
+
+    def solve(
+        self,
+        base: Any,
+        fields: dict[str, np.ndarray],
+        k: np.ndarray,
+        n: np.ndarray,
+        geometry: str,
+        threads: int | None,
+        kept: tuple[str, ...],
+        *,
+        order: np.ndarray | None = None,
+        sensitivities: bool = False,
+        wheels: int | None = None,
+    ) -> dict[str, Any]:
+        """The core's batch over the points (arrays of one length, or 1): with ``order``, the
+        points ``order[i]`` of the inputs in that order (the answer in that order too).
+        Returns ``columns`` {output: array of the points (x extra)}, ``status``, ``flags``,
+        ``messages`` [(i, text)] and, if asked, the sensitivities."""
+        if self.model == "periodic":
+            columns = None if kept == self.outputs else list(kept)
+            out = dict(
+                _core.solve_batch(
+                    base, fields, k, n, geometry, threads, sensitivities, columns, order is not None, order
+                )
+            )
+            table = np.asarray(out.pop("table"))
+            out["columns"] = dict(zip(kept, table))
+            return out
+        if order is not None:
+            # (the general batch reads its points as given: gathered here)
+            fields = {name: a if len(a) == 1 else a[order] for name, a in fields.items()}
+            k = k if len(k) == 1 else k[order]
+            n = n if len(n) == 1 else n[order]
+        return dict(_core.solve_general_batch(base, fields, k, n, threads, list(kept), wheels))
+
+
+ENGINES = {model: Engine(model) for model in ("periodic", "general")}
+
+
+def engine(model: str) -> Engine:
+    return ENGINES[model]
 
 
 def as_array(name: str, v: Any) -> np.ndarray:
@@ -56,17 +146,9 @@ def _real(name: str, x: Any) -> float:
     return float(x)
 
 
-def kept_outputs(outputs: Any) -> tuple[str, ...]:
-    """The outputs a sweep keeps: all, or the named ones (each once, in the order given)."""
-    if outputs is None:
-        return OUTPUTS
-    if isinstance(outputs, str):
-        outputs = (outputs,)
-    names = tuple(outputs)
-    bad = [o for o in names if o not in OUTPUTS]
-    if bad or not names or len(set(names)) != len(names):
-        raise invalid("outputs", outputs, f"a non-empty sequence of distinct output names from {OUTPUTS}")
-    return names
+def kept_outputs(outputs: Any, model: str = "periodic") -> tuple[str, ...]:
+    """The outputs a sweep of ``model`` keeps: all, or the named ones (each once, in order)."""
+    return ENGINES[model].kept(outputs)
 
 
 def check_threads(threads: Any) -> int | None:
@@ -134,41 +216,33 @@ def points_order(flat: dict[str, np.ndarray], names: list[str], threads: int | N
     return solve_order(cols, threads, [ORDER_WEIGHTS.get(v, 1) for v in names])
 
 
-def put(dst: np.ndarray, positions: np.ndarray, values: np.ndarray) -> None:
-    """``dst[..., positions] = values`` for a 1-D or 2-D ``dst``: a 2-D one row by row
-    (numpy's 2-D scatter ``dst[:, positions]`` costs ~6x as much)."""
-    if dst.ndim == 2:
-        for row, v in zip(dst, values):
-            row[positions] = v
-    else:
-        dst[positions] = values
-
-
 def solve_points(
-    base: dict[str, Any],
+    base: Any,
     part: dict[str, np.ndarray],
     ordered_by: list[str],
     geometry: str,
     threads: int | None,
-    columns: list[str] | None = None,
+    kept: tuple[str, ...] = OUTPUTS,
+    model: str = "periodic",
+    wheels: int | None = None,
 ) -> dict[str, Any]:
     """The core's batch over the points ``part`` (k, n and the varied fields, arrays of one
     length): solved in the order :func:`points_order` gives over the inputs ``ordered_by``
-    (none: as given), the answer (table, status, flags, messages) in the points' own order."""
+    (none: as given), the answer (columns, status, flags, messages) in the points' own order."""
     order = points_order(part, ordered_by, threads)
     fields = {name: a for name, a in part.items() if name not in ("k", "n")}
-    # (in an order, the core reads the inputs through it in place)
-    answer: dict[str, Any] = dict(
-        _core.solve_batch(
-            base, fields, part["k"], part["n"], geometry, threads, False, columns, order is not None, order
-        )
+    answer = ENGINES[model].solve(
+        base, fields, part["k"], part["n"], geometry, threads, kept, order=order, wheels=wheels
     )
     if order is not None:
         # entry j was solved for point order[j]
-        for key in ("table", "status", "flags"):
-            solved_order = answer[key]
+        for name, solved_order in answer["columns"].items():
             own = np.empty_like(solved_order)
-            put(own, order, solved_order)
+            own[order] = solved_order
+            answer["columns"][name] = own
+        for key in ("status", "flags"):
+            own = np.empty_like(answer[key])
+            own[order] = answer[key]
             answer[key] = own
         answer["messages"] = [(int(order[i]), msg) for i, msg in answer["messages"]]
     return answer
@@ -203,10 +277,19 @@ def solve_order(columns: list[np.ndarray], threads: int | None = None, weights: 
 class Collector:
     """Flat output arrays of a sweep, filled chunk by chunk from the core's answers."""
 
-    def __init__(self, total: int, shape: tuple[int, ...], outputs: tuple[str, ...] = OUTPUTS):
+    def __init__(
+        self,
+        total: int,
+        shape: tuple[int, ...],
+        outputs: tuple[str, ...] = OUTPUTS,
+        model: str = "periodic",
+        wheels: int = 0,
+    ):
         self.shape = shape
         self.outputs = outputs
-        self.table = np.empty((len(outputs), total))
+        self.model = model
+        eng = ENGINES[model]
+        self.columns = {o: np.empty((total,) + eng.extra(o, wheels)) for o in outputs}
         self.status = np.empty(total, dtype=np.uint8)
         self.flags = np.empty(total, dtype=np.uint8)
         self.messages: dict[tuple[int, ...], str] = {}
@@ -218,10 +301,8 @@ class Collector:
         every input was a scalar, broadcasts); with ``positions``, the answer's entry j is
         for flat point ``positions[j]`` instead (points solved in another order)."""
         sl: slice | np.ndarray = slice(lo, lo + width) if positions is None else positions
-        if positions is None:
-            self.table[:, sl] = out["table"]
-        else:
-            put(self.table, positions, out["table"])
+        for name, v in out["columns"].items():
+            self.columns[name][sl] = v
         self.status[sl] = out["status"]
         self.flags[sl] = out["flags"]
         for i, msg in out["messages"]:
@@ -248,12 +329,12 @@ class Collector:
                 self.sens[np.ix_(positions, np.arange(len(SENS_OUTPUTS)), np.asarray(cols))] = block
 
     def result(self, inputs: dict[str, np.ndarray], tracks: Any, terrains: Any, geometry: str) -> SweepResult:
-        from .sweep import SweepResult
+        from ._sweep import SweepResult
 
         shape = self.shape
         return SweepResult(
             shape,
-            dict(zip(self.outputs, self.table.reshape((len(self.outputs),) + shape))),
+            {name: v.reshape(shape + v.shape[1:]) for name, v in self.columns.items()},
             self.status.reshape(shape),
             self.flags.reshape(shape),
             self.messages,
@@ -261,4 +342,5 @@ class Collector:
             tracks,
             terrains,
             geometry,
+            self.model,
         )

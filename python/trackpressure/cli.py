@@ -201,11 +201,41 @@ def _savefig_atomic(fig: Any, path: str) -> None:
     write_atomic(path, buf.getvalue())
 
 
-def _plot_backend() -> Any:
+#: the extra that installs each optional package
+EXTRAS = {"matplotlib": "plot", "xarray": "xarray", "zarr": "xarray", "pyarrow": "pandas", "pandas": "pandas"}
+
+
+def require(module: str, what: str) -> None:
+    """A usage error (exit 2, one line naming the extra to install) where the optional
+    package ``module`` that ``what`` needs is missing: checked before any output is written."""
+    import importlib
+
     try:
-        import matplotlib
+        importlib.import_module(module)
     except ImportError:
-        raise UsageError("--plot needs matplotlib: pip install 'trackpressure[plot]'") from None
+        extra = EXTRAS.get(module, module)
+        raise UsageError(
+            f"{what} needs {module}: pip install 'trackpressure[{extra}]' "
+            f"(from a source checkout: pip install '.[{extra}]')"
+        ) from None
+
+
+def _outputs_need(out: str | None, plot: str | None) -> None:
+    """The optional packages an output file or a plot needs, checked up front."""
+    if plot:
+        require("matplotlib", "--plot")
+    if out and out.endswith((".nc", ".zarr")):
+        require("xarray", f"writing {out}")
+        if out.endswith(".zarr"):
+            require("zarr", f"writing {out}")
+    elif out and out.endswith(".parquet"):
+        require("pyarrow", f"writing {out}")
+
+
+def _plot_backend() -> Any:
+    require("matplotlib", "--plot")
+    import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -223,10 +253,20 @@ def _jsonable(v: Any) -> Any:
 # ---------------------------------------------------------------- commands
 
 
+def _check_periodic(track: Any, model: str) -> None:
+    if model == "periodic" and not track.is_periodic:
+        raise UsageError(
+            f"the periodic model (the paper's) has the CG at the middle, equal spacing and equal springs; "
+            f"this vehicle (cg_offset = {track.cg_offset} m) needs --model general"
+        )
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
+    _outputs_need(None, args.plot)
     track = load_track(args.vehicle, args.name)
     if args.cg_offset is not None:
         track = track.replace(cg_offset=args.cg_offset)
+    _check_periodic(track, args.model)
     terrain = parse_terrain(args.terrain, args.terrain_file)
     res = solve(track, terrain, geometry=args.geometry, model=args.model)
     if args.plot:
@@ -260,10 +300,28 @@ def cmd_solve(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def cmd_sweep(args: argparse.Namespace) -> int:
-    from .sweep import sweep
+def _flat_columns(res: Any) -> dict[str, np.ndarray]:
+    """A sweep's kept outputs as flat columns, a per-wheel (per-span) output as one column a
+    wheel (span), ``wheel_sinkage_1`` … from the sprocket end."""
+    table: dict[str, np.ndarray] = {}
+    for name in res.outputs:
+        v = np.asarray(getattr(res, name))
+        if v.ndim > len(res.shape):
+            flat = v.reshape(-1, v.shape[-1])
+            table.update({f"{name}_{j + 1}": flat[:, j] for j in range(v.shape[-1])})
+        else:
+            table[name] = np.ravel(v)
+    return table
 
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from ._sweep import sweep
+
+    _outputs_need(args.out, args.plot)
     track = load_track(args.vehicle, args.name)
+    if args.cg_offset is not None:
+        track = track.replace(cg_offset=args.cg_offset)
+    _check_periodic(track, args.model)
     terrain = parse_terrain(args.terrain, args.terrain_file) if args.terrain else None
     if args.k is None and (terrain is None or terrain.k is None and terrain.k_c is None):
         raise UsageError("give --k or --terrain")
@@ -292,13 +350,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     grids = np.meshgrid(*axes.values(), indexing="ij")
     kw = dict(zip(names, grids))
     res = sweep(
-        track, k=kw.pop("k"), n=kw.pop("n"), geometry=args.geometry, progress=True if args.progress else None, **kw
+        track,
+        k=kw.pop("k"),
+        n=kw.pop("n"),
+        geometry=args.geometry,
+        progress=True if args.progress else None,
+        model=args.model,
+        **kw,
     )
     table = {name: np.ravel(res.inputs[name]) for name in names}
-    from .batching import OUTPUTS
-
-    for name in OUTPUTS:
-        table[name] = np.ravel(getattr(res, name))
+    table.update(_flat_columns(res))
     table["status"] = np.ravel(res.status)
     out = args.out
     if out and out.endswith((".nc", ".zarr")):
@@ -362,15 +423,17 @@ def _print_points(args: argparse.Namespace, rows: list[dict[str, Any]], messages
 
 
 def cmd_cg(args: argparse.Namespace) -> int:
-    from .sweep import sweep
+    from ._sweep import sweep
+    from .batching import STATUS_NAMES
 
+    _outputs_need(None, args.plot)
     track = load_track(args.vehicle, args.name)
     terrain = parse_terrain(args.terrain, args.terrain_file)
     cg = parse_range(args.range, "--range")
     res = sweep(track, terrain=terrain, cg_offset=cg, model="general")
     rows = []
     for i, c in enumerate(cg):
-        row = {"cg_offset": float(c), "status": int(res.status[i])}
+        row = {"cg_offset": float(c) + 0.0, "status": int(res.status[i])}  # (+ 0.0: no "-0")
         for name in ("mmp", "peak_pressure", "pitch_deg", "sinkage", "sprocket_torque"):
             row[name] = _jsonable(float(getattr(res, name)[i]))
         for j, v in enumerate(res.wheel_max_pressure[i]):
@@ -394,22 +457,27 @@ def cmd_cg(args: argparse.Namespace) -> int:
         )
         for row, i in zip(rows, range(len(cg))):
             if row["status"] != 0:
-                print(f"{row['cg_offset']:11.3f}  {res.messages.get((i,), 'failed')}")
+                print(f"{row['cg_offset']:11.3f}  {STATUS_NAMES[int(row['status'])]}: see below")
                 continue
             wheels = " ".join(f"{v:7.1f}" for v in res.wheel_max_pressure[i])
             print(
                 f"{row['cg_offset']:11.3f} {row['mmp']:8.2f} {row['peak_pressure']:8.2f} "
                 f"{row['pitch_deg']:9.4f}  {wheels}"
             )
-    return EXIT_OK
+    failed = {k[0]: v for k, v in res.messages.items()}
+    for i, msg in sorted(failed.items()):
+        print(f"trackpressure: cg_offset = {float(cg[i]) + 0.0:.3f} m: {msg}", file=sys.stderr)
+    return EXIT_SOLVER if failed else EXIT_OK
 
 
 def cmd_traction(args: argparse.Namespace) -> int:
-    from .traction import traction
+    from ._traction import traction
 
+    _outputs_need(None, args.plot)
     track = load_track(args.vehicle, args.name)
     if args.cg_offset is not None:
         track = track.replace(cg_offset=args.cg_offset)
+    _check_periodic(track, args.model)
     terrain = parse_terrain(args.terrain, args.terrain_file)
     shear = {k: v for k, v in (("c", args.c), ("phi_deg", args.phi), ("K", args.K)) if v is not None}
     if shear:
@@ -455,7 +523,8 @@ def cmd_traction(args: argparse.Namespace) -> int:
 
 
 def cmd_sensitivity(args: argparse.Namespace) -> int:
-    from .sensitivity import sensitivity
+    _outputs_need(None, args.plot)
+    from ._sensitivity import sensitivity
 
     track = load_track(args.vehicle, args.name)
     terrain = parse_terrain(args.terrain, args.terrain_file)
@@ -498,6 +567,8 @@ def cmd_terrains(args: argparse.Namespace) -> int:
 def cmd_paper(args: argparse.Namespace) -> int:
     from . import paper
 
+    if args.out:
+        require("matplotlib", "writing the figures (--out)")
     exact = paper.table2("exact")
     lin = paper.table2("linearized")
     ratios = paper.quoted_ratios()
@@ -612,6 +683,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", metavar="FILE", help="a .csv, .parquet, .nc (NetCDF) or .zarr file (default: CSV on stdout)"
     )
     sw.add_argument("--plot", metavar="FILE.png", help="MMP, MMP/MGP and sinkage against k")
+    sw.add_argument(
+        "--model", choices=MODELS, default="periodic", help="periodic (the paper's) or general (CG anywhere)"
+    )
+    sw.add_argument("--cg-offset", type=float, metavar="M", help="CG offset toward the sprocket end, m (general model)")
     sw.add_argument(
         "--progress", action="store_true", help="always show a progress bar (default: for long sweeps on a terminal)"
     )

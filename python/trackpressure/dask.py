@@ -16,8 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from ._sweep import SweepResult, check_model_choices, most_wheels
 from .batching import (
-    OUTPUTS,
+    ENGINES,
     Collector,
     as_array,
     broadcast_shape,
@@ -26,8 +27,7 @@ from .batching import (
     unstructured_inputs,
     whole_lines,
 )
-from .model import TrackSystem
-from .sweep import SweepResult
+from .model import TrackSystem, check_model
 
 #: Default points per task: a few seconds of work on one core.
 DEFAULT_CHUNK_POINTS = 128 * 1024
@@ -45,10 +45,13 @@ def _solve_chunk(
     hi: int,
     geometry: str,
     threads: int,
+    model: str = "periodic",
+    kept: tuple[str, ...] | None = None,
+    wheels: int | None = None,
 ) -> dict[str, Any]:
     """Solve the points lo..hi of the C-ordered grid `shape` (runs on a worker); random
-    designs (a 1-D sweep of several per-point inputs) in a Morton order of the task's own
-    points."""
+    designs (a 1-D sweep of several per-point inputs) of the periodic model in a Morton
+    order of the task's own points."""
     idx = np.unravel_index(np.arange(lo, hi), shape) if shape else ()
     pts = {}
     for name, a in arrays.items():
@@ -56,13 +59,17 @@ def _solve_chunk(
         # an aligned, contiguous float64 copy: arrays that come through pickling (scattered
         # 0-d inputs) can be misaligned, which the core refuses
         pts[name] = np.require(b[idx] if shape else np.array(b).reshape(1), np.float64, ["C", "A", "O"])
-    return solve_points(base, pts, unstructured_inputs(arrays, shape), geometry, threads)
+    ordered_by = unstructured_inputs(arrays, shape) if model == "periodic" else []
+    kept = ENGINES[model].outputs if kept is None else kept
+    return solve_points(base, pts, ordered_by, geometry, threads, kept, model, wheels)
 
 
-def _prepare(track: TrackSystem, k: Any, n: Any, geometry: str, vary: dict[str, Any]) -> Any:
+def _prepare(track: TrackSystem, k: Any, n: Any, geometry: str, vary: dict[str, Any], model: str) -> Any:
     if not isinstance(track, TrackSystem):
         raise TypeError("the Dask sweep takes one trackpressure.TrackSystem (vary its fields with keywords)")
-    check_geometry_and_fields(geometry, vary)
+    check_model(model)
+    check_geometry_and_fields(geometry, vary, model)
+    check_model_choices([track], model, geometry)
     arrays = {"k": as_array("k", k), "n": as_array("n", n)}
     arrays.update({name: as_array(name, v) for name, v in vary.items()})
     return arrays, broadcast_shape(arrays)
@@ -77,6 +84,8 @@ def sweep(
     geometry: str = "exact",
     chunk_points: int | None = None,
     threads_per_task: int = 1,
+    model: str = "periodic",
+    outputs: Any = None,
     **vary: Any,
 ) -> SweepResult:
     """A :func:`trackpressure.sweep` computed on a ``distributed.Client``; gathers the
@@ -89,8 +98,11 @@ def sweep(
             whole warm-start lines.
         threads_per_task: Rust threads per task; the default 1 lets Dask's worker threads
             (one per core by default) provide the parallelism.
+        model, outputs: as for :func:`trackpressure.sweep`.
     """
-    arrays, shape = _prepare(track, k, n, geometry, vary)
+    arrays, shape = _prepare(track, k, n, geometry, vary, model)
+    kept = ENGINES[model].kept(outputs)
+    wheels = most_wheels([track], np.asarray(arrays["road_wheels"]).ravel() if "road_wheels" in arrays else None)
     total = int(np.prod(shape, dtype=np.int64))
     chunk = _chunk_points(chunk_points)
     base = track._core_dict()
@@ -99,10 +111,12 @@ def sweep(
     arrays_f = {name: client.scatter(a, broadcast=True, hash=False) for name, a in arrays.items()}
     bounds = [(lo, min(total, lo + chunk)) for lo in range(0, total, chunk)]
     futures = [
-        client.submit(_solve_chunk, base, arrays_f, shape, lo, hi, geometry, threads_per_task, pure=True)
+        client.submit(
+            _solve_chunk, base, arrays_f, shape, lo, hi, geometry, threads_per_task, model, kept, wheels, pure=True
+        )
         for lo, hi in bounds
     ]
-    collected = Collector(total, shape)
+    collected = Collector(total, shape, kept, model, wheels)
     for (lo, hi), out in zip(bounds, client.gather(futures)):
         collected.add(lo, hi - lo, out)
     inputs = {name: np.broadcast_to(a, shape).copy() for name, a in arrays.items()}
@@ -118,6 +132,8 @@ def sweep_lazy(
     chunk_points: int | None = None,
     threads_per_task: int = 1,
     as_dataset: bool = False,
+    model: str = "periodic",
+    outputs: Any = None,
     **vary: Any,
 ) -> Any:
     """The sweep as dask arrays, one per output (plus ``status``), of the broadcast shape,
@@ -131,7 +147,10 @@ def sweep_lazy(
     import dask.array as da
     from dask.delayed import delayed
 
-    arrays, shape = _prepare(track, k, n, geometry, vary)
+    arrays, shape = _prepare(track, k, n, geometry, vary, model)
+    engine = ENGINES[model]
+    kept = engine.kept(outputs)
+    wheels = most_wheels([track], np.asarray(arrays["road_wheels"]).ravel() if "road_wheels" in arrays else None)
     if not shape:
         raise ValueError("the lazy sweep needs at least one array input")
     chunk = _chunk_points(chunk_points)
@@ -139,24 +158,32 @@ def sweep_lazy(
     rows_per_block = max(1, chunk // max(row, 1))
     base = track._core_dict()
     small = {name: a for name, a in arrays.items()}
-    names = list(OUTPUTS) + ["status"]
+    names = list(kept) + ["status", "warning_flags"]
     blocks: dict[str, list[Any]] = {name: [] for name in names}
     for r0 in range(0, shape[0], rows_per_block):
         r1 = min(shape[0], r0 + rows_per_block)
-        part = delayed(_solve_chunk, pure=True)(base, small, shape, r0 * row, r1 * row, geometry, threads_per_task)
+        part = delayed(_solve_chunk, pure=True)(
+            base, small, shape, r0 * row, r1 * row, geometry, threads_per_task, model, kept, wheels
+        )
         bshape = (r1 - r0,) + tuple(shape[1:])
         for name in names:
-            dtype = np.uint8 if name == "status" else float
-            item = delayed(_reshaped, pure=True)(part, name, bshape)
-            blocks[name].append(da.from_delayed(item, shape=bshape, dtype=dtype))
+            dtype = np.uint8 if name in ("status", "warning_flags") else float
+            full = bshape + (engine.extra(name, wheels) if name in kept else ())
+            item = delayed(_reshaped, pure=True)(part, name, full)
+            blocks[name].append(da.from_delayed(item, shape=full, dtype=dtype))
     lazy = {name: da.concatenate(b, axis=0) for name, b in blocks.items()}
     if not as_dataset:
         return lazy
     from .labelled import dataset
 
-    return dataset(shape, arrays, lazy, [], {"geometry": geometry})
+    return dataset(shape, arrays, lazy, [], {"geometry": geometry}, model)
 
 
 def _reshaped(out: dict[str, Any], name: str, shape: tuple[int, ...]) -> np.ndarray:
-    column = out["status"] if name == "status" else out["table"][OUTPUTS.index(name)]
+    if name == "status":
+        column = out["status"]
+    elif name == "warning_flags":
+        column = out["flags"]
+    else:
+        column = out["columns"][name]
     return np.asarray(column).reshape(shape)

@@ -9,44 +9,17 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .batching import ENGINES, FLAGS_DOC, STATUS_DOC
 from .files import FIELD_DOCS
 
-#: (unit, long name) of every output of a solve, in the core's column order
-OUTPUT_DOCS: dict[str, tuple[str, str]] = {
-    "sinkage": ("m", "maximum sinkage s, under the road-wheel axes"),
-    "min_sinkage": ("m", "minimum sinkage z_m, at mid-span"),
-    "junction_sinkage": ("m", "sinkage z_c where the track leaves the road wheel"),
-    "log_min_sinkage_ratio": ("1", "ln(z_m / z_c)"),
-    "junction_angle_deg": ("deg", "junction angle phi_c"),
-    "junction_x": ("m", "junction distance x_c from mid-span"),
-    "outer_contact_angle_deg": ("deg", "angle phi_s where the end wheels meet the surface"),
-    "horizontal_tension": ("kN/m", "horizontal track tension H per unit width"),
-    "track_tension": ("kN/m", "track tension T0s in the free spans per unit width"),
-    "suspension_compression": ("m", "additional suspension compression"),
-    "tensioner_compression": ("m", "additional tensioner compression"),
-    "sprocket_angle_deg": ("deg", "track angle at the sprocket on the terrain"),
-    "idler_angle_deg": ("deg", "track angle at the idler on the terrain"),
-    "liftoff_half_length": ("m", "half length x0 of the track lying on the surface"),
-    "mmp": ("kN/m^2", "mean maximum pressure k s^n"),
-    "mgp": ("kN/m^2", "mean ground pressure W / (2b (L + 2r sin phi_s))"),
-    "ngp": ("kN/m^2", "nominal ground pressure W / (2bL)"),
-    "max_slope_deg": ("deg", "largest track slope between the wheels"),
-    "average_slope_deg": ("deg", "average track slope atan((s - z_m)/l)"),
-    "R1": ("kN", "reaction under the track between wheels, per half-period and track"),
-    "R2": ("kN", "reaction under a road wheel, per half-period and track"),
-    "R3": ("kN", "reaction outside an end wheel's axis, per track"),
-    "length_gain": ("m", "growth of the lower run between the end-wheel axes"),
-    "iterations": ("1", "Newton iterations"),
-    "residual": ("1", "largest relative residual of eqs 18, 38, 45 at the returned state"),
-}
+#: (unit, long name) of every output of a solve of each model, from the core's output tables
+OUTPUT_DOCS: dict[str, dict[str, tuple[str, str]]] = {model: e.docs for model, e in ENGINES.items()}
 
 INPUT_DOCS: dict[str, tuple[str, str]] = {
     "k": ("kN/m^(n+2)", "terrain stiffness k of p = k z^n"),
     "n": ("1", "terrain exponent n of p = k z^n"),
     **FIELD_DOCS,
 }
-
-STATUS_DOC = ("1", "0 converged, 1 invalid input, 2 not converged")
 
 
 def _xarray() -> Any:
@@ -111,20 +84,30 @@ def dataset(
     variables: dict[str, Any],
     lead: list[tuple[str, list[Any]]],
     attrs: dict[str, Any],
+    model: str = "periodic",
 ) -> Any:
-    """An xarray.Dataset of the sweep (variables numpy or dask arrays of ``shape``)."""
+    """An xarray.Dataset of the sweep (variables numpy or dask arrays of ``shape``, a
+    per-wheel or per-span output with one more trailing axis, on a ``wheel`` or ``span``
+    dimension numbered from 1 at the sprocket end)."""
     xr = _xarray()
     dims, coords = dimensions(shape, inputs, lead)
+    engine = ENGINES[model]
     data = {}
     for name, v in variables.items():
+        extra: list[str] = []
         if name == "status":
             unit, meaning = STATUS_DOC
         elif name == "warning_flags":
-            unit, meaning = ("1", "bit 1: sinkage >= wheel radius, bit 2: slope > 20 deg")
+            unit, meaning = FLAGS_DOC
         else:
-            unit, meaning = OUTPUT_DOCS[name]
-        data[name] = (dims, v, {"units": unit, "long_name": meaning})
-    return xr.Dataset(data, coords=coords, attrs={"source": f"trackpressure {_core.__version__}", **attrs})
+            unit, meaning = engine.docs[name]
+            per = engine.per[name]
+            if per:
+                extra = [per]
+                coords.setdefault(per, (per, np.arange(1, v.shape[-1] + 1)))
+        data[name] = (dims + extra, v, {"units": unit, "long_name": meaning})
+    attrs = {"source": f"trackpressure {_core.__version__}", "model": model, **attrs}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
 def track_labels(tracks: list[Any]) -> list[str]:

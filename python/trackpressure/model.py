@@ -11,7 +11,7 @@ import math
 import numbers
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import Any, Literal, NamedTuple, overload
 
 import numpy as np
 
@@ -481,14 +481,47 @@ def check_model(model: Any) -> str:
 WRAP_TENSIONS = ("continuous", "exact")
 
 
+@overload
 def solve(
     track: TrackSystem,
     terrain: Terrain,
+    *,
+    geometry: str = ...,
+    model: Literal["periodic"] = ...,
+    wrap_tension: str = ...,
+) -> Result: ...
+
+
+@overload
+def solve(
+    track: TrackSystem,
+    terrain: Terrain,
+    *,
+    geometry: str = ...,
+    model: Literal["general"],
+    wrap_tension: str = ...,
+) -> GeneralResult: ...
+
+
+@overload
+def solve(
+    track: TrackSystem,
+    terrain: Terrain,
+    *,
+    geometry: str = ...,
+    model: str,
+    wrap_tension: str = ...,
+) -> Result | GeneralResult: ...
+
+
+def solve(
+    track: TrackSystem,
+    terrain: Terrain,
+    *,
     geometry: str = "exact",
     model: str = "periodic",
-    *,
     wrap_tension: str = "continuous",
-) -> Any:
+) -> Result | GeneralResult:
     """Solve the Garber & Wong model for one track system on one terrain.
 
     Args:
@@ -626,14 +659,9 @@ class GeneralResult:
 
     @property
     def warnings(self) -> tuple[str, ...]:
-        """Where the result stretches the model: a wheel deeper than its radius."""
-        out = []
-        if self.sinkage >= self.track.road_wheel_radius:
-            out.append(
-                f"sinkage {self.sinkage:.4g} m >= road-wheel radius {self.track.road_wheel_radius:.4g} m: "
-                "the hull would meet the terrain (outside the model)"
-            )
-        return tuple(out)
+        """Where the result stretches the model (the core's words, as for the periodic
+        model): a wheel deeper than its radius, a track slope above 20 degrees."""
+        return tuple(self._outputs()["warnings"])
 
     def profile(self, points_per_span: int = 200) -> Profile:
         """Shape and pressure over the whole contact (see :class:`Profile`; here x from the

@@ -79,7 +79,7 @@ def quoted_ratios() -> list[Comparison]:
 
 def slope_and_monotonicity(num: int = 40) -> tuple[float, bool]:
     """Largest average slope (deg) of the five over k = 350-8500, and whether MMP rises with k."""
-    from .sweep import sweep
+    from ._sweep import sweep
 
     res = sweep([paper_vehicle(v) for v in PAPER_VEHICLES], k=np.geomspace(350.0, 8500.0, num), n=1.0)
     if not res.converged.all():

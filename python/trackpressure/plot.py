@@ -138,7 +138,7 @@ def plot_vs_k(
 
     Returns: (Figure, array of Axes, one per quantity).
     """
-    from .sweep import sweep
+    from ._sweep import sweep
 
     for q in quantities:  # before any work
         if q not in _QUANTITIES:

@@ -21,6 +21,9 @@ from typing import Any
 import numpy as np
 
 from .batching import (
+    ENGINES,
+    FLAGS_DOC,
+    STATUS_DOC,
     as_array,
     broadcast_shape,
     check_geometry_and_fields,
@@ -30,7 +33,7 @@ from .batching import (
     unstructured_inputs,
     whole_lines,
 )
-from .model import TrackSystem
+from .model import TrackSystem, check_model
 
 #: the store format's version (group attribute ``trackpressure_sweep``)
 FORMAT = 1
@@ -70,6 +73,7 @@ class StreamedSweep:
         self.outputs = tuple(a["outputs"])
         self.inputs = tuple(a["inputs"])
         self.chunk = int(a["chunk"])
+        self.model = str(a.get("model", "periodic"))
 
     @property
     def chunks(self) -> int:
@@ -93,10 +97,11 @@ class StreamedSweep:
         return int(math.prod(self.shape))
 
     def __getattr__(self, name: str) -> np.ndarray:
-        if name.startswith("_") or name in ("group", "shape", "outputs", "inputs", "chunk", "path"):
+        if name.startswith("_") or name in ("group", "shape", "outputs", "inputs", "chunk", "path", "model"):
             raise AttributeError(name)
         if name in self.outputs or name in self.inputs or name in ("status", "warning_flags"):
-            return np.asarray(self.group[name][:]).reshape(self.shape)
+            a = np.asarray(self.group[name][:])
+            return a.reshape(self.shape + a.shape[1:])
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
@@ -111,16 +116,36 @@ class StreamedSweep:
 
     def to_xarray(self) -> Any:
         """A lazy ``xarray.Dataset`` over the store (needs xarray and dask): every output,
-        ``status`` and the inputs as variables of the sweep's dimensions ``dim_0, ...``."""
+        ``status`` and the inputs as variables of the sweep's dimensions ``dim_0, ...``
+        (a per-wheel or per-span output with a ``wheel`` or ``span`` dimension more), with
+        ``units`` and ``long_name``."""
         import dask.array as da
         import xarray as xr
 
+        from .labelled import INPUT_DOCS
+
+        engine = ENGINES[self.model]
         dims = [f"dim_{i}" for i in range(len(self.shape))]
         data = {}
+        coords = {}
         for name in self.outputs + ("status", "warning_flags") + self.inputs:
-            arr = da.from_zarr(self.group[name]).reshape(self.shape)
-            data[name] = (dims, arr)
-        return xr.Dataset(data, attrs={"complete": int(self.complete)})
+            arr = da.from_zarr(self.group[name])
+            arr = arr.reshape(self.shape + arr.shape[1:])
+            extra: list[str] = []
+            if name in self.outputs:
+                unit, meaning = engine.docs[name]
+                per = engine.per[name]
+                if per:
+                    extra = [per]
+                    coords[per] = (per, np.arange(1, arr.shape[-1] + 1))
+            elif name == "status":
+                unit, meaning = STATUS_DOC
+            elif name == "warning_flags":
+                unit, meaning = FLAGS_DOC
+            else:
+                unit, meaning = INPUT_DOCS.get(name, ("", ""))
+            data[name] = (dims + extra, arr, {"units": unit, "long_name": meaning})
+        return xr.Dataset(data, coords=coords, attrs={"complete": int(self.complete), "model": self.model})
 
     def __repr__(self) -> str:
         return f"<trackpressure.StreamedSweep {self.path} shape={self.shape} chunks {self.chunks_done}/{self.chunks}>"
@@ -131,11 +156,17 @@ def _messages_file(path: str, chunk: int) -> str:
 
 
 def _fingerprint(
-    base: dict[str, Any], arrays: dict[str, np.ndarray], geometry: str, kept: tuple[str, ...], chunk: int
+    base: dict[str, Any],
+    arrays: dict[str, np.ndarray],
+    geometry: str,
+    kept: tuple[str, ...],
+    chunk: int,
+    model: str = "periodic",
 ) -> str:
     h = hashlib.sha256()
     h.update(json.dumps(base, sort_keys=True, default=str).encode())
-    h.update(json.dumps([geometry, list(kept), chunk]).encode())
+    # (the periodic model's fingerprint as it always was: its stores resume)
+    h.update(json.dumps([geometry, list(kept), chunk] + ([] if model == "periodic" else [model])).encode())
     for name in sorted(arrays):
         a = np.ascontiguousarray(arrays[name], dtype=np.float64)
         h.update(name.encode())
@@ -155,25 +186,30 @@ def stream_sweep(
     chunk_size: int | None = None,
     outputs: Sequence[str] | None = None,
     progress: Callable[[int, int], None] | None = None,
+    model: str = "periodic",
     **vary: Any,
 ) -> StreamedSweep:
-    """The periodic model's sweep of one track system over k, n and varied fields, streamed
+    """A sweep of one track system over k, n and varied fields with either model, streamed
     chunk by chunk into the Zarr store ``out`` (resuming an interrupted one)."""
+    from ._sweep import check_model_choices, most_wheels
+
     zarr = _zarr()
     if not isinstance(track, TrackSystem):
         raise TypeError("a streamed sweep takes one trackpressure.TrackSystem (no list axis)")
-    if not track.is_periodic:
-        raise ValueError("a streamed sweep uses the periodic model: this track system needs model='general'")
-    check_geometry_and_fields(geometry, vary)
+    check_model(model)
+    check_geometry_and_fields(geometry, vary, model)
+    check_model_choices([track], model, geometry)
     threads = check_threads(threads)
     arrays = {"k": as_array("k", k), "n": as_array("n", n)}
     arrays.update({name: as_array(name, v) for name, v in vary.items()})
     shape = broadcast_shape(arrays)
     total = math.prod(shape)
     chunk = whole_lines(chunk_size if chunk_size is not None else DEFAULT_CHUNK, DEFAULT_CHUNK, "chunk_size")
-    kept = kept_outputs(outputs)
+    kept = kept_outputs(outputs, model)
+    engine = ENGINES[model]
+    wheels = most_wheels([track], np.asarray(arrays["road_wheels"]).ravel() if "road_wheels" in arrays else None)
     base = track._core_dict()
-    fingerprint = _fingerprint(base, arrays, geometry, kept, chunk)
+    fingerprint = _fingerprint(base, arrays, geometry, kept, chunk, model)
     path = os.fspath(out)
     nchunks = max(1, -(-total // chunk))
     views = {name: np.broadcast_to(a, shape) for name, a in arrays.items()}
@@ -188,7 +224,8 @@ def stream_sweep(
         if len(list(group.keys())) > 0:
             raise ValueError(f"{path} is a Zarr group that is not a trackpressure sweep store")
         for name in kept:
-            group.create_array(name, shape=(total,), chunks=(chunk,), dtype="f8", fill_value=np.nan)
+            extra = engine.extra(name, wheels)
+            group.create_array(name, shape=(total,) + extra, chunks=(chunk,) + extra, dtype="f8", fill_value=np.nan)
         for name in arrays:
             group.create_array(name, shape=(total,), chunks=(chunk,), dtype="f8", fill_value=np.nan)
         group.create_array("status", shape=(total,), chunks=(chunk,), dtype="u1", fill_value=255)
@@ -203,13 +240,14 @@ def stream_sweep(
                 "inputs": list(arrays),
                 "chunk": chunk,
                 "geometry": geometry,
+                "model": model,
                 "fingerprint": fingerprint,
                 "track": {key: (None if v is None else v) for key, v in track.to_dict().items()},
             }
         )
     # unstructured points: each chunk solved in a Morton order of its own points (results
     # depend on the chunk size, which the store records, not on the order of the points)
-    ordered_by = unstructured_inputs(arrays, shape)
+    ordered_by = unstructured_inputs(arrays, shape) if model == "periodic" else []
     done_flags = np.asarray(group["chunk_done"][:], dtype=bool)
     done_points = sum(min(chunk, total - int(i) * chunk) for i in np.flatnonzero(done_flags))
     for c in range(nchunks):
@@ -220,14 +258,13 @@ def stream_sweep(
         part = {
             name: np.ascontiguousarray(v[idx] if shape else v.reshape(1), dtype=np.float64) for name, v in views.items()
         }
-        answer = solve_points(base, part, ordered_by, geometry, threads, None if outputs is None else list(kept))
+        answer = solve_points(base, part, ordered_by, geometry, threads, kept, model, wheels)
         width = hi - lo
-        table = np.broadcast_to(answer["table"], (len(kept), width))
         status = np.broadcast_to(answer["status"], (width,))
         flags = np.broadcast_to(answer["flags"], (width,))
         messages = [(int(i), msg) for i, msg in answer["messages"]]
-        for i, name in enumerate(kept):
-            group[name][lo:hi] = table[i]
+        for name, v in answer["columns"].items():
+            group[name][lo:hi] = np.broadcast_to(v, (width,) + v.shape[1:])
         for name, a in part.items():
             group[name][lo:hi] = np.broadcast_to(a, (width,))
         group["status"][lo:hi] = status

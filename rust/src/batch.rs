@@ -28,6 +28,24 @@ pub enum Status {
     Converged = 0,
     InvalidInput = 1,
     NotConverged = 2,
+    /// The design leaves the model ([`Error::OutsideModel`]).
+    OutsideModel = 3,
+}
+
+impl Status {
+    /// The status of a point that failed with `e`.
+    pub fn of(e: &Error) -> Status {
+        match e {
+            Error::InvalidParameter { .. } => Status::InvalidInput,
+            Error::NoConvergence { .. } => Status::NotConverged,
+            Error::OutsideModel { .. } => Status::OutsideModel,
+        }
+    }
+
+    /// The status of a point's outcome.
+    pub fn of_result<T>(r: &std::result::Result<T, Error>) -> Status {
+        r.as_ref().err().map_or(Status::Converged, Status::of)
+    }
 }
 
 pub use crate::params::Field;
@@ -220,20 +238,15 @@ pub fn morton_order(columns: &[&[f64]], weights: &[usize]) -> Vec<usize> {
 #[allow(clippy::large_enum_variant)]
 pub enum PointResult {
     Ok(Outputs, Option<Box<nalgebra::DMatrix<f64>>>),
-    Invalid(String),
-    NotConverged {
-        iterations: usize,
-        residual: f64,
-        reason: String,
-    },
+    /// The point's error: its status is [`Status::of`] it.
+    Failed(Error),
 }
 
 impl PointResult {
     pub fn status(&self) -> Status {
         match self {
             PointResult::Ok(..) => Status::Converged,
-            PointResult::Invalid(_) => Status::InvalidInput,
-            PointResult::NotConverged { .. } => Status::NotConverged,
+            PointResult::Failed(e) => Status::of(e),
         }
     }
 }
@@ -305,21 +318,21 @@ fn solve_line(
         let result = match &mut shared {
             Some(Ok(p)) => match p.set_terrain(terrain) {
                 Ok(()) => solve_point(input, p, &mut near, &base_params),
-                Err(e) => PointResult::Invalid(e.to_string()),
+                Err(e) => PointResult::Failed(e),
             },
             Some(Err(_)) => {
                 // the base track system or the first terrain is invalid: judge each point
                 match Problem::new(input.base, terrain, input.geometry) {
                     Ok(p) => solve_point(input, &p, &mut near, &base_params),
-                    Err(e) => PointResult::Invalid(e.to_string()),
+                    Err(e) => PointResult::Failed(e),
                 }
             }
             None => match input.track(i) {
                 Ok(t) => match Problem::new(&t, terrain, input.geometry) {
                     Ok(p) => solve_point(input, &p, &mut near, &base_params),
-                    Err(e) => PointResult::Invalid(e.to_string()),
+                    Err(e) => PointResult::Failed(e),
                 },
-                Err(e) => PointResult::Invalid(e.to_string()),
+                Err(e) => PointResult::Failed(e),
             },
         };
         if !matches!(result, PointResult::Ok(..)) {
@@ -394,16 +407,7 @@ fn solve_point(
             };
             PointResult::Ok(outputs, sens)
         }
-        Err(Error::NoConvergence {
-            iterations,
-            residual,
-            reason,
-        }) => PointResult::NotConverged {
-            iterations,
-            residual,
-            reason,
-        },
-        Err(e) => PointResult::Invalid(e.to_string()),
+        Err(e) => PointResult::Failed(e),
     }
 }
 
@@ -554,7 +558,9 @@ mod tests {
         let out = solve_batch(&input, None).unwrap();
         for r in &out {
             match r {
-                PointResult::Invalid(m) => assert!(m.contains("weight"), "{m}"),
+                PointResult::Failed(e @ Error::InvalidParameter { .. }) => {
+                    assert!(e.to_string().contains("weight"), "{e}")
+                }
                 other => panic!("{other:?}"),
             }
         }

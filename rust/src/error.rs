@@ -1,5 +1,7 @@
-//! Typed errors of the core. The Python binding maps them onto `ValueError` and
-//! `trackpressure.ConvergenceError`; nothing in the core panics on user input.
+//! Typed errors of the core. The Python binding maps them onto
+//! `trackpressure.InvalidParameterError` (a `ValueError`), `trackpressure.ConvergenceError`
+//! and its subclass `trackpressure.OutsideModelError`; nothing in the core panics on user
+//! input.
 
 use thiserror::Error;
 
@@ -28,6 +30,50 @@ pub enum Error {
         /// What went wrong.
         reason: String,
     },
+    /// The design leaves what the model represents on the way to its solution (a wheel
+    /// rising out of the terrain, a wheel deeper than its radius): a statement about the
+    /// design, not a numerical failure.
+    #[error(
+        "the design leaves the model ({}) after {iterations} iterations (residual {residual:.3e}): {detail}",
+        reason.name()
+    )]
+    OutsideModel {
+        /// Newton iterations spent (all attempts).
+        iterations: usize,
+        /// Largest relative residual at the best iterate.
+        residual: f64,
+        /// Which limit of the model is reached.
+        reason: OutsideReason,
+        /// The road wheel concerned, counted from 1 at the sprocket end, where there is one.
+        wheel: Option<usize>,
+        /// The diagnosis in words.
+        detail: String,
+    },
+}
+
+/// Which limit of the model a design reaches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutsideReason {
+    /// A road wheel rises out of the terrain: the contact would end before it.
+    WheelLiftsOff,
+    /// A road wheel sinks deeper than its radius: the hull meets the terrain.
+    HullMeetsTerrain,
+}
+
+impl OutsideReason {
+    /// Every reason, in the order of their codes.
+    pub const ALL: [OutsideReason; 2] = [
+        OutsideReason::WheelLiftsOff,
+        OutsideReason::HullMeetsTerrain,
+    ];
+
+    /// The reason's public name (`OutsideModelError.reason` in Python).
+    pub fn name(self) -> &'static str {
+        match self {
+            OutsideReason::WheelLiftsOff => "wheel_lifts_off",
+            OutsideReason::HullMeetsTerrain => "hull_meets_terrain",
+        }
+    }
 }
 
 impl Error {
@@ -37,6 +83,23 @@ impl Error {
             name: name.to_string(),
             value: value.to_string(),
             valid: valid.to_string(),
+        }
+    }
+
+    /// Iterations and best residual of a failed solve (None for an invalid input).
+    pub fn progress(&self) -> Option<(usize, f64)> {
+        match self {
+            Error::InvalidParameter { .. } => None,
+            Error::NoConvergence {
+                iterations,
+                residual,
+                ..
+            }
+            | Error::OutsideModel {
+                iterations,
+                residual,
+                ..
+            } => Some((*iterations, *residual)),
         }
     }
 }

@@ -7,7 +7,7 @@ use nalgebra::DVector;
 use rayon::prelude::*;
 
 use crate::batch::{Field, LINE};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::general::{
     solve_general, GeneralOutputs, GeneralProblem, GeneralSolution, Layout, Lu, Regime, SpanMode,
 };
@@ -195,11 +195,6 @@ pub fn solve_general_batch(inp: &GeneralBatchInput) -> Vec<Result<GeneralOutputs
         })
         .collect();
     per_line.into_iter().flatten().collect()
-}
-
-/// Whether an error is a bad input (status 1) rather than a failed solve (status 2).
-pub fn is_invalid(e: &Error) -> bool {
-    matches!(e, Error::InvalidParameter { .. })
 }
 
 #[cfg(test)]

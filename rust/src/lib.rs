@@ -14,6 +14,7 @@ pub mod predictor;
 pub mod presets;
 pub mod profile;
 pub mod quadrature;
+pub mod schema;
 pub mod section;
 pub mod sensitivity;
 pub mod solve;

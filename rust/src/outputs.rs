@@ -1,6 +1,7 @@
 //! What a solve reports (docs/model.md §7), in SI units with kN; angles in radians.
 
 use crate::params::{Terrain, TrackSystem};
+use crate::schema::{point, OutputSpec};
 use crate::solve::{Solution, State};
 
 /// Named outputs of one solve. Field names follow the Python API.
@@ -83,13 +84,7 @@ impl Outputs {
         let r = track.road_wheel_radius;
         let l = track.half_spacing();
         let b = track.track_width;
-        let mut flags = 0;
-        if st.s >= r {
-            flags |= WARN_HULL;
-        }
-        if st.phi_c.to_degrees() > SLOPE_LIMIT_DEG {
-            flags |= WARN_SLOPE;
-        }
+        let flags = warning_flags(st.s >= r, st.phi_c.to_degrees());
         Outputs {
             sinkage: st.s,
             min_sinkage: st.z_m,
@@ -123,62 +118,242 @@ impl Outputs {
 
     /// The warnings in words.
     pub fn warnings(&self, road_wheel_radius: f64) -> Vec<String> {
-        let mut w = Vec::new();
-        if self.flags & WARN_HULL != 0 {
-            w.push(format!(
-                "sinkage s = {:.4} m is not below the road-wheel radius r = {road_wheel_radius} m: the hull would meet the terrain, which the model does not include",
-                self.sinkage
-            ));
-        }
-        if self.flags & WARN_SLOPE != 0 {
-            w.push(format!(
-                "the track slope reaches {:.1} deg between the wheels; the model assumes a vertical terrain reaction, reasonable for small slopes",
-                self.max_slope.to_degrees()
-            ));
-        }
-        w
+        warnings(
+            self.flags,
+            self.sinkage,
+            road_wheel_radius,
+            self.max_slope.to_degrees(),
+        )
     }
 }
 
-/// The numeric outputs, one (public name, getter) pair each: names and values come from
-/// the same table, so they cannot drift apart. Angles in degrees, as in the Python API.
+/// The warning flags of a solution: the hull meeting the terrain (the deepest sinkage at
+/// least the road-wheel radius), a track slope above [`SLOPE_LIMIT_DEG`].
+pub fn warning_flags(hull: bool, max_slope_deg: f64) -> u8 {
+    let mut flags = 0;
+    if hull {
+        flags |= WARN_HULL;
+    }
+    if max_slope_deg > SLOPE_LIMIT_DEG {
+        flags |= WARN_SLOPE;
+    }
+    flags
+}
+
+/// The warnings of `flags` in words (both models').
+pub fn warnings(
+    flags: u8,
+    sinkage: f64,
+    road_wheel_radius: f64,
+    max_slope_deg: f64,
+) -> Vec<String> {
+    let mut w = Vec::new();
+    if flags & WARN_HULL != 0 {
+        w.push(format!(
+            "sinkage s = {sinkage:.4} m is not below the road-wheel radius r = {road_wheel_radius} m: the hull would meet the terrain, which the model does not include"
+        ));
+    }
+    if flags & WARN_SLOPE != 0 {
+        w.push(format!(
+            "the track slope reaches {max_slope_deg:.1} deg between the wheels; the model assumes a vertical terrain reaction, reasonable for small slopes"
+        ));
+    }
+    w
+}
+
+/// The numeric outputs, one row (public name, unit, meaning, getter) each: names, units and
+/// values come from the same table, so they cannot drift apart. Angles in degrees, as in
+/// the Python API.
 #[allow(clippy::type_complexity)]
-const COLUMNS: [(&str, fn(&Outputs) -> f64); 25] = [
-    ("sinkage", |o| o.sinkage),
-    ("min_sinkage", |o| o.min_sinkage),
-    ("junction_sinkage", |o| o.junction_sinkage),
-    ("log_min_sinkage_ratio", |o| o.log_min_sinkage_ratio),
-    ("junction_angle_deg", |o| o.junction_angle.to_degrees()),
-    ("junction_x", |o| o.junction_x),
-    ("outer_contact_angle_deg", |o| {
-        o.outer_contact_angle.to_degrees()
+const COLUMNS: [(OutputSpec, fn(&Outputs) -> f64); 25] = [
+    (
+        point(
+            "sinkage",
+            "m",
+            "maximum sinkage s, under the road-wheel axes",
+        ),
+        |o| o.sinkage,
+    ),
+    (
+        point("min_sinkage", "m", "minimum sinkage z_m, at mid-span"),
+        |o| o.min_sinkage,
+    ),
+    (
+        point(
+            "junction_sinkage",
+            "m",
+            "sinkage z_c where the track leaves the road wheel",
+        ),
+        |o| o.junction_sinkage,
+    ),
+    (point("log_min_sinkage_ratio", "1", "ln(z_m / z_c)"), |o| {
+        o.log_min_sinkage_ratio
     }),
-    ("horizontal_tension", |o| o.horizontal_tension),
-    ("track_tension", |o| o.track_tension),
-    ("suspension_compression", |o| o.suspension_compression),
-    ("tensioner_compression", |o| o.tensioner_compression),
-    ("sprocket_angle_deg", |o| o.sprocket_angle.to_degrees()),
-    ("idler_angle_deg", |o| o.idler_angle.to_degrees()),
-    ("liftoff_half_length", |o| o.liftoff_half_length),
-    ("mmp", |o| o.mmp),
-    ("mgp", |o| o.mgp),
-    ("ngp", |o| o.ngp),
-    ("max_slope_deg", |o| o.max_slope.to_degrees()),
-    ("average_slope_deg", |o| o.average_slope.to_degrees()),
-    ("R1", |o| o.r1),
-    ("R2", |o| o.r2),
-    ("R3", |o| o.r3),
-    ("length_gain", |o| o.length_gain),
-    ("iterations", |o| o.iterations as f64),
-    ("residual", |o| o.residual),
+    (
+        point("junction_angle_deg", "deg", "junction angle phi_c"),
+        |o| o.junction_angle.to_degrees(),
+    ),
+    (
+        point("junction_x", "m", "junction distance x_c from mid-span"),
+        |o| o.junction_x,
+    ),
+    (
+        point(
+            "outer_contact_angle_deg",
+            "deg",
+            "angle phi_s where the end wheels meet the surface",
+        ),
+        |o| o.outer_contact_angle.to_degrees(),
+    ),
+    (
+        point(
+            "horizontal_tension",
+            "kN/m",
+            "horizontal track tension H per unit width",
+        ),
+        |o| o.horizontal_tension,
+    ),
+    (
+        point(
+            "track_tension",
+            "kN/m",
+            "track tension T0s in the free spans per unit width",
+        ),
+        |o| o.track_tension,
+    ),
+    (
+        point(
+            "suspension_compression",
+            "m",
+            "additional suspension compression",
+        ),
+        |o| o.suspension_compression,
+    ),
+    (
+        point(
+            "tensioner_compression",
+            "m",
+            "additional tensioner compression",
+        ),
+        |o| o.tensioner_compression,
+    ),
+    (
+        point(
+            "sprocket_angle_deg",
+            "deg",
+            "track angle at the sprocket on the terrain",
+        ),
+        |o| o.sprocket_angle.to_degrees(),
+    ),
+    (
+        point(
+            "idler_angle_deg",
+            "deg",
+            "track angle at the idler on the terrain",
+        ),
+        |o| o.idler_angle.to_degrees(),
+    ),
+    (
+        point(
+            "liftoff_half_length",
+            "m",
+            "half length x0 of the track lying on the surface",
+        ),
+        |o| o.liftoff_half_length,
+    ),
+    (point("mmp", "kN/m^2", "mean maximum pressure k s^n"), |o| {
+        o.mmp
+    }),
+    (
+        point(
+            "mgp",
+            "kN/m^2",
+            "mean ground pressure W / (2b (L + 2r sin phi_s))",
+        ),
+        |o| o.mgp,
+    ),
+    (
+        point("ngp", "kN/m^2", "nominal ground pressure W / (2bL)"),
+        |o| o.ngp,
+    ),
+    (
+        point(
+            "max_slope_deg",
+            "deg",
+            "largest track slope between the wheels",
+        ),
+        |o| o.max_slope.to_degrees(),
+    ),
+    (
+        point(
+            "average_slope_deg",
+            "deg",
+            "average track slope atan((s - z_m)/l)",
+        ),
+        |o| o.average_slope.to_degrees(),
+    ),
+    (
+        point(
+            "R1",
+            "kN",
+            "reaction under the track between wheels, per half-period and track",
+        ),
+        |o| o.r1,
+    ),
+    (
+        point(
+            "R2",
+            "kN",
+            "reaction under a road wheel, per half-period and track",
+        ),
+        |o| o.r2,
+    ),
+    (
+        point(
+            "R3",
+            "kN",
+            "reaction outside an end wheel's axis, per track",
+        ),
+        |o| o.r3,
+    ),
+    (
+        point(
+            "length_gain",
+            "m",
+            "growth of the lower run between the end-wheel axes",
+        ),
+        |o| o.length_gain,
+    ),
+    (point("iterations", "1", "Newton iterations"), |o| {
+        o.iterations as f64
+    }),
+    (
+        point(
+            "residual",
+            "1",
+            "largest relative residual of eqs 18, 38, 45 at the returned state",
+        ),
+        |o| o.residual,
+    ),
 ];
+
+/// The periodic model's outputs (the rows of [`Outputs::columns`]).
+pub const PERIODIC_OUTPUTS: [OutputSpec; 25] = {
+    let mut rows = [COLUMNS[0].0; 25];
+    let mut i = 0;
+    while i < 25 {
+        rows[i] = COLUMNS[i].0;
+        i += 1;
+    }
+    rows
+};
 
 /// Names of the numeric outputs in [`Outputs::columns`] (the Python API's, angles in degrees).
 pub const COLUMN_NAMES: [&str; 25] = {
     let mut names = [""; 25];
     let mut i = 0;
     while i < 25 {
-        names[i] = COLUMNS[i].0;
+        names[i] = COLUMNS[i].0.name;
         i += 1;
     }
     names

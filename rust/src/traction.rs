@@ -369,23 +369,13 @@ pub fn traction_batch(
                         }
                     }
                     Err(e) => TractionPoint::Failed {
-                        status: 1,
+                        status: crate::batch::Status::of(&e) as u8,
                         message: e.to_string(),
                     },
                 },
-                PointResult::Invalid(m) => TractionPoint::Failed {
-                    status: 1,
-                    message: m.clone(),
-                },
-                PointResult::NotConverged {
-                    iterations,
-                    residual,
-                    reason,
-                } => TractionPoint::Failed {
-                    status: 2,
-                    message: format!(
-                        "solver did not converge after {iterations} iterations (residual {residual:.3e}): {reason}"
-                    ),
+                PointResult::Failed(e) => TractionPoint::Failed {
+                    status: crate::batch::Status::of(e) as u8,
+                    message: e.to_string(),
                 },
             })
             .collect()

@@ -104,8 +104,9 @@ proptest! {
                 check_outputs(&Outputs::new(&t, terrain, &sol))?
             }
             Err(Error::InvalidParameter { .. }) => {}
-            Err(Error::NoConvergence { residual, reason, .. }) => {
-                prop_assert!(!reason.is_empty());
+            Err(Error::NoConvergence { residual, reason: detail, .. })
+            | Err(Error::OutsideModel { residual, detail, .. }) => {
+                prop_assert!(!detail.is_empty());
                 prop_assert!(residual.is_nan() || residual > ACCEPT, "a failure with residual {}", residual);
             }
         }

@@ -1,7 +1,7 @@
 //! The general model (CG anywhere, a spring per wheel) against the periodic solver, exact
 //! linearity, mirror symmetry, continuity, physics and its regimes.
 
-use trackpressure_core::error::Error;
+use trackpressure_core::error::{Error, OutsideReason};
 use trackpressure_core::general::{solve_general, GeneralProblem, Layout, Regime};
 use trackpressure_core::params::{Geometry, Terrain, TrackSystem};
 use trackpressure_core::presets::{paper_vehicle, PAPER_VEHICLES};
@@ -207,8 +207,20 @@ fn a_wheel_rising_out_of_the_terrain_is_a_clear_failure() {
     let t = rigid("I");
     let layout = Layout::new(&t, 1.2, None, None).unwrap();
     match solve_general(&t, &layout, Terrain { k: 1000.0, n: 1.0 }) {
-        Err(Error::NoConvergence { reason, .. }) => {
-            assert!(reason.contains("rising out of the terrain"), "{reason}");
+        Err(Error::OutsideModel {
+            reason,
+            wheel,
+            detail,
+            ..
+        }) => {
+            assert_eq!(reason, OutsideReason::WheelLiftsOff);
+            let w = wheel.expect("the wheel that lifts");
+            assert!(
+                detail.contains(&format!(
+                    "road wheel {w} (from the sprocket end) is rising out of the terrain"
+                )),
+                "{detail}"
+            );
         }
         other => panic!("expected a failure, got {other:?}"),
     }

@@ -1,6 +1,6 @@
 //! The Python binding of `trackpressure-core`: the only crate that knows pyo3. It converts dicts of named fields
 //! to the core's types, releases the GIL around the work, and maps core errors onto
-//! `ValueError` and `trackpressure._core.ConvergenceError`.
+//! `trackpressure.InvalidParameterError`, `ConvergenceError` and `OutsideModelError`.
 
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -9,7 +9,7 @@ use pyo3::types::PyDict;
 use rayon::prelude::*;
 use trackpressure_core::batch::{
     morton_order as core_morton_order, solve_batch as core_batch, BatchInput, Field, PointResult,
-    LINE, NEIGHBOUR_LINE,
+    Status, LINE, NEIGHBOUR_LINE,
 };
 use trackpressure_core::error::Error;
 use trackpressure_core::general::{
@@ -23,14 +23,23 @@ use trackpressure_core::presets;
 use trackpressure_core::profile::{profile as core_profile, sinkage_at, Curve};
 
 pyo3::create_exception!(
-    _core,
+    trackpressure,
     ConvergenceError,
     PyRuntimeError,
     "The solver did not converge; `residual` and `iterations` say how far it got."
 );
 
 pyo3::create_exception!(
-    _core,
+    trackpressure,
+    OutsideModelError,
+    ConvergenceError,
+    "The design leaves what the model represents; `reason` names the limit reached \
+     (\"wheel_lifts_off\", \"hull_meets_terrain\") and `wheel` the road \
+     wheel concerned (from 1 at the sprocket end, or None)."
+);
+
+pyo3::create_exception!(
+    trackpressure,
     InvalidParameterError,
     PyValueError,
     "An input outside its valid range; `name`, `value` and `valid` say which, what and why."
@@ -59,6 +68,21 @@ fn to_pyerr(py: Python<'_>, e: Error) -> PyErr {
             let v = err.value(py);
             let _ = v.setattr("residual", *residual);
             let _ = v.setattr("iterations", *iterations);
+            err
+        }
+        Error::OutsideModel {
+            iterations,
+            residual,
+            reason,
+            wheel,
+            ..
+        } => {
+            let err = OutsideModelError::new_err(e.to_string());
+            let v = err.value(py);
+            let _ = v.setattr("residual", *residual);
+            let _ = v.setattr("iterations", *iterations);
+            let _ = v.setattr("reason", reason.name());
+            let _ = v.setattr("wheel", *wheel);
             err
         }
     }
@@ -234,10 +258,8 @@ impl PySolution {
 
     /// One output by its name (OUTPUT_COLUMNS, iterations, continuation, warnings).
     fn __getattr__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
-        if let Some(i) = COLUMN_NAMES.iter().position(|&c| c == name) {
-            return Ok(self.out.columns()[i].into_pyobject(py)?.into_any());
-        }
         match name {
+            // (a count, not the float of its column)
             "iterations" => Ok(self.out.iterations.into_pyobject(py)?.into_any()),
             "continuation" => Ok(pyo3::types::PyBool::new(py, self.out.continuation)
                 .to_owned()
@@ -245,9 +267,12 @@ impl PySolution {
             "warnings" => {
                 Ok(pyo3::types::PyTuple::new(py, self.out.warnings(self.radius))?.into_any())
             }
-            _ => Err(pyo3::exceptions::PyAttributeError::new_err(format!(
-                "a solution has no output {name:?}"
-            ))),
+            _ => match COLUMN_NAMES.iter().position(|&c| c == name) {
+                Some(i) => Ok(self.out.column(i).into_pyobject(py)?.into_any()),
+                None => Err(pyo3::exceptions::PyAttributeError::new_err(format!(
+                    "a solution has no output {name:?}"
+                ))),
+            },
         }
     }
 
@@ -420,54 +445,30 @@ fn layout_of(py: Python<'_>, t: &TrackSystem) -> PyResult<Layout> {
 struct PyGeneralSolution {
     out: GeneralOutputs,
     curve: GeneralCurve,
+    /// The road-wheel radius, for the warnings' words.
+    radius: f64,
 }
 
 #[pymethods]
 impl PyGeneralSolution {
-    /// The outputs: scalars, per-wheel and per-span arrays (sprocket end first).
+    /// The outputs: scalars, per-wheel and per-span arrays (sprocket end first), the
+    /// span regimes (codes), the counts as integers and the warnings in words.
     fn outputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        use trackpressure_core::general::outputs::{GeneralValue, GENERAL_COLUMNS};
         let o = &self.out;
         let d = PyDict::new(py);
-        for (k, v) in [
-            ("sinkage", o.sinkage),
-            ("min_sinkage", o.min_sinkage),
-            ("mmp", o.mmp),
-            ("peak_pressure", o.peak_pressure),
-            ("mgp", o.mgp),
-            ("ngp", o.ngp),
-            ("pitch_deg", o.pitch_deg),
-            ("heave", o.heave),
-            ("sprocket_tension", o.sprocket_tension),
-            ("idler_tension", o.idler_tension),
-            ("sprocket_torque", o.sprocket_torque),
-            ("sprocket_angle_deg", o.sprocket_angle_deg),
-            ("idler_angle_deg", o.idler_angle_deg),
-            ("tensioner_compression", o.tensioner_compression),
-            ("length_gain", o.length_gain),
-            ("contact_start", o.contact_start),
-            ("contact_end", o.contact_end),
-            ("residual", o.residual),
-        ] {
-            d.set_item(k, v)?;
-        }
-        for (k, v) in [
-            ("wheel_positions", &o.wheel_positions),
-            ("wheel_sinkage", &o.wheel_sinkage),
-            ("wheel_load", &o.wheel_load),
-            ("wheel_max_pressure", &o.wheel_max_pressure),
-            ("spring_compression", &o.spring_compression),
-            ("wrap_tension_jump", &o.wrap_tension_jump),
-            ("span_min_sinkage", &o.span_min_sinkage),
-            ("span_horizontal_tension", &o.span_horizontal_tension),
-            ("span_left_angle_deg", &o.span_left_angle_deg),
-            ("span_right_angle_deg", &o.span_right_angle_deg),
-            ("span_flat_length", &o.span_flat_length),
-        ] {
-            d.set_item(k, v.clone().into_pyarray(py))?;
+        for (spec, value) in GENERAL_COLUMNS.iter() {
+            match value {
+                GeneralValue::Point(get) => d.set_item(spec.name, get(o))?,
+                GeneralValue::Many(get) => {
+                    d.set_item(spec.name, get(o).to_vec().into_pyarray(py))?
+                }
+            }
         }
         d.set_item("span_regime", o.span_regime.clone().into_pyarray(py))?;
         d.set_item("iterations", o.iterations)?;
         d.set_item("continuation_steps", o.continuation_steps)?;
+        d.set_item("warnings", o.warnings(self.radius))?;
         Ok(d)
     }
 
@@ -517,7 +518,11 @@ fn solve_general(
         })
     });
     let (out, curve) = solved.map_err(|e| to_pyerr(py, e))?;
-    Ok(PyGeneralSolution { out, curve })
+    Ok(PyGeneralSolution {
+        out,
+        curve,
+        radius: t.road_wheel_radius,
+    })
 }
 
 /// The varied track fields of a sweep, by their public names (a ValueError for any other;
@@ -732,16 +737,11 @@ fn batch_answer(
         for (v, r) in col.iter_mut().zip(rs) {
             *v = match r {
                 PointResult::Ok(o, _) => o.column(j),
-                PointResult::NotConverged {
-                    iterations,
-                    residual,
-                    ..
-                } => match COLUMN_NAMES[j] {
-                    "iterations" => *iterations as f64,
-                    "residual" => *residual,
+                PointResult::Failed(e) => match (COLUMN_NAMES[j], e.progress()) {
+                    ("iterations", Some((it, _))) => it as f64,
+                    ("residual", Some((_, res))) => res,
                     _ => f64::NAN,
                 },
-                PointResult::Invalid(_) => f64::NAN,
             }
         }
     };
@@ -771,10 +771,7 @@ fn batch_answer(
         .enumerate()
         .filter_map(|(i, r)| match r {
             PointResult::Ok(..) => None,
-            PointResult::Invalid(m) => Some((i, m.clone())),
-            PointResult::NotConverged { reason, .. } => {
-                Some((i, format!("did not converge: {reason}")))
-            }
+            PointResult::Failed(e) => Some((i, e.to_string())),
         })
         .collect();
     let mut sens = Vec::new();
@@ -903,66 +900,45 @@ fn sensitivity<'py>(
     Ok(d)
 }
 
-/// The scalar outputs of a general sweep, by name.
-const GENERAL_SCALARS: [&str; 17] = [
-    "sinkage",
-    "min_sinkage",
-    "mmp",
-    "peak_pressure",
-    "mgp",
-    "ngp",
-    "pitch_deg",
-    "heave",
-    "sprocket_tension",
-    "idler_tension",
-    "sprocket_torque",
-    "sprocket_angle_deg",
-    "idler_angle_deg",
-    "tensioner_compression",
-    "length_gain",
-    "residual",
-    "iterations",
-];
-
-fn general_scalars(o: &GeneralOutputs) -> [f64; 17] {
-    [
-        o.sinkage,
-        o.min_sinkage,
-        o.mmp,
-        o.peak_pressure,
-        o.mgp,
-        o.ngp,
-        o.pitch_deg,
-        o.heave,
-        o.sprocket_tension,
-        o.idler_tension,
-        o.sprocket_torque,
-        o.sprocket_angle_deg,
-        o.idler_angle_deg,
-        o.tensioner_compression,
-        o.length_gain,
-        o.residual,
-        o.iterations as f64,
-    ]
-}
-
 /// A sweep of the general model: per-point arrays (length 1 broadcasts) of k, n,
-/// cg_offset and track fields. Returns status, messages, the scalar columns and the
-/// per-wheel columns as (points x wheels) tables (NaN-padded where N varies).
+/// cg_offset and track fields. Returns status, warning flags, messages and
+/// `columns`: the kept outputs (`columns=` names of the general output table, default
+/// all) as arrays of the points, per-wheel and per-span ones as (points x wheels) and
+/// (points x wheels - 1) tables, NaN-padded to `wheels` (default: the most any point has).
 #[pyfunction]
-#[pyo3(signature = (track, overrides, k, n, threads = None))]
+#[pyo3(signature = (track, overrides, k, n, threads = None, columns = None, wheels = None))]
+#[allow(clippy::too_many_arguments)]
 fn solve_general_batch<'py>(
     py: Python<'py>,
-    track: &Bound<'py, PyDict>,
+    track: &Bound<'py, PyAny>,
     overrides: &Bound<'py, PyDict>,
     k: PyReadonlyArray1<'py, f64>,
     n: PyReadonlyArray1<'py, f64>,
     threads: Option<usize>,
+    columns: Option<Vec<String>>,
+    wheels: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use trackpressure_core::general_batch::{
-        is_invalid, solve_general_batch as core_gb, GeneralBatchInput,
+    use trackpressure_core::general::outputs::{GeneralValue, GENERAL_COLUMNS};
+    use trackpressure_core::general_batch::{solve_general_batch as core_gb, GeneralBatchInput};
+    use trackpressure_core::schema::Per;
+    let base = match track.extract::<PyRef<'py, CoreTrack>>() {
+        Ok(c) => c.t.clone(),
+        Err(_) => track_from_dict(py, &track.extract::<Bound<'py, PyDict>>()?)?,
     };
-    let base = track_from_dict(py, track)?;
+    let names: Vec<&str> = GENERAL_COLUMNS.iter().map(|(s, _)| s.name).collect();
+    let keep: Vec<usize> = match &columns {
+        None => (0..names.len()).collect(),
+        Some(cs) => cs
+            .iter()
+            .map(|c| {
+                names.iter().position(|n| n == c).ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "outputs: {c:?} is not an output of the general model: must be among {names:?}"
+                    ))
+                })
+            })
+            .collect::<PyResult<_>>()?,
+    };
     let arrays = field_arrays(overrides, true)?;
     let fields: Vec<(Field, &[f64])> = arrays
         .iter()
@@ -991,62 +967,83 @@ fn solve_general_batch<'py>(
         Some(p) => p.install(|| core_gb(&input)),
         None => core_gb(&input),
     });
-    let wheels = results
-        .iter()
-        .filter_map(|r| r.as_ref().ok().map(|o| o.wheel_sinkage.len()))
-        .max()
-        .unwrap_or(base.road_wheels as usize);
-    let ns = GENERAL_SCALARS.len();
-    let mut table = vec![f64::NAN; ns * len];
-    let mut per_wheel = vec![vec![f64::NAN; len * wheels]; 4];
-    let mut status = vec![0u8; len];
-    let mut messages: Vec<(usize, String)> = Vec::new();
-    for (i, r) in results.iter().enumerate() {
-        match r {
-            Ok(o) => {
-                for (c, v) in general_scalars(o).iter().enumerate() {
-                    table[c * len + i] = *v;
+    let wheels = wheels.unwrap_or_else(|| {
+        results
+            .iter()
+            .filter_map(|r| r.as_ref().ok().map(|o| o.wheel_sinkage.len()))
+            .max()
+            .unwrap_or(base.road_wheels as usize)
+    });
+    let d = PyDict::new(py);
+    let cols = PyDict::new(py);
+    for &c in &keep {
+        let (spec, value) = &GENERAL_COLUMNS[c];
+        let width = match spec.per {
+            Per::Point => 1,
+            Per::Wheel => wheels,
+            Per::Span => wheels.saturating_sub(1),
+        };
+        let mut a = vec![f64::NAN; len * width];
+        for (i, r) in results.iter().enumerate() {
+            match (r, value) {
+                (Ok(o), GeneralValue::Point(get)) => a[i] = get(o),
+                (Ok(o), GeneralValue::Many(get)) => {
+                    let v = get(o);
+                    let m = v.len().min(width);
+                    a[i * width..i * width + m].copy_from_slice(&v[..m]);
                 }
-                for (w, col) in [
-                    &o.wheel_sinkage,
-                    &o.wheel_load,
-                    &o.wheel_max_pressure,
-                    &o.spring_compression,
-                ]
-                .iter()
-                .enumerate()
-                {
-                    per_wheel[w][i * wheels..i * wheels + col.len()].copy_from_slice(col);
+                (Err(e), GeneralValue::Point(_)) => {
+                    a[i] = match (spec.name, e.progress()) {
+                        ("iterations", Some((it, _))) => it as f64,
+                        ("residual", Some((_, res))) => res,
+                        _ => f64::NAN,
+                    }
                 }
-            }
-            Err(e) => {
-                status[i] = if is_invalid(e) { 1 } else { 2 };
-                messages.push((i, e.to_string()));
+                (Err(_), GeneralValue::Many(_)) => {}
             }
         }
+        let arr = a.into_pyarray(py);
+        match spec.per {
+            Per::Point => cols.set_item(spec.name, arr)?,
+            _ => cols.set_item(spec.name, arr.reshape([len, width])?)?,
+        }
     }
-    let d = PyDict::new(py);
-    for (c, name) in GENERAL_SCALARS.iter().enumerate() {
-        d.set_item(
-            *name,
-            table[c * len..(c + 1) * len].to_vec().into_pyarray(py),
-        )?;
-    }
-    for (w, name) in [
-        "wheel_sinkage",
-        "wheel_load",
-        "wheel_max_pressure",
-        "spring_compression",
-    ]
-    .iter()
-    .enumerate()
-    {
-        let a = std::mem::take(&mut per_wheel[w]).into_pyarray(py);
-        d.set_item(*name, a.reshape([len, wheels])?)?;
-    }
+    let status: Vec<u8> = results.iter().map(|r| Status::of_result(r) as u8).collect();
+    let flags: Vec<u8> = results
+        .iter()
+        .map(|r| r.as_ref().map_or(0, |o| o.flags))
+        .collect();
+    let messages: Vec<(usize, String)> = results
+        .iter()
+        .enumerate()
+        .filter_map(|(i, r)| r.as_ref().err().map(|e| (i, e.to_string())))
+        .collect();
+    d.set_item("columns", cols)?;
     d.set_item("status", status.into_pyarray(py))?;
+    d.set_item("flags", flags.into_pyarray(py))?;
     d.set_item("messages", messages)?;
     Ok(d)
+}
+
+/// The outputs of a model ("periodic" or "general"): one dict a row (name, unit,
+/// long_name, per: "" for one value a solve, "wheel" or "span").
+#[pyfunction]
+fn output_table<'py>(py: Python<'py>, model: &str) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let rows = trackpressure_core::schema::outputs_of(model).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "model = {model:?} is invalid: must be \"periodic\" or \"general\""
+        ))
+    })?;
+    rows.iter()
+        .map(|r| {
+            let d = PyDict::new(py);
+            d.set_item("name", r.name)?;
+            d.set_item("unit", r.unit)?;
+            d.set_item("long_name", r.meaning)?;
+            d.set_item("per", r.per.name())?;
+            Ok(d)
+        })
+        .collect()
 }
 
 /// Sensitivities of the general model's scalar outputs (see the core's
@@ -1249,7 +1246,15 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(thrust_per_width, m)?)?;
     m.add_function(wrap_pyfunction!(uniform_thrust, m)?)?;
     m.add_function(wrap_pyfunction!(traction_batch, m)?)?;
-    m.add("GENERAL_OUTPUTS", GENERAL_SCALARS.to_vec())?;
+    m.add_function(wrap_pyfunction!(output_table, m)?)?;
+    m.add("OutsideModelError", m.py().get_type::<OutsideModelError>())?;
+    m.add(
+        "OUTSIDE_REASONS",
+        trackpressure_core::error::OutsideReason::ALL
+            .iter()
+            .map(|r| r.name())
+            .collect::<Vec<_>>(),
+    )?;
     m.add(
         "GENERAL_SENS_OUTPUTS",
         trackpressure_core::general_sensitivity::GENERAL_SENS_OUTPUTS.to_vec(),

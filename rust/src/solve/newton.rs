@@ -233,6 +233,7 @@ const LAST_STEP: f64 = 1e-7;
 pub(super) fn reason_of(e: &Error) -> String {
     match e {
         Error::NoConvergence { reason, .. } => reason.clone(),
+        Error::OutsideModel { detail, .. } => detail.clone(),
         other => other.to_string(),
     }
 }

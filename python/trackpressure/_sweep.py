@@ -10,8 +10,14 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from ._sensitivity import SENS_OUTPUTS
 from .batching import (
-    OUTPUTS,
+    CONVERGED,
+    ENGINES,
+    INVALID_INPUT,
+    NOT_CONVERGED,
+    OUTSIDE_MODEL,
+    STATUS_NAMES,
     Collector,
     as_array,
     broadcast_shape,
@@ -23,26 +29,22 @@ from .batching import (
     whole_lines,
 )
 from .model import Terrain, TrackSystem, check_model
-from .sensitivity import SENS_OUTPUTS
 
-#: the scalar outputs of a general-model sweep (plus the per-wheel tables GENERAL_WHEEL_OUTPUTS)
-GENERAL_OUTPUTS: tuple[str, ...] = tuple(_core.GENERAL_OUTPUTS)
-#: per-wheel outputs of a general sweep: arrays of shape (*shape, road_wheels)
-GENERAL_WHEEL_OUTPUTS = ("wheel_sinkage", "wheel_load", "wheel_max_pressure", "spring_compression")
-
-#: Per-point status codes of a sweep.
-CONVERGED, INVALID_INPUT, NOT_CONVERGED = 0, 1, 2
-STATUS_NAMES = {CONVERGED: "converged", INVALID_INPUT: "invalid input", NOT_CONVERGED: "not converged"}
+__all__ = ["CONVERGED", "INVALID_INPUT", "NOT_CONVERGED", "OUTSIDE_MODEL", "SweepResult", "sweep"]
 
 
 class SweepResult:
     """Outputs of a sweep: one numpy array per output of :func:`trackpressure.solve` (same
-    names and units), all of :attr:`shape`; failed points hold NaN.
+    names and units), of :attr:`shape` (a general sweep's per-wheel outputs of shape
+    ``(*shape, wheels)``, its per-span ones ``(*shape, wheels - 1)``, NaN-padded where the
+    wheel count varies); failed points hold NaN.
 
     Attributes:
+        model: "periodic" or "general".
         shape: (tracks?, terrains?, *broadcast shape of k, n and the varied fields); the
             leading axes exist only when a list of track systems / terrains was given.
-        status: uint8 array, 0 converged, 1 invalid input, 2 not converged.
+        status: uint8 array, 0 converged, 1 invalid input, 2 not converged, 3 outside the
+            model (the design leaves what the model represents: see ``messages``).
         warning_flags: uint8 array, bit 1 sinkage >= wheel radius, bit 2 slope > 20 deg.
         messages: {index tuple: message} for every failed point.
         inputs: {name: array of :attr:`shape`} of k, n and every varied field (plus
@@ -61,7 +63,9 @@ class SweepResult:
         tracks: Any,
         terrains: Any,
         geometry: str,
+        model: str = "periodic",
     ) -> None:
+        self.model = model
         self.shape = shape
         self._columns = columns
         self.status = status
@@ -82,7 +86,8 @@ class SweepResult:
             columns = self.__dict__.get("_columns", {})
             if name in columns:
                 return np.asarray(columns[name])
-            if name in OUTPUTS:
+            model = self.__dict__.get("model", "periodic")
+            if name in ENGINES[model].outputs:
                 raise AttributeError(f"output {name!r} was not kept by this sweep (outputs={tuple(columns)})")
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
@@ -103,9 +108,12 @@ class SweepResult:
     def __len__(self) -> int:
         return self.size
 
+    def __dir__(self) -> list[str]:
+        return sorted(set(super().__dir__()) | set(self._columns))
+
     def __repr__(self) -> str:
         counts = {STATUS_NAMES[s]: int(np.sum(self.status == s)) for s in STATUS_NAMES}
-        return f"<trackpressure.SweepResult shape={self.shape} {counts}>"
+        return f"<trackpressure.SweepResult model={self.model} shape={self.shape} {counts}>"
 
     def to_xarray(self, track_names: Sequence[str] | None = None) -> Any:
         """The sweep as an ``xarray.Dataset`` (needs xarray): one dimension per sweep axis,
@@ -113,8 +121,10 @@ class SweepResult:
         ``terrain`` for list axes, labelled with the vehicles' names — a paper vehicle's, or
         ``track_names`` — and the terrains' names), the inputs as coordinates, and every
         output, ``status`` and ``warning_flags`` as variables with ``units`` and
-        ``long_name`` attributes. ``ds.mmp.sel(n=1.0, method="nearest")`` gives the k
-        curves; ``ds.to_netcdf(...)``, ``ds.to_zarr(...)`` store it."""
+        ``long_name`` attributes; a general sweep's per-wheel outputs on a ``wheel``
+        dimension (1 … N from the sprocket end), its per-span ones on ``span``.
+        ``ds.mmp.sel(n=1.0, method="nearest")`` gives the k curves; ``ds.to_netcdf(...)``,
+        ``ds.to_zarr(...)`` store it."""
         from .labelled import dataset, track_labels
 
         lead = []
@@ -128,17 +138,28 @@ class SweepResult:
         variables = dict(self._columns)
         variables["status"] = self.status
         variables["warning_flags"] = self.warning_flags
-        return dataset(self.shape, self.inputs, variables, lead, {"geometry": self.geometry})
+        return dataset(
+            self.shape, self.inputs, variables, lead, {"geometry": self.geometry, "model": self.model}, self.model
+        )
 
     def to_pandas(self) -> Any:
-        """A DataFrame with one row per point: inputs, outputs and status (needs pandas)."""
+        """A DataFrame with one row per point: inputs, outputs, status and warning flags
+        (needs pandas). Per-wheel and per-span outputs are columns of their own,
+        ``wheel_sinkage_1`` … ``wheel_sinkage_N`` (from the sprocket end)."""
         try:
             import pandas as pd  # type: ignore[import-untyped]
         except ImportError as e:
-            raise ImportError("SweepResult.to_pandas needs pandas: pip install pandas") from e
+            raise ImportError("SweepResult.to_pandas needs pandas: pip install 'trackpressure[pandas]'") from e
         data = {k: np.ravel(v) for k, v in self.inputs.items()}
-        data.update({k: np.ravel(v) for k, v in self._columns.items()})
+        for name, v in self._columns.items():
+            v = np.asarray(v)
+            if v.ndim > len(self.shape):
+                flat = v.reshape(-1, v.shape[-1])
+                data.update({f"{name}_{j + 1}": flat[:, j] for j in range(v.shape[-1])})
+            else:
+                data[name] = np.ravel(v)
         data["status"] = np.ravel(self.status)
+        data["warning_flags"] = np.ravel(self.warning_flags)
         return pd.DataFrame(data)
 
 
@@ -199,9 +220,9 @@ def sweep(
     track: TrackSystem | Sequence[TrackSystem],
     k: Any = None,
     n: Any = None,
+    *,
     geometry: str = "exact",
     progress: bool | Callable[[int, int], None] | None = None,
-    *,
     terrain: Terrain | Sequence[Terrain] | None = None,
     threads: int | None = None,
     chunk_size: int | None = None,
@@ -216,7 +237,7 @@ def sweep(
     Args:
         track: a track system, or a list of them (a leading sweep axis).
         k, n: terrain stiffness (kN/m^(n+2)) and exponent: scalars or arrays.
-        geometry: "exact" or "linearized".
+        geometry: "exact" or "linearized" (the periodic model's choice).
         progress: None shows a progress bar (tqdm) for long sweeps on a terminal; True /
             False force it on / off; a callable ``f(done, total)`` is called after each chunk.
         terrain: instead of k and n, a Terrain or a list of them (a sweep axis after the
@@ -227,37 +248,49 @@ def sweep(
             the core's warm-start line, so results do not depend on it.
         sensitivities: also the derivatives of the outputs of ``trackpressure.sensitivity``
             with respect to the continuous parameters, per point (``.sensitivities[output][param]``,
-            ``.elasticities[output][param]``, arrays of the sweep's shape), computed in Rust.
-        outputs: the outputs to keep (names of ``OUTPUTS``; default all): the others are not
-            stored, so a sweep's memory scales with what it keeps (8 bytes a point per
-            output, plus 2 for status and flags and 8 per input array).
+            ``.elasticities[output][param]``, arrays of the sweep's shape), computed in Rust
+            (periodic model).
+        outputs: the outputs to keep (names of the model's output table; default all): the
+            others are not stored, so a sweep's memory scales with what it keeps (8 bytes a
+            point per output, per wheel for per-wheel ones, plus 2 for status and flags and
+            8 per input array).
         model: "periodic" (default) or "general" (the CG anywhere; ``cg_offset`` can then be
-            varied too). A general sweep keeps the scalar outputs of
-            :class:`GeneralResult` (``GENERAL_OUTPUTS``) and the per-wheel outputs
-            (``GENERAL_WHEEL_OUTPUTS``) as arrays of shape ``(*shape, road_wheels)``; each
-            point starts from its line's previous solution.
+            varied too). A general sweep keeps the outputs of :class:`GeneralResult`, the
+            per-wheel ones as arrays of shape ``(*shape, road_wheels)`` and the per-span ones
+            ``(*shape, road_wheels - 1)``.
         out: a path: stream the sweep chunk by chunk into this Zarr store instead of
             holding it in memory, and return a :class:`~trackpressure.streaming.StreamedSweep`
-            (one track system, k and n given, the periodic model, no sensitivities). An
-            interrupted streamed sweep resumes: the same call computes only the chunks the
-            store does not hold yet. ``chunk_size`` (default 262,144 points) bounds the memory.
+            (one track system, k and n given, no sensitivities). An interrupted streamed
+            sweep resumes: the same call computes only the chunks the store does not hold
+            yet. ``chunk_size`` (default 262,144 points) bounds the memory.
         **vary: TrackSystem fields with arrays of values, e.g. ``initial_tension=np.linspace(10, 80, 50)``.
 
     k, n and the varied fields broadcast together by numpy's rules. One bad point never
     aborts the sweep: it gets a status and a message. Ctrl-C stops between chunks.
     """
+    check_model(model)
     if out is not None:
         from .streaming import stream_sweep
 
-        if terrain is not None or sensitivities or model != "periodic":
-            raise ValueError("a streamed sweep (out=...) takes k and n, the periodic model and no sensitivities")
+        if terrain is not None or sensitivities:
+            raise ValueError("a streamed sweep (out=...) takes k and n and no sensitivities")
         if not isinstance(track, TrackSystem):
             raise ValueError("a streamed sweep (out=...) takes one track system, not a list")
         if k is None or n is None:
             raise ValueError("give k and n")
         cb = progress if callable(progress) and not isinstance(progress, bool) else None
         return stream_sweep(
-            track, k, n, geometry, out, threads=threads, chunk_size=chunk_size, outputs=outputs, progress=cb, **vary
+            track,
+            k,
+            n,
+            geometry,
+            out,
+            threads=threads,
+            chunk_size=chunk_size,
+            outputs=outputs,
+            progress=cb,
+            model=model,
+            **vary,
         )
     tracks: list[TrackSystem]
     if isinstance(track, TrackSystem):
@@ -279,21 +312,9 @@ def sweep(
             raise ValueError("give k and n (or terrain=...)")
         terrain_axis = False
         terrains = [None]
-    check_model(model)
     check_geometry_and_fields(geometry, vary, model)
     threads = check_threads(threads)
-    if model == "periodic":
-        for tr in tracks:
-            if not tr.is_periodic:
-                raise ValueError(
-                    "model = 'periodic' cannot represent a track system with a CG offset, unequal wheel "
-                    "spacing or unequal springs: use model='general'"
-                )
-    else:
-        if sensitivities:
-            raise ValueError("sensitivities=True is available with model='periodic' only")
-        if geometry != "exact":
-            raise ValueError(f"geometry = {geometry!r} is invalid with model='general': must be 'exact'")
+    check_model_choices(tracks, model, geometry, sensitivities)
 
     # one point of plain numbers (the common call in a loop or an optimizer): straight to
     # the core, without the broadcasting and chunking that arrays need
@@ -322,7 +343,7 @@ def sweep(
     # unstructured points (several inputs varying from point to point, no grid): solved in
     # a Morton order over the inputs so that warm starts follow neighbours, in the core's
     # longer lines of such points (chunks of whole lines: the results do not depend on them)
-    ordered_by = unstructured_inputs(arrays, inner)
+    ordered_by = unstructured_inputs(arrays, inner) if model == "periodic" else []
     line = _core.BATCH_NEIGHBOUR_LINE if ordered_by else None
     # (unstructured: 64k points a call, ~0.2 s: 32 lines of 512 for the threads to share)
     chunk = whole_lines(chunk_size, 64 * 1024 if ordered_by else 16 * 1024, "chunk_size", line)
@@ -330,12 +351,10 @@ def sweep(
     flat = {
         name: np.require(np.broadcast_to(a, inner), np.float64, ["C", "A"]).reshape(-1) for name, a in arrays.items()
     }
-    if model == "general":
-        return _general_sweep(
-            tracks, track_axis, terrains, terrain_axis, terrain, arrays, flat, inner, threads, outputs
-        )
-    kept = kept_outputs(outputs)
-    collected = Collector(total, shape, kept)
+    engine = ENGINES[model]
+    kept = kept_outputs(outputs, model)
+    wheels = most_wheels(tracks, flat.get("road_wheels"))
+    collected = Collector(total, shape, kept, model, wheels)
     k_used = np.empty(total)
     n_used = np.empty(total)
     # (the core reads each chunk of the order from the inputs in place: nothing gathered)
@@ -358,22 +377,22 @@ def sweep(
                         # (points solved in an order: the whole inputs, read through it)
                         return a if len(a) == 1 or order is not None else a[lo:hi]
 
-                    out = _core.solve_batch(
+                    answer = engine.solve(
                         base,
                         {name: part(a) for name, a in over.items()},
                         part(kk),
                         part(nn),
                         geometry,
                         threads,
-                        sensitivities,
-                        None if outputs is None else list(kept),
-                        order is not None,
-                        None if order is None else order[lo:hi],
+                        kept,
+                        order=None if order is None else order[lo:hi],
+                        sensitivities=sensitivities,
+                        wheels=wheels,
                     )
                     width = hi - lo
                     # results go straight to the user's order (points solved in the Morton one)
                     positions = None if order is None else offset + order[lo:hi]
-                    collected.add(offset + lo, width, out, positions)
+                    collected.add(offset + lo, width, answer, positions)
                     done += width
                     if bar is not None:
                         bar.update(width)
@@ -408,6 +427,35 @@ def sweep(
                 with np.errstate(divide="ignore", invalid="ignore"):
                     res.elasticities[o][p] = np.where(y != 0, dv * theta / y, np.nan)
     return res
+
+
+def check_model_choices(tracks: Sequence[TrackSystem], model: str, geometry: str, sensitivities: bool = False) -> None:
+    """What the model can do with these track systems: the periodic model refuses the
+    designs it cannot represent (naming the general model), the general one the
+    linearized geometry and per-point sensitivities."""
+    if model == "periodic":
+        for tr in tracks:
+            if not tr.is_periodic:
+                raise ValueError(
+                    "model = 'periodic' cannot represent a track system with a CG offset, unequal wheel "
+                    "spacing or unequal springs: use model='general'"
+                )
+    else:
+        if sensitivities:
+            raise ValueError("sensitivities=True is available with model='periodic' only")
+        if geometry != "exact":
+            raise ValueError(f"geometry = {geometry!r} is invalid with model='general': must be 'exact'")
+
+
+def most_wheels(tracks: Sequence[TrackSystem], road_wheels: np.ndarray | None = None) -> int:
+    """The most road wheels any point of a sweep has (the width of its per-wheel outputs)."""
+    wheels = max(t.road_wheels for t in tracks)
+    if road_wheels is not None:
+        # (only counts the core accepts: the others are invalid points)
+        valid = road_wheels[(road_wheels >= 2) & (road_wheels <= 10_000) & (road_wheels == np.round(road_wheels))]
+        if valid.size:
+            wheels = max(wheels, int(valid.max()))
+    return wheels
 
 
 def _plain_real(v: Any) -> bool:
@@ -464,75 +512,3 @@ def _param_value(tracks: list[TrackSystem], p: str, shape: tuple[int, ...], trac
     if track_axis:
         return np.broadcast_to(v.reshape((len(tracks),) + (1,) * (len(shape) - 1)), shape)
     return np.broadcast_to(v[0], shape)
-
-
-def _general_sweep(
-    tracks: list[TrackSystem],
-    track_axis: bool,
-    terrains: list[Terrain | None],
-    terrain_axis: bool,
-    terrain: Any,
-    arrays: dict[str, np.ndarray],
-    flat: dict[str, np.ndarray],
-    inner: tuple[int, ...],
-    threads: int | None,
-    outputs: Any,
-) -> SweepResult:
-    """The general model's sweep: one core call per (track, terrain) block."""
-    names = GENERAL_OUTPUTS + GENERAL_WHEEL_OUTPUTS
-    kept = names if outputs is None else tuple(outputs)
-    for o in kept:
-        if o not in names:
-            raise ValueError(f"outputs: {o!r} is not an output of a general sweep: must be among {names}")
-    lead = ((len(tracks),) if track_axis else ()) + ((len(terrains),) if terrain_axis else ())
-    shape = lead + inner
-    m = math.prod(inner)
-    blocks = len(tracks) * len(terrains)
-    wheels = max(t.road_wheels for t in tracks)
-    if "road_wheels" in flat:
-        wheels = max(wheels, int(np.nanmax(flat["road_wheels"])))
-    cols = {o: np.full((blocks * m,) + ((wheels,) if o in GENERAL_WHEEL_OUTPUTS else ()), np.nan) for o in kept}
-    status = np.zeros(blocks * m, dtype=np.uint8)
-    messages = {}
-    k_used, n_used = np.empty(blocks * m), np.empty(blocks * m)
-    for ti, tr in enumerate(tracks):
-        for ei, terr in enumerate(terrains):
-            offset = (ti * len(terrains) + ei) * m
-            kk, nn = _terrain_k_n(terr, flat, tr)
-            over = {name: a for name, a in flat.items() if name not in ("k", "n")}
-            out = _core.solve_general_batch(tr._core_dict(), over, kk, nn, threads)
-            sl = slice(offset, offset + m)
-            for o in kept:
-                v = out[o]
-                if o in GENERAL_WHEEL_OUTPUTS:
-                    cols[o][sl, : v.shape[1]] = v if len(v) == m else np.broadcast_to(v, (m, v.shape[1]))
-                else:
-                    cols[o][sl] = v
-            status[sl] = out["status"]
-            for i, msg in out["messages"]:
-                messages[np.unravel_index(offset + i, shape)] = msg
-            k_used[sl] = np.broadcast_to(kk, (m,))
-            n_used[sl] = np.broadcast_to(nn, (m,))
-    columns = {o: (v.reshape(shape + v.shape[1:])) for o, v in cols.items()}
-    inputs = _inputs(k_used, n_used, arrays, shape, inner, len(tracks), len(terrains), track_axis, terrain_axis)
-    flags = np.zeros(shape, dtype=np.uint8)
-    if "sinkage" in columns:
-        radius = np.array([t.road_wheel_radius for t in tracks])
-        r = radius[inputs["track_index"]] if track_axis else radius[0]
-        if "road_wheel_radius" in inputs:
-            r = inputs["road_wheel_radius"]
-        with np.errstate(invalid="ignore"):
-            flags = np.where(columns["sinkage"] >= r, 1, 0).astype(np.uint8)
-    res = SweepResult(
-        shape,
-        columns,
-        status.reshape(shape),
-        flags,
-        messages,
-        inputs,
-        tracks if track_axis else tracks[0],
-        (terrains if terrain_axis else terrains[0]) if terrain is not None else None,
-        "exact",
-    )
-    res.model = "general"  # type: ignore[attr-defined]  # the one general-only attribute
-    return res

@@ -107,7 +107,9 @@ class Sensitivity:
 GENERAL_SENS_OUTPUTS: tuple[str, ...] = tuple(_core.GENERAL_SENS_OUTPUTS)
 
 
-def sensitivity(track: TrackSystem, terrain: Terrain, geometry: str = "exact", model: str = "periodic") -> Sensitivity:
+def sensitivity(
+    track: TrackSystem, terrain: Terrain, *, geometry: str = "exact", model: str = "periodic"
+) -> Sensitivity:
     """Derivatives of the outputs (see ``SENS_OUTPUTS``) with respect to every continuous
     input, by implicit differentiation of the converged system (Newton's analytic Jacobian,
     fourth-order differences of the residual and output functions at the solution: accurate

@@ -11,9 +11,13 @@
 //! length conserved. Newton with a central-difference Jacobian, from the periodic
 //! solution, with a continuation in the layout where a direct solve fails.
 
+pub mod outputs;
+
+pub use outputs::GeneralOutputs;
+
 use nalgebra::{DMatrix, DVector};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, OutsideReason, Result};
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::profile::{Curve, Profile, Segment};
 use crate::quadrature::gl16;
@@ -1662,6 +1666,9 @@ pub fn solve_general(
          of the way ({why})",
         100.0 * lam
     );
+    // what the design does where the continuation stopped: a wheel rising out of the
+    // terrain or sinking past its radius, as reached or extrapolated to the full layout
+    let mut outside: Option<(OutsideReason, Option<usize>)> = None;
     if let Some((st, _)) = &last {
         let smax = st.sinkage.iter().cloned().fold(0.0, f64::max);
         let (imin, smin) = st
@@ -1679,9 +1686,12 @@ pub fn solve_general(
                 smin,
                 smax
             ));
+            outside = Some((OutsideReason::WheelLiftsOff, Some(imin + 1)));
         }
         if smax >= track.road_wheel_radius {
             reason.push_str("; a wheel sinks deeper than its radius (the hull meets the terrain)");
+            let deepest = st.sinkage.iter().position(|&v| v == smax).map(|i| i + 1);
+            outside.get_or_insert((OutsideReason::HullMeetsTerrain, deepest));
         }
         // the sinkages extrapolated from the last two layouts reached to the full one
         if let [.., (l0, s0), (l1, s1)] = trail.as_slice() {
@@ -1698,19 +1708,31 @@ pub fn solve_general(
                          would rise out of the terrain: probably outside the model",
                         i + 1
                     ));
+                    outside = Some((OutsideReason::WheelLiftsOff, Some(i + 1)));
                 } else if deepest >= track.road_wheel_radius {
                     reason.push_str(
                         "; extrapolated to the full layout, a wheel would sink deeper than its \
                          radius: probably outside the model",
                     );
+                    let i = at_full.iter().position(|&v| v == deepest).map(|i| i + 1);
+                    outside = Some((OutsideReason::HullMeetsTerrain, i));
                 }
             }
         }
     }
-    Err(Error::NoConvergence {
-        iterations,
-        residual,
-        reason,
+    Err(match outside {
+        Some((why, wheel)) => Error::OutsideModel {
+            iterations,
+            residual,
+            reason: why,
+            wheel,
+            detail: reason,
+        },
+        None => Error::NoConvergence {
+            iterations,
+            residual,
+            reason,
+        },
     })
 }
 
@@ -2009,125 +2031,6 @@ impl GeneralCurve {
             }
         }
         p
-    }
-}
-
-/// Everything the general model reports, in the units of the public API (lengths m,
-/// forces kN per track, tensions kN/m, pressures kN/m², angles degrees).
-#[derive(Debug, Clone)]
-pub struct GeneralOutputs {
-    /// Largest wheel sinkage, m.
-    pub sinkage: f64,
-    /// Smallest sinkage of the free track between wheels (0 where it lies on the surface), m.
-    pub min_sinkage: f64,
-    /// Rowland's mean maximum pressure: the mean of `wheel_max_pressure`, kN/m².
-    pub mmp: f64,
-    /// Largest pressure anywhere, k (max s_i)^n, kN/m².
-    pub peak_pressure: f64,
-    /// W / (2 b × contact length), kN/m²; NGP = W / (2 b L).
-    pub mgp: f64,
-    pub ngp: f64,
-    /// Hull pitch, positive: sprocket end down, deg; hull sinkage at mid-L from hard ground, m.
-    pub pitch_deg: f64,
-    pub heave: f64,
-    /// Track tension at the sprocket-side and tensioning-wheel-side ends of the lower run
-    /// (the upper run carries the latter), kN/m.
-    pub sprocket_tension: f64,
-    pub idler_tension: f64,
-    /// Torque the parked sprocket holds, b (T_sprocket − T_idler) r_s, kN m per track.
-    pub sprocket_torque: f64,
-    /// Track angles to the horizontal at the sprocket and idler (world frame), deg.
-    pub sprocket_angle_deg: f64,
-    pub idler_angle_deg: f64,
-    /// Additional tensioner compression Δc, m.
-    pub tensioner_compression: f64,
-    /// Growth of the lower run between the end wheel axes, m.
-    pub length_gain: f64,
-    /// The contact from x_min to x_max, m from the sprocket-end wheel axis.
-    pub contact_start: f64,
-    pub contact_end: f64,
-    pub wheel_positions: Vec<f64>,
-    pub wheel_sinkage: Vec<f64>,
-    pub wheel_load: Vec<f64>,
-    pub wheel_max_pressure: Vec<f64>,
-    pub spring_compression: Vec<f64>,
-    /// The neglected tension change across each wheel's wrap, kN/m (see
-    /// [`GeneralState::wrap_tension_jump`]).
-    pub wrap_tension_jump: Vec<f64>,
-    pub span_min_sinkage: Vec<f64>,
-    pub span_horizontal_tension: Vec<f64>,
-    pub span_left_angle_deg: Vec<f64>,
-    pub span_right_angle_deg: Vec<f64>,
-    pub span_flat_length: Vec<f64>,
-    /// 0 valley (interior minimum), 1 on the surface, 2 monotone (no interior minimum).
-    pub span_regime: Vec<u8>,
-    pub residual: f64,
-    pub iterations: usize,
-    pub continuation_steps: usize,
-}
-
-impl GeneralOutputs {
-    pub fn new(
-        track: &TrackSystem,
-        layout: &Layout,
-        terrain: Terrain,
-        sol: &GeneralSolution,
-    ) -> Self {
-        let st = &sol.state;
-        let (k, n) = (terrain.k, terrain.n);
-        let r = track.road_wheel_radius;
-        let nw = layout.stations.len();
-        let x0 = layout.stations[0] - r * st.outer_angle[0].sin();
-        let x1 = layout.stations[nw - 1] + r * st.outer_angle[1].sin();
-        let b = track.track_width;
-        let pmax: Vec<f64> = st.wrap_max_sinkage.iter().map(|z| k * z.powf(n)).collect();
-        let smax = st.sinkage.iter().cloned().fold(0.0, f64::max);
-        GeneralOutputs {
-            sinkage: smax,
-            min_sinkage: st
-                .spans
-                .iter()
-                .map(|s| s.min_sinkage(n))
-                .fold(f64::INFINITY, f64::min),
-            mmp: pmax.iter().sum::<f64>() / pmax.len() as f64,
-            peak_pressure: k * smax.powf(n),
-            mgp: track.weight / (2.0 * b * (x1 - x0)),
-            ngp: track.nominal_pressure(),
-            pitch_deg: st.slope.atan().to_degrees(),
-            heave: st.heave,
-            sprocket_tension: st.tension_sprocket,
-            idler_tension: st.tension_idler,
-            sprocket_torque: b * (st.tension_sprocket - st.tension_idler) * track.sprocket_radius,
-            sprocket_angle_deg: st.sprocket_angle.to_degrees(),
-            idler_angle_deg: st.idler_angle.to_degrees(),
-            tensioner_compression: st.ends.dc,
-            length_gain: st.length_gain,
-            contact_start: x0,
-            contact_end: x1,
-            wheel_positions: layout.stations.clone(),
-            wheel_sinkage: st.sinkage.clone(),
-            wheel_load: st.load.clone(),
-            wheel_max_pressure: pmax,
-            spring_compression: st.compression.clone(),
-            wrap_tension_jump: st.wrap_tension_jump.clone(),
-            span_min_sinkage: st.spans.iter().map(|s| s.min_sinkage(n)).collect(),
-            span_horizontal_tension: st.spans.iter().map(|s| s.h).collect(),
-            span_left_angle_deg: st.spans.iter().map(|s| s.phi_l.to_degrees()).collect(),
-            span_right_angle_deg: st.spans.iter().map(|s| s.phi_r.to_degrees()).collect(),
-            span_flat_length: st.spans.iter().map(|s| s.flat.max(0.0)).collect(),
-            span_regime: st
-                .spans
-                .iter()
-                .map(|s| match s.regime {
-                    Regime::Valley => 0,
-                    Regime::Surface => 1,
-                    Regime::Monotone => 2,
-                })
-                .collect(),
-            residual: sol.residual,
-            iterations: sol.iterations,
-            continuation_steps: sol.continuation_steps,
-        }
     }
 }
 

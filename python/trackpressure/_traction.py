@@ -98,8 +98,8 @@ def traction(
     track: TrackSystem,
     terrain: Terrain,
     slip: Any,
-    model: str = "periodic",
     *,
+    model: str = "periodic",
     hitch_height: float | None = None,
     front: str = "idler",
     geometry: str = "exact",
@@ -264,8 +264,8 @@ def traction_sweep(
     periodic solver in warm-started lines, its thrust integrated over its solved curve on
     fixed nodes (the periods as a geometric series), so a slip costs a few exponentials.
     A bad point gets a status and a message, not an exception."""
+    from ._sweep import _terrain_k_n
     from .batching import as_array, broadcast_shape, check_geometry_and_fields, check_threads
-    from .sweep import _terrain_k_n
 
     if not isinstance(track, TrackSystem):
         raise TypeError(f"track must be a trackpressure.TrackSystem, not {type(track).__name__}")

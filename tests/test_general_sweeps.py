@@ -1,0 +1,178 @@
+"""The general model through every sweep path, as the periodic one: labelled output with
+a ``wheel`` dimension, pandas columns per wheel, progress and chunking, ``outputs=``,
+streaming to Zarr with resume, Dask bit-for-bit; and the typed error of a design that
+leaves the model, in a solve and as a sweep status."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import zarr  # noqa: F401  (in the test extra: a missing zarr fails, it does not skip)
+
+import trackpressure as tp
+from trackpressure import dask as tpd
+
+xr = pytest.importorskip("xarray")  # the [test] extra installs it: never skipped in CI
+pd = pytest.importorskip("pandas")
+
+T = tp.paper_vehicle("I")
+KS = np.geomspace(400.0, 8000.0, 40)
+CGS = np.array([-0.3, 0.0, 0.25])
+
+
+def _grid(**kw):
+    return tp.sweep(T, k=KS[None, :], n=0.9, cg_offset=CGS[:, None], model="general", **kw)
+
+
+@pytest.fixture(scope="module")
+def grid():
+    return _grid()
+
+
+def test_general_sweep_to_xarray_has_wheel_and_span_dimensions(grid):
+    ds = grid.to_xarray()
+    assert grid.model == "general" and ds.attrs["model"] == "general"
+    assert ds.mmp.dims == ("cg_offset", "k")
+    assert ds.wheel_sinkage.dims == ("cg_offset", "k", "wheel") and ds.sizes["wheel"] == T.road_wheels
+    assert ds.span_horizontal_tension.dims == ("cg_offset", "k", "span") and ds.sizes["span"] == T.road_wheels - 1
+    assert list(ds.wheel.values) == list(range(1, T.road_wheels + 1))
+    np.testing.assert_array_equal(ds.wheel_sinkage.values, grid.wheel_sinkage)
+    np.testing.assert_array_equal(ds.pitch_deg.values, grid.pitch_deg)
+    assert ds.wheel_load.attrs["units"] == "kN" and ds.pitch_deg.attrs["units"] == "deg"
+    assert ds.peak_pressure.attrs["units"] == "kN/m^2" and ds.peak_pressure.attrs["long_name"]
+    # a value read through the labels is the cold solve's
+    cold = tp.solve(T.replace(cg_offset=0.25), tp.Terrain(k=float(KS[7]), n=0.9), model="general")
+    got = ds.wheel_load.sel(cg_offset=0.25, k=KS[7]).values
+    np.testing.assert_allclose(got, cold.wheel_load, rtol=1e-11)
+    assert float(ds.peak_pressure.sel(cg_offset=0.25, k=KS[7])) == pytest.approx(cold.peak_pressure, rel=1e-11)
+
+
+def test_general_sweep_to_pandas_has_a_column_per_wheel(grid):
+    df = grid.to_pandas()
+    assert len(df) == grid.size
+    wheels = [f"wheel_sinkage_{i}" for i in range(1, T.road_wheels + 1)]
+    assert all(c in df.columns for c in wheels) and "wheel_sinkage" not in df.columns
+    assert f"span_min_sinkage_{T.road_wheels - 1}" in df.columns
+    np.testing.assert_array_equal(df[wheels].to_numpy(), grid.wheel_sinkage.reshape(-1, T.road_wheels))
+    np.testing.assert_array_equal(df["cg_offset"].to_numpy(), grid.inputs["cg_offset"].ravel())
+    np.testing.assert_array_equal(df["mmp"].to_numpy(), grid.mmp.ravel())
+
+
+def test_general_sweep_honours_progress_chunks_and_outputs(grid):
+    calls = []
+    res = _grid(progress=lambda done, total: calls.append((done, total)), chunk_size=1)
+    # chunks of one warm-start line (128 points): the 120 points in one call
+    assert calls == [(grid.size, grid.size)]
+    np.testing.assert_array_equal(res.wheel_sinkage, grid.wheel_sinkage)
+    flat = tp.sweep(T, k=np.geomspace(400.0, 8000.0, 300), n=0.9, cg_offset=0.1, model="general")
+    calls.clear()
+    chunked = tp.sweep(
+        T,
+        k=np.geomspace(400.0, 8000.0, 300),
+        n=0.9,
+        cg_offset=0.1,
+        model="general",
+        chunk_size=128,
+        progress=lambda d, t: calls.append(d),
+    )
+    assert calls == [128, 256, 300]
+    np.testing.assert_array_equal(chunked.mmp, flat.mmp)  # lines do not depend on chunking
+    some = _grid(outputs=("mmp", "wheel_load"))
+    assert some.outputs == ("mmp", "wheel_load") and some.wheel_load.shape == grid.wheel_load.shape
+    np.testing.assert_array_equal(some.wheel_load, grid.wheel_load)
+    with pytest.raises(AttributeError, match="not kept"):
+        _ = some.pitch_deg
+    assert "wheel_load" in dir(some) and "mmp" in dir(grid)
+
+
+def test_general_sweep_streams_to_zarr_and_resumes(tmp_path, grid):
+    path = tmp_path / "g.zarr"
+    kw = dict(k=KS[None, :], n=0.9, cg_offset=CGS[:, None], model="general", out=path, chunk_size=128)
+    res = tp.sweep(T, **kw)
+    assert isinstance(res, tp.StreamedSweep) and res.complete and res.model == "general"
+    np.testing.assert_array_equal(res.wheel_sinkage, grid.wheel_sinkage)
+    np.testing.assert_array_equal(res.mmp, grid.mmp)
+    ds = res.to_xarray()
+    assert ds.wheel_sinkage.dims == ("dim_0", "dim_1", "wheel")
+    np.testing.assert_array_equal(ds.wheel_sinkage.values, grid.wheel_sinkage)
+    # interrupted after the first chunk: the same call computes only the rest
+    path2 = tmp_path / "h.zarr"
+    kw2 = dict(kw, out=path2, k=np.geomspace(400.0, 8000.0, 300), cg_offset=0.1)
+    full = tp.sweep(T, **kw2)
+
+    class Stop(Exception):
+        pass
+
+    def stop_after_first(done, total):
+        raise Stop
+
+    with pytest.raises(Stop):
+        tp.sweep(T, **dict(kw2, out=tmp_path / "i.zarr"), progress=stop_after_first)
+    part = tp.StreamedSweep(tmp_path / "i.zarr")
+    assert part.chunks_done == 1 and not part.complete
+    seen = []
+    again = tp.sweep(T, **dict(kw2, out=tmp_path / "i.zarr"), progress=lambda d, t: seen.append(d))
+    assert again.complete and len(seen) == part.chunks - 1
+    np.testing.assert_array_equal(again.wheel_load, full.wheel_load)
+    # the same inputs with the other model are another sweep
+    periodic = {key: v for key, v in kw2.items() if key not in ("cg_offset", "model")}
+    with pytest.raises(ValueError, match="different sweep"):
+        tp.sweep(T, **dict(periodic, out=tmp_path / "i.zarr"))
+
+
+def test_general_sweep_on_dask_equals_the_local_sweep(grid):
+    distributed = pytest.importorskip("distributed")
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        res = tpd.sweep(T, KS[None, :], 0.9, client=client, chunk_points=128, cg_offset=CGS[:, None], model="general")
+        assert res.model == "general"
+        for name in ("mmp", "pitch_deg", "wheel_sinkage", "wheel_load", "span_min_sinkage"):
+            np.testing.assert_array_equal(getattr(res, name), getattr(grid, name))
+        np.testing.assert_array_equal(res.status, grid.status)
+        lazy = tpd.sweep_lazy(T, KS[None, :], 0.9, cg_offset=CGS[:, None], model="general", as_dataset=True)
+        assert lazy.wheel_sinkage.dims == ("cg_offset", "k", "wheel")
+        np.testing.assert_array_equal(lazy.wheel_sinkage.values, grid.wheel_sinkage)
+        np.testing.assert_array_equal(lazy.mmp.values, grid.mmp)
+
+
+def test_a_design_leaving_the_model_is_an_outside_model_error_and_a_sweep_status():
+    t = T.replace(suspension_stiffness=math.inf, cg_offset=1.2)
+    terrain = tp.Terrain(k=1000.0, n=1.0)
+    with pytest.raises(tp.OutsideModelError) as info:
+        tp.solve(t, terrain, model="general")
+    e = info.value
+    assert isinstance(e, tp.ConvergenceError) and e.reason == "wheel_lifts_off"
+    assert isinstance(e.wheel, int) and 1 <= e.wheel <= t.road_wheels
+    # the wheel named is the one the message names, at the light (idler) end
+    assert f"road wheel {e.wheel} " in str(e) and e.wheel > t.road_wheels // 2
+    assert type(e).__module__ == "trackpressure" and type(e).__name__ == "OutsideModelError"
+    assert e.iterations > 0 and e.reason in tp.errors.OUTSIDE_REASONS
+    res = tp.sweep(t.replace(cg_offset=0.0), k=1000.0, n=1.0, cg_offset=[0.0, 1.2, 5.0], model="general")
+    assert res.status.tolist() == [tp.CONVERGED, tp.OUTSIDE_MODEL, tp.INVALID_INPUT]
+    assert "rising out of the terrain" in res.messages[(1,)]
+    assert "outside the model" in repr(res)
+    for name in ("mmp", "wheel_sinkage"):
+        assert np.all(np.isnan(getattr(res, name)[1]))
+    assert res.iterations[1] > 0
+
+
+def test_exceptions_live_in_the_package():
+    for exc in (tp.ConvergenceError, tp.OutsideModelError, tp.InvalidParameterError):
+        assert exc.__module__ == "trackpressure", exc
+    assert issubclass(tp.InvalidParameterError, ValueError)
+    with pytest.raises(tp.InvalidParameterError) as info:
+        tp.Terrain(k=-1.0, n=1.0)
+    assert "trackpressure.InvalidParameterError" in repr(type(info.value))
+
+
+def test_modules_are_not_shadowed_by_the_functions():
+    import importlib
+
+    for name in ("batching", "streaming", "labelled", "dask"):
+        assert importlib.import_module(f"trackpressure.{name}").__name__ == f"trackpressure.{name}"
+    assert callable(tp.sweep) and callable(tp.sensitivity) and callable(tp.traction)
+    assert tp.sweep.__module__ == "trackpressure._sweep"
