@@ -1,8 +1,8 @@
 """Random track systems over wide (valid) ranges, solved by trackpressure and checked by the
 independent equations of ``reference.py``.
 
-Used by ``test_fuzz.py`` (a fixed, seeded set in every run) and by ``scripts/fuzz`` (the
-long campaign whose figures the README states)::
+Used by ``test_fuzz.py`` (a fixed, seeded set in every run) and run by hand for the
+long campaign whose figures the README states::
 
     python tests/fuzz.py --designs 100000 --seed 1 --jobs 2
 

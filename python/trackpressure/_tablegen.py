@@ -19,6 +19,7 @@ from typing import Any
 TARGET = pathlib.Path(__file__).with_name("_params.py")
 #: the table as a page of the docs (in a source tree only)
 DOCS = pathlib.Path(__file__).parents[2] / "docs" / "parameters.md"
+OUTPUT_DOCS = DOCS.with_name("outputs.md")
 
 _TYPES = {
     "real": "float",
@@ -134,13 +135,36 @@ def render_docs(parameters: list[dict[str, Any]]) -> str:
     return "\n".join(out)
 
 
+def render_outputs_docs(tables: dict[str, list[dict[str, Any]]]) -> str:
+    """The text of ``docs/outputs.md`` for the models' output tables."""
+    out = [
+        "# Outputs",
+        "",
+        "Generated from the core's output tables (`rust/src/outputs.rs`, `rust/src/general/outputs.rs`) by",
+        "`python python/trackpressure/_tablegen.py`. Each is an attribute of a solve's result and an",
+        "array of a sweep (per wheel: one more axis of N values from the sprocket end, the",
+        "`wheel` dimension of `to_xarray()`, columns `NAME_1 … NAME_N` of `to_pandas()`; per span:",
+        "N − 1 values, `span`).",
+    ]
+    titles = {"periodic": "The periodic model (`tp.Result`)", "general": "The general model (`tp.GeneralResult`)"}
+    for model, rows in tables.items():
+        out += ["", f"## {titles[model]}", "", "| name | unit | per | meaning |", "|---|---|---|---|"]
+        for r in rows:
+            out.append(f"| `{r['name']}` | {r['unit']} | {r['per'] or 'solve'} | {r['long_name']} |")
+    out.append("")
+    return "\n".join(out)
+
+
 def main() -> int:
-    table = _load_core().parameters()
+    core = _load_core()
+    table = core.parameters()
     TARGET.write_text(render(table))
     print(f"wrote {TARGET}")
     if DOCS.parent.is_dir():
         DOCS.write_text(render_docs(table))
         print(f"wrote {DOCS}")
+        OUTPUT_DOCS.write_text(render_outputs_docs({m: core.output_table(m) for m in ("periodic", "general")}))
+        print(f"wrote {OUTPUT_DOCS}")
     return 0
 
 

@@ -1,4 +1,4 @@
-//! Sensitivities of the general model (docs/model.md §11.7): derivatives of its scalar
+//! Sensitivities of the general model (docs/model.md §11.6): derivatives of its scalar
 //! outputs with respect to the CG offset, each wheel's spring stiffness, the continuous
 //! track fields and the terrain, by Richardson-extrapolated central differences of full
 //! solves warm-started from the solution (its inverse Jacobian, Broyden-updated). Every
