@@ -176,3 +176,31 @@ def test_modules_are_not_shadowed_by_the_functions():
         assert importlib.import_module(f"trackpressure.{name}").__name__ == f"trackpressure.{name}"
     assert callable(tp.sweep) and callable(tp.sensitivity) and callable(tp.traction)
     assert tp.sweep.__module__ == "trackpressure._sweep"
+
+
+@pytest.mark.parametrize("model", ["periodic", "general"])
+def test_both_results_share_one_protocol(model):
+    t = T.replace(cg_offset=0.2) if model == "general" else T
+    res = tp.solve(t, tp.Terrain(k=2000.0, n=0.9), model=model)
+    assert isinstance(res, tp.model._ResultBase) and res.model == model
+    names = res.outputs
+    assert {"sinkage", "mmp", "residual", "iterations"} <= set(names)
+    assert set(names) <= set(dir(res))  # real attributes: tab completion sees them
+    assert type(res.iterations) is int and res.iterations > 0
+    d = res.as_dict()
+    assert list(d) == list(names)
+    assert all(isinstance(v, (int, float, str, bool, list)) for v in d.values()), d
+    import json
+
+    json.dumps(d, allow_nan=True)  # plain values throughout
+    assert res.converged and res.warnings == tuple(res.warnings)
+    lo, hi = res.contact_extent
+    prof = res.profile(50)
+    assert prof.x[0] == pytest.approx(lo) and prof.x[-1] == pytest.approx(hi)
+    np.testing.assert_allclose(res.sinkage_at(prof.x[::7]), prof.z[::7], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(res.pressure_at(prof.x[::7]), prof.p[::7], rtol=1e-9, atol=1e-9)
+    with pytest.raises(AttributeError):
+        _ = res.no_such_output
+    with pytest.raises(ValueError, match="points_per_span"):
+        res.profile(3)
+    assert repr(res).startswith(f"<trackpressure.{type(res).__name__}")

@@ -271,7 +271,94 @@ class Profile(NamedTuple):
     segment: np.ndarray
 
 
-class Result:
+class _ResultBase:
+    """What the results of both models share: the solved track system and terrain, the
+    outputs as attributes (named in :attr:`outputs`, documented in docs/outputs.md), the
+    profile and pointwise queries, ``converged``, ``warnings``, ``summary`` and
+    ``as_dict``. Positions x in m along the vehicle (see each model's :class:`Profile`)."""
+
+    #: "periodic" or "general"
+    model: str
+    #: the outputs, by name: attributes of the result and keys of :meth:`as_dict`
+    outputs: tuple[str, ...]
+    #: profile points a span at the most for every ``points_per_span`` asked (its pieces)
+    _PIECES: int
+    track: TrackSystem
+    terrain: Terrain
+    k: float
+    n: float
+    residual: float
+    _solution: Any
+
+    @property
+    def converged(self) -> bool:
+        """The residuals evaluated afresh at the returned state are within the acceptance
+        level (1e-9); a solve that cannot reach it raises ConvergenceError instead."""
+        return bool(self.residual <= _core.ACCEPT_RESIDUAL)
+
+    def profile(self, points_per_span: int = 200) -> Profile:
+        """Shape and pressure over the whole contact (see :class:`Profile`), sampled with
+        about ``points_per_span`` points between two adjacent road-wheel axes; exact at the
+        landmarks (wheel axes, junctions, the ends of the contact)."""
+        if isinstance(points_per_span, bool) or not isinstance(points_per_span, numbers.Integral):
+            raise invalid("points_per_span", points_per_span, "an integer >= 6")
+        spans = self.track.road_wheels - 1
+        most = max(6, PROFILE_MAX_POINTS // (self._PIECES * spans + 2))
+        if not 6 <= points_per_span <= most:
+            raise ValueError(
+                f"points_per_span = {points_per_span} is invalid: must be in [6, {most}] for "
+                f"{self.track.road_wheels} road wheels (at most {PROFILE_MAX_POINTS} profile points)"
+            )
+        x, z, p, seg = self._solution.profile(int(points_per_span))
+        return Profile(x, z, p, seg)
+
+    def sinkage_at(self, x: Any) -> np.ndarray:
+        """Sinkage z (m) at positions x (m, the profile's coordinate); 0 outside the contact."""
+        xa = np.require(np.asarray(x, dtype=float).ravel(), np.float64, ["C", "A"])
+        z, _ = self._solution.sinkage_at(xa)
+        return np.asarray(z.reshape(np.shape(x)))
+
+    def pressure_at(self, x: Any) -> np.ndarray:
+        """Pressure p = k z^n (kN/m²) at positions x (m, the profile's coordinate)."""
+        return _pressure(self.sinkage_at(x), self.k, self.n)
+
+    @property
+    def contact_extent(self) -> tuple[float, float]:
+        """(x_min, x_max) of the contact, m in the profile's coordinate."""
+        raise NotImplementedError
+
+    def as_dict(self) -> dict[str, Any]:
+        """The outputs as plain values (numbers, and lists for per-wheel, per-span and text
+        outputs), as JSON takes them."""
+        out = {}
+        for name in self.outputs:
+            v = getattr(self, name)
+            out[name] = v.tolist() if isinstance(v, np.ndarray) else (list(v) if isinstance(v, tuple) else v)
+        return out
+
+    def summary(self) -> str:
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"<trackpressure.{type(self).__name__}\n{self.summary()}\n>"
+
+
+def _with_outputs(cls: Any, names: tuple[str, ...], read: Any, docs: dict[str, tuple[str, str]]) -> None:
+    """The outputs ``names`` as properties of ``cls`` (those it does not define itself),
+    each reading its value with ``read(self, name)``, documented from the core's table."""
+    for name in names:
+        if name in cls.__dict__:
+            continue
+        unit, meaning = docs.get(name, ("", ""))
+
+        def get(self: Any, name: str = name) -> Any:
+            return read(self, name)
+
+        setattr(cls, name, property(get, doc=f"{meaning} ({unit})" if meaning else None))
+    cls.outputs = names
+
+
+class Result(_ResultBase):
     """The solved state of one track system on one terrain.
 
     Lengths m, tensions kN/m (per unit track width), pressures kN/m², angles degrees,
@@ -312,6 +399,9 @@ class Result:
     continuation: bool
     warnings: tuple[str, ...]
 
+    model = "periodic"
+    _PIECES = 1
+
     def __init__(self, track: TrackSystem, terrain: Terrain, k: float, geometry: str, solution: _core.Solution):
         self.track = track
         self.terrain = terrain
@@ -322,21 +412,6 @@ class Result:
         #: queries itself
         self._solution = solution
 
-    def __getattr__(self, name: str) -> Any:
-        # the outputs (the annotations above) are the core solution's
-        if name.startswith("_"):
-            raise AttributeError(name)
-        try:
-            return getattr(self._solution, name)
-        except AttributeError:
-            raise AttributeError(f"'Result' object has no attribute {name!r}") from None
-
-    @property
-    def converged(self) -> bool:
-        """The residuals evaluated afresh at the returned state are within the acceptance
-        level (1e-9); a solve that cannot reach it raises ConvergenceError instead."""
-        return bool(self.residual <= _core.ACCEPT_RESIDUAL)
-
     @property
     def rowland_mmp(self) -> float | None:
         """Rowland's empirical MMP for this track system (None without a track pitch)."""
@@ -344,7 +419,6 @@ class Result:
 
     # the general model's per-wheel and per-span outputs, for the periodic solution (all
     # wheels alike; the end wheels carry the outer contact and the pulls of the end runs)
-    model = "periodic"
 
     @property
     def wheel_sinkage(self) -> np.ndarray:
@@ -394,41 +468,11 @@ class Result:
         """Largest pressure anywhere, kN/m²: MMP in the periodic model."""
         return self.mmp
 
-    def profile(self, points_per_span: int = 200) -> Profile:
-        """Shape and pressure over the whole contact (see :class:`Profile`), sampled with
-        about ``points_per_span`` points between two adjacent road-wheel axes. Exact at the
-        landmarks: every wheel axis (p = MMP), every mid-span (z = z_m), every junction."""
-        if isinstance(points_per_span, bool) or not isinstance(points_per_span, numbers.Integral):
-            raise invalid("points_per_span", points_per_span, "an integer >= 6")
-        spans = self.track.road_wheels - 1
-        most = max(6, PROFILE_MAX_POINTS // (spans + 1))
-        if not 6 <= points_per_span <= most:
-            raise ValueError(
-                f"points_per_span = {points_per_span} is invalid: must be in [6, {most}] for "
-                f"{self.track.road_wheels} road wheels (at most {PROFILE_MAX_POINTS} profile points)"
-            )
-        x, z, p, seg = self._solution.profile(int(points_per_span))
-        return Profile(x, z, p, seg)
-
-    def sinkage_at(self, x: Any) -> np.ndarray:
-        """Sinkage z (m) at positions x (m from the front road-wheel axis); 0 outside the contact."""
-        xa = np.require(np.asarray(x, dtype=float).ravel(), np.float64, ["C", "A"])
-        z, _ = self._solution.sinkage_at(xa)
-        return np.asarray(z.reshape(np.shape(x)))
-
-    def pressure_at(self, x: Any) -> np.ndarray:
-        """Pressure p = k z^n (kN/m²) at positions x (m from the front road-wheel axis)."""
-        return _pressure(self.sinkage_at(x), self.k, self.n)
-
     @property
     def contact_extent(self) -> tuple[float, float]:
         """(x_min, x_max) of the contact, m from the front road-wheel axis."""
         xs = self.track.road_wheel_radius * math.sin(math.radians(self.outer_contact_angle_deg))
         return (-xs, self.track.road_wheel_span + xs)
-
-    def as_dict(self) -> dict[str, Any]:
-        """The outputs as a plain dict."""
-        return {k: getattr(self, k) for k in _OUTPUT_NAMES}
 
     def summary(self) -> str:
         """A readable table of the solution."""
@@ -459,11 +503,13 @@ class Result:
         ]
         return _table(rows, self.warnings)
 
-    def __repr__(self) -> str:
-        return f"<trackpressure.Result\n{self.summary()}\n>"
 
-
-_OUTPUT_NAMES = tuple(k for k in Result.__annotations__)
+_with_outputs(
+    Result,
+    tuple(Result.__annotations__),
+    lambda self, name: getattr(self._solution, name),
+    {r["name"]: (r["unit"], r["long_name"]) for r in _core.output_table("periodic")},
+)
 
 
 #: the models: the paper's periodic one, and the general one (CG anywhere)
@@ -583,7 +629,7 @@ def _not_periodic(track: TrackSystem) -> ValueError:
 REGIMES = ("valley", "surface", "monotone")
 
 
-class GeneralResult:
+class GeneralResult(_ResultBase):
     """The solved state of the general model (docs/model.md §11) for one track system on one
     terrain. Positions x in m from the sprocket-end road-wheel axis; per-wheel arrays are
     sprocket end first (N values), per-span arrays between adjacent wheels (N − 1 values).
@@ -591,6 +637,7 @@ class GeneralResult:
     """
 
     model = "general"
+    _PIECES = 4
     sinkage: float
     min_sinkage: float
     mmp: float
@@ -643,63 +690,16 @@ class GeneralResult:
             self._values = values
         return self._values
 
-    def __getattr__(self, name: str) -> Any:
-        # the outputs (the annotations above) are the core solution's
-        if name.startswith("_"):
-            raise AttributeError(name)
-        try:
-            return self._outputs()[name]
-        except KeyError:
-            raise AttributeError(f"'GeneralResult' object has no attribute {name!r}") from None
-
-    @property
-    def converged(self) -> bool:
-        """The residuals evaluated afresh at the returned state are within 1e-9."""
-        return bool(self.residual <= _core.ACCEPT_RESIDUAL)
-
     @property
     def warnings(self) -> tuple[str, ...]:
         """Where the result stretches the model (the core's words, as for the periodic
         model): a wheel deeper than its radius, a track slope above 20 degrees."""
         return tuple(self._outputs()["warnings"])
 
-    def profile(self, points_per_span: int = 200) -> Profile:
-        """Shape and pressure over the whole contact (see :class:`Profile`; here x from the
-        sprocket-end road-wheel axis), about ``points_per_span`` points per wheel spacing."""
-        if isinstance(points_per_span, bool) or not isinstance(points_per_span, numbers.Integral):
-            raise invalid("points_per_span", points_per_span, "an integer >= 6")
-        spans = self.track.road_wheels - 1
-        most = max(6, PROFILE_MAX_POINTS // (4 * spans + 2))
-        if not 6 <= points_per_span <= most:
-            raise ValueError(
-                f"points_per_span = {points_per_span} is invalid: must be in [6, {most}] for "
-                f"{self.track.road_wheels} road wheels (at most {PROFILE_MAX_POINTS} profile points)"
-            )
-        x, z, p, seg = self._solution.profile(int(points_per_span))
-        return Profile(x, z, p, seg)
-
-    def sinkage_at(self, x: Any) -> np.ndarray:
-        """Sinkage z (m) at positions x (m from the sprocket-end road-wheel axis); 0 outside."""
-        xa = np.require(np.asarray(x, dtype=float).ravel(), np.float64, ["C", "A"])
-        z, _ = self._solution.sinkage_at(xa)
-        return np.asarray(z.reshape(np.shape(x)))
-
-    def pressure_at(self, x: Any) -> np.ndarray:
-        """Pressure p = k z^n (kN/m²) at positions x (m from the sprocket-end road-wheel axis)."""
-        return _pressure(self.sinkage_at(x), self.k, self.n)
-
     @property
     def contact_extent(self) -> tuple[float, float]:
         """(x_min, x_max) of the contact, m from the sprocket-end road-wheel axis."""
         return (self.contact_start, self.contact_end)
-
-    def as_dict(self) -> dict[str, Any]:
-        """The outputs as a plain dict (arrays as lists)."""
-        out = {}
-        for k in GeneralResult.__annotations__:
-            v = getattr(self, k)
-            out[k] = v.tolist() if isinstance(v, np.ndarray) else (list(v) if isinstance(v, tuple) else v)
-        return out
 
     def summary(self) -> str:
         """A readable table of the solution."""
@@ -725,8 +725,13 @@ class GeneralResult:
         ]
         return _table(rows, self.warnings)
 
-    def __repr__(self) -> str:
-        return f"<trackpressure.GeneralResult\n{self.summary()}\n>"
+
+_with_outputs(
+    GeneralResult,
+    tuple(name for name in GeneralResult.__annotations__ if name != "model"),
+    lambda self, name: self._outputs()[name],
+    {r["name"]: (r["unit"], r["long_name"]) for r in _core.output_table("general")},
+)
 
 
 def rowland_mmp(track: TrackSystem, track_pitch: float | None = None) -> float:

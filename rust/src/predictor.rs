@@ -190,9 +190,8 @@ struct Slopes {
 
 impl LocalLinear {
     /// Solutions after which [`LocalLinear::predict_reusing`] fits the slopes again (in
-    /// between, 1–2 of the 12–24 solutions of the history have changed). On random
-    /// designs of vehicle I: 3.2 % fewer instructions a point for 0.4 % more iterations
-    /// (every 2: 2.3 %, every 6: 3.5 % for 0.9 %).
+    /// between, 1–2 of the 12–24 solutions of the history have changed): a fit costs more
+    /// than the few iterations a slightly stale slope adds.
     pub const REFIT_EVERY: usize = 3;
     /// The largest input dimension the model is fitted for (beyond it a fit costs more
     /// than the iterations it saves).

@@ -228,8 +228,8 @@ impl Trig {
 /// cosh x, by its Taylor polynomial where |x| ≤ 1/8 (the catenary arguments ρλ/(2bT) of
 /// the upper run, nearly always: terms to x¹², the first left out below 3e-24; within an
 /// ulp of `cosh`, as tested, at a fraction of its instructions), by `cosh` beyond. (The
-/// cosine's polynomial of [`small_sin_cos`] at −x² gives the same bits, but costs 0.5 %
-/// more instructions on the unstructured bench: written out.)
+/// cosine's polynomial of [`small_sin_cos`] at −x² gives the same bits with a sign flip
+/// and a negation more: written out.)
 #[inline]
 fn small_cosh(x: f64) -> f64 {
     if x.abs() > 0.125 {

@@ -610,11 +610,7 @@ fn solve_batch<'py>(
     neighbours: bool,
     index: Option<PyReadonlyArray1<'py, i64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    // a CoreTrack (checked when it was made) or a dict of the fields
-    let base = match track.extract::<PyRef<'py, CoreTrack>>() {
-        Ok(c) => c.t.clone(),
-        Err(_) => track_from_dict(py, &track.extract::<Bound<'py, PyDict>>()?)?,
-    };
+    let base = batch_track(py, track)?;
     // (the core refuses an entry beyond the inputs by name; a negative one is refused here)
     let index: Option<Vec<usize>> = match index {
         None => None,
@@ -632,19 +628,7 @@ fn solve_batch<'py>(
         ),
     };
     // the output columns to keep (all by default): the table holds only those
-    let keep: Vec<usize> = match &columns {
-        None => (0..COLUMN_NAMES.len()).collect(),
-        Some(names) => names
-            .iter()
-            .map(|name| {
-                COLUMN_NAMES.iter().position(|c| c == name).ok_or_else(|| {
-                    PyValueError::new_err(format!(
-                        "outputs: {name:?} is not an output: must be among {COLUMN_NAMES:?}"
-                    ))
-                })
-            })
-            .collect::<PyResult<_>>()?,
-    };
+    let keep = kept_columns(&COLUMN_NAMES, columns.as_deref(), "periodic")?;
     let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
     let arrays = field_arrays(overrides, false)?;
     let slices: Vec<(Field, &[f64])> = arrays
@@ -706,6 +690,31 @@ fn solve_batch<'py>(
         )?;
     }
     Ok(d)
+}
+
+/// A batch's track system: a [`CoreTrack`] (checked when it was made) or a dict of the fields.
+fn batch_track(py: Python<'_>, track: &Bound<'_, PyAny>) -> PyResult<TrackSystem> {
+    match track.extract::<PyRef<'_, CoreTrack>>() {
+        Ok(c) => Ok(c.t.clone()),
+        Err(_) => track_from_dict(py, &track.extract::<Bound<'_, PyDict>>()?),
+    }
+}
+
+/// The indices into `names` of the output columns a batch keeps (all without `wanted`).
+fn kept_columns(names: &[&str], wanted: Option<&[String]>, model: &str) -> PyResult<Vec<usize>> {
+    match wanted {
+        None => Ok((0..names.len()).collect()),
+        Some(cs) => cs
+            .iter()
+            .map(|c| {
+                names.iter().position(|n| n == c).ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "outputs: {c:?} is not an output of the {model} model: must be among {names:?}"
+                    ))
+                })
+            })
+            .collect(),
+    }
 }
 
 /// A batch's answer as the Python side takes it: the kept columns (columns x points), the
@@ -921,24 +930,9 @@ fn solve_general_batch<'py>(
     use trackpressure_core::general::outputs::{GeneralValue, GENERAL_COLUMNS};
     use trackpressure_core::general_batch::{solve_general_batch as core_gb, GeneralBatchInput};
     use trackpressure_core::schema::Per;
-    let base = match track.extract::<PyRef<'py, CoreTrack>>() {
-        Ok(c) => c.t.clone(),
-        Err(_) => track_from_dict(py, &track.extract::<Bound<'py, PyDict>>()?)?,
-    };
+    let base = batch_track(py, track)?;
     let names: Vec<&str> = GENERAL_COLUMNS.iter().map(|(s, _)| s.name).collect();
-    let keep: Vec<usize> = match &columns {
-        None => (0..names.len()).collect(),
-        Some(cs) => cs
-            .iter()
-            .map(|c| {
-                names.iter().position(|n| n == c).ok_or_else(|| {
-                    PyValueError::new_err(format!(
-                        "outputs: {c:?} is not an output of the general model: must be among {names:?}"
-                    ))
-                })
-            })
-            .collect::<PyResult<_>>()?,
-    };
+    let keep = kept_columns(&names, columns.as_deref(), "general")?;
     let arrays = field_arrays(overrides, true)?;
     let fields: Vec<(Field, &[f64])> = arrays
         .iter()

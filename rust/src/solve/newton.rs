@@ -208,9 +208,8 @@ fn solve3(j: &Matrix3<f64>, f: &Vector3<f64>) -> Option<Vector3<f64>> {
 /// than [`Accuracy::COARSE_RULES`] while r > [`TWO_STEPS_LEFT`]: the next iterate (~r²/2)
 /// and the one after (~r⁴/8 > 2e-12) are then both above round-off, so the step from the
 /// next iterate need only land within one step of round-off, which an error of 1e-7
-/// leaves it (~1e-7 → ~1e-14), and the coarse quadrature rules serve it (on random
-/// designs of vehicle I: 2.7 % fewer instructions a point, the same iterations; 0.4 %
-/// fewer again with the bound at 2e-3 rather than 3e-3, on two samples of designs).
+/// leaves it (~1e-7 → ~1e-14), and the coarse quadrature rules serve it: fewer
+/// instructions for the same iterations.
 fn next_accuracy(r: f64) -> Accuracy {
     let r2 = r * r;
     let tol = 1e-3 * r2 * r2;
