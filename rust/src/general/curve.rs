@@ -1,0 +1,303 @@
+//! The solved track as a curve along x: profiles and pointwise sinkage.
+
+use super::*;
+use crate::params::{Terrain, TrackSystem};
+use crate::profile::{Curve, Profile, Segment};
+
+/// One piece of the contact along x.
+#[derive(Debug, Clone, Copy)]
+enum Piece {
+    /// Road wheel `i`'s wrap (the outer side of an end wheel included).
+    Wrap { i: usize },
+    /// A curved part of span j on the terrain, given as the curve from its (possibly
+    /// virtual) minimum: z at x is `curve.z_of_xi(xi0 + dir (x − x0))`.
+    Curve {
+        curve: Curve,
+        x0: f64,
+        xi0: f64,
+        dir: f64,
+    },
+    /// A monotone span with C ≤ 0 (no minimum at all): z from ∫ (u^{n+1} − C)^{−1/2} du.
+    Rising {
+        c: f64,
+        a: f64,
+        z_lo: f64,
+        z_hi: f64,
+        x_lo: f64,
+        dir: f64,
+    },
+    /// The flat part of a span on the surface.
+    Flat,
+}
+
+/// The solved contact of the general model, for sampling: pieces in order along x.
+#[derive(Debug, Clone)]
+pub struct GeneralCurve {
+    pub k: f64,
+    pub n: f64,
+    pub r: f64,
+    sinkage: Vec<f64>,
+    stations: Vec<f64>,
+    /// (x_start, x_end, piece)
+    pieces: Vec<(f64, f64, Piece)>,
+}
+
+impl GeneralCurve {
+    pub fn new(track: &TrackSystem, layout: &Layout, terrain: Terrain, st: &GeneralState) -> Self {
+        let (k, n) = (terrain.k, terrain.n);
+        let r = track.road_wheel_radius;
+        let xs = &layout.stations;
+        let nw = xs.len();
+        let mut pieces = Vec::new();
+        let wrap_end = |i: usize, angle: f64| xs[i] + r * angle.sin();
+        // the end wheels' wraps split at their axes: the outer part, down from the surface,
+        // is sampled graded toward it
+        let start = wrap_end(0, -st.outer_angle[0]);
+        let first = st.spans[0].x_l;
+        if first > xs[0] {
+            pieces.push((start, xs[0], Piece::Wrap { i: 0 }));
+            pieces.push((xs[0], first, Piece::Wrap { i: 0 }));
+        } else {
+            pieces.push((start, first, Piece::Wrap { i: 0 }));
+        }
+        for (j, s) in st.spans.iter().enumerate() {
+            let a = ((n + 1.0) * s.h / (2.0 * k)).sqrt();
+            let curve = |z_end: f64, z_m: f64, extent: f64| Curve {
+                k,
+                n,
+                r,
+                l: 1.0,
+                wheels: 2,
+                s: st.sinkage[j],
+                z_m,
+                z_c: z_end,
+                ln_q: if z_m > 0.0 {
+                    (z_m / z_end).ln()
+                } else {
+                    f64::NEG_INFINITY
+                },
+                x_c: extent,
+                x0: 0.0,
+                h: s.h,
+                phi_s: 0.0,
+            };
+            match s.regime {
+                Regime::Valley | Regime::Surface => {
+                    let z_m = if s.regime == Regime::Valley {
+                        s.c.powf(1.0 / (n + 1.0))
+                    } else {
+                        0.0
+                    };
+                    let c = if z_m > 0.0 { s.c } else { 0.0 };
+                    let gl = a * valley_half(n, c, a, s.z_l).map_or(f64::NAN, |v| v.0);
+                    let gr = a * valley_half(n, c, a, s.z_r).map_or(f64::NAN, |v| v.0);
+                    let x_min_l = s.x_l + gl;
+                    let x_min_r = s.x_r - gr;
+                    pieces.push((
+                        s.x_l,
+                        x_min_l,
+                        Piece::Curve {
+                            curve: curve(s.z_l, z_m, gl),
+                            x0: x_min_l,
+                            xi0: 0.0,
+                            dir: -1.0,
+                        },
+                    ));
+                    if s.regime == Regime::Surface && s.flat > 0.0 {
+                        pieces.push((x_min_l, x_min_r, Piece::Flat));
+                    }
+                    pieces.push((
+                        x_min_r,
+                        s.x_r,
+                        Piece::Curve {
+                            curve: curve(s.z_r, z_m, gr),
+                            x0: x_min_r,
+                            xi0: 0.0,
+                            dir: 1.0,
+                        },
+                    ));
+                }
+                Regime::Monotone => {
+                    let descending = s.phi_l < 0.0;
+                    let (z_lo, z_hi) = if descending {
+                        (s.z_l, s.z_r)
+                    } else {
+                        (s.z_r, s.z_l)
+                    };
+                    let (x_lo, dir) = if descending {
+                        (s.x_l, 1.0)
+                    } else {
+                        (s.x_r, -1.0)
+                    };
+                    let piece = if s.c > 0.0 {
+                        let z_m = s.c.powf(1.0 / (n + 1.0));
+                        let g = |z: f64| a * valley_half(n, s.c, a, z).map_or(f64::NAN, |v| v.0);
+                        Piece::Curve {
+                            curve: curve(z_hi, z_m, g(z_hi)),
+                            x0: x_lo,
+                            xi0: g(z_lo),
+                            dir,
+                        }
+                    } else {
+                        Piece::Rising {
+                            c: s.c,
+                            a,
+                            z_lo,
+                            z_hi,
+                            x_lo,
+                            dir,
+                        }
+                    };
+                    pieces.push((s.x_l, s.x_r, piece));
+                }
+            }
+            if j + 1 < nw - 1 {
+                pieces.push((s.x_r, st.spans[j + 1].x_l, Piece::Wrap { i: j + 1 }));
+            } else {
+                let end = wrap_end(nw - 1, st.outer_angle[1]);
+                let last = xs[nw - 1];
+                if s.x_r < last {
+                    pieces.push((s.x_r, last, Piece::Wrap { i: j + 1 }));
+                    pieces.push((last, end, Piece::Wrap { i: j + 1 }));
+                } else {
+                    pieces.push((s.x_r, end, Piece::Wrap { i: j + 1 }));
+                }
+            }
+        }
+        GeneralCurve {
+            k,
+            n,
+            r,
+            sinkage: st.sinkage.clone(),
+            stations: xs.clone(),
+            pieces,
+        }
+    }
+
+    /// (x_min, x_max) of the contact.
+    pub fn extent(&self) -> (f64, f64) {
+        (self.pieces[0].0, self.pieces[self.pieces.len() - 1].1)
+    }
+
+    fn z_in(&self, piece: &Piece, x: f64) -> (f64, Segment) {
+        match *piece {
+            Piece::Wrap { i } => {
+                let d = x - self.stations[i];
+                let root = (self.r * self.r - d * d).max(0.0).sqrt();
+                let z = (self.sinkage[i] - d * d / (self.r + root)).max(0.0);
+                let outer = (i == 0 && d < 0.0) || (i == self.stations.len() - 1 && d > 0.0);
+                (
+                    z,
+                    if outer {
+                        Segment::OuterWheel
+                    } else {
+                        Segment::Wheel
+                    },
+                )
+            }
+            Piece::Curve {
+                curve,
+                x0,
+                xi0,
+                dir,
+            } => {
+                let xi = (xi0 + dir * (x - x0)).clamp(0.0, curve.x_c);
+                (curve.z_of_xi(xi, None), Segment::Terrain)
+            }
+            Piece::Rising {
+                c,
+                a,
+                z_lo,
+                z_hi,
+                x_lo,
+                dir,
+            } => {
+                let target = dir * (x - x_lo);
+                let n = self.n;
+                let x_of = |z: f64| a * monotone_integrals(n, c, a, z_lo, z).map_or(0.0, |v| v.0);
+                // safeguarded Newton in z, dx/dz = A (z^{n+1} − C)^{−1/2}
+                let (mut lo, mut hi) = (z_lo, z_hi);
+                let mut z = z_lo + (z_hi - z_lo) * (target / x_of(z_hi)).clamp(0.0, 1.0);
+                for _ in 0..100 {
+                    let f = if z <= z_lo { -target } else { x_of(z) - target };
+                    if f > 0.0 {
+                        hi = z;
+                    } else {
+                        lo = z;
+                    }
+                    let d = f * (z.powf(n + 1.0) - c).sqrt() / a;
+                    let mut next = z - d;
+                    if !(next > lo && next < hi) {
+                        next = 0.5 * (lo + hi);
+                    }
+                    if (next - z).abs() <= 1e-15 * z_hi || hi - lo <= 1e-15 * z_hi {
+                        z = next;
+                        break;
+                    }
+                    z = next;
+                }
+                (z, Segment::Terrain)
+            }
+            Piece::Flat => (0.0, Segment::Flat),
+        }
+    }
+
+    /// Sinkage and segment at x (m from the sprocket-end road-wheel axis); 0 outside.
+    pub fn sinkage_at(&self, x: f64) -> (f64, Segment) {
+        if x.is_nan() {
+            return (f64::NAN, Segment::Terrain);
+        }
+        let (lo, hi) = self.extent();
+        if x < lo || x > hi {
+            return (0.0, Segment::OuterWheel);
+        }
+        let idx = self
+            .pieces
+            .partition_point(|p| p.1 < x)
+            .min(self.pieces.len() - 1);
+        self.z_in(&self.pieces[idx].2, x)
+    }
+
+    /// The whole contact sampled with about `points_per_span` points per wheel spacing,
+    /// shared between the pieces by length (each with its ends, at least 3 points).
+    pub fn profile(&self, points_per_span: usize) -> Profile {
+        let (lo, hi) = self.extent();
+        let spans = (self.stations.len() - 1) as f64;
+        let mean_gap = self.stations[self.stations.len() - 1] / spans;
+        let density = points_per_span as f64 / mean_gap;
+        let mut p = Profile::default();
+        for &(a, b, ref piece) in &self.pieces {
+            // by length, and a quarter span's worth at least on every piece that is not
+            // flat (the curved parts near the surface are short, their pressure steep)
+            let least = match piece {
+                Piece::Flat => 3,
+                _ => (points_per_span / 4).max(3),
+            };
+            let m = (((b - a) * density) as usize).max(least);
+            // graded toward an end where the pressure falls to zero (it does so like a
+            // power of the distance: n at the outer ends of the contact, 2n/(1 − n) where a
+            // curve comes down to the surface), so that the profile integrates accurately
+            let zero_end = match *piece {
+                Piece::Wrap { .. } if a == lo => Some(true),
+                Piece::Wrap { .. } if b == hi => Some(false),
+                Piece::Curve { curve, dir, .. } if curve.z_m == 0.0 => Some(dir > 0.0),
+                _ => None,
+            };
+            for i in 0..m {
+                let u = i as f64 / (m - 1) as f64;
+                let x = if i == m - 1 {
+                    b
+                } else {
+                    match zero_end {
+                        Some(true) => a + (b - a) * u * u * u,
+                        Some(false) => b - (b - a) * (1.0 - u).powi(3),
+                        None => a + (b - a) * u,
+                    }
+                };
+                let (z, seg) = self.z_in(piece, x);
+                p.push_point(x, z, self.k, self.n, seg);
+            }
+        }
+        p
+    }
+}

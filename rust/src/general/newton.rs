@@ -1,0 +1,628 @@
+//! Solving the general problem: the difference Jacobian, Newton with Broyden updates and
+//! mode switching, and the continuation in the layout from the periodic solution.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::*;
+use crate::error::{Error, OutsideReason, Result};
+use crate::params::{Geometry, Terrain, TrackSystem};
+use crate::solve::{self, ACCEPT, POLISHED, TOLERANCE};
+
+impl GeneralProblem<'_> {
+    /// The Jacobian of the residuals by forward differences (backward where the forward
+    /// side leaves the domain), at the length scale of `st`: each column recomputes only
+    /// the elements its unknown enters (a span; a wheel's wrap; the suspension ends) and
+    /// reassembles the residuals.
+    pub(crate) fn jacobian(
+        &self,
+        y: &DVector<f64>,
+        modes: &[SpanMode],
+        st: &GeneralState,
+    ) -> Option<DMatrix<f64>> {
+        let m = y.len();
+        let scale = Some(st.length_scale);
+        let base = self.parts(y, modes, Some(st.ends))?;
+        let f0 = self.terms(&base, scale).f;
+        let mut jac = DMatrix::zeros(m, m);
+        let mut yp = y.clone();
+        // one working copy, perturbed in place and restored from `base` after each column
+        let mut work = base.clone();
+        let mut memo = SpanMemo::default();
+        for c in 0..m {
+            let h = 1e-7 * (1.0 + y[c].abs());
+            let y0 = y[c];
+            let mut column = None;
+            for step in [h, -h] {
+                yp[c] = y0 + step;
+                let ok = self
+                    .perturb(&mut work, &yp, c, modes, st, &mut memo)
+                    .is_some();
+                if ok {
+                    column = Some((self.terms(&work, scale).f - &f0) / step);
+                }
+                self.restore(&mut work, &base, c);
+                if ok {
+                    break;
+                }
+            }
+            yp[c] = y0;
+            jac.set_column(c, &column?);
+        }
+        Some(jac)
+    }
+
+    /// The elements of `p` (equal to the base) with unknown `c` changed to `yp[c]`,
+    /// recomputing in place only those it enters; None outside the domain (then `p` is
+    /// partly changed: [`GeneralProblem::restore`] puts it back).
+    pub(super) fn perturb(
+        &self,
+        p: &mut Parts,
+        yp: &DVector<f64>,
+        c: usize,
+        modes: &[SpanMode],
+        st: &GeneralState,
+        memo: &mut SpanMemo,
+    ) -> Option<()> {
+        let nw = self.wheels();
+        let ns = nw - 1;
+        let hull = 4 * ns;
+        let ends = if c < hull {
+            let j = c / 4;
+            p.spans[j] = self.span_element_memo(j, yp, &p.sink, modes[j], memo)?;
+            match c % 4 {
+                1 => p.wheels[j] = self.wheel_element(j, p.sink[j], &p.spans)?,
+                2 => p.wheels[j + 1] = self.wheel_element(j + 1, p.sink[j + 1], &p.spans)?,
+                _ => {}
+            }
+            // the upper-run tension is the last span's
+            j == ns - 1 && c % 4 != 1
+        } else if c < hull + nw {
+            let i = c - hull;
+            p.sink[i] = yp[c].exp();
+            for j in [i.wrapping_sub(1), i] {
+                if j < ns {
+                    p.spans[j] = self.span_element_memo(j, yp, &p.sink, modes[j], memo)?;
+                }
+            }
+            p.wheels[i] = self.wheel_element(i, p.sink[i], &p.spans)?;
+            i == 0 || i == nw - 1
+        } else if c == hull + nw {
+            p.heave = yp[c] * self.track.road_wheel_radius;
+            true
+        } else {
+            p.slope = yp[c];
+            if p.slope.abs() > 0.5 {
+                return None;
+            }
+            true
+        };
+        if ends {
+            p.ends = self.ends_element(
+                &p.sink,
+                p.heave,
+                p.slope,
+                &p.spans,
+                &p.wheels,
+                Some(st.ends),
+            )?;
+        }
+        Some(())
+    }
+
+    /// Undo [`GeneralProblem::perturb`] of unknown `c`: every element it may have changed,
+    /// copied back from `base`.
+    pub(super) fn restore(&self, p: &mut Parts, base: &Parts, c: usize) {
+        let nw = self.wheels();
+        let ns = nw - 1;
+        let hull = 4 * ns;
+        if c < hull {
+            let j = c / 4;
+            p.spans[j] = base.spans[j];
+            p.wheels[j] = base.wheels[j];
+            p.wheels[j + 1] = base.wheels[j + 1];
+        } else if c < hull + nw {
+            let i = c - hull;
+            p.sink[i] = base.sink[i];
+            for j in [i.wrapping_sub(1), i] {
+                if j < ns {
+                    p.spans[j] = base.spans[j];
+                }
+            }
+            p.wheels[i] = base.wheels[i];
+        } else {
+            p.heave = base.heave;
+            p.slope = base.slope;
+        }
+        p.ends = base.ends;
+    }
+
+    /// Newton from y0 in fixed modes: a difference Jacobian, kept (chord steps) while a full
+    /// step reduces the residuals fourfold, renewed otherwise; a backtracking line search on
+    /// the sum of squares. Ok: the unknowns and the state evaluated afresh there, at most
+    /// [`ACCEPT`] (as a rule [`POLISHED`]); Err: the last iterate and why.
+    pub fn newton(&self, y0: DVector<f64>, modes: &[SpanMode], max_iter: usize) -> NewtonOutcome {
+        self.newton_lu(y0, modes, max_iter, None).0
+    }
+
+    /// [`GeneralProblem::newton`] starting from a factorized Jacobian (a nearby point's, in
+    /// a sweep: chord steps with it first), handing back the last factorization.
+    pub fn newton_lu(
+        &self,
+        y0: DVector<f64>,
+        modes: &[SpanMode],
+        max_iter: usize,
+        lu_in: Option<Lu>,
+    ) -> (NewtonOutcome, Option<Lu>) {
+        let mut lu = lu_in;
+        let out = self.newton_inner(y0, modes, max_iter, &mut lu);
+        (out, lu)
+    }
+
+    pub(super) fn newton_inner(
+        &self,
+        y0: DVector<f64>,
+        modes: &[SpanMode],
+        max_iter: usize,
+        lu: &mut Option<Lu>,
+    ) -> NewtonOutcome {
+        let mut y = y0;
+        let Some(first) = self.evaluate(&y, modes, None) else {
+            return Err(Stop {
+                iterations: 0,
+                residual: f64::NAN,
+                last: None,
+                reason: "start point not admissible",
+            });
+        };
+        let scale = Some(first.length_scale);
+        let mut st = first;
+        let caps = self.step_caps();
+        let mut it = 0;
+        let mut fresh = false;
+        let finish = |y: DVector<f64>, st: GeneralState, it: usize, reason: &'static str| {
+            // the state returned is the evaluation at y with its own length scale
+            let st = self.with_own_scale(st);
+            if st.residual() <= ACCEPT {
+                Ok((y, st, it))
+            } else {
+                Err(Stop {
+                    iterations: it,
+                    residual: st.residual(),
+                    last: Some(Box::new((y, st))),
+                    reason,
+                })
+            }
+        };
+        while it < max_iter {
+            let res = st.residual();
+            if res <= POLISHED {
+                return finish(y, st, it, "converged");
+            }
+            it += 1;
+            if lu.is_none() {
+                let Some(jac) = self.jacobian(&y, modes, &st) else {
+                    return finish(y, st, it, "Jacobian not available");
+                };
+                let Some(inv) = invert(jac) else {
+                    return finish(y, st, it, "singular Jacobian");
+                };
+                *lu = Some(inv);
+                fresh = true;
+            }
+            let dy = match lu.as_ref() {
+                Some(inv) => -(inv * &st.f),
+                None => continue,
+            };
+            if dy.iter().any(|v| !v.is_finite()) {
+                if fresh {
+                    return finish(y, st, it, "singular Jacobian");
+                }
+                *lu = None;
+                continue;
+            }
+            let mut cap: f64 = 1.0;
+            for (d, c) in dy.iter().zip(caps.iter()) {
+                if d.abs() > *c {
+                    cap = cap.min(c / d.abs());
+                }
+            }
+            let f0 = st.f.norm_squared();
+            let mut lam = cap;
+            let mut accepted = None;
+            for _ in 0..40 {
+                let yn = &y + &dy * lam;
+                if let Some(sn) = self.evaluate_with(&yn, modes, Some(st.ends), scale) {
+                    let f1 = sn.f.norm_squared();
+                    if f1 < f0 * (1.0 - 1e-4 * lam) || (res < TOLERANCE && f1 <= f0) {
+                        accepted = Some((yn, sn, f1));
+                        break;
+                    }
+                }
+                lam *= 0.5;
+                if !fresh && lam < 0.2 * cap {
+                    break; // a stale Jacobian: renew it rather than crawl
+                }
+            }
+            match accepted {
+                Some((yn, sn, f1)) => {
+                    // Broyden's update of the inverse (Sherman–Morrison), kept while it
+                    // converges well; renewed from differences otherwise
+                    if f1 > 0.25 * f0 {
+                        *lu = None;
+                    } else if let Some(inv) = lu.as_mut() {
+                        let step = &yn - &y;
+                        let df = &sn.f - &st.f;
+                        let h_df = &*inv * &df;
+                        let denom = step.dot(&h_df);
+                        if denom.abs() > 1e-300 && denom.is_finite() {
+                            // H += (s − H Δf) (sᵀ H) / (sᵀ H Δf), as one rank-one update
+                            // in place (no temporary matrices)
+                            let row = inv.tr_mul(&step);
+                            inv.ger(1.0 / denom, &(&step - &h_df), &row, 1.0);
+                        }
+                    }
+                    fresh = false;
+                    y = yn;
+                    st = sn;
+                }
+                None if !fresh => *lu = None,
+                None => return finish(y, st, it, "line search failed"),
+            }
+        }
+        finish(y, st, it, "iteration limit")
+    }
+
+    /// Newton with the modes re-chosen where a run ends outside its mode's range (a flat
+    /// part of negative length, a valley whose C falls to 0 for n < 1): at most a few
+    /// switches, each continuing from the last iterate.
+    pub fn run(&self, y0: DVector<f64>, modes: Vec<SpanMode>, max_iter: usize) -> RunOutcome {
+        let mut y = y0;
+        let mut modes = modes;
+        let mut spent = 0;
+        let n = self.terrain.n;
+        // the spans already moved off the surface once in this run
+        let mut off_surface = vec![false; modes.len()];
+        for _ in 0..6 {
+            match self.newton(y.clone(), &modes, max_iter) {
+                Ok((yn, st, it)) => {
+                    spent += it;
+                    // a flat part of negative length: the span is a valley
+                    let mut next = modes.clone();
+                    for (j, s) in st.spans.iter().enumerate() {
+                        if modes[j] == SpanMode::Surface && s.flat < 0.0 {
+                            next[j] = SpanMode::Omega;
+                        }
+                    }
+                    if next == modes {
+                        return Ok((yn, st, spent, modes));
+                    }
+                    y = self.remap(&yn, &st, &next);
+                    for j in 0..next.len() {
+                        if modes[j] == SpanMode::Surface && next[j] == SpanMode::Omega {
+                            // just off the surface: C a small fraction of the ends' z^{n+1};
+                            // where the span has come back to the surface once already, a
+                            // far smaller one (for n < 1 a valley barely off the surface has
+                            // C ~ e^{-80} of it: starting at e^{-8} cycles between the modes)
+                            y[4 * j + 3] = if off_surface[j] { -80.0 } else { -8.0 };
+                            off_surface[j] = true;
+                        }
+                    }
+                    modes = next;
+                }
+                Err(stop) => {
+                    spent += stop.iterations;
+                    let Some(last) = &stop.last else {
+                        return Err(Stop {
+                            iterations: spent,
+                            ..stop
+                        });
+                    };
+                    let (yl, sl) = &**last;
+                    // a valley whose C is heading for 0 with n < 1: the span is on the
+                    // surface; a span near a regime change read from its shallower end
+                    let mut next = self.modes_of_state(sl);
+                    for (j, s) in sl.spans.iter().enumerate() {
+                        let zs = (s.z_l * s.z_r).powf(0.5 * (n + 1.0));
+                        if n < 1.0 && s.regime == Regime::Valley && s.c < 1e-3 * zs {
+                            next[j] = SpanMode::Surface;
+                        }
+                    }
+                    if next == modes {
+                        return Err(Stop {
+                            iterations: spent,
+                            ..stop
+                        });
+                    }
+                    y = self.remap(yl, sl, &next);
+                    modes = next;
+                }
+            }
+        }
+        Err(Stop {
+            iterations: spent,
+            residual: f64::NAN,
+            last: None,
+            reason: "span regimes kept changing",
+        })
+    }
+}
+
+/// The inverse of an (approximate) Jacobian of the general problem: a difference
+/// Jacobian's, then Broyden-updated.
+pub type Lu = DMatrix<f64>;
+
+/// The inverse of a square matrix by Gauss–Jordan elimination with partial pivoting, on
+/// contiguous rows (the inner loops vectorize: ~4× fewer instructions than the generic
+/// column-major inverse at the general model's 5N − 2 unknowns). None if singular.
+pub fn invert(a: DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let n = a.nrows();
+    if n != a.ncols() {
+        return None;
+    }
+    let w = 2 * n;
+    // [A | I], row-major
+    let mut m = vec![0.0; n * w];
+    for i in 0..n {
+        for j in 0..n {
+            m[i * w + j] = a[(i, j)];
+        }
+        m[i * w + n + i] = 1.0;
+    }
+    for c in 0..n {
+        let p = (c..n)
+            .max_by(|&x, &y| m[x * w + c].abs().total_cmp(&m[y * w + c].abs()))
+            .unwrap_or(c);
+        let piv = m[p * w + c];
+        if piv == 0.0 || !piv.is_finite() {
+            return None;
+        }
+        if p != c {
+            for j in 0..w {
+                m.swap(p * w + j, c * w + j);
+            }
+        }
+        let inv_piv = 1.0 / piv;
+        for v in &mut m[c * w + c..(c + 1) * w] {
+            *v *= inv_piv;
+        }
+        // the columns left of c are eliminated already: only c .. 2n change
+        let (lo, hi) = (c, w);
+        let (before, rest) = m.split_at_mut(c * w);
+        let (pivot_row, after) = rest.split_at_mut(w);
+        let pivot = &pivot_row[lo..hi];
+        let eliminate = |row: &mut [f64]| {
+            let f = row[c];
+            if f != 0.0 {
+                let dst = &mut row[lo..hi];
+                let len = dst.len();
+                // equal lengths, known to the compiler: the loop vectorizes
+                for (x, &y) in dst.iter_mut().zip(&pivot[..len]) {
+                    *x -= f * y;
+                }
+            }
+        };
+        before.chunks_exact_mut(w).for_each(eliminate);
+        after.chunks_exact_mut(w).for_each(eliminate);
+    }
+    let mut out = DMatrix::zeros(n, n);
+    for i in 0..n {
+        for j in 0..n {
+            out[(i, j)] = m[i * w + n + j];
+        }
+    }
+    out.iter().all(|v| v.is_finite()).then_some(out)
+}
+
+/// Why a Newton run stopped short, with its last iterate.
+#[derive(Debug, Clone)]
+pub struct Stop {
+    pub iterations: usize,
+    pub residual: f64,
+    pub last: Option<Box<(DVector<f64>, GeneralState)>>,
+    pub reason: &'static str,
+}
+
+/// A Newton run's outcome: (unknowns, state, iterations) or why it stopped.
+pub type NewtonOutcome = std::result::Result<(DVector<f64>, GeneralState, usize), Stop>;
+
+/// [`GeneralProblem::run`]'s outcome: a Newton outcome with the modes it ended in.
+pub type RunOutcome = std::result::Result<(DVector<f64>, GeneralState, usize, Vec<SpanMode>), Stop>;
+
+/// A solved general problem.
+#[derive(Debug, Clone)]
+pub struct GeneralSolution {
+    pub state: GeneralState,
+    pub unknowns: DVector<f64>,
+    /// How each span's unknowns are read ([`GeneralProblem::evaluate`] at `unknowns` in
+    /// these modes gives `state` again).
+    pub modes: Vec<SpanMode>,
+    pub iterations: usize,
+    pub residual: f64,
+    /// Continuation steps in the layout from the periodic one (0: direct).
+    pub continuation_steps: usize,
+}
+
+/// Solve the general model: from the periodic solution of the same track system (its
+/// layout with the CG at the middle, equal spacing and springs), directly, and where that
+/// fails by a continuation in the layout from the periodic one.
+pub fn solve_general(
+    track: &TrackSystem,
+    layout: &Layout,
+    terrain: Terrain,
+) -> Result<GeneralSolution> {
+    let periodic = solve::solve(&track.without_layout(), terrain, Geometry::Exact)?;
+    let target = GeneralProblem::new(track, layout.clone(), terrain)?;
+    let mut iterations = periodic.iterations;
+    let y0 = target.unknowns_from_periodic(&periodic.state);
+    let ns = track.road_wheels as usize - 1;
+    let ps = &periodic.state;
+    let surface = ps.ln_q == f64::NEG_INFINITY;
+    let c0 = if surface {
+        0.0
+    } else {
+        ps.z_c.powf(target.terrain.n + 1.0) * ((target.terrain.n + 1.0) * ps.ln_q).exp()
+    };
+    let modes0 = target.modes_for(&vec![(ps.phi_c, ps.phi_c, c0, ps.z_c, ps.z_c, surface); ns]);
+    let y0 = {
+        let mut y = y0;
+        for j in 0..ns {
+            if modes0[j] == SpanMode::Omega {
+                y[4 * j + 3] = (target.terrain.n + 1.0) * ps.ln_q;
+            }
+        }
+        y
+    };
+    let done = |st: GeneralState,
+                y: DVector<f64>,
+                modes: Vec<SpanMode>,
+                iterations: usize,
+                steps: usize| GeneralSolution {
+        residual: st.residual(),
+        state: st,
+        unknowns: y,
+        modes,
+        iterations,
+        continuation_steps: steps,
+    };
+    match target.run(y0.clone(), modes0.clone(), 40) {
+        Ok((y, st, it, m)) => return Ok(done(st, y, m, iterations + it, 0)),
+        Err(stop) => iterations += stop.iterations,
+    }
+    // continuation from the periodic layout, secant-predicted, the step halved on failure
+    let start = Layout::periodic(track);
+    let mut lam: f64 = 0.0;
+    let mut step: f64 = 0.25;
+    let (y_start, modes_start) = (y0.clone(), modes0.clone());
+    let mut y = y0;
+    let mut modes = modes0;
+    let mut prev: Option<(f64, DVector<f64>)> = None;
+    let mut steps = 0;
+    let mut last: Option<(GeneralState, Stop)> = None;
+    let mut reached: Option<GeneralState> = None;
+    // the wheel sinkages at the last two layouts reached, for the failure's diagnosis
+    let mut trail: Vec<(f64, Vec<f64>)> = vec![(0.0, vec![periodic.state.s; ns + 1])];
+    while lam < 1.0 {
+        let next = (lam + step).min(1.0);
+        let p = GeneralProblem::new(track, layout.blend(&start, next), terrain)?;
+        let guess = match &prev {
+            Some((lp, yp)) => &y + (&y - yp) * ((next - lam) / (lam - lp)),
+            None => y.clone(),
+        };
+        // from the prediction, from the last layout's solution, and from the periodic start
+        // itself (past a span's change of regime — a valley reaching the surface — the
+        // carried modes can cycle where a start in the periodic modes does not)
+        let attempt = p
+            .run(guess, modes.clone(), 30)
+            .or_else(|_| p.run(y.clone(), modes.clone(), 30))
+            .or_else(|_| p.run(y_start.clone(), modes_start.clone(), 40));
+        match attempt {
+            Ok((yn, st, it, run_modes)) => {
+                iterations += it;
+                steps += 1;
+                if next >= 1.0 {
+                    return Ok(done(st, yn, run_modes, iterations, steps));
+                }
+                modes = run_modes;
+                let next_modes = p.modes_of_state(&st);
+                if next_modes == modes {
+                    prev = Some((lam, y));
+                    y = yn;
+                } else {
+                    // ω means something else now: no secant across the change
+                    prev = None;
+                    y = p.remap(&yn, &st, &next_modes);
+                    modes = next_modes;
+                }
+                lam = next;
+                step = (step * 1.5).min(0.5);
+                trail.push((lam, st.sinkage.clone()));
+                reached = Some(st);
+            }
+            Err(stop) => {
+                iterations += stop.iterations;
+                last = reached.clone().map(|st| (st, stop));
+                step *= 0.5;
+                if step < 1e-3 {
+                    break;
+                }
+            }
+        }
+    }
+    let (residual, why) = match &last {
+        Some((_, stop)) => (stop.residual, stop.reason),
+        None => (f64::NAN, "no step taken"),
+    };
+    let mut reason = format!(
+        "general model: the continuation in the layout from the periodic one stopped at {:.1} % \
+         of the way ({why})",
+        100.0 * lam
+    );
+    // what the design does where the continuation stopped: a wheel rising out of the
+    // terrain or sinking past its radius, as reached or extrapolated to the full layout
+    let mut outside: Option<(OutsideReason, Option<usize>)> = None;
+    if let Some((st, _)) = &last {
+        let smax = st.sinkage.iter().cloned().fold(0.0, f64::max);
+        let (imin, smin) = st
+            .sinkage
+            .iter()
+            .cloned()
+            .enumerate()
+            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+        if smin < 0.05 * smax {
+            reason.push_str(&format!(
+                "; road wheel {} (from the sprocket end) is rising out of the terrain (sinkage \
+                 {:.3e} m against {:.3e} m at the deepest): the contact would end before it, \
+                 which the model does not represent",
+                imin + 1,
+                smin,
+                smax
+            ));
+            outside = Some((OutsideReason::WheelLiftsOff, Some(imin + 1)));
+        }
+        if smax >= track.road_wheel_radius {
+            reason.push_str("; a wheel sinks deeper than its radius (the hull meets the terrain)");
+            let deepest = st.sinkage.iter().position(|&v| v == smax).map(|i| i + 1);
+            outside.get_or_insert((OutsideReason::HullMeetsTerrain, deepest));
+        }
+        // the sinkages extrapolated from the last two layouts reached to the full one
+        if let [.., (l0, s0), (l1, s1)] = trail.as_slice() {
+            if smin >= 0.05 * smax && smax < track.road_wheel_radius && l1 > l0 {
+                let at_full: Vec<f64> = s0
+                    .iter()
+                    .zip(s1)
+                    .map(|(a, b)| b + (b - a) / (l1 - l0) * (1.0 - l1))
+                    .collect();
+                let deepest = at_full.iter().cloned().fold(0.0, f64::max);
+                if let Some(i) = at_full.iter().position(|&v| v <= 0.02 * deepest) {
+                    reason.push_str(&format!(
+                        "; extrapolated to the full layout, road wheel {} (from the sprocket end) \
+                         would rise out of the terrain: probably outside the model",
+                        i + 1
+                    ));
+                    outside = Some((OutsideReason::WheelLiftsOff, Some(i + 1)));
+                } else if deepest >= track.road_wheel_radius {
+                    reason.push_str(
+                        "; extrapolated to the full layout, a wheel would sink deeper than its \
+                         radius: probably outside the model",
+                    );
+                    let i = at_full.iter().position(|&v| v == deepest).map(|i| i + 1);
+                    outside = Some((OutsideReason::HullMeetsTerrain, i));
+                }
+            }
+        }
+    }
+    Err(match outside {
+        Some((why, wheel)) => Error::OutsideModel {
+            iterations,
+            residual,
+            reason: why,
+            wheel,
+            detail: reason,
+        },
+        None => Error::NoConvergence {
+            iterations,
+            residual,
+            reason,
+        },
+    })
+}

@@ -1,0 +1,700 @@
+//! The general problem: its unknowns, the elements of its residuals (spans, wraps, the
+//! suspension ends) and their assembly, and the span modes that read the unknowns.
+
+use nalgebra::DVector;
+
+use super::*;
+use crate::error::Result;
+use crate::params::{Terrain, TrackSystem};
+use crate::section::{pw, x_minus_sin, Wheel};
+use crate::solve::{self};
+use crate::suspension::{Suspension, SuspensionState};
+
+/// The general problem: a track system, its layout, a terrain, and what every evaluation
+/// needs computed once.
+pub struct GeneralProblem<'a> {
+    pub track: &'a TrackSystem,
+    pub layout: Layout,
+    pub terrain: Terrain,
+    susp: Suspension<'a>,
+    /// Hard-ground spring forces F_i⁰, kN per track.
+    f0: Vec<f64>,
+    /// x_G = L/2 − cg_offset, m.
+    x_g: f64,
+}
+
+/// Number of unknowns for N wheels: 4(N−1) + N + 2.
+pub fn unknown_count(wheels: usize) -> usize {
+    5 * wheels - 2
+}
+
+impl<'a> GeneralProblem<'a> {
+    pub fn new(track: &'a TrackSystem, layout: Layout, terrain: Terrain) -> Result<Self> {
+        track.validate()?;
+        terrain.validate()?;
+        let susp = Suspension::new(track);
+        let n = track.road_wheels as usize;
+        let l = track.road_wheel_span;
+        let x_g = 0.5 * l - layout.cg_offset;
+        // hard ground: spring forces linear in the station, fixed by the terrain carrying
+        // the weight with its resultant under the CG; the end wheels also carry the pulls
+        // of the runs to the sprocket and idler (docs/model.md §11.2)
+        let b = track.track_width;
+        let t0 = track.initial_tension;
+        let (pa, pb) = (
+            b * t0 * track.sprocket_angle.sin(),
+            b * t0 * track.idler_angle.sin(),
+        );
+        let sum = 0.5 * track.weight + pa + pb;
+        let mom = -pa * x_g + pb * (l - x_g);
+        let xs = &layout.stations;
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let sxx: f64 = xs.iter().map(|x| (x - mean) * (x - mean)).sum();
+        let f0c = sum / n as f64;
+        let f1 = (mom - f0c * n as f64 * (mean - x_g)) / sxx;
+        let f0 = xs.iter().map(|x| f0c + f1 * (x - mean)).collect();
+        Ok(GeneralProblem {
+            track,
+            layout,
+            terrain,
+            susp,
+            f0,
+            x_g,
+        })
+    }
+
+    pub(super) fn wheels(&self) -> usize {
+        self.track.road_wheels as usize
+    }
+
+    /// Evaluate everything at the unknowns y; None outside the model's domain.
+    pub fn evaluate(
+        &self,
+        y: &DVector<f64>,
+        modes: &[SpanMode],
+        ends_start: Option<SuspensionState>,
+    ) -> Option<GeneralState> {
+        self.evaluate_with(y, modes, ends_start, None)
+    }
+
+    /// [`GeneralProblem::evaluate`] with the length balance's scale given (Newton keeps it
+    /// fixed within a run: the zero set is the same, and it saves a geometry solve per
+    /// evaluation) or computed (None).
+    pub(super) fn evaluate_with(
+        &self,
+        y: &DVector<f64>,
+        modes: &[SpanMode],
+        ends_start: Option<SuspensionState>,
+        length_scale: Option<f64>,
+    ) -> Option<GeneralState> {
+        let parts = self.parts(y, modes, ends_start)?;
+        self.assemble(&parts, length_scale)
+    }
+
+    /// The wheel sinkages, hull heave and slope of the unknowns; None if not finite.
+    pub(super) fn hull_unknowns(&self, y: &DVector<f64>) -> Option<(Vec<f64>, f64, f64)> {
+        let nw = self.wheels();
+        let base = 4 * (nw - 1);
+        if y.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        let slope = y[base + nw + 1];
+        if slope.abs() > 0.5 {
+            return None;
+        }
+        let sink = (0..nw).map(|i| y[base + i].exp()).collect();
+        Some((sink, y[base + nw] * self.track.road_wheel_radius, slope))
+    }
+
+    /// Every element of one evaluation (spans, wheels, the suspension ends) at y.
+    pub(super) fn parts(
+        &self,
+        y: &DVector<f64>,
+        modes: &[SpanMode],
+        ends_start: Option<SuspensionState>,
+    ) -> Option<Parts> {
+        let nw = self.wheels();
+        let ns = nw - 1;
+        let (sink, heave, slope) = self.hull_unknowns(y)?;
+        let spans = modes
+            .iter()
+            .take(ns)
+            .enumerate()
+            .map(|(j, &mode)| self.span_element(j, y, &sink, mode))
+            .collect::<Option<Vec<_>>>()?;
+        let wheels = sink
+            .iter()
+            .enumerate()
+            .map(|(i, &s)| self.wheel_element(i, s, &spans))
+            .collect::<Option<Vec<_>>>()?;
+        let ends = self.ends_element(&sink, heave, slope, &spans, &wheels, ends_start)?;
+        Some(Parts {
+            spans,
+            wheels,
+            ends,
+            sink,
+            heave,
+            slope,
+        })
+    }
+
+    /// Span j: its shape and its three residuals (two tangencies, the extent).
+    /// [`GeneralProblem::span_element`] through a memo of the element's inputs (its four
+    /// unknowns, end sinkages, spacing and mode): spans alike — every span of the periodic
+    /// start a cold solve begins from — are computed once a Jacobian, the copies moved to
+    /// their stations.
+    pub(super) fn span_element_memo(
+        &self,
+        j: usize,
+        y: &DVector<f64>,
+        sink: &[f64],
+        mode: SpanMode,
+        memo: &mut SpanMemo,
+    ) -> Option<(Span, [f64; 3])> {
+        let xs = &self.layout.stations;
+        let key = SpanKey {
+            mode,
+            bits: [
+                y[4 * j].to_bits(),
+                y[4 * j + 1].to_bits(),
+                y[4 * j + 2].to_bits(),
+                y[4 * j + 3].to_bits(),
+                sink[j].to_bits(),
+                sink[j + 1].to_bits(),
+                (xs[j + 1] - xs[j]).to_bits(),
+            ],
+        };
+        if let Some((_, (span, f), x0)) = memo.0.iter().find(|(k, _, _)| *k == key) {
+            let shift = xs[j] - x0;
+            let mut span = *span;
+            span.x_l += shift;
+            span.x_r += shift;
+            return Some((span, *f));
+        }
+        let out = self.span_element(j, y, sink, mode)?;
+        memo.0.push((key, out, xs[j]));
+        Some(out)
+    }
+
+    pub(super) fn span_element(
+        &self,
+        j: usize,
+        y: &DVector<f64>,
+        sink: &[f64],
+        mode: SpanMode,
+    ) -> Option<(Span, [f64; 3])> {
+        let (k, n) = (self.terrain.k, self.terrain.n);
+        let np1 = n + 1.0;
+        let r = self.track.road_wheel_radius;
+        let xs = &self.layout.stations;
+        let h = y[4 * j].exp();
+        let (phi_l, phi_r, omega) = (y[4 * j + 1], y[4 * j + 2], y[4 * j + 3]);
+        let lim = 0.49 * std::f64::consts::PI;
+        if phi_l.abs() > lim || phi_r.abs() > lim {
+            return None;
+        }
+        // one sin_cos an angle: 2 sin²(φ/2) = sin²φ / (1 + cos φ) (no cancellation)
+        let ((sl, cl), (sr, cr)) = (phi_l.sin_cos(), phi_r.sin_cos());
+        let z_l = sink[j] - r * sl * sl / (1.0 + cl);
+        let z_r = sink[j + 1] - r * sr * sr / (1.0 + cr);
+        if !(z_l > 0.0 && z_r > 0.0) {
+            return None;
+        }
+        let a = (np1 * h / (2.0 * k)).sqrt();
+        let a2 = a * a;
+        let gap = xs[j + 1] - xs[j];
+        let (tl, tr) = (sl / cl, sr / cr);
+        let (pl, pr) = (pw(z_l, np1), pw(z_r, np1));
+        let tangency = |t: f64, c: f64, p: f64| (a2 * t * t + c - p) / p;
+        let (regime, c, flat, extent, excess, f_a, f_b) = match mode {
+            SpanMode::Surface => {
+                if phi_l < 0.0 || phi_r < 0.0 || n >= 1.0 {
+                    return None;
+                }
+                let (gl, el) = valley_half(n, 0.0, a, z_l)?;
+                let (gr, er) = valley_half(n, 0.0, a, z_r)?;
+                let fa = tangency(tl, 0.0, pl);
+                let fb = tangency(tr, 0.0, pr);
+                (
+                    Regime::Surface,
+                    0.0,
+                    omega * gap,
+                    a * (gl + gr),
+                    el + er,
+                    fa,
+                    fb,
+                )
+            }
+            mode => {
+                // C from ω, or from the anchor end's tangency: then never above that
+                // end's z^{n+1}
+                let (c, fa, fb) = match mode {
+                    SpanMode::Left => {
+                        let c = pl - a2 * tl * tl;
+                        (c, tangency(tr, c, pr), omega)
+                    }
+                    SpanMode::Right => {
+                        let c = pr - a2 * tr * tr;
+                        (c, tangency(tl, c, pl), omega)
+                    }
+                    _ => {
+                        let c = omega.exp() * pw(z_l * z_r, 0.5 * np1);
+                        (c, tangency(tl, c, pl), tangency(tr, c, pr))
+                    }
+                };
+                if phi_l >= 0.0 && phi_r >= 0.0 {
+                    if c.is_nan() || c <= 0.0 {
+                        return None;
+                    }
+                    let (gl, el) = valley_half(n, c, a, z_l)?;
+                    let (gr, er) = valley_half(n, c, a, z_r)?;
+                    (Regime::Valley, c, 0.0, a * (gl + gr), el + er, fa, fb)
+                } else if phi_l < 0.0 && phi_r < 0.0 {
+                    return None;
+                } else {
+                    let (lo, hi) = if phi_l < 0.0 { (z_l, z_r) } else { (z_r, z_l) };
+                    let (g, e) = monotone_integrals(n, c, a, lo, hi)?;
+                    (Regime::Monotone, c, 0.0, a * g, e, fa, fb)
+                }
+            }
+        };
+        let x_l = xs[j] + r * sl;
+        let x_r = xs[j + 1] - r * sr;
+        let f_ext = (extent + flat - (x_r - x_l)) / gap;
+        let span = Span {
+            regime,
+            h,
+            phi_l,
+            phi_r,
+            c,
+            z_l,
+            z_r,
+            flat,
+            extent,
+            excess,
+            x_l,
+            x_r,
+            tan_l: tl,
+            tan_r: tr,
+            ln_t_l: y[4 * j] - cl.ln(),
+            ln_t_r: y[4 * j] - cr.ln(),
+            arc_growth: r * (x_minus_sin(phi_l) + x_minus_sin(phi_r)),
+        };
+        Some((span, [f_a, f_b, f_ext]))
+    }
+
+    /// Wheel i's wrap from angle −a (toward the sprocket) to +b (toward the idler): the
+    /// pressure's force and moment integrals; None if the wrap is empty (lift-off).
+    pub(super) fn wheel_element(
+        &self,
+        i: usize,
+        s: f64,
+        spans: &[(Span, [f64; 3])],
+    ) -> Option<WheelPart> {
+        let n = self.terrain.n;
+        let r = self.track.road_wheel_radius;
+        let nw = self.wheels();
+        let ns = nw - 1;
+        let wh = Wheel::new(r, s);
+        let k3 = wh.k3(n);
+        let signed = |phi: f64| {
+            if phi >= 0.0 {
+                wh.k2(n, phi, k3)
+            } else {
+                -wh.k2(n, -phi, k3)
+            }
+        };
+        let z_at = |phi: f64| s - 2.0 * r * (0.5 * phi).sin().powi(2);
+        let mom_at = |phi: f64| wrap_moment(r, s, z_at(phi), n);
+        let (kf, km, lo, hi) = match i {
+            0 => {
+                let pl = spans[0].0.phi_l;
+                (
+                    k3 + signed(pl),
+                    mom_at(pl) - mom_at(wh.phi_s),
+                    -wh.phi_s,
+                    pl,
+                )
+            }
+            _ if i == nw - 1 => {
+                let pr = spans[ns - 1].0.phi_r;
+                (
+                    k3 + signed(pr),
+                    mom_at(wh.phi_s) - mom_at(pr),
+                    -pr,
+                    wh.phi_s,
+                )
+            }
+            _ => {
+                let (pr, pl) = (spans[i - 1].0.phi_r, spans[i].0.phi_l);
+                (signed(pr) + signed(pl), mom_at(pl) - mom_at(pr), -pr, pl)
+            }
+        };
+        if hi <= lo || !kf.is_finite() {
+            return None; // the wheel has lifted off the track
+        }
+        let wrap_max = if lo <= 0.0 && hi >= 0.0 {
+            s
+        } else {
+            z_at(lo.abs().min(hi.abs()))
+        };
+        Some(WheelPart {
+            kf,
+            km,
+            phi_s: wh.phi_s,
+            wrap_max,
+        })
+    }
+
+    /// The terrain's push along a wheel's wrapped track toward the idler, kN/m, where the
+    /// exact wrap tension is chosen (0 with the paper's continuous tension).
+    pub(super) fn wrap_push(&self, w: &WheelPart) -> f64 {
+        if self.layout.exact_wraps {
+            self.terrain.k * self.track.road_wheel_radius * w.km
+        } else {
+            0.0
+        }
+    }
+
+    /// The suspension ends at the end wheels' compressions and the upper-run tension.
+    pub(super) fn ends_element(
+        &self,
+        sink: &[f64],
+        heave: f64,
+        slope: f64,
+        spans: &[(Span, [f64; 3])],
+        wheels: &[WheelPart],
+        ends_start: Option<SuspensionState>,
+    ) -> Option<EndsPart> {
+        let nw = self.wheels();
+        let xs = &self.layout.stations;
+        let l = self.track.road_wheel_span;
+        let last = &spans[nw - 2].0;
+        // the run to the idler leaves the last wheel's wrap: less that wrap's push (exact)
+        let t_idl = last.ln_t_r.exp() - self.wrap_push(&wheels[nw - 1]);
+        if t_idl.is_nan() || t_idl <= 0.0 {
+            return None;
+        }
+        let c0 = heave + slope * (0.5 * l - xs[0]) - sink[0];
+        let cn = heave + slope * (0.5 * l - xs[nw - 1]) - sink[nw - 1];
+        let (ends, trig) = self.susp.solve_ends(c0, cn, t_idl, ends_start).ok()?;
+        let (sa, ca) = trig.alpha_sin_cos();
+        let (sb, cb) = trig.beta_sin_cos();
+        let (sp, cp) = {
+            let c = 1.0 / (1.0 + slope * slope).sqrt();
+            (slope * c, c)
+        };
+        // α_w = α − ψ, β_w = β + ψ
+        let (sin_aw, sin_bw) = (sa * cp - ca * sp, sb * cp + cb * sp);
+        if !(sin_aw > 0.0 && sin_bw > 0.0) {
+            return None;
+        }
+        let take_up = self.susp.take_up_ends(t_idl, cn, &ends, &trig);
+        Some(EndsPart {
+            ends,
+            sin_aw,
+            sin_bw,
+            take_up,
+            t_idl,
+        })
+    }
+
+    /// The residuals and what they are made of, from the elements (`length_scale` None:
+    /// computed).
+    pub(super) fn terms(&self, parts: &Parts, length_scale: Option<f64>) -> Terms {
+        let t = self.track;
+        let nw = self.wheels();
+        let ns = nw - 1;
+        let k = self.terrain.k;
+        let r = t.road_wheel_radius;
+        let b = t.track_width;
+        let l = t.road_wheel_span;
+        let xs = &self.layout.stations;
+        let Parts {
+            spans: sp,
+            wheels,
+            ends: e,
+            sink,
+            heave,
+            slope,
+        } = parts;
+        let (heave, slope) = (*heave, *slope);
+        let mut f = DVector::zeros(unknown_count(nw));
+        for (j, (_, fj)) in sp.iter().enumerate() {
+            f[3 * j] = fj[0];
+            f[3 * j + 1] = fj[1];
+            f[3 * j + 2] = fj[2];
+        }
+        // tension magnitude continuous across every interior wheel
+        let fb = 3 * ns;
+        for i in 1..ns {
+            f[fb + i - 1] = if self.layout.exact_wraps {
+                // the tension drops across the wrap by the terrain's push along it
+                (sp[i - 1].0.ln_t_r.exp() - self.wrap_push(&wheels[i])).ln() - sp[i].0.ln_t_l
+            } else {
+                sp[i - 1].0.ln_t_r - sp[i].0.ln_t_l
+            };
+        }
+        let t_spr = sp[0].0.ln_t_l.exp() + self.wrap_push(&wheels[0]);
+        let t_idl = e.t_idl;
+        let compression: Vec<f64> = (0..nw)
+            .map(|i| heave + slope * (0.5 * l - xs[i]) - sink[i])
+            .collect();
+        let mut load = vec![0.0; nw];
+        let mut reaction = 0.0;
+        let mut moment = 0.0;
+        for (i, w) in wheels.iter().enumerate() {
+            let force = b * k * r * w.kf;
+            reaction += force;
+            moment += force * (xs[i] - self.x_g) + b * k * r * r * w.km;
+            let mut q = force;
+            if i > 0 {
+                let s = &sp[i - 1].0;
+                q += b * s.h * s.tan_r;
+            }
+            if i < ns {
+                let s = &sp[i].0;
+                q += b * s.h * s.tan_l;
+            }
+            if i == 0 {
+                q += b * t_spr * e.sin_aw;
+            }
+            if i == nw - 1 {
+                q += b * t_idl * e.sin_bw;
+            }
+            load[i] = q;
+        }
+        for (s, _) in sp {
+            let (tl, tr) = (s.tan_l, s.tan_r);
+            reaction += b * s.h * (tl + tr);
+            moment +=
+                b * s.h * (tr * (s.x_r - self.x_g) + tl * (s.x_l - self.x_g) - (s.z_r - s.z_l));
+        }
+        let fw = fb + ns - 1;
+        for i in 0..nw {
+            let ki = self.layout.stiffness[i];
+            let spring = if ki.is_finite() {
+                (load[i] - self.f0[i]) / ki
+            } else {
+                0.0
+            };
+            f[fw + i] = (compression[i] - spring) / sink[i];
+        }
+        let half_w = 0.5 * t.weight;
+        f[fw + nw] = (reaction - half_w) / half_w;
+        f[fw + nw + 1] = (moment - self.layout.pitch_moment) / (half_w * l);
+        // the lower run's growth over the horizontal distance L between the end wheels,
+        // less the growth of the chord between their centres that the vertical-displacement
+        // description of the pitch adds and a rigid hull does not have (docs/model.md §11.4)
+        let dz = sink[nw - 1] - sink[0];
+        let dd = compression[nw - 1] - compression[0];
+        let chord = (dz - dd) * (dz + dd) / ((l * l + dz * dz).sqrt() + (l * l + dd * dd).sqrt());
+        let gain: f64 = sp.iter().map(|(s, _)| s.excess + s.arc_growth).sum::<f64>() - chord;
+        let scale = match length_scale {
+            Some(v) => v,
+            None => self.length_scale_at(
+                compression[0],
+                compression[nw - 1],
+                t_idl,
+                &e.ends,
+                e.take_up,
+                gain,
+            ),
+        };
+        f[fw + nw + 2] = (gain - e.take_up) / scale;
+        Terms {
+            f,
+            load,
+            compression,
+            reaction,
+            moment,
+            t_spr,
+            gain,
+            scale,
+        }
+    }
+
+    /// What the length balance's residual is relative to at a state: the larger of the
+    /// gain and T |d(take-up)/dT| at the upper-run tension T (§6), the slope by a difference.
+    pub(super) fn length_scale_at(
+        &self,
+        da_s: f64,
+        da_i: f64,
+        t_idl: f64,
+        ends: &SuspensionState,
+        take_up: f64,
+        gain: f64,
+    ) -> f64 {
+        let dt = 1e-6 * t_idl;
+        let slope_u = match self.susp.solve_ends(da_s, da_i, t_idl + dt, Some(*ends)) {
+            Ok((e2, tr2)) => (self.susp.take_up_ends(t_idl + dt, da_i, &e2, &tr2) - take_up) / dt,
+            Err(_) => 0.0,
+        };
+        solve::length_scale(gain, t_idl, slope_u).max(1e-15 * self.track.road_wheel_span)
+    }
+
+    /// The state with its own length scale (a state evaluated at a fixed scale, as Newton
+    /// does, differs from the fresh evaluation only in the length residual's divisor).
+    pub(super) fn with_own_scale(&self, mut st: GeneralState) -> GeneralState {
+        let nw = self.wheels();
+        let scale = self.length_scale_at(
+            st.compression[0],
+            st.compression[nw - 1],
+            st.tension_idler,
+            &st.ends,
+            st.length_take_up,
+            st.length_gain,
+        );
+        let last = st.f.len() - 1;
+        st.f[last] = (st.length_gain - st.length_take_up) / scale;
+        st.length_scale = scale;
+        st
+    }
+
+    /// The state from the elements (`length_scale` None: computed).
+    pub(super) fn assemble(
+        &self,
+        parts: &Parts,
+        length_scale: Option<f64>,
+    ) -> Option<GeneralState> {
+        let k = self.terrain.k;
+        let r = self.track.road_wheel_radius;
+        let nw = self.wheels();
+        let tm = self.terms(parts, length_scale);
+        let (wheels, e) = (&parts.wheels, &parts.ends);
+        Some(GeneralState {
+            spans: parts.spans.iter().map(|(s, _)| *s).collect(),
+            sinkage: parts.sink.clone(),
+            load: tm.load,
+            compression: tm.compression,
+            wrap_max_sinkage: wheels.iter().map(|w| w.wrap_max).collect(),
+            wrap_tension_jump: wheels.iter().map(|w| k * r * w.km).collect(),
+            heave: parts.heave,
+            slope: parts.slope,
+            tension_sprocket: tm.t_spr,
+            tension_idler: e.t_idl,
+            ends: e.ends,
+            sprocket_angle: e.sin_aw.asin(),
+            idler_angle: e.sin_bw.asin(),
+            outer_angle: [wheels[0].phi_s, wheels[nw - 1].phi_s],
+            length_gain: tm.gain,
+            length_take_up: e.take_up,
+            length_scale: tm.scale,
+            reaction: tm.reaction,
+            moment: tm.moment,
+            f: tm.f,
+        })
+    }
+
+    /// The unknowns of the periodic solution `st` (for the same track on the same terrain)
+    /// laid out for this problem: every span alike, the hull level.
+    pub fn unknowns_from_periodic(&self, st: &solve::State) -> DVector<f64> {
+        let nw = self.wheels();
+        let ns = nw - 1;
+        let mut y = DVector::zeros(unknown_count(nw));
+        for j in 0..ns {
+            let gap = self.layout.stations[j + 1] - self.layout.stations[j];
+            y[4 * j] = st.h.ln();
+            y[4 * j + 1] = st.phi_c;
+            y[4 * j + 2] = st.phi_c;
+            y[4 * j + 3] = if st.ln_q == f64::NEG_INFINITY {
+                2.0 * st.x0 / gap
+            } else {
+                0.0
+            };
+        }
+        let base = 4 * ns;
+        for i in 0..nw {
+            y[base + i] = st.s.ln();
+        }
+        y[base + nw] = (st.s + st.susp.da) / self.track.road_wheel_radius;
+        y[base + nw + 1] = 0.0;
+        y
+    }
+
+    /// Per-unknown step sizes for the difference Jacobian and caps for Newton's steps.
+    pub(super) fn step_caps(&self) -> DVector<f64> {
+        let nw = self.wheels();
+        let ns = nw - 1;
+        let mut c = DVector::zeros(unknown_count(nw));
+        for j in 0..ns {
+            c[4 * j] = 1.0;
+            c[4 * j + 1] = 0.2;
+            c[4 * j + 2] = 0.2;
+            c[4 * j + 3] = 2.0;
+        }
+        let base = 4 * ns;
+        for i in 0..nw {
+            c[base + i] = 1.0;
+        }
+        c[base + nw] = 0.2;
+        c[base + nw + 1] = 0.05;
+        c
+    }
+
+    /// The modes that read a state best, from each span's (φL, φR, C, z_L, z_R, on the
+    /// surface): on the surface where it is (n < 1); C from the shallower junction's
+    /// tangency where C is above half that junction's z^(n+1) (near a regime change);
+    /// and where C ≤ 0 (a monotone span without even a virtual minimum); C from ω otherwise.
+    pub fn modes_for(&self, spans: &[(f64, f64, f64, f64, f64, bool)]) -> Vec<SpanMode> {
+        let np1 = self.terrain.n + 1.0;
+        spans
+            .iter()
+            .map(|&(_, _, c, z_l, z_r, surface)| {
+                if surface && self.terrain.n < 1.0 {
+                    SpanMode::Surface
+                } else if c <= 0.0 || c > 0.5 * z_l.min(z_r).powf(np1) {
+                    if z_l <= z_r {
+                        SpanMode::Left
+                    } else {
+                        SpanMode::Right
+                    }
+                } else {
+                    SpanMode::Omega
+                }
+            })
+            .collect()
+    }
+
+    pub(super) fn modes_of_state(&self, st: &GeneralState) -> Vec<SpanMode> {
+        let v: Vec<_> = st
+            .spans
+            .iter()
+            .map(|s| {
+                (
+                    s.phi_l,
+                    s.phi_r,
+                    s.c,
+                    s.z_l,
+                    s.z_r,
+                    s.regime == Regime::Surface,
+                )
+            })
+            .collect();
+        self.modes_for(&v)
+    }
+
+    /// The unknown ω of span j read in `mode`, from its state.
+    pub(super) fn omega_for(&self, s: &Span, mode: SpanMode, gap: f64) -> f64 {
+        match mode {
+            SpanMode::Surface => s.flat / gap,
+            SpanMode::Omega => (s.c / (s.z_l * s.z_r).powf(0.5 * (self.terrain.n + 1.0))).ln(),
+            _ => 0.0,
+        }
+    }
+
+    /// The unknowns `y` of state `st` re-read in new modes (only ω changes).
+    pub(super) fn remap(
+        &self,
+        y: &DVector<f64>,
+        st: &GeneralState,
+        modes: &[SpanMode],
+    ) -> DVector<f64> {
+        let mut y = y.clone();
+        for (j, s) in st.spans.iter().enumerate() {
+            let gap = self.layout.stations[j + 1] - self.layout.stations[j];
+            y[4 * j + 3] = self.omega_for(s, modes[j], gap);
+        }
+        y
+    }
+}
