@@ -4,6 +4,7 @@
 //! Everything is written in the ratio q = z_m / z_c ∈ [0, 1), passed as `lq = ln q`
 //! (`-inf` for q = 0, the lift-off regime of n < 1), so that z_m ≪ z_c loses no accuracy.
 
+use crate::numerics::{exprel, pow_pos, pw, x_minus_sin};
 use crate::quadrature::{gl10, gl12, gl16, gl4, gl5, gl6, gl8, tanh_sinh, GaussLegendre, TanhSinh};
 
 /// How accurately the integrals of an evaluation are wanted. [`Accuracy::FULL`] (round-off)
@@ -55,31 +56,6 @@ impl Accuracy {
     #[inline]
     fn rough(self) -> bool {
         self.0 >= Self::ROUGH_RULES
-    }
-}
-
-/// exprel(x) = (e^x − 1)/x, with exprel(0) = 1.
-#[inline]
-pub fn exprel(x: f64) -> f64 {
-    if x.abs() < 1e-5 {
-        1.0 + x * (0.5 + x / 6.0)
-    } else {
-        x.exp_m1() / x
-    }
-}
-
-/// x − sin x without cancellation for small x.
-#[inline]
-pub fn x_minus_sin(x: f64) -> f64 {
-    if x.abs() < 0.25 {
-        // x^3/6 - x^5/120 + x^7/5040 - x^9/362880 + x^11/39916800
-        let x2 = x * x;
-        x * x2
-            * (1.0 / 6.0
-                - x2 * (1.0 / 120.0
-                    - x2 * (1.0 / 5040.0 - x2 * (1.0 / 362_880.0 - x2 / 39_916_800.0))))
-    } else {
-        x - x.sin()
     }
 }
 
@@ -261,29 +237,6 @@ fn shape_integral_any(n: f64, lq: f64, acc: Accuracy) -> f64 {
         e += np1;
     }
     total
-}
-
-/// x^e for x ≥ 0, by multiplication or a square root for the exponents n = 1 (the paper's
-/// terrain) gives (1, 2, 1/2): `powf` is the most frequent transcendental call of an
-/// evaluation.
-#[inline]
-pub(crate) fn pw(x: f64, e: f64) -> f64 {
-    if e == 2.0 {
-        x * x
-    } else if e == 1.0 {
-        x
-    } else if e == 0.5 {
-        x.sqrt()
-    } else {
-        x.powf(e)
-    }
-}
-
-/// x^a for x > 0 as exp(a ln x): about half the cost of `powf`, and as accurate here,
-/// where |a ln x| is of order one (the error is that of the exponent, ~1e-16 relative).
-#[inline]
-pub fn pow_pos(x: f64, a: f64) -> f64 {
-    (a * x.ln()).exp()
 }
 
 /// u^{n+1} − q^{n+1} at u = q + δ, without cancellation.

@@ -24,9 +24,10 @@ pub use problem::{unknown_count, GeneralProblem};
 use nalgebra::DVector;
 
 use crate::error::{Error, Result};
+use crate::numerics::pw;
 use crate::params::TrackSystem;
 use crate::quadrature::gl16;
-use crate::section::{length_excess, pw, shape_integral};
+use crate::section::{length_excess, shape_integral};
 use crate::suspension::SuspensionState;
 
 /// What the general model adds to a track system: where the CG is, where the road wheels

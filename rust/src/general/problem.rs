@@ -5,8 +5,9 @@ use nalgebra::DVector;
 
 use super::*;
 use crate::error::Result;
+use crate::numerics::{pw, x_minus_sin};
 use crate::params::{Terrain, TrackSystem};
-use crate::section::{pw, x_minus_sin, Wheel};
+use crate::section::Wheel;
 use crate::solve::{self};
 use crate::suspension::{Suspension, SuspensionState};
 

@@ -3,8 +3,9 @@
 
 use super::{length_scale, Problem, State};
 use crate::error::{Error, Result};
+use crate::numerics::x_minus_sin;
 use crate::params::Terrain;
-use crate::section::{shape_integral_dlq, span_integrals_acc, x_minus_sin, Accuracy, Wheel};
+use crate::section::{shape_integral_dlq, span_integrals_acc, Accuracy, Wheel};
 use crate::suspension::SuspensionState;
 use nalgebra::{Matrix3, Vector3};
 
