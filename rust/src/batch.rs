@@ -253,11 +253,7 @@ impl PointResult {
 
 /// Solve the points `range` of a line, each result written to its slot of `out` (as long
 /// as the range).
-fn solve_line(
-    input: &BatchInput,
-    range: std::ops::Range<usize>,
-    out: &mut [std::mem::MaybeUninit<PointResult>],
-) {
+fn solve_line(input: &BatchInput, range: std::ops::Range<usize>, out: &mut [PointResult]) {
     assert_eq!(out.len(), range.len(), "a slot for each point of the line");
     if let Some(index) = input.index {
         // the line's inputs gathered first: in a tight loop many loads are in flight at
@@ -340,7 +336,7 @@ fn solve_line(
             local.clear();
             last = None;
         }
-        out[i - first].write(result);
+        out[i - first] = result;
     }
 }
 
@@ -447,9 +443,18 @@ pub fn solve_batch(
         LINE
     };
     // the results written in place, line by line: one allocation for the batch, no copy
-    let mut results: Vec<PointResult> = Vec::with_capacity(p);
-    let slots = &mut results.spare_capacity_mut()[..p];
-    let run = |slots: &mut [std::mem::MaybeUninit<PointResult>]| {
+    // (each slot starts as an empty failure, which allocates nothing)
+    let mut results: Vec<PointResult> = std::iter::repeat_with(|| {
+        PointResult::Failed(Error::NoConvergence {
+            iterations: 0,
+            residual: f64::NAN,
+            reason: String::new(),
+        })
+    })
+    .take(p)
+    .collect();
+    let slots = &mut results[..];
+    let run = |slots: &mut [PointResult]| {
         slots
             .par_chunks_mut(line)
             .enumerate()
@@ -471,9 +476,6 @@ pub fn solve_batch(
             None => run(slots),
         }
     }
-    // SAFETY: every slot of the first p was written (each line fills its chunk, asserted);
-    // a panic before this point leaves the length 0, leaking the results written so far
-    unsafe { results.set_len(p) };
     Ok(results)
 }
 
