@@ -9,8 +9,9 @@ use rayon::prelude::*;
 use crate::batch::{Field, LINE};
 use crate::error::Result;
 use crate::general::{
-    solve_general, GeneralOutputs, GeneralProblem, GeneralSolution, Layout, Lu, Regime, SpanMode,
+    solve_general, GeneralOutputs, GeneralProblem, GeneralSolution, Layout, Regime, SpanMode,
 };
+use crate::linalg::JacobianInverse;
 use crate::params::{Terrain, TrackSystem};
 
 /// The inputs of a general sweep: per-point arrays of length 1 (broadcast) or `len`. The
@@ -56,7 +57,7 @@ struct Warm {
     /// The line's solutions before `y` (most recent first), in the same modes.
     prev: Vec<DVector<f64>>,
     modes: Vec<SpanMode>,
-    lu: Option<Lu>,
+    lu: Option<JacobianInverse>,
     wheels: u32,
 }
 

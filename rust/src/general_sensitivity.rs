@@ -7,6 +7,7 @@
 use crate::batch::Field;
 use crate::error::{Error, Result};
 use crate::general::{solve_general, GeneralOutputs, GeneralProblem, GeneralSolution, Layout};
+use crate::numerics::richardson;
 use crate::params::{Terrain, TrackSystem};
 
 /// The outputs differentiated, in the units of the public API.
@@ -152,13 +153,10 @@ pub fn general_sensitivity(
             Param::CgOffset => 1e-3 * track.road_wheel_span,
             _ => 1e-3 * v.abs().max(1e-12),
         };
-        let central = |h: f64| -> Result<[f64; 8]> {
-            let (a, b) = (solve_at(*p, v + h)?, solve_at(*p, v - h)?);
-            Ok(std::array::from_fn(|i| (a[i] - b[i]) / (2.0 * h)))
-        };
-        if let (Ok(d1), Ok(d2)) = (central(h), central(2.0 * h)) {
-            for i in 0..nout {
-                derivative[i * params.len() + j] = (4.0 * d1[i] - d2[i]) / 3.0;
+        // steps 2h and h
+        if let Ok(d) = richardson(2.0 * h, |dv| solve_at(*p, v + dv).map(|a| a.to_vec())) {
+            for (i, di) in d.iter().enumerate() {
+                derivative[i * params.len() + j] = *di;
             }
         }
     }

@@ -8,6 +8,7 @@ pub mod error;
 pub mod general;
 pub mod general_batch;
 pub mod general_sensitivity;
+pub mod linalg;
 pub mod numerics;
 pub mod outputs;
 pub mod params;

@@ -1,6 +1,8 @@
 //! Elementary functions the integrals and the suspension geometry need without
 //! cancellation: relative exponentials, x − sin x, powers of positive numbers, the sine and
-//! cosine of small angles, cosh and sinh(x)/x near 0 by their series.
+//! cosine of small angles, cosh and sinh(x)/x near 0 by their series; and the two
+//! numerical helpers both models' solvers share: the scale that caps a Newton step, and
+//! derivatives by Richardson-extrapolated central differences.
 
 /// exprel(x) = (e^x − 1)/x, with exprel(0) = 1.
 #[inline]
@@ -156,5 +158,57 @@ pub fn sinhc_drop(x0: f64, x1: f64, dx: f64) -> f64 {
                 .sum::<f64>()
     } else {
         sinhc_m1(x0) - sinhc_m1(x1)
+    }
+}
+
+/// The factor (at most 1) that brings every component of a Newton step `dy` within its
+/// cap, `|dy_i| <= caps_i`, keeping its direction.
+#[inline]
+pub fn step_scale<'a>(dy: impl IntoIterator<Item = &'a f64>, caps: &[f64]) -> f64 {
+    let mut scale: f64 = 1.0;
+    for (d, c) in dy.into_iter().zip(caps) {
+        if d.abs() > *c {
+            scale = scale.min(c / d.abs());
+        }
+    }
+    scale
+}
+
+/// d/dx of a vector function at 0 by Richardson's extrapolation of central differences
+/// with steps h and h/2: (4 D(h/2) − D(h)) / 3, error O(h⁴).
+pub fn richardson<E>(
+    h: f64,
+    f: impl Fn(f64) -> std::result::Result<Vec<f64>, E>,
+) -> std::result::Result<Vec<f64>, E> {
+    let (p1, m1) = (f(h)?, f(-h)?);
+    let (p2, m2) = (f(0.5 * h)?, f(-0.5 * h)?);
+    Ok((0..p1.len())
+        .map(|i| {
+            let d1 = (p1[i] - m1[i]) / (2.0 * h);
+            let d2 = (p2[i] - m2[i]) / h;
+            (4.0 * d2 - d1) / 3.0
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Richardson's derivative is exact for polynomials up to degree 4 (to round-off) and
+    /// fourth order beyond; the step scale caps the largest ratio and keeps small steps.
+    #[test]
+    fn richardson_is_fourth_order_and_step_scale_caps() {
+        let poly = |x: f64| -> Result<Vec<f64>, ()> {
+            Ok(vec![1.0 + 2.0 * x - x.powi(3) + 0.5 * x.powi(4)])
+        };
+        let d = richardson(0.1, poly).unwrap();
+        assert!((d[0] - 2.0).abs() < 1e-13, "{d:?}");
+        let e =
+            |h: f64| (richardson(h, |x: f64| Ok::<_, ()>(vec![x.exp()])).unwrap()[0] - 1.0).abs();
+        assert!(e(0.1) / e(0.05) > 14.0, "{} {}", e(0.1), e(0.05));
+        assert_eq!(richardson(0.1, |_| Err::<Vec<f64>, _>("no")), Err("no"));
+        assert_eq!(step_scale(&[0.5, -6.0, 1.0], &[1.0, 3.0, 2.0]), 0.5);
+        assert_eq!(step_scale(&[0.5, 1.0], &[1.0, 3.0]), 1.0);
     }
 }

@@ -12,6 +12,7 @@
 
 use crate::batch::Field;
 use crate::error::{Error, Result};
+use crate::numerics::richardson;
 use crate::outputs::{Outputs, COLUMN_NAMES};
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::solve::{solve_problem, Problem, Solution, State};
@@ -153,20 +154,6 @@ pub fn sensitivity(
 /// The relative step of the partial derivatives: ~ε^{1/5}, where the fourth-order
 /// difference's truncation (~h⁴) and round-off (~ε/h) balance.
 const STEP: f64 = 1e-3;
-
-/// d/dx of a vector function at 0 by Richardson's extrapolation of central differences
-/// with steps h and h/2: (4 D(h/2) − D(h)) / 3, error O(h⁴).
-fn richardson(h: f64, f: impl Fn(f64) -> Result<Vec<f64>>) -> Result<Vec<f64>> {
-    let (p1, m1) = (f(h)?, f(-h)?);
-    let (p2, m2) = (f(0.5 * h)?, f(-0.5 * h)?);
-    Ok((0..p1.len())
-        .map(|i| {
-            let d1 = (p1[i] - m1[i]) / (2.0 * h);
-            let d2 = (p2[i] - m2[i]) / h;
-            (4.0 * d2 - d1) / 3.0
-        })
-        .collect())
-}
 
 /// Sensitivities around an already converged solution.
 /// `with_steps`: also the finite changes for one more road wheel / roller (two solves).

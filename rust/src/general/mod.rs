@@ -17,7 +17,7 @@ pub mod outputs;
 mod problem;
 
 pub use curve::GeneralCurve;
-pub use newton::{invert, solve_general, GeneralSolution, Lu, NewtonOutcome, RunOutcome, Stop};
+pub use newton::{solve_general, GeneralSolution, NewtonOutcome, RunOutcome, Stop};
 pub use outputs::GeneralOutputs;
 pub use problem::{unknown_count, GeneralProblem};
 
@@ -454,7 +454,6 @@ mod tests {
     use super::*;
     use crate::params::{Geometry, Terrain};
     use crate::solve;
-    use nalgebra::DMatrix;
 
     /// Spans alike come out of the memo as they would from their own evaluation: the
     /// shape the same to the bit, the positions moved to the station and the extent
@@ -488,26 +487,5 @@ mod tests {
         }
         // every span alike: computed once
         assert_eq!(memo.0.len(), 1);
-    }
-
-    #[test]
-    fn invert_matches_the_generic_inverse_and_refuses_singular_matrices() {
-        // deterministic, well-conditioned but pivoting-heavy matrices of the model's sizes
-        for n in [1usize, 2, 5, 13, 33] {
-            let a = DMatrix::from_fn(n, n, |i, j| {
-                let x = ((i * 7 + j * 13 + 3) % 17) as f64 / 17.0 - 0.5;
-                x + if (i + 3) % n == j { 2.0 } else { 0.0 }
-            });
-            let ours = invert(a.clone()).unwrap();
-            let theirs = a.clone().try_inverse().unwrap();
-            let err = (&ours - &theirs).abs().max();
-            assert!(err <= 1e-12 * theirs.abs().max(), "n = {n}: {err:e}");
-            let id = &a * &ours - DMatrix::identity(n, n);
-            assert!(id.abs().max() <= 1e-12, "n = {n}");
-        }
-        let mut s = DMatrix::identity(4, 4);
-        s.set_row(2, &s.row(1).clone_owned());
-        assert!(invert(s).is_none());
-        assert!(invert(DMatrix::zeros(3, 2)).is_none());
     }
 }

@@ -5,6 +5,8 @@ use nalgebra::{DMatrix, DVector};
 
 use super::*;
 use crate::error::{Error, OutsideReason, Result};
+use crate::linalg::{invert, JacobianInverse};
+use crate::numerics::step_scale;
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::solve::{self, ACCEPT, POLISHED, TOLERANCE};
 
@@ -151,8 +153,8 @@ impl GeneralProblem<'_> {
         y0: DVector<f64>,
         modes: &[SpanMode],
         max_iter: usize,
-        lu_in: Option<Lu>,
-    ) -> (NewtonOutcome, Option<Lu>) {
+        lu_in: Option<JacobianInverse>,
+    ) -> (NewtonOutcome, Option<JacobianInverse>) {
         let mut lu = lu_in;
         let out = self.newton_inner(y0, modes, max_iter, &mut lu);
         (out, lu)
@@ -163,7 +165,7 @@ impl GeneralProblem<'_> {
         y0: DVector<f64>,
         modes: &[SpanMode],
         max_iter: usize,
-        lu: &mut Option<Lu>,
+        lu: &mut Option<JacobianInverse>,
     ) -> NewtonOutcome {
         let mut y = y0;
         let Some(first) = self.evaluate(&y, modes, None) else {
@@ -220,12 +222,7 @@ impl GeneralProblem<'_> {
                 *lu = None;
                 continue;
             }
-            let mut cap: f64 = 1.0;
-            for (d, c) in dy.iter().zip(caps.iter()) {
-                if d.abs() > *c {
-                    cap = cap.min(c / d.abs());
-                }
-            }
+            let cap = step_scale(dy.iter(), caps.as_slice());
             let f0 = st.f.norm_squared();
             let mut lam = cap;
             let mut accepted = None;
@@ -345,72 +342,6 @@ impl GeneralProblem<'_> {
             reason: "span regimes kept changing",
         })
     }
-}
-
-/// The inverse of an (approximate) Jacobian of the general problem: a difference
-/// Jacobian's, then Broyden-updated.
-pub type Lu = DMatrix<f64>;
-
-/// The inverse of a square matrix by Gauss–Jordan elimination with partial pivoting, on
-/// contiguous rows (the inner loops vectorize: ~4× fewer instructions than the generic
-/// column-major inverse at the general model's 5N − 2 unknowns). None if singular.
-pub fn invert(a: DMatrix<f64>) -> Option<DMatrix<f64>> {
-    let n = a.nrows();
-    if n != a.ncols() {
-        return None;
-    }
-    let w = 2 * n;
-    // [A | I], row-major
-    let mut m = vec![0.0; n * w];
-    for i in 0..n {
-        for j in 0..n {
-            m[i * w + j] = a[(i, j)];
-        }
-        m[i * w + n + i] = 1.0;
-    }
-    for c in 0..n {
-        let p = (c..n)
-            .max_by(|&x, &y| m[x * w + c].abs().total_cmp(&m[y * w + c].abs()))
-            .unwrap_or(c);
-        let piv = m[p * w + c];
-        if piv == 0.0 || !piv.is_finite() {
-            return None;
-        }
-        if p != c {
-            for j in 0..w {
-                m.swap(p * w + j, c * w + j);
-            }
-        }
-        let inv_piv = 1.0 / piv;
-        for v in &mut m[c * w + c..(c + 1) * w] {
-            *v *= inv_piv;
-        }
-        // the columns left of c are eliminated already: only c .. 2n change
-        let (lo, hi) = (c, w);
-        let (before, rest) = m.split_at_mut(c * w);
-        let (pivot_row, after) = rest.split_at_mut(w);
-        let pivot = &pivot_row[lo..hi];
-        let eliminate = |row: &mut [f64]| {
-            let f = row[c];
-            if f != 0.0 {
-                let dst = &mut row[lo..hi];
-                let len = dst.len();
-                // equal lengths, known to the compiler: the loop vectorizes
-                for (x, &y) in dst.iter_mut().zip(&pivot[..len]) {
-                    *x -= f * y;
-                }
-            }
-        };
-        before.chunks_exact_mut(w).for_each(eliminate);
-        after.chunks_exact_mut(w).for_each(eliminate);
-    }
-    let mut out = DMatrix::zeros(n, n);
-    for i in 0..n {
-        for j in 0..n {
-            out[(i, j)] = m[i * w + n + j];
-        }
-    }
-    out.iter().all(|v| v.is_finite()).then_some(out)
 }
 
 /// Why a Newton run stopped short, with its last iterate.

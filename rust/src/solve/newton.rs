@@ -3,8 +3,10 @@
 
 use super::{Problem, State, ACCEPT, TOLERANCE};
 use crate::error::Error;
+use crate::linalg::solve3;
+use crate::numerics::step_scale;
 use crate::section::Accuracy;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
 impl Problem<'_> {
     /// Newton's iteration from y0 with the analytic Jacobian and a backtracking line search
@@ -100,14 +102,7 @@ impl Problem<'_> {
                     }
                 }
             }
-            let caps = [1.0, 3.0, 2.0];
-            let mut scale: f64 = 1.0;
-            for i in 0..3 {
-                if dy[i].abs() > caps[i] {
-                    scale = scale.min(caps[i] / dy[i].abs());
-                }
-            }
-            dy *= scale;
+            dy *= step_scale(dy.iter(), &[1.0, 3.0, 2.0]);
             let m0 = merit(&st);
             let acc = next_accuracy(worst);
             let mut lam = 1.0;
@@ -157,50 +152,6 @@ impl Problem<'_> {
             reason,
         })
     }
-}
-
-/// x with J x = f for a 3×3 J: Gaussian elimination with partial pivoting, written out
-/// (nalgebra's general LU costs ~4× as much here, where it runs once a Newton step); None
-/// where J is singular or not finite.
-fn solve3(j: &Matrix3<f64>, f: &Vector3<f64>) -> Option<Vector3<f64>> {
-    let mut a = [
-        [j[(0, 0)], j[(0, 1)], j[(0, 2)], f[0]],
-        [j[(1, 0)], j[(1, 1)], j[(1, 2)], f[1]],
-        [j[(2, 0)], j[(2, 1)], j[(2, 2)], f[2]],
-    ];
-    // the pivot of column c: the largest entry at or below row c, swapped up
-    fn pivot(a: &mut [[f64; 4]; 3], c: usize) -> Option<f64> {
-        let mut p = c;
-        for r in c + 1..3 {
-            if a[r][c].abs() > a[p][c].abs() {
-                p = r;
-            }
-        }
-        a.swap(c, p);
-        let v = a[c][c];
-        (v != 0.0 && v.is_finite()).then_some(v)
-    }
-    // row r less m times row c (columns c.. only)
-    fn eliminate(a: &mut [[f64; 4]; 3], r: usize, c: usize, m: f64) {
-        let rc = a[c];
-        let row = &mut a[r];
-        for k in c..4 {
-            row[k] -= m * rc[k];
-        }
-    }
-    let p0 = pivot(&mut a, 0)?;
-    let (m1, m2) = (a[1][0] / p0, a[2][0] / p0);
-    eliminate(&mut a, 1, 0, m1);
-    eliminate(&mut a, 2, 0, m2);
-    let p1 = pivot(&mut a, 1)?;
-    let m = a[2][1] / p1;
-    eliminate(&mut a, 2, 1, m);
-    let p2 = pivot(&mut a, 2)?;
-    let x2 = a[2][3] / p2;
-    let x1 = (a[1][3] - a[1][2] * x2) / p1;
-    let x0 = (a[0][3] - a[0][1] * x1 - a[0][2] * x2) / p0;
-    let x = Vector3::new(x0, x1, x2);
-    x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
 /// The accuracy the next iterate needs after one with relative residual r: 1e-3 r⁴ (see
@@ -330,28 +281,6 @@ mod tests {
         let fresh = p.evaluate(&ok.y, None).unwrap();
         assert!(ok.state.residual() < TOLERANCE && fresh.residual() < TOLERANCE);
         assert!((ok.state.s / fresh.s - 1.0).abs() < 1e-13);
-    }
-
-    /// The 3×3 solve against nalgebra's LU on random and badly scaled systems, and None
-    /// for a singular one.
-    #[test]
-    fn solve3_matches_lu() {
-        let mut u = crate::testing::uniform(7);
-        let mut rnd = || u() - 0.5;
-        for i in 0..200 {
-            let scale = 10f64.powi(i % 7 - 3);
-            let j = Matrix3::from_fn(|_, c| rnd() * if c == 1 { scale } else { 1.0 });
-            let f = Vector3::new(rnd(), rnd(), rnd());
-            let want = j.lu().solve(&f).unwrap();
-            let got = solve3(&j, &f).unwrap();
-            assert!(
-                (got - want).amax() <= 1e-10 * want.amax(),
-                "{got} vs {want}"
-            );
-            assert!((j * got - f).amax() < 1e-12);
-        }
-        let singular = Matrix3::new(1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 1.0, 1.0);
-        assert!(solve3(&singular, &Vector3::new(1.0, 1.0, 1.0)).is_none());
     }
 
     /// A run whose first iterates are evaluated coarsely returns a full-accuracy state (a
