@@ -204,3 +204,32 @@ def test_both_results_share_one_protocol(model):
     with pytest.raises(ValueError, match="points_per_span"):
         res.profile(3)
     assert repr(res).startswith(f"<trackpressure.{type(res).__name__}")
+
+
+def test_a_general_sweep_takes_the_exact_wrap_tension_on_every_path(tmp_path):
+    ks = np.geomspace(500.0, 6000.0, 5)
+    res = tp.sweep(T, k=ks, n=1.0, cg_offset=0.2, model="general", wrap_tension="exact")
+    plain = tp.sweep(T, k=ks, n=1.0, cg_offset=0.2, model="general")
+    for i in (0, 4):
+        cold = tp.solve(
+            T.replace(cg_offset=0.2), tp.Terrain(k=float(ks[i]), n=1.0), model="general", wrap_tension="exact"
+        )
+        assert res.mmp[i] == pytest.approx(cold.mmp, rel=1e-12)
+        np.testing.assert_allclose(res.wheel_load[i], cold.wheel_load, rtol=1e-11)
+    assert not np.allclose(res.mmp, plain.mmp, rtol=1e-6, atol=0)  # the choice matters
+    streamed = tp.sweep(T, k=ks, n=1.0, cg_offset=0.2, model="general", wrap_tension="exact", out=tmp_path / "w.zarr")
+    np.testing.assert_array_equal(streamed.mmp, res.mmp)
+    with pytest.raises(ValueError, match="model='general'"):
+        tp.sweep(T, k=ks, n=1.0, wrap_tension="exact")
+    with pytest.raises(tp.InvalidParameterError, match="wrap_tension"):
+        tp.sweep(T, k=ks, n=1.0, model="general", wrap_tension="loose")
+
+
+def test_a_traction_result_prints_as_a_table():
+    terrain = tp.terrain("sandy-loam").replace(K=0.025)
+    tr = tp.traction(T, terrain, slip=np.array([0.1, 0.3]))
+    text = repr(tr)
+    assert text.startswith("<trackpressure.TractionResult") and "array(" not in text
+    rows = text.splitlines()[3:5]
+    assert [float(r.split()[0]) for r in rows] == [0.1, 0.3]
+    assert float(rows[1].split()[3]) == pytest.approx(tr.drawbar_pull[1], abs=0.01)

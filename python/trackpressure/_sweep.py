@@ -28,6 +28,7 @@ from .batching import (
     unstructured_inputs,
     whole_lines,
 )
+from .errors import invalid
 from .model import Terrain, TrackSystem, check_model
 
 __all__ = ["CONVERGED", "INVALID_INPUT", "NOT_CONVERGED", "OUTSIDE_MODEL", "SweepResult", "sweep"]
@@ -229,6 +230,7 @@ def sweep(
     sensitivities: bool = False,
     outputs: Sequence[str] | None = None,
     model: str = "periodic",
+    wrap_tension: str = "continuous",
     out: Any = None,
     **vary: Any,
 ) -> Any:
@@ -258,6 +260,7 @@ def sweep(
             varied too). A general sweep keeps the outputs of :class:`GeneralResult`, the
             per-wheel ones as arrays of shape ``(*shape, road_wheels)`` and the per-span ones
             ``(*shape, road_wheels - 1)``.
+        wrap_tension: the general model's choice, as for :func:`trackpressure.solve`.
         out: a path: stream the sweep chunk by chunk into this Zarr store instead of
             holding it in memory, and return a :class:`~trackpressure.streaming.StreamedSweep`
             (one track system, k and n given, no sensitivities). An interrupted streamed
@@ -269,6 +272,7 @@ def sweep(
     aborts the sweep: it gets a status and a message. Ctrl-C stops between chunks.
     """
     check_model(model)
+    check_wrap_tension(wrap_tension, model)
     if out is not None:
         from .streaming import stream_sweep
 
@@ -290,6 +294,7 @@ def sweep(
             outputs=outputs,
             progress=cb,
             model=model,
+            wrap_tension=wrap_tension,
             **vary,
         )
     tracks: list[TrackSystem]
@@ -388,6 +393,7 @@ def sweep(
                         order=None if order is None else order[lo:hi],
                         sensitivities=sensitivities,
                         wheels=wheels,
+                        wrap_tension=wrap_tension,
                     )
                     width = hi - lo
                     # results go straight to the user's order (points solved in the Morton one)
@@ -445,6 +451,16 @@ def check_model_choices(tracks: Sequence[TrackSystem], model: str, geometry: str
             raise ValueError("sensitivities=True is available with model='periodic' only")
         if geometry != "exact":
             raise ValueError(f"geometry = {geometry!r} is invalid with model='general': must be 'exact'")
+
+
+def check_wrap_tension(wrap_tension: Any, model: str) -> None:
+    """The general model's wrap tension choice, checked (the periodic model's is the paper's)."""
+    from .model import WRAP_TENSIONS
+
+    if wrap_tension not in WRAP_TENSIONS:
+        raise invalid("wrap_tension", wrap_tension, f"one of {WRAP_TENSIONS}")
+    if wrap_tension != "continuous" and model != "general":
+        raise ValueError("wrap_tension = 'exact' needs model='general' (the periodic model is the paper's)")
 
 
 def most_wheels(tracks: Sequence[TrackSystem], road_wheels: np.ndarray | None = None) -> int:

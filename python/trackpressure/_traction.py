@@ -57,6 +57,27 @@ class TractionResult:
     hitch_height: float | None = None
     pressures: tuple[np.ndarray, ...] | None = None
 
+    def summary(self) -> str:
+        """A table of the curve: slip, thrust, compaction resistance, drawbar pull and its
+        coefficient, tractive efficiency, and the uniform-pressure drawbar pull (kN)."""
+        slip = np.atleast_1d(self.slip)
+        cols = [np.atleast_1d(np.broadcast_to(c, self.slip.shape)) for c in (
+            self.thrust, self.compaction_resistance, self.drawbar_pull, self.drawbar_pull_coefficient,
+            self.tractive_efficiency, self.uniform_drawbar_pull)]  # fmt: skip
+        lines = [
+            f"model {self.pressure.model}"
+            + (f", hitch {self.hitch_height:g} m" if self.hitch_height is not None else "")
+            + f", contact {self.contact_length:.3f} m",
+            f"{'slip':>6} {'thrust kN':>10} {'R_c kN':>8} {'DP kN':>8} {'DP/W':>7} {'eff':>6} {'DP uniform':>10}",
+        ]
+        for i, v in enumerate(slip):
+            t, r, dp, c, e, u = (float(col[i]) for col in cols)
+            lines.append(f"{v:6.3f} {t:10.2f} {r:8.2f} {dp:8.2f} {c:7.3f} {e:6.3f} {u:10.2f}")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return f"<trackpressure.TractionResult\n{self.summary()}\n>"
+
 
 def _slips(slip: Any) -> np.ndarray:
     try:

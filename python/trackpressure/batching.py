@@ -87,6 +87,7 @@ class Engine:
         order: np.ndarray | None = None,
         sensitivities: bool = False,
         wheels: int | None = None,
+        wrap_tension: str = "continuous",
     ) -> dict[str, Any]:
         """The core's batch over the points (arrays of one length, or 1): with ``order``, the
         points ``order[i]`` of the inputs in that order (the answer in that order too).
@@ -107,7 +108,8 @@ class Engine:
             fields = {name: a if len(a) == 1 else a[order] for name, a in fields.items()}
             k = k if len(k) == 1 else k[order]
             n = n if len(n) == 1 else n[order]
-        return dict(_core.solve_general_batch(base, fields, k, n, threads, list(kept), wheels))
+        exact = wrap_tension == "exact"
+        return dict(_core.solve_general_batch(base, fields, k, n, threads, list(kept), wheels, exact))
 
 
 ENGINES = {model: Engine(model) for model in ("periodic", "general")}
@@ -225,6 +227,7 @@ def solve_points(
     kept: tuple[str, ...] = OUTPUTS,
     model: str = "periodic",
     wheels: int | None = None,
+    wrap_tension: str = "continuous",
 ) -> dict[str, Any]:
     """The core's batch over the points ``part`` (k, n and the varied fields, arrays of one
     length): solved in the order :func:`points_order` gives over the inputs ``ordered_by``
@@ -232,7 +235,16 @@ def solve_points(
     order = points_order(part, ordered_by, threads)
     fields = {name: a for name, a in part.items() if name not in ("k", "n")}
     answer = ENGINES[model].solve(
-        base, fields, part["k"], part["n"], geometry, threads, kept, order=order, wheels=wheels
+        base,
+        fields,
+        part["k"],
+        part["n"],
+        geometry,
+        threads,
+        kept,
+        order=order,
+        wheels=wheels,
+        wrap_tension=wrap_tension,
     )
     if order is not None:
         # entry j was solved for point order[j]

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ._sweep import SweepResult, check_model_choices, most_wheels
+from ._sweep import SweepResult, check_model_choices, check_wrap_tension, most_wheels
 from .batching import (
     ENGINES,
     Collector,
@@ -48,6 +48,7 @@ def _solve_chunk(
     model: str = "periodic",
     kept: tuple[str, ...] | None = None,
     wheels: int | None = None,
+    wrap_tension: str = "continuous",
 ) -> dict[str, Any]:
     """Solve the points lo..hi of the C-ordered grid `shape` (runs on a worker); random
     designs (a 1-D sweep of several per-point inputs) of the periodic model in a Morton
@@ -61,15 +62,18 @@ def _solve_chunk(
         pts[name] = np.require(b[idx] if shape else np.array(b).reshape(1), np.float64, ["C", "A", "O"])
     ordered_by = unstructured_inputs(arrays, shape) if model == "periodic" else []
     kept = ENGINES[model].outputs if kept is None else kept
-    return solve_points(base, pts, ordered_by, geometry, threads, kept, model, wheels)
+    return solve_points(base, pts, ordered_by, geometry, threads, kept, model, wheels, wrap_tension)
 
 
-def _prepare(track: TrackSystem, k: Any, n: Any, geometry: str, vary: dict[str, Any], model: str) -> Any:
+def _prepare(
+    track: TrackSystem, k: Any, n: Any, geometry: str, vary: dict[str, Any], model: str, wrap_tension: str
+) -> Any:
     if not isinstance(track, TrackSystem):
         raise TypeError("the Dask sweep takes one trackpressure.TrackSystem (vary its fields with keywords)")
     check_model(model)
     check_geometry_and_fields(geometry, vary, model)
     check_model_choices([track], model, geometry)
+    check_wrap_tension(wrap_tension, model)
     arrays = {"k": as_array("k", k), "n": as_array("n", n)}
     arrays.update({name: as_array(name, v) for name, v in vary.items()})
     return arrays, broadcast_shape(arrays)
@@ -86,6 +90,7 @@ def sweep(
     threads_per_task: int = 1,
     model: str = "periodic",
     outputs: Any = None,
+    wrap_tension: str = "continuous",
     **vary: Any,
 ) -> SweepResult:
     """A :func:`trackpressure.sweep` computed on a ``distributed.Client``; gathers the
@@ -98,9 +103,9 @@ def sweep(
             whole warm-start lines.
         threads_per_task: Rust threads per task; the default 1 lets Dask's worker threads
             (one per core by default) provide the parallelism.
-        model, outputs: as for :func:`trackpressure.sweep`.
+        model, outputs, wrap_tension: as for :func:`trackpressure.sweep`.
     """
-    arrays, shape = _prepare(track, k, n, geometry, vary, model)
+    arrays, shape = _prepare(track, k, n, geometry, vary, model, wrap_tension)
     kept = ENGINES[model].kept(outputs)
     wheels = most_wheels([track], np.asarray(arrays["road_wheels"]).ravel() if "road_wheels" in arrays else None)
     total = int(np.prod(shape, dtype=np.int64))
@@ -112,7 +117,19 @@ def sweep(
     bounds = [(lo, min(total, lo + chunk)) for lo in range(0, total, chunk)]
     futures = [
         client.submit(
-            _solve_chunk, base, arrays_f, shape, lo, hi, geometry, threads_per_task, model, kept, wheels, pure=True
+            _solve_chunk,
+            base,
+            arrays_f,
+            shape,
+            lo,
+            hi,
+            geometry,
+            threads_per_task,
+            model,
+            kept,
+            wheels,
+            wrap_tension,
+            pure=True,
         )
         for lo, hi in bounds
     ]
@@ -134,6 +151,7 @@ def sweep_lazy(
     as_dataset: bool = False,
     model: str = "periodic",
     outputs: Any = None,
+    wrap_tension: str = "continuous",
     **vary: Any,
 ) -> Any:
     """The sweep as dask arrays, one per output (plus ``status``), of the broadcast shape,
@@ -147,7 +165,7 @@ def sweep_lazy(
     import dask.array as da
     from dask.delayed import delayed
 
-    arrays, shape = _prepare(track, k, n, geometry, vary, model)
+    arrays, shape = _prepare(track, k, n, geometry, vary, model, wrap_tension)
     engine = ENGINES[model]
     kept = engine.kept(outputs)
     wheels = most_wheels([track], np.asarray(arrays["road_wheels"]).ravel() if "road_wheels" in arrays else None)
@@ -163,7 +181,7 @@ def sweep_lazy(
     for r0 in range(0, shape[0], rows_per_block):
         r1 = min(shape[0], r0 + rows_per_block)
         part = delayed(_solve_chunk, pure=True)(
-            base, small, shape, r0 * row, r1 * row, geometry, threads_per_task, model, kept, wheels
+            base, small, shape, r0 * row, r1 * row, geometry, threads_per_task, model, kept, wheels, wrap_tension
         )
         bshape = (r1 - r0,) + tuple(shape[1:])
         for name in names:

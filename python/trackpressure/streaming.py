@@ -162,11 +162,13 @@ def _fingerprint(
     kept: tuple[str, ...],
     chunk: int,
     model: str = "periodic",
+    wrap_tension: str = "continuous",
 ) -> str:
     h = hashlib.sha256()
     h.update(json.dumps(base, sort_keys=True, default=str).encode())
     # (the periodic model's fingerprint as it always was: its stores resume)
-    h.update(json.dumps([geometry, list(kept), chunk] + ([] if model == "periodic" else [model])).encode())
+    extra = [] if model == "periodic" else [model, wrap_tension]
+    h.update(json.dumps([geometry, list(kept), chunk] + extra).encode())
     for name in sorted(arrays):
         a = np.ascontiguousarray(arrays[name], dtype=np.float64)
         h.update(name.encode())
@@ -187,11 +189,12 @@ def stream_sweep(
     outputs: Sequence[str] | None = None,
     progress: Callable[[int, int], None] | None = None,
     model: str = "periodic",
+    wrap_tension: str = "continuous",
     **vary: Any,
 ) -> StreamedSweep:
     """A sweep of one track system over k, n and varied fields with either model, streamed
     chunk by chunk into the Zarr store ``out`` (resuming an interrupted one)."""
-    from ._sweep import check_model_choices, most_wheels
+    from ._sweep import check_model_choices, check_wrap_tension, most_wheels
 
     zarr = _zarr()
     if not isinstance(track, TrackSystem):
@@ -199,6 +202,7 @@ def stream_sweep(
     check_model(model)
     check_geometry_and_fields(geometry, vary, model)
     check_model_choices([track], model, geometry)
+    check_wrap_tension(wrap_tension, model)
     threads = check_threads(threads)
     arrays = {"k": as_array("k", k), "n": as_array("n", n)}
     arrays.update({name: as_array(name, v) for name, v in vary.items()})
@@ -209,7 +213,7 @@ def stream_sweep(
     engine = ENGINES[model]
     wheels = most_wheels([track], np.asarray(arrays["road_wheels"]).ravel() if "road_wheels" in arrays else None)
     base = track._core_dict()
-    fingerprint = _fingerprint(base, arrays, geometry, kept, chunk, model)
+    fingerprint = _fingerprint(base, arrays, geometry, kept, chunk, model, wrap_tension)
     path = os.fspath(out)
     nchunks = max(1, -(-total // chunk))
     views = {name: np.broadcast_to(a, shape) for name, a in arrays.items()}
@@ -241,6 +245,7 @@ def stream_sweep(
                 "chunk": chunk,
                 "geometry": geometry,
                 "model": model,
+                "wrap_tension": wrap_tension,
                 "fingerprint": fingerprint,
                 "track": {key: (None if v is None else v) for key, v in track.to_dict().items()},
             }
@@ -258,7 +263,7 @@ def stream_sweep(
         part = {
             name: np.ascontiguousarray(v[idx] if shape else v.reshape(1), dtype=np.float64) for name, v in views.items()
         }
-        answer = solve_points(base, part, ordered_by, geometry, threads, kept, model, wheels)
+        answer = solve_points(base, part, ordered_by, geometry, threads, kept, model, wheels, wrap_tension)
         width = hi - lo
         status = np.broadcast_to(answer["status"], (width,))
         flags = np.broadcast_to(answer["flags"], (width,))

@@ -20,6 +20,7 @@ fn main() {
         n: &[1.0],
         fields: vec![(Field::CgOffset, &cg)],
         len: k.len(),
+        exact_wraps: false,
     };
     let t = std::time::Instant::now();
     let mut it = 0;

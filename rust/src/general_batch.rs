@@ -22,6 +22,9 @@ pub struct GeneralBatchInput<'a> {
     pub n: &'a [f64],
     pub fields: Vec<(Field, &'a [f64])>,
     pub len: usize,
+    /// The tension across each wrap less the terrain's push along it (`wrap_tension =
+    /// "exact"`), instead of continuous.
+    pub exact_wraps: bool,
 }
 
 /// The degree of the extrapolation along a line: exact through the last d + 1 solutions.
@@ -94,7 +97,7 @@ impl GeneralBatchInput<'_> {
             n: at(self.n, i),
         };
         terrain.validate()?;
-        let layout = Layout::of(&t)?;
+        let layout = Layout::of(&t)?.with_exact_wraps(self.exact_wraps);
         Ok((t, layout, terrain))
     }
 }

@@ -915,7 +915,7 @@ fn sensitivity<'py>(
 /// all) as arrays of the points, per-wheel and per-span ones as (points x wheels) and
 /// (points x wheels - 1) tables, NaN-padded to `wheels` (default: the most any point has).
 #[pyfunction]
-#[pyo3(signature = (track, overrides, k, n, threads = None, columns = None, wheels = None))]
+#[pyo3(signature = (track, overrides, k, n, threads = None, columns = None, wheels = None, exact_wraps = false))]
 #[allow(clippy::too_many_arguments)]
 fn solve_general_batch<'py>(
     py: Python<'py>,
@@ -926,6 +926,7 @@ fn solve_general_batch<'py>(
     threads: Option<usize>,
     columns: Option<Vec<String>>,
     wheels: Option<usize>,
+    exact_wraps: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     use trackpressure_core::general::outputs::{GeneralValue, GENERAL_COLUMNS};
     use trackpressure_core::general_batch::{solve_general_batch as core_gb, GeneralBatchInput};
@@ -955,6 +956,7 @@ fn solve_general_batch<'py>(
         n,
         fields,
         len,
+        exact_wraps,
     };
     let pool = checked_pool(threads)?;
     let results = py.detach(|| match &pool {
