@@ -174,6 +174,34 @@ pub fn step_scale<'a>(dy: impl IntoIterator<Item = &'a f64>, caps: &[f64]) -> f6
     scale
 }
 
+/// The backtracking line search both models' Newton iterations use: the step lengths
+/// λ = `lam0`, λ/2, … (at most 40), each `trial(λ)` evaluated (None: outside the domain), the
+/// first whose merit m (the sum of squared residuals) decreases enough is taken —
+/// m < (1 − 1e-4 λ) m0, Armijo's condition, or `also(λ, m)`; `give_up(λ)` after a failed
+/// trial ends the search early. Returns the λ taken and its evaluation.
+#[inline]
+pub fn backtrack<T>(
+    lam0: f64,
+    m0: f64,
+    mut trial: impl FnMut(f64) -> Option<(T, f64)>,
+    also: impl Fn(f64, f64) -> bool,
+    give_up: impl Fn(f64) -> bool,
+) -> Option<(f64, T)> {
+    let mut lam = lam0;
+    for _ in 0..40 {
+        if let Some((t, m)) = trial(lam) {
+            if m < (1.0 - 1e-4 * lam) * m0 || also(lam, m) {
+                return Some((lam, t));
+            }
+        }
+        lam *= 0.5;
+        if give_up(lam) {
+            break;
+        }
+    }
+    None
+}
+
 /// d/dx of a vector function at 0 by Richardson's extrapolation of central differences
 /// with steps h and h/2: (4 D(h/2) − D(h)) / 3, error O(h⁴).
 pub fn richardson<E>(
@@ -210,5 +238,35 @@ mod tests {
         assert_eq!(richardson(0.1, |_| Err::<Vec<f64>, _>("no")), Err("no"));
         assert_eq!(step_scale(&[0.5, -6.0, 1.0], &[1.0, 3.0, 2.0]), 0.5);
         assert_eq!(step_scale(&[0.5, 1.0], &[1.0, 3.0]), 1.0);
+    }
+
+    /// The line search halves until Armijo's condition holds, skips trials outside the
+    /// domain, takes the extra condition, and stops where told.
+    #[test]
+    fn backtrack_halves_to_the_first_sufficient_decrease() {
+        // merit of a step λ along a descent direction of f(y) = (y − 0.1)²: from y = 0, dy = 1
+        let merit = |lam: f64| (lam - 0.1f64).powi(2);
+        let m0 = merit(0.0);
+        let (lam, m) = backtrack(
+            1.0,
+            m0,
+            |l| Some((merit(l), merit(l))),
+            |_, _| false,
+            |_| false,
+        )
+        .unwrap();
+        assert_eq!(lam, 0.125);
+        assert!(m < m0);
+        let none = backtrack(
+            1.0,
+            m0,
+            |l| (l < 0.3).then(|| (l, merit(l))),
+            |_, _| false,
+            |_| false,
+        );
+        assert_eq!(none.map(|r| r.0), Some(0.125));
+        assert!(backtrack(1.0, m0, |l| Some((l, merit(l))), |_, _| false, |l| l < 0.3).is_none());
+        let took = backtrack(1.0, m0, |l| Some((l, merit(l))), |l, _| l == 1.0, |_| false);
+        assert_eq!(took.map(|r| r.0), Some(1.0));
     }
 }

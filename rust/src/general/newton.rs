@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector};
 use super::*;
 use crate::error::{Error, OutsideReason, Result};
 use crate::linalg::{invert, JacobianInverse};
-use crate::numerics::step_scale;
+use crate::numerics::{backtrack, step_scale};
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::solve::{self, ACCEPT, POLISHED, TOLERANCE};
 
@@ -224,23 +224,20 @@ impl GeneralProblem<'_> {
             }
             let cap = step_scale(dy.iter(), caps.as_slice());
             let f0 = st.f.norm_squared();
-            let mut lam = cap;
-            let mut accepted = None;
-            for _ in 0..40 {
-                let yn = &y + &dy * lam;
-                if let Some(sn) = self.evaluate_with(&yn, modes, Some(st.ends), scale) {
+            let accepted = backtrack(
+                cap,
+                f0,
+                |lam| {
+                    let yn = &y + &dy * lam;
+                    let sn = self.evaluate_with(&yn, modes, Some(st.ends), scale)?;
                     let f1 = sn.f.norm_squared();
-                    if f1 < f0 * (1.0 - 1e-4 * lam) || (res < TOLERANCE && f1 <= f0) {
-                        accepted = Some((yn, sn, f1));
-                        break;
-                    }
-                }
-                lam *= 0.5;
-                if !fresh && lam < 0.2 * cap {
-                    break; // a stale Jacobian: renew it rather than crawl
-                }
-            }
-            match accepted {
+                    Some(((yn, sn, f1), f1))
+                },
+                |_, f1| res < TOLERANCE && f1 <= f0,
+                // a stale Jacobian: renew it rather than crawl
+                |lam| !fresh && lam < 0.2 * cap,
+            );
+            match accepted.map(|(_, a)| a) {
                 Some((yn, sn, f1)) => {
                     // Broyden's update of the inverse (Sherman–Morrison), kept while it
                     // converges well; renewed from differences otherwise

@@ -4,7 +4,7 @@
 use super::{Problem, State, ACCEPT, TOLERANCE};
 use crate::error::Error;
 use crate::linalg::solve3;
-use crate::numerics::step_scale;
+use crate::numerics::{backtrack, step_scale};
 use crate::section::Accuracy;
 use nalgebra::Vector3;
 
@@ -105,20 +105,19 @@ impl Problem<'_> {
             dy *= step_scale(dy.iter(), &[1.0, 3.0, 2.0]);
             let m0 = merit(&st);
             let acc = next_accuracy(worst);
-            let mut lam = 1.0;
-            let mut accepted = None;
-            for _ in 0..40 {
-                let yt = y + dy * lam;
-                if let Ok(trial) = self.evaluate_with_jacobian_acc(&yt, Some(&st), acc) {
+            let accepted = backtrack(
+                1.0,
+                m0,
+                |lam| {
+                    let yt = y + dy * lam;
+                    let trial = self.evaluate_with_jacobian_acc(&yt, Some(&st), acc).ok()?;
                     let m = merit(&trial.0);
-                    if m < (1.0 - 1e-4 * lam) * m0 || (lam < 1e-3 && m < m0) {
-                        accepted = Some((yt, trial));
-                        break;
-                    }
-                }
-                lam *= 0.5;
-            }
-            let Some((yt, (s, j))) = accepted else {
+                    Some(((yt, trial), m))
+                },
+                |lam, m| lam < 1e-3 && m < m0,
+                |_| false,
+            );
+            let Some((_, (yt, (s, j)))) = accepted else {
                 break FailureReason::LineSearchFailed;
             };
             let tiny = (yt - y).amax() < 1e-15;
