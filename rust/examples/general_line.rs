@@ -1,8 +1,9 @@
 //! One sweep line of the general model (vehicle I, cg 0.3 m, 128 k values), for profiling:
 //! `valgrind --tool=callgrind target/release/examples/general_line 5`.
-use trackpressure_core::batch::Field;
-use trackpressure_core::general_batch::{solve_general_batch, GeneralBatchInput};
+use trackpressure_core::batch::{BatchInput, Field, PointResult};
+use trackpressure_core::general_batch::solve_general_batch;
 use trackpressure_core::presets::paper_vehicle;
+use trackpressure_core::Geometry;
 
 fn main() {
     let reps: usize = std::env::args()
@@ -14,21 +15,26 @@ fn main() {
         .map(|i| 300.0 * (1e4f64 / 300.0).powf(i as f64 / 127.0))
         .collect();
     let cg = [0.3];
-    let input = GeneralBatchInput {
-        track: &track,
+    let input = BatchInput {
+        base: &track,
+        overrides: vec![(Field::CgOffset, &cg)],
         k: &k,
         n: &[1.0],
-        fields: vec![(Field::CgOffset, &cg)],
-        len: k.len(),
-        exact_wraps: false,
+        geometry: Geometry::Exact,
+        sensitivities: false,
+        neighbours: false,
+        index: None,
     };
     let t = std::time::Instant::now();
     let mut it = 0;
     for _ in 0..reps {
-        let out = solve_general_batch(&input);
+        let out = solve_general_batch(&input, false).expect("one length");
         it = out
             .iter()
-            .map(|o| o.as_ref().unwrap().iterations)
+            .map(|o| match o {
+                PointResult::Ok(o, _) => o.iterations,
+                PointResult::Failed(e) => panic!("{e}"),
+            })
             .sum::<usize>();
     }
     println!(

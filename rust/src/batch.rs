@@ -41,11 +41,6 @@ impl Status {
             Error::OutsideModel { .. } => Status::OutsideModel,
         }
     }
-
-    /// The status of a point's outcome.
-    pub fn of_result<T>(r: &std::result::Result<T, Error>) -> Status {
-        r.as_ref().err().map_or(Status::Converged, Status::of)
-    }
 }
 
 pub use crate::params::Field;
@@ -236,13 +231,14 @@ pub fn morton_order(columns: &[&[f64]], weights: &[usize]) -> Vec<usize> {
 /// not one a point).
 #[derive(Debug, Clone)]
 #[allow(clippy::large_enum_variant)]
-pub enum PointResult {
-    Ok(Outputs, Option<Box<nalgebra::DMatrix<f64>>>),
+pub enum PointResult<O = Outputs> {
+    /// The point's outputs (a periodic point's sensitivities where asked for).
+    Ok(O, Option<Box<nalgebra::DMatrix<f64>>>),
     /// The point's error: its status is [`Status::of`] it.
     Failed(Error),
 }
 
-impl PointResult {
+impl<O> PointResult<O> {
     pub fn status(&self) -> Status {
         match self {
             PointResult::Ok(..) => Status::Converged,

@@ -6,26 +6,13 @@
 use nalgebra::DVector;
 use rayon::prelude::*;
 
-use crate::batch::{Field, LINE};
+use crate::batch::{BatchInput, PointResult, LINE};
 use crate::error::Result;
 use crate::general::{
     solve_general, GeneralOutputs, GeneralProblem, GeneralSolution, Layout, Regime, SpanMode,
 };
 use crate::linalg::JacobianInverse;
 use crate::params::{Terrain, TrackSystem};
-
-/// The inputs of a general sweep: per-point arrays of length 1 (broadcast) or `len`. The
-/// layout is the track system's own (`cg_offset` may be one of the fields varied).
-pub struct GeneralBatchInput<'a> {
-    pub track: &'a TrackSystem,
-    pub k: &'a [f64],
-    pub n: &'a [f64],
-    pub fields: Vec<(Field, &'a [f64])>,
-    pub len: usize,
-    /// The tension across each wrap less the terrain's push along it (`wrap_tension =
-    /// "exact"`), instead of continuous.
-    pub exact_wraps: bool,
-}
 
 /// The degree of the extrapolation along a line: exact through the last d + 1 solutions.
 /// Measured on 100 cg_offset × 1000 k (vehicle I): degree 2 4.2 Newton iterations a point,
@@ -77,29 +64,14 @@ impl Warm {
     }
 }
 
-fn at(a: &[f64], i: usize) -> f64 {
-    if a.len() == 1 {
-        a[0]
-    } else {
-        a[i]
-    }
-}
-
-impl GeneralBatchInput<'_> {
-    fn point(&self, i: usize) -> Result<(TrackSystem, Layout, Terrain)> {
-        let mut t = self.track.clone();
-        for (f, a) in &self.fields {
-            f.apply(&mut t, at(a, i))?;
-        }
-        t.validate()?;
-        let terrain = Terrain {
-            k: at(self.k, i),
-            n: at(self.n, i),
-        };
-        terrain.validate()?;
-        let layout = Layout::of(&t)?.with_exact_wraps(self.exact_wraps);
-        Ok((t, layout, terrain))
-    }
+/// Point i of a general sweep: its track system (validated), its layout and its terrain.
+fn point(inp: &BatchInput, i: usize, exact_wraps: bool) -> Result<(TrackSystem, Layout, Terrain)> {
+    let t = inp.track(i)?;
+    t.validate()?;
+    let terrain = inp.terrain(i);
+    terrain.validate()?;
+    let layout = Layout::of(&t)?.with_exact_wraps(exact_wraps);
+    Ok((t, layout, terrain))
 }
 
 /// Whether a run's modes still read its solution (the checks of [`GeneralProblem::run`]).
@@ -170,35 +142,39 @@ fn solve_warm(
     Ok((sol, next))
 }
 
-/// Solve every point; results in input order.
-pub fn solve_general_batch(inp: &GeneralBatchInput) -> Vec<Result<GeneralOutputs>> {
-    let lines: Vec<usize> = (0..inp.len).step_by(LINE).collect();
-    let per_line: Vec<Vec<Result<GeneralOutputs>>> = lines
+/// Solve every point of `inp` (its geometry, sensitivities and neighbours are the periodic
+/// model's choices and are not read; `exact_wraps`: the general model's wrap tension);
+/// results in the batch's order. Fails only where the inputs do not have one length.
+pub fn solve_general_batch(
+    inp: &BatchInput,
+    exact_wraps: bool,
+) -> Result<Vec<PointResult<GeneralOutputs>>> {
+    let len = inp.checked_len()?;
+    let lines: Vec<usize> = (0..len).step_by(LINE).collect();
+    let per_line: Vec<Vec<PointResult<GeneralOutputs>>> = lines
         .par_iter()
         .map(|&lo| {
-            let hi = (lo + LINE).min(inp.len);
+            let hi = (lo + LINE).min(len);
             let mut warm: Option<Warm> = None;
             (lo..hi)
                 .map(|i| {
-                    let (t, layout, terrain) = match inp.point(i) {
-                        Ok(v) => v,
+                    let solved = point(inp, i, exact_wraps).and_then(|(t, layout, terrain)| {
+                        let (sol, next) = solve_warm(&t, &layout, terrain, warm.take())?;
+                        warm = Some(next);
+                        Ok(GeneralOutputs::new(&t, &layout, terrain, &sol))
+                    });
+                    match solved {
+                        Ok(o) => PointResult::Ok(o, None),
                         Err(e) => {
                             warm = None;
-                            return Err(e);
+                            PointResult::Failed(e)
                         }
-                    };
-                    match solve_warm(&t, &layout, terrain, warm.take()) {
-                        Ok((sol, next)) => {
-                            warm = Some(next);
-                            Ok(GeneralOutputs::new(&t, &layout, terrain, &sol))
-                        }
-                        Err(e) => Err(e),
                     }
                 })
                 .collect()
         })
         .collect();
-    per_line.into_iter().flatten().collect()
+    Ok(per_line.into_iter().flatten().collect())
 }
 
 #[cfg(test)]

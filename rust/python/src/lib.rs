@@ -9,7 +9,7 @@ use pyo3::types::PyDict;
 use rayon::prelude::*;
 use trackpressure_core::batch::{
     morton_order as core_morton_order, solve_batch as core_batch, BatchInput, Field, PointResult,
-    Status, LINE, NEIGHBOUR_LINE,
+    LINE, NEIGHBOUR_LINE,
 };
 use trackpressure_core::error::Error;
 use trackpressure_core::general::{
@@ -929,7 +929,7 @@ fn solve_general_batch<'py>(
     exact_wraps: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     use trackpressure_core::general::outputs::{GeneralValue, GENERAL_COLUMNS};
-    use trackpressure_core::general_batch::{solve_general_batch as core_gb, GeneralBatchInput};
+    use trackpressure_core::general_batch::solve_general_batch as core_gb;
     use trackpressure_core::schema::Per;
     let base = batch_track(py, track)?;
     let names: Vec<&str> = GENERAL_COLUMNS.iter().map(|(s, _)| s.name).collect();
@@ -939,34 +939,31 @@ fn solve_general_batch<'py>(
         .iter()
         .map(|(f, a)| Ok((*f, a.as_slice()?)))
         .collect::<PyResult<_>>()?;
-    let (k, n) = (k.as_slice()?, n.as_slice()?);
-    let lens = fields
-        .iter()
-        .map(|(_, a)| a.len())
-        .chain([k.len(), n.len()]);
-    let len = lens.clone().max().unwrap_or(1);
-    if lens.clone().any(|l| l != 1 && l != len) || lens.clone().any(|l| l == 0) {
-        return Err(PyValueError::new_err(
-            "the per-point arrays must all have one length (or length 1)",
-        ));
-    }
-    let input = GeneralBatchInput {
-        track: &base,
-        k,
-        n,
-        fields,
-        len,
-        exact_wraps,
+    let input = BatchInput {
+        base: &base,
+        overrides: fields,
+        k: k.as_slice()?,
+        n: n.as_slice()?,
+        geometry: Geometry::Exact,
+        sensitivities: false,
+        neighbours: false,
+        index: None,
     };
+    let len = input.checked_len().map_err(|e| to_pyerr(py, e))?;
     let pool = checked_pool(threads)?;
-    let results = py.detach(|| match &pool {
-        Some(p) => p.install(|| core_gb(&input)),
-        None => core_gb(&input),
-    });
+    let results = py
+        .detach(|| match &pool {
+            Some(p) => p.install(|| core_gb(&input, exact_wraps)),
+            None => core_gb(&input, exact_wraps),
+        })
+        .map_err(|e| to_pyerr(py, e))?;
     let wheels = wheels.unwrap_or_else(|| {
         results
             .iter()
-            .filter_map(|r| r.as_ref().ok().map(|o| o.wheel_sinkage.len()))
+            .filter_map(|r| match r {
+                PointResult::Ok(o, _) => Some(o.wheel_sinkage.len()),
+                PointResult::Failed(_) => None,
+            })
             .max()
             .unwrap_or(base.road_wheels as usize)
     });
@@ -982,20 +979,20 @@ fn solve_general_batch<'py>(
         let mut a = vec![f64::NAN; len * width];
         for (i, r) in results.iter().enumerate() {
             match (r, value) {
-                (Ok(o), GeneralValue::Point(get)) => a[i] = get(o),
-                (Ok(o), GeneralValue::Many(get)) => {
+                (PointResult::Ok(o, _), GeneralValue::Point(get)) => a[i] = get(o),
+                (PointResult::Ok(o, _), GeneralValue::Many(get)) => {
                     let v = get(o);
                     let m = v.len().min(width);
                     a[i * width..i * width + m].copy_from_slice(&v[..m]);
                 }
-                (Err(e), GeneralValue::Point(_)) => {
+                (PointResult::Failed(e), GeneralValue::Point(_)) => {
                     a[i] = match (spec.name, e.progress()) {
                         ("iterations", Some((it, _))) => it as f64,
                         ("residual", Some((_, res))) => res,
                         _ => f64::NAN,
                     }
                 }
-                (Err(_), GeneralValue::Many(_)) => {}
+                (PointResult::Failed(_), GeneralValue::Many(_)) => {}
             }
         }
         let arr = a.into_pyarray(py);
@@ -1004,15 +1001,21 @@ fn solve_general_batch<'py>(
             _ => cols.set_item(spec.name, arr.reshape([len, width])?)?,
         }
     }
-    let status: Vec<u8> = results.iter().map(|r| Status::of_result(r) as u8).collect();
+    let status: Vec<u8> = results.iter().map(|r| r.status() as u8).collect();
     let flags: Vec<u8> = results
         .iter()
-        .map(|r| r.as_ref().map_or(0, |o| o.flags))
+        .map(|r| match r {
+            PointResult::Ok(o, _) => o.flags,
+            PointResult::Failed(_) => 0,
+        })
         .collect();
     let messages: Vec<(usize, String)> = results
         .iter()
         .enumerate()
-        .filter_map(|(i, r)| r.as_ref().err().map(|e| (i, e.to_string())))
+        .filter_map(|(i, r)| match r {
+            PointResult::Ok(..) => None,
+            PointResult::Failed(e) => Some((i, e.to_string())),
+        })
         .collect();
     d.set_item("columns", cols)?;
     d.set_item("status", status.into_pyarray(py))?;
