@@ -320,8 +320,6 @@ def test_general_sweep_statuses_and_choices():
         tp.sweep(t, k=2000.0, n=1.0, cg_offset=[0.0, 0.2])
     with pytest.raises(ValueError, match="model='general'"):
         tp.sweep(t.replace(cg_offset=0.1), k=2000.0, n=1.0)
-    with pytest.raises(ValueError, match="periodic"):
-        tp.sweep(t, k=2000.0, n=1.0, model="general", sensitivities=True)
     with pytest.raises(ValueError, match="not an output"):
         tp.sweep(t, k=2000.0, n=1.0, model="general", outputs=("R1",))
 

@@ -233,3 +233,17 @@ def test_a_traction_result_prints_as_a_table():
     rows = text.splitlines()[3:5]
     assert [float(r.split()[0]) for r in rows] == [0.1, 0.3]
     assert float(rows[1].split()[3]) == pytest.approx(tr.drawbar_pull[1], abs=0.01)
+
+
+def test_a_general_sweep_gives_the_sensitivities_of_its_points():
+    t = T.replace(cg_offset=0.2)
+    ks = np.array([800.0, 3000.0])
+    res = tp.sweep(t, k=ks, n=1.0, model="general", sensitivities=True)
+    assert set(res.sensitivities) == set(tp._sensitivity.GENERAL_SENS_OUTPUTS)
+    for i, k in enumerate(ks):
+        s = tp.sensitivity(t, tp.Terrain(k=float(k), n=1.0), model="general")
+        for out in ("mmp", "pitch_deg", "idler_tension"):
+            for p in ("k", "cg_offset", "weight", "wheel_stiffness[3]"):
+                assert res.sensitivities[out][p][i] == pytest.approx(s.d(out, p), rel=1e-9, abs=1e-12), (out, p)
+        want = s.e("mmp", "weight")
+        assert res.elasticities["mmp"]["weight"][i] == pytest.approx(want, rel=1e-9)

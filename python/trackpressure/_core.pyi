@@ -202,6 +202,7 @@ def solve_general_batch(
     columns: list[str] | None = None,
     wheels: int | None = None,
     exact_wraps: bool = False,
+    sensitivities: bool = False,
 ) -> dict[str, Any]:
     """A sweep of the general model: status, flags, messages and ``columns`` {output:
     array of the points, per-wheel and per-span ones as (points x width) tables}."""

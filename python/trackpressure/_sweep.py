@@ -10,7 +10,6 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._sensitivity import SENS_OUTPUTS
 from .batching import (
     CONVERGED,
     ENGINES,
@@ -251,7 +250,8 @@ def sweep(
         sensitivities: also the derivatives of the outputs of ``trackpressure.sensitivity``
             with respect to the continuous parameters, per point (``.sensitivities[output][param]``,
             ``.elasticities[output][param]``, arrays of the sweep's shape), computed in Rust
-            (periodic model).
+            (the general model: the outputs of ``GENERAL_SENS_OUTPUTS``, by differences of
+            warm-started solves, about as costly as 50 solves a point).
         outputs: the outputs to keep (names of the model's output table; default all): the
             others are not stored, so a sweep's memory scales with what it keeps (8 bytes a
             point per output, per wheel for per-wheel ones, plus 2 for status and flags and
@@ -319,7 +319,7 @@ def sweep(
         terrains = [None]
     check_geometry_and_fields(geometry, vary, model)
     threads = check_threads(threads)
-    check_model_choices(tracks, model, geometry, sensitivities)
+    check_model_choices(tracks, model, geometry)
 
     # one point of plain numbers (the common call in a loop or an optimizer): straight to
     # the core, without the broadcasting and chunking that arrays need
@@ -418,10 +418,10 @@ def sweep(
     if sensitivities and sens_flat is not None:
         res.sensitivities = {
             o: {p: sens_flat[:, i, j].reshape(shape) for j, p in enumerate(sens_params)}
-            for i, o in enumerate(SENS_OUTPUTS)
+            for i, o in enumerate(engine.sens_outputs)
         }
         res.elasticities = {}
-        for o in SENS_OUTPUTS:
+        for o in engine.sens_outputs:
             if o not in kept:
                 continue  # its value was not kept: derivatives only
             y = getattr(res, o)
@@ -435,10 +435,10 @@ def sweep(
     return res
 
 
-def check_model_choices(tracks: Sequence[TrackSystem], model: str, geometry: str, sensitivities: bool = False) -> None:
+def check_model_choices(tracks: Sequence[TrackSystem], model: str, geometry: str) -> None:
     """What the model can do with these track systems: the periodic model refuses the
     designs it cannot represent (naming the general model), the general one the
-    linearized geometry and per-point sensitivities."""
+    linearized geometry."""
     if model == "periodic":
         for tr in tracks:
             if not tr.is_periodic:
@@ -446,11 +446,8 @@ def check_model_choices(tracks: Sequence[TrackSystem], model: str, geometry: str
                     "model = 'periodic' cannot represent a track system with a CG offset, unequal wheel "
                     "spacing or unequal springs: use model='general'"
                 )
-    else:
-        if sensitivities:
-            raise ValueError("sensitivities=True is available with model='periodic' only")
-        if geometry != "exact":
-            raise ValueError(f"geometry = {geometry!r} is invalid with model='general': must be 'exact'")
+    elif geometry != "exact":
+        raise ValueError(f"geometry = {geometry!r} is invalid with model='general': must be 'exact'")
 
 
 def check_wrap_tension(wrap_tension: Any, model: str) -> None:
@@ -522,6 +519,9 @@ def _param_value(tracks: list[TrackSystem], p: str, shape: tuple[int, ...], trac
     if p.startswith("upper_spans["):
         i = int(p[len("upper_spans[") : -1])
         vals = [t.upper_spans[i] if t.upper_spans is not None else np.nan for t in tracks]
+    elif p.startswith("wheel_stiffness["):
+        i = int(p[len("wheel_stiffness[") : -1])
+        vals = [t.wheel_stiffness[i] if t.wheel_stiffness is not None else t.suspension_stiffness for t in tracks]
     else:
         vals = [float(getattr(t, p)) for t in tracks]
     v = np.array(vals)

@@ -13,7 +13,6 @@ import numpy as np
 
 from . import _core
 from ._params import PARAMETERS
-from ._sensitivity import SENS_OUTPUTS
 from .errors import invalid
 from .model import check_geometry
 
@@ -50,6 +49,10 @@ class Engine:
         self.docs: dict[str, tuple[str, str]] = {r["name"]: (r["unit"], r["long_name"]) for r in table}
         #: {output: "" | "wheel" | "span"}
         self.per: dict[str, str] = {r["name"]: r["per"] for r in table}
+        #: the outputs a sweep's ``sensitivities=True`` differentiates
+        self.sens_outputs: tuple[str, ...] = tuple(
+            _core.SENS_OUTPUTS if model == "periodic" else _core.GENERAL_SENS_OUTPUTS
+        )
 
     def kept(self, outputs: Any) -> tuple[str, ...]:
         """The outputs a sweep keeps: all, or the named ones (each once, in the order given)."""
@@ -109,7 +112,7 @@ class Engine:
             k = k if len(k) == 1 else k[order]
             n = n if len(n) == 1 else n[order]
         exact = wrap_tension == "exact"
-        return dict(_core.solve_general_batch(base, fields, k, n, threads, list(kept), wheels, exact))
+        return dict(_core.solve_general_batch(base, fields, k, n, threads, list(kept), wheels, exact, sensitivities))
 
 
 ENGINES = {model: Engine(model) for model in ("periodic", "general")}
@@ -307,6 +310,7 @@ class Collector:
         self.messages: dict[tuple[int, ...], str] = {}
         self.sens: np.ndarray | None = None
         self.sens_params: list[str] = []
+        self.sens_outputs = eng.sens_outputs
 
     def add(self, lo: int, width: int, out: dict[str, Any], positions: np.ndarray | None = None) -> None:
         """The core's answer for the flat points lo .. lo + width (a length-1 answer, when
@@ -325,20 +329,21 @@ class Collector:
             # parameter lists (an infinite stiffness is no parameter), so the columns are
             # the union, NaN where a parameter does not enter a point
             params = list(out["sensitivity_params"])
+            nout = len(self.sens_outputs)
             if self.sens is None:
-                self.sens = np.full((len(self.status), len(SENS_OUTPUTS), 0), np.nan)
+                self.sens = np.full((len(self.status), nout, 0), np.nan)
             new = [q for q in params if q not in self.sens_params]
             if new:
                 pad = np.full(self.sens.shape[:2] + (len(new),), np.nan)
                 self.sens = np.concatenate([self.sens, pad], axis=2)
                 self.sens_params += new
             cols = [self.sens_params.index(q) for q in params]
-            block = out["sensitivities"].reshape(-1, len(SENS_OUTPUTS), len(params))
+            block = out["sensitivities"].reshape(-1, nout, len(params))
             block = np.broadcast_to(block, (width,) + block.shape[1:])
             if positions is None:
                 self.sens[lo : lo + width][:, :, cols] = block
             else:
-                self.sens[np.ix_(positions, np.arange(len(SENS_OUTPUTS)), np.asarray(cols))] = block
+                self.sens[np.ix_(positions, np.arange(nout), np.asarray(cols))] = block
 
     def result(self, inputs: dict[str, np.ndarray], tracks: Any, terrains: Any, geometry: str) -> SweepResult:
         from ._sweep import SweepResult

@@ -3,7 +3,7 @@
 //! previous point's factorized Jacobian, chord steps), cold where that fails; lines in
 //! parallel. Lines do not depend on threads or chunking, so neither do the results.
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
 use crate::batch::{BatchInput, PointResult, LINE};
@@ -11,6 +11,7 @@ use crate::error::Result;
 use crate::general::{
     solve_general, GeneralOutputs, GeneralProblem, GeneralSolution, Layout, Regime, SpanMode,
 };
+use crate::general_sensitivity::{parameter_names, point_sensitivity, GENERAL_SENS_OUTPUTS};
 use crate::linalg::JacobianInverse;
 use crate::params::{Terrain, TrackSystem};
 
@@ -142,14 +143,48 @@ fn solve_warm(
     Ok((sol, next))
 }
 
-/// Solve every point of `inp` (its geometry, sensitivities and neighbours are the periodic
-/// model's choices and are not read; `exact_wraps`: the general model's wrap tension);
-/// results in the batch's order. Fails only where the inputs do not have one length.
+/// The parameters a general sweep's sensitivities are laid out on: [`parameter_names`] of
+/// its first point (none where that point is invalid).
+pub fn sensitivity_parameters(inp: &BatchInput, exact_wraps: bool) -> Vec<String> {
+    match inp.len() {
+        0 => Vec::new(),
+        _ => point(inp, 0, exact_wraps)
+            .map(|(t, layout, terrain)| parameter_names(&t, &layout, terrain))
+            .unwrap_or_default(),
+    }
+}
+
+/// Solve every point of `inp` (its geometry and neighbours are the periodic model's choices
+/// and are not read; `exact_wraps`: the general model's wrap tension); with
+/// `inp.sensitivities`, each converged point also carries the derivatives of
+/// [`GENERAL_SENS_OUTPUTS`] with respect to the base track system's parameters
+/// ([`parameter_names`] of the first point: NaN where a parameter does not enter a point, or
+/// where its perturbed solves fail). Results in the batch's order. Fails only where the
+/// inputs do not have one length.
 pub fn solve_general_batch(
     inp: &BatchInput,
     exact_wraps: bool,
 ) -> Result<Vec<PointResult<GeneralOutputs>>> {
     let len = inp.checked_len()?;
+    let base_params = if inp.sensitivities {
+        sensitivity_parameters(inp, exact_wraps)
+    } else {
+        Vec::new()
+    };
+    let sensitivities = |t: &TrackSystem, layout: &Layout, terrain: Terrain| {
+        let nout = GENERAL_SENS_OUTPUTS.len();
+        let mut m = DMatrix::from_element(nout, base_params.len(), f64::NAN);
+        if let Ok(s) = point_sensitivity(t, layout, terrain) {
+            for (j, name) in base_params.iter().enumerate() {
+                if let Some(jj) = s.params.iter().position(|q| q == name) {
+                    for i in 0..nout {
+                        m[(i, j)] = s.derivative[i * s.params.len() + jj];
+                    }
+                }
+            }
+        }
+        Box::new(m)
+    };
     let lines: Vec<usize> = (0..len).step_by(LINE).collect();
     let per_line: Vec<Vec<PointResult<GeneralOutputs>>> = lines
         .par_iter()
@@ -161,10 +196,13 @@ pub fn solve_general_batch(
                     let solved = point(inp, i, exact_wraps).and_then(|(t, layout, terrain)| {
                         let (sol, next) = solve_warm(&t, &layout, terrain, warm.take())?;
                         warm = Some(next);
-                        Ok(GeneralOutputs::new(&t, &layout, terrain, &sol))
+                        let sens = inp
+                            .sensitivities
+                            .then(|| sensitivities(&t, &layout, terrain));
+                        Ok((GeneralOutputs::new(&t, &layout, terrain, &sol), sens))
                     });
                     match solved {
-                        Ok(o) => PointResult::Ok(o, None),
+                        Ok((o, sens)) => PointResult::Ok(o, sens),
                         Err(e) => {
                             warm = None;
                             PointResult::Failed(e)

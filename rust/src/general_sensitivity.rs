@@ -78,27 +78,27 @@ fn perturbed(
             t.validate()?;
             let pos = (!default_stations).then(|| l.stations.clone());
             let stiff = (!default_stiffness).then(|| l.stiffness.clone());
-            l = Layout::new(&t, l.cg_offset, pos, stiff)?;
+            // (the layout's own choices kept: the wrap tension, an external moment)
+            l = Layout::new(&t, l.cg_offset, pos, stiff)?
+                .with_exact_wraps(layout.exact_wraps)
+                .with_pitch_moment(layout.pitch_moment)?;
         }
     }
     e.validate()?;
     Ok((t, l, e))
 }
 
-/// The sensitivities at the solution `sol` of (track, layout, terrain).
-pub fn general_sensitivity(
+/// The inputs the general model's outputs are differentiated with respect to, with their
+/// values: the CG offset, the terrain, every finite wheel spring, and the continuous track
+/// fields that enter (the wheel span and the common stiffness only where the stations and
+/// the springs are the defaults they set).
+fn parameters(
     track: &TrackSystem,
     layout: &Layout,
     terrain: Terrain,
     default_stations: bool,
     default_stiffness: bool,
-) -> Result<GeneralSensitivity> {
-    let sol = solve_general(track, layout, terrain)?;
-    let base = GeneralOutputs::new(track, layout, terrain, &sol);
-    let problem = GeneralProblem::new(track, layout.clone(), terrain)?;
-    let inverse = problem
-        .jacobian(&sol.unknowns, &sol.modes, &sol.state)
-        .and_then(|j| j.try_inverse());
+) -> Vec<(String, Param, f64)> {
     let mut params: Vec<(String, Param, f64)> = vec![
         ("cg_offset".into(), Param::CgOffset, layout.cg_offset),
         ("k".into(), Param::K, terrain.k),
@@ -120,6 +120,51 @@ pub fn general_sensitivity(
             params.push((f.name().to_string(), Param::Field(f), v));
         }
     }
+    params
+}
+
+/// The names of the parameters [`general_sensitivity`] differentiates with respect to for
+/// a track system (its own stations and springs where it gives them).
+pub fn parameter_names(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Vec<String> {
+    let (dp, ds) = (
+        track.wheel_positions.is_none(),
+        track.wheel_stiffness.is_none(),
+    );
+    parameters(track, layout, terrain, dp, ds)
+        .into_iter()
+        .map(|p| p.0)
+        .collect()
+}
+
+/// [`general_sensitivity`] of a point of a sweep: its track system's own stations and
+/// springs where it gives them, the defaults otherwise.
+pub fn point_sensitivity(
+    track: &TrackSystem,
+    layout: &Layout,
+    terrain: Terrain,
+) -> Result<GeneralSensitivity> {
+    let (dp, ds) = (
+        track.wheel_positions.is_none(),
+        track.wheel_stiffness.is_none(),
+    );
+    general_sensitivity(track, layout, terrain, dp, ds)
+}
+
+/// The sensitivities at the solution `sol` of (track, layout, terrain).
+pub fn general_sensitivity(
+    track: &TrackSystem,
+    layout: &Layout,
+    terrain: Terrain,
+    default_stations: bool,
+    default_stiffness: bool,
+) -> Result<GeneralSensitivity> {
+    let sol = solve_general(track, layout, terrain)?;
+    let base = GeneralOutputs::new(track, layout, terrain, &sol);
+    let problem = GeneralProblem::new(track, layout.clone(), terrain)?;
+    let inverse = problem
+        .jacobian(&sol.unknowns, &sol.modes, &sol.state)
+        .and_then(|j| j.try_inverse());
+    let params = parameters(track, layout, terrain, default_stations, default_stiffness);
     let nout = GENERAL_SENS_OUTPUTS.len();
     let mut derivative = vec![f64::NAN; nout * params.len()];
     let solve_at = |p: Param, v: f64| -> Result<[f64; 8]> {

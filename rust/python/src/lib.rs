@@ -915,7 +915,7 @@ fn sensitivity<'py>(
 /// all) as arrays of the points, per-wheel and per-span ones as (points x wheels) and
 /// (points x wheels - 1) tables, NaN-padded to `wheels` (default: the most any point has).
 #[pyfunction]
-#[pyo3(signature = (track, overrides, k, n, threads = None, columns = None, wheels = None, exact_wraps = false))]
+#[pyo3(signature = (track, overrides, k, n, threads = None, columns = None, wheels = None, exact_wraps = false, sensitivities = false))]
 #[allow(clippy::too_many_arguments)]
 fn solve_general_batch<'py>(
     py: Python<'py>,
@@ -927,9 +927,13 @@ fn solve_general_batch<'py>(
     columns: Option<Vec<String>>,
     wheels: Option<usize>,
     exact_wraps: bool,
+    sensitivities: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     use trackpressure_core::general::outputs::{GeneralValue, GENERAL_COLUMNS};
-    use trackpressure_core::general_batch::solve_general_batch as core_gb;
+    use trackpressure_core::general_batch::{
+        sensitivity_parameters, solve_general_batch as core_gb,
+    };
+    use trackpressure_core::general_sensitivity::GENERAL_SENS_OUTPUTS;
     use trackpressure_core::schema::Per;
     let base = batch_track(py, track)?;
     let names: Vec<&str> = GENERAL_COLUMNS.iter().map(|(s, _)| s.name).collect();
@@ -945,7 +949,7 @@ fn solve_general_batch<'py>(
         k: k.as_slice()?,
         n: n.as_slice()?,
         geometry: Geometry::Exact,
-        sensitivities: false,
+        sensitivities,
         neighbours: false,
         index: None,
     };
@@ -1017,6 +1021,20 @@ fn solve_general_batch<'py>(
             PointResult::Failed(e) => Some((i, e.to_string())),
         })
         .collect();
+    if sensitivities {
+        // points x outputs x parameters, row-major, as the periodic batch's
+        let params = sensitivity_parameters(&input, exact_wraps);
+        let nsens = GENERAL_SENS_OUTPUTS.len() * params.len();
+        let mut sens = Vec::with_capacity(len * nsens);
+        for r in &results {
+            match r {
+                PointResult::Ok(_, Some(m)) => sens.extend(m.transpose().iter()),
+                _ => sens.extend(std::iter::repeat_n(f64::NAN, nsens)),
+            }
+        }
+        d.set_item("sensitivities", sens.into_pyarray(py))?;
+        d.set_item("sensitivity_params", params)?;
+    }
     d.set_item("columns", cols)?;
     d.set_item("status", status.into_pyarray(py))?;
     d.set_item("flags", flags.into_pyarray(py))?;
