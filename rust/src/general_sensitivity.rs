@@ -9,6 +9,7 @@ use crate::error::{Error, Result};
 use crate::general::{solve_general, GeneralOutputs, GeneralProblem, GeneralSolution, Layout};
 use crate::numerics::richardson;
 use crate::params::{Terrain, TrackSystem};
+use crate::sensitivity::Param;
 
 /// The outputs differentiated, in the units of the public API.
 pub const GENERAL_SENS_OUTPUTS: [&str; 8] = [
@@ -45,16 +46,6 @@ pub struct GeneralSensitivity {
     pub derivative: Vec<f64>,
 }
 
-/// One input the outputs are differentiated with respect to.
-#[derive(Debug, Clone, Copy)]
-enum Param {
-    CgOffset,
-    Stiffness(usize),
-    Field(Field),
-    K,
-    N,
-}
-
 /// The inputs with a perturbation applied.
 fn perturbed(
     track: &TrackSystem,
@@ -69,12 +60,13 @@ fn perturbed(
     let mut l = layout.clone();
     let mut e = terrain;
     match p {
-        Param::CgOffset => l.cg_offset = v,
+        // (the layout holds the CG offset and the springs the solve uses)
+        Param::Track(Field::CgOffset) => l.cg_offset = v,
         Param::Stiffness(i) => l.stiffness[i] = v,
         Param::K => e.k = v,
         Param::N => e.n = v,
-        Param::Field(f) => {
-            f.apply(&mut t, v)?;
+        p @ (Param::Track(_) | Param::Span(_)) => {
+            p.set(&mut t, &mut e, v)?;
             t.validate()?;
             let pos = (!default_stations).then(|| l.stations.clone());
             let stiff = (!default_stiffness).then(|| l.stiffness.clone());
@@ -100,7 +92,11 @@ fn parameters(
     default_stiffness: bool,
 ) -> Vec<(String, Param, f64)> {
     let mut params: Vec<(String, Param, f64)> = vec![
-        ("cg_offset".into(), Param::CgOffset, layout.cg_offset),
+        (
+            "cg_offset".into(),
+            Param::Track(Field::CgOffset),
+            layout.cg_offset,
+        ),
         ("k".into(), Param::K, terrain.k),
         ("n".into(), Param::N, terrain.n),
     ];
@@ -117,7 +113,7 @@ fn parameters(
             || (f == Field::RoadWheelSpan && !default_stations)
             || (f == Field::SuspensionStiffness && !default_stiffness);
         if !skip {
-            params.push((f.name().to_string(), Param::Field(f), v));
+            params.push((f.name().to_string(), Param::Track(f), v));
         }
     }
     params
@@ -195,7 +191,7 @@ pub fn general_sensitivity(
     for (j, (_, p, v)) in params.iter().enumerate() {
         // a step of 1e-3 relative (of 1e-3 L for the offset, which may be 0)
         let h = match p {
-            Param::CgOffset => 1e-3 * track.road_wheel_span,
+            Param::Track(Field::CgOffset) => 1e-3 * track.road_wheel_span,
             _ => 1e-3 * v.abs().max(1e-12),
         };
         // steps 2h and h

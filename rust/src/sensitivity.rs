@@ -33,11 +33,15 @@ pub const SENS_OUTPUTS: [&str; 11] = [
     "average_slope_deg",
 ];
 
-/// A parameter of the sensitivity analysis.
-#[derive(Debug, Clone, PartialEq)]
+/// A parameter the outputs of either model are differentiated with respect to.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Param {
+    /// A numeric field of the track system (the CG offset among them).
     Track(Field),
+    /// One of the given upper-run support spacings.
     Span(usize),
+    /// The spring of road wheel i (the general model).
+    Stiffness(usize),
     K,
     N,
 }
@@ -47,6 +51,7 @@ impl Param {
         match self {
             Param::Track(f) => f.name().to_string(),
             Param::Span(i) => format!("upper_spans[{i}]"),
+            Param::Stiffness(i) => format!("wheel_stiffness[{i}]"),
             Param::K => "k".into(),
             Param::N => "n".into(),
         }
@@ -56,18 +61,29 @@ impl Param {
         match self {
             Param::Track(f) => f.get(t),
             Param::Span(i) => t.upper_spans.as_ref().map_or(f64::NAN, |s| s[*i]),
+            Param::Stiffness(i) => t
+                .wheel_stiffness
+                .as_ref()
+                .map_or(t.suspension_stiffness, |s| s[*i]),
             Param::K => terrain.k,
             Param::N => terrain.n,
         }
     }
 
-    fn set(&self, t: &mut TrackSystem, terrain: &mut Terrain, v: f64) -> Result<()> {
+    pub(crate) fn set(&self, t: &mut TrackSystem, terrain: &mut Terrain, v: f64) -> Result<()> {
         match self {
             Param::Track(f) => f.apply(t, v)?,
             Param::Span(i) => {
                 if let Some(s) = t.upper_spans.as_mut() {
                     s[*i] = v;
                 }
+            }
+            Param::Stiffness(i) => {
+                let n = t.road_wheels as usize;
+                let springs = t
+                    .wheel_stiffness
+                    .get_or_insert_with(|| vec![t.suspension_stiffness; n]);
+                springs[*i] = v;
             }
             Param::K => terrain.k = v,
             Param::N => terrain.n = v,
