@@ -151,3 +151,21 @@ def test_convergence_error_is_a_runtime_error_with_diagnostics():
         tp.solve(GOOD.replace(weight=1e-6), tp.Terrain(k=1e9, n=1.0))
     assert isinstance(exc.value.iterations, int)
     assert exc.value.residual > 1e-10
+
+
+def test_replace_validates_the_changes_and_keeps_the_rest():
+    t = tp.paper_vehicle("II")
+    r = t.replace(weight=300, road_wheels=6.0, track_pitch=None)
+    assert r.weight == 300.0 and type(r.weight) is float
+    assert r.road_wheels == 6 and type(r.road_wheels) is int and r.track_pitch is None
+    assert r.replace(weight=t.weight, road_wheels=t.road_wheels, track_pitch=t.track_pitch) == t
+    assert r.to_dict() == {**t.to_dict(), "weight": 300.0, "road_wheels": 6, "track_pitch": None}
+    with pytest.raises(tp.InvalidParameterError, match="weight"):
+        t.replace(weight="heavy")
+    with pytest.raises(tp.InvalidParameterError, match="road_wheels"):
+        t.replace(road_wheels=2.5)
+    with pytest.raises(TypeError, match="nonsense"):
+        t.replace(nonsense=1.0)
+    d = t.to_dict()
+    d["weight"] = -1.0  # a copy: the track system is not changed through it
+    assert t.weight == tp.paper_vehicle("II").weight

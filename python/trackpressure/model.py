@@ -22,6 +22,12 @@ from .errors import InvalidParameterError, invalid
 ConvergenceError = _core.ConvergenceError
 
 
+#: (name, kind, valid range) of every track-system field, in table order
+_KINDS = tuple((name, spec.kind, spec.valid) for name, spec in PARAMETERS.items())
+_FIELD_NAMES = tuple(PARAMETERS)
+_REAL_KINDS = ("real", "angle", "optional real")
+
+
 @dataclass(frozen=True)
 class TrackSystem(TrackFields):
     __doc__ = (
@@ -39,16 +45,19 @@ class TrackSystem(TrackFields):
 
     def __post_init__(self) -> None:
         # the Python types of the table's kinds; the ranges are the core's to check
-        for name, spec in PARAMETERS.items():
-            v = getattr(self, name)
-            if spec.kind == "count":
-                object.__setattr__(self, name, _count(name, v, spec.valid))
-            elif spec.kind == "list":
+        fields = self.__dict__
+        for name, kind, valid in _KINDS:
+            v = fields[name]
+            if type(v) is float and kind in _REAL_KINDS:
+                continue  # (a real number already: nothing to convert)
+            if kind == "count":
+                object.__setattr__(self, name, _count(name, v, valid))
+            elif kind == "list":
                 if v is not None:
-                    object.__setattr__(self, name, _sequence(name, v, spec.valid))
-            elif v is not None or spec.kind != "optional real":
+                    object.__setattr__(self, name, _sequence(name, v, valid))
+            elif v is not None or kind != "optional real":
                 object.__setattr__(self, name, _number(name, v))
-        core = self.to_dict()
+        core = {name: fields[name] for name in _FIELD_NAMES}
         # validated once; the core keeps its own copy for repeated solves
         object.__setattr__(self, "_core_track", _core.core_track(core))
         object.__setattr__(self, "_core", core)
@@ -86,11 +95,14 @@ class TrackSystem(TrackFields):
 
     def replace(self, **changes: Any) -> TrackSystem:
         """A copy with some fields changed (validated like a new one)."""
-        return dataclasses.replace(self, **changes)
+        bad = [name for name in changes if name not in PARAMETERS]
+        if bad:
+            return dataclasses.replace(self, **changes)  # (its TypeError names the field)
+        return TrackSystem(**{**self._core, **changes})  # type: ignore[attr-defined]
 
     def to_dict(self) -> dict[str, Any]:
         """All fields as a plain dict."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        return dict(self._core)  # type: ignore[attr-defined]
 
     @property
     def nominal_ground_pressure(self) -> float:
@@ -141,12 +153,22 @@ def _sequence(name: str, v: Any, valid: str) -> tuple[float, ...]:
 
 
 def _number(name: str, v: Any) -> float:
+    if type(v) is float:  # (the common case, without the ABC check's cost)
+        return v
     if isinstance(v, bool) or not isinstance(v, numbers.Real):
         raise invalid(name, v, "a real number")
     try:
         return float(v)
     except OverflowError:
         raise invalid(name, v, "a number below 1.8e308 (a float)") from None
+
+
+#: the shear parameters' ranges: (test, the valid range in words)
+_SHEAR_CHECKS: dict[str, tuple[Callable[[float], bool], str]] = {
+    "c": (lambda v: math.isfinite(v) and v >= 0, "a finite number >= 0 kPa"),
+    "phi_deg": (lambda v: 0 < v < 90, "an angle strictly between 0 and 90 degrees"),
+    "K": (lambda v: math.isfinite(v) and v > 0, "a finite number > 0 m"),
+}
 
 
 @dataclass(frozen=True)
@@ -184,12 +206,9 @@ class Terrain:
         else:
             object.__setattr__(self, "k", _number("k", self.k))
             _core.validate_terrain(self.k, self.n)
-        checks: dict[str, tuple[Callable[[float], bool], str]] = {
-            "c": (lambda v: math.isfinite(v) and v >= 0, "a finite number >= 0 kPa"),
-            "phi_deg": (lambda v: 0 < v < 90, "an angle strictly between 0 and 90 degrees"),
-            "K": (lambda v: math.isfinite(v) and v > 0, "a finite number > 0 m"),
-        }
-        for key, (ok, valid) in checks.items():
+        if self.c is None and self.phi_deg is None and self.K is None:
+            return
+        for key, (ok, valid) in _SHEAR_CHECKS.items():
             v = getattr(self, key)
             if v is not None:
                 x = _number(key, v)
