@@ -234,3 +234,26 @@ def test_equally_spaced_slips_by_recurrence_equal_slip_by_slip():
     for j in (1, 7, 30):
         one = tp.traction_sweep(t, SANDY, slips[j], weight=[120.0, 150.0])
         np.testing.assert_allclose(all_at_once.thrust[:, j], one.thrust[:, 0], rtol=1e-12)
+
+
+def test_a_general_traction_sweep_is_traction_point_by_point():
+    terrain = tp.terrain("sandy-loam").replace(K=0.025)
+    slips = np.array([0.05, 0.2, 0.5])
+    t = tp.paper_vehicle("I")
+    cgs = np.array([-0.2, 0.1, 9.0])
+    sw = tp.traction_sweep(t, terrain, slips, model="general", cg_offset=cgs)
+    assert sw.shape == (3,) and sw.status.tolist() == [tp.CONVERGED, tp.CONVERGED, tp.INVALID_INPUT]
+    assert "cg_offset" in sw.messages[(2,)] and np.all(np.isnan(sw.drawbar_pull[2]))
+    for i in (0, 1):
+        one = tp.traction(t.replace(cg_offset=float(cgs[i])), terrain, slips, model="general")
+        np.testing.assert_array_equal(sw.drawbar_pull[i], one.drawbar_pull)
+        np.testing.assert_array_equal(sw.tractive_efficiency[i], one.tractive_efficiency)
+        assert sw.compaction_resistance[i] == pytest.approx(float(np.ravel(one.compaction_resistance)[0]))
+    hitched = tp.traction_sweep(t, [terrain, terrain], slips, model="general", hitch_height=0.8, cg_offset=[0.0, 0.1])
+    assert hitched.shape == (2, 2) and hitched.compaction_resistance.shape == (2, 2, 3)
+    one = tp.traction(t.replace(cg_offset=0.1), terrain, slips, model="general", hitch_height=0.8)
+    np.testing.assert_array_equal(hitched.drawbar_pull[1, 1], one.drawbar_pull)
+    lifted = tp.traction_sweep(t, terrain, slips, model="general", cg_offset=[0.3])
+    assert lifted.status.tolist() == [tp.OUTSIDE_MODEL] and "rising out" in lifted.messages[(0,)]
+    with pytest.raises(ValueError, match="model='general'"):
+        tp.traction_sweep(t, terrain, slips, hitch_height=0.8)

@@ -247,15 +247,17 @@ def _with_hitch(
 
 @dataclass(frozen=True)
 class TractionSweep:
-    """Traction over design × terrain points at every slip (both tracks, kN), from the
-    periodic model's pressure, computed in the Rust core (docs/model.md §12.2).
+    """Traction over design × terrain points at every slip (both tracks, kN), from either
+    model's pressure (docs/model.md §12.2).
 
     Attributes:
         slip: the slips (1-D).
         shape: the points' shape ((terrains?,) + the broadcast shape of the varied fields).
         thrust, drawbar_pull, drawbar_pull_coefficient, tractive_efficiency: arrays of
-            ``shape + (len(slip),)``; compaction_resistance: of ``shape``.
-        status: 0 converged, 1 invalid input, 2 not converged (NaN outputs there);
+            ``shape + (len(slip),)``; compaction_resistance: of ``shape`` (with a
+            ``hitch_height``, which moves the pressure with the pull, also per slip).
+        status: 0 converged, 1 invalid input, 2 not converged, 3 outside the model (NaN
+            outputs there);
         messages: {index tuple: message}; inputs: {name: array of ``shape``}.
     """
 
@@ -278,15 +280,28 @@ def traction_sweep(
     *,
     geometry: str = "exact",
     threads: int | None = None,
+    model: str = "periodic",
+    hitch_height: float | None = None,
+    front: str = "idler",
     **vary: Any,
 ) -> TractionSweep:
     """Traction of many designs (TrackSystem fields varied, broadcast like ``tp.sweep``) on
-    one or several terrains at every slip, in the Rust core: each point's pressure by the
-    periodic solver in warm-started lines, its thrust integrated over its solved curve on
-    fixed nodes (the periods as a geometric series), so a slip costs a few exponentials.
-    A bad point gets a status and a message, not an exception."""
+    one or several terrains at every slip. With the periodic model in the Rust core: each
+    point's pressure by the periodic solver in warm-started lines, its thrust integrated over
+    its solved curve on fixed nodes (the periods as a geometric series), so a slip costs a
+    few exponentials. With ``model="general"`` (``cg_offset`` among the fields; a
+    ``hitch_height`` and the ``front`` as for :func:`traction`) each point is
+    :func:`traction` of its design, point by point (milliseconds a point). A bad point gets
+    a status and a message, not an exception."""
     from ._sweep import _terrain_k_n
     from .batching import as_array, broadcast_shape, check_geometry_and_fields, check_threads
+    from .model import check_model
+
+    check_model(model)
+    if model == "general":
+        return _general_traction_sweep(track, terrain, slip, hitch_height, front, vary)
+    if hitch_height is not None:
+        raise ValueError("hitch_height needs model='general' (the pull pitches the hull)")
 
     if not isinstance(track, TrackSystem):
         raise TypeError(f"track must be a trackpressure.TrackSystem, not {type(track).__name__}")
@@ -339,6 +354,83 @@ def traction_sweep(
         drawbar_pull_coefficient=(pull / weight[:, None]).reshape(shape + (ns,)),
         tractive_efficiency=eta.reshape(shape + (ns,)),
         compaction_resistance=resist.reshape(shape),
+        status=status.reshape(shape),
+        messages=messages,
+        inputs=inputs,
+    )
+
+
+def _general_traction_sweep(
+    track: TrackSystem,
+    terrain: Terrain | list[Terrain],
+    slip: Any,
+    hitch_height: float | None,
+    front: str,
+    vary: dict[str, Any],
+) -> TractionSweep:
+    """:func:`traction_sweep` with the general model: :func:`traction` point by point."""
+    from .batching import (
+        INVALID_INPUT,
+        NOT_CONVERGED,
+        OUTSIDE_MODEL,
+        as_array,
+        broadcast_shape,
+        check_geometry_and_fields,
+    )
+    from .errors import ConvergenceError, OutsideModelError
+
+    if not isinstance(track, TrackSystem):
+        raise TypeError(f"track must be a trackpressure.TrackSystem, not {type(track).__name__}")
+    terrains = [terrain] if isinstance(terrain, Terrain) else list(terrain)
+    if not terrains or not all(isinstance(t, Terrain) for t in terrains):
+        raise TypeError("terrain must be a trackpressure.Terrain or a non-empty list of them")
+    check_geometry_and_fields("exact", vary, "general")
+    slips = np.ascontiguousarray(_slips(slip), dtype=np.float64).ravel()
+    for terr in terrains:
+        terr.shear()
+    arrays = {name: as_array(name, v) for name, v in vary.items()}
+    inner = broadcast_shape(arrays)
+    lead = (len(terrains),) if not isinstance(terrain, Terrain) else ()
+    shape = lead + inner
+    total, ns = math.prod(shape), len(slips)
+    thrust, pull = np.full((total, ns), np.nan), np.full((total, ns), np.nan)
+    coef, eta = np.full((total, ns), np.nan), np.full((total, ns), np.nan)
+    # (with a hitch the pressure, and so the compaction resistance, changes with the slip)
+    resist = np.full((total, ns) if hitch_height is not None else total, np.nan)
+    status = np.zeros(total, dtype=np.uint8)
+    messages: dict[tuple[int, ...], str] = {}
+    views = {name: np.broadcast_to(a, inner) for name, a in arrays.items()}
+    for flat in range(total):
+        index = tuple(int(j) for j in np.unravel_index(flat, shape)) if shape else ()
+        terr = terrains[index[0]] if lead else terrains[0]
+        inner_index = index[len(lead) :]
+        try:
+            fields = {name: float(v[inner_index]) for name, v in views.items()}
+            design = track.replace(**{k: (int(v) if k in ("road_wheels", "rollers") and v == int(v) else v)
+                                      for k, v in fields.items()})  # fmt: skip
+            tr = traction(design, terr, slips, model="general", hitch_height=hitch_height, front=front)
+        except OutsideModelError as e:
+            status[flat], messages[index] = OUTSIDE_MODEL, str(e)
+            continue
+        except ConvergenceError as e:
+            status[flat], messages[index] = NOT_CONVERGED, str(e)
+            continue
+        except ValueError as e:
+            status[flat], messages[index] = INVALID_INPUT, str(e)
+            continue
+        thrust[flat], pull[flat] = tr.thrust, tr.drawbar_pull
+        coef[flat], eta[flat] = tr.drawbar_pull_coefficient, tr.tractive_efficiency
+        r = np.broadcast_to(tr.compaction_resistance, slips.shape)
+        resist[flat] = r if hitch_height is not None else r[0]
+    inputs = {name: np.broadcast_to(a, shape).copy() for name, a in arrays.items()}
+    return TractionSweep(
+        slip=slips,
+        shape=shape,
+        thrust=thrust.reshape(shape + (ns,)),
+        drawbar_pull=pull.reshape(shape + (ns,)),
+        drawbar_pull_coefficient=coef.reshape(shape + (ns,)),
+        tractive_efficiency=eta.reshape(shape + (ns,)),
+        compaction_resistance=resist.reshape(shape + resist.shape[1:]),
         status=status.reshape(shape),
         messages=messages,
         inputs=inputs,
