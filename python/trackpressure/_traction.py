@@ -345,18 +345,34 @@ def traction_sweep(
             messages[index] = msg
     with np.errstate(divide="ignore", invalid="ignore"):
         eta = np.where(thrust > 0, pull * (1 - slips) / thrust, np.nan)
-    inputs = {name: np.broadcast_to(a, shape).copy() for name, a in arrays.items()}
+    return _sweep_result(slips, shape, arrays, thrust, pull, pull / weight[:, None], eta, resist, status, messages)
+
+
+def _sweep_result(
+    slips: np.ndarray,
+    shape: tuple[int, ...],
+    arrays: dict[str, np.ndarray],
+    thrust: np.ndarray,
+    pull: np.ndarray,
+    coef: np.ndarray,
+    eta: np.ndarray,
+    resist: np.ndarray,
+    status: np.ndarray,
+    messages: dict[tuple[int, ...], str],
+) -> TractionSweep:
+    """A :class:`TractionSweep` of flat per-point arrays (points x slips), shaped."""
+    ns = len(slips)
     return TractionSweep(
         slip=slips,
         shape=shape,
         thrust=thrust.reshape(shape + (ns,)),
         drawbar_pull=pull.reshape(shape + (ns,)),
-        drawbar_pull_coefficient=(pull / weight[:, None]).reshape(shape + (ns,)),
+        drawbar_pull_coefficient=coef.reshape(shape + (ns,)),
         tractive_efficiency=eta.reshape(shape + (ns,)),
-        compaction_resistance=resist.reshape(shape),
+        compaction_resistance=resist.reshape(shape + resist.shape[1:]),
         status=status.reshape(shape),
         messages=messages,
-        inputs=inputs,
+        inputs={name: np.broadcast_to(a, shape).copy() for name, a in arrays.items()},
     )
 
 
@@ -422,19 +438,7 @@ def _general_traction_sweep(
         coef[flat], eta[flat] = tr.drawbar_pull_coefficient, tr.tractive_efficiency
         r = np.broadcast_to(tr.compaction_resistance, slips.shape)
         resist[flat] = r if hitch_height is not None else r[0]
-    inputs = {name: np.broadcast_to(a, shape).copy() for name, a in arrays.items()}
-    return TractionSweep(
-        slip=slips,
-        shape=shape,
-        thrust=thrust.reshape(shape + (ns,)),
-        drawbar_pull=pull.reshape(shape + (ns,)),
-        drawbar_pull_coefficient=coef.reshape(shape + (ns,)),
-        tractive_efficiency=eta.reshape(shape + (ns,)),
-        compaction_resistance=resist.reshape(shape + resist.shape[1:]),
-        status=status.reshape(shape),
-        messages=messages,
-        inputs=inputs,
-    )
+    return _sweep_result(slips, shape, arrays, thrust, pull, coef, eta, resist, status, messages)
 
 
 __all__ = ["FRONTS", "TractionResult", "TractionSweep", "traction", "traction_sweep"]

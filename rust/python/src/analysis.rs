@@ -4,7 +4,7 @@ use super::*;
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::types::PyDict;
-use trackpressure_core::batch::{BatchInput, Field};
+use trackpressure_core::batch::BatchInput;
 use trackpressure_core::params::Geometry;
 
 /// Sensitivities of one solve: outputs, parameters, their values, the derivative matrix
@@ -141,10 +141,7 @@ pub(crate) fn traction_batch<'py>(
     let base = track_from_dict(py, track)?;
     let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
     let arrays = field_arrays(overrides, false)?;
-    let fields: Vec<(Field, &[f64])> = arrays
-        .iter()
-        .map(|(f, a)| Ok((*f, a.as_slice()?)))
-        .collect::<PyResult<_>>()?;
+    let fields = field_slices(&arrays)?;
     let input = BatchInput {
         base: &base,
         overrides: fields,

@@ -5,7 +5,7 @@ use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::types::PyDict;
 use trackpressure_core::batch::{
-    morton_order as core_morton_order, solve_batch as core_batch, BatchInput, Field, PointResult,
+    morton_order as core_morton_order, solve_batch as core_batch, BatchInput, PointResult,
 };
 use trackpressure_core::error::Error;
 use trackpressure_core::outputs::COLUMN_NAMES;
@@ -96,10 +96,7 @@ pub(crate) fn solve_batch<'py>(
     let keep = kept_columns(&COLUMN_NAMES, columns.as_deref(), "periodic")?;
     let g = Geometry::parse(geometry).map_err(|e| to_pyerr(py, e))?;
     let arrays = field_arrays(overrides, false)?;
-    let slices: Vec<(Field, &[f64])> = arrays
-        .iter()
-        .map(|(f, a)| Ok((*f, a.as_slice()?)))
-        .collect::<PyResult<_>>()?;
+    let slices = field_slices(&arrays)?;
     let input = BatchInput {
         base: &base,
         overrides: slices,
@@ -366,10 +363,7 @@ pub(crate) fn solve_general_batch<'py>(
     let names: Vec<&str> = GENERAL_COLUMNS.iter().map(|(s, _)| s.name).collect();
     let keep = kept_columns(&names, columns.as_deref(), "general")?;
     let arrays = field_arrays(overrides, true)?;
-    let fields: Vec<(Field, &[f64])> = arrays
-        .iter()
-        .map(|(f, a)| Ok((*f, a.as_slice()?)))
-        .collect::<PyResult<_>>()?;
+    let fields = field_slices(&arrays)?;
     let input = BatchInput {
         base: &base,
         overrides: fields,

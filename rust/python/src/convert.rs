@@ -312,3 +312,13 @@ pub(crate) fn output_table<'py>(py: Python<'py>, model: &str) -> PyResult<Vec<Bo
         })
         .collect()
 }
+
+/// The varied fields' arrays as slices (contiguous arrays; others are refused by numpy's error).
+pub(crate) fn field_slices<'a>(
+    arrays: &'a [(Field, PyReadonlyArray1<'_, f64>)],
+) -> PyResult<Vec<(Field, &'a [f64])>> {
+    arrays
+        .iter()
+        .map(|(f, a)| Ok((*f, a.as_slice()?)))
+        .collect()
+}
