@@ -490,15 +490,15 @@ def _one_point(
 ) -> SweepResult:
     """The sweep of one point given by scalars: the core's batch of that point and the
     result the general path builds for shape (), without the broadcasting and chunking it
-    needs for arrays (a one-point sweep then costs ~8 µs more than a solve, where the
-    general path cost ~30 µs more). The same core call as any sweep's, so the same numbers."""
+    needs for arrays, which would cost several times the solve itself. The same core call
+    as any sweep's, so the same numbers."""
     kept = kept_outputs(outputs)
     one = {name: np.array([v]) for name, v in fields.items()}
     kk, nn = np.array([k]), np.array([n])
     out = _core.solve_batch(
         track._checked(), one, kk, nn, geometry, threads, False, None if outputs is None else list(kept), False, None
     )
-    # (the SweepResult built here, not by a Collector: that costs ~4 µs more, a third of the call)
+    # (the SweepResult built here, not by a Collector, whose set-up would be a third of the call)
     messages: dict[tuple[int, ...], str] = {(): out["messages"][0][1]} if out["messages"] else {}
     inputs = {"k": kk.reshape(()), "n": nn.reshape(()), **{name: a.reshape(()) for name, a in one.items()}}
     return SweepResult(

@@ -479,7 +479,7 @@ def cmd_traction(args: argparse.Namespace) -> int:
         track = track.replace(cg_offset=args.cg_offset)
     _check_periodic(track, args.model)
     terrain = parse_terrain(args.terrain, args.terrain_file)
-    shear = {k: v for k, v in (("c", args.c), ("phi_deg", args.phi), ("K", args.K)) if v is not None}
+    shear = {k: v for k, v in (("c", args.c), ("phi_deg", args.phi_deg), ("K", args.K)) if v is not None}
     if shear:
         terrain = terrain.replace(**shear)
     slips = parse_range(args.slip, "--slip")
@@ -645,7 +645,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Compaction resistance, thrust (Janosi-Hanamoto shear over the predicted pressure), drawbar "
         "pull and tractive efficiency against slip, beside the uniform-pressure curve.",
         epilog="examples:\n  trackpressure traction I --terrain sandy-loam --K 0.025 --slip 0:0.6:31 --plot dp.png\n"
-        "  trackpressure traction II --terrain k=2000,n=1 --c 2 --phi 30 --K 0.02 --slip 0.1,0.2 --json\n"
+        "  trackpressure traction II --terrain k=2000,n=1 --c 2 --phi-deg 30 --K 0.02 --slip 0.1,0.2 --json\n"
         "  trackpressure traction I --terrain sandy-loam --K 0.025 --slip 0:0.6:13 --model general --hitch-height 0.8",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -653,7 +653,13 @@ def build_parser() -> argparse.ArgumentParser:
     tc.add_argument("--terrain", required=True, help="library name, k=...,n=... or kc=...,kphi=...,n=...")
     tc.add_argument("--slip", required=True, help="slips: a:b:count or v1,v2,... in [0, 1]")
     tc.add_argument("--c", type=float, help="cohesion, kPa (overrides the terrain's)")
-    tc.add_argument("--phi", type=float, help="angle of internal shear resistance, deg (overrides the terrain's)")
+    tc.add_argument(
+        "--phi-deg",
+        "--phi",
+        dest="phi_deg",
+        type=float,
+        help="angle of internal shear resistance phi_deg, deg (overrides the terrain's; --phi is the same)",
+    )
     tc.add_argument("--K", type=float, help="shear deformation modulus, m (the library does not give it)")
     tc.add_argument("--model", choices=MODELS, default="periodic")
     tc.add_argument("--cg-offset", type=float, metavar="M", help="CG offset toward the sprocket end, m (general)")
