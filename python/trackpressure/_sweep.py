@@ -21,13 +21,15 @@ from .batching import (
     as_array,
     broadcast_shape,
     check_geometry_and_fields,
+    check_model_choices,
     check_threads,
+    check_wrap_tension,
     kept_outputs,
+    most_wheels,
     points_order,
     unstructured_inputs,
     whole_lines,
 )
-from .errors import invalid
 from .model import Terrain, TrackSystem, check_model
 
 __all__ = ["CONVERGED", "INVALID_INPUT", "NOT_CONVERGED", "OUTSIDE_MODEL", "SweepResult", "sweep"]
@@ -433,42 +435,6 @@ def sweep(
                 with np.errstate(divide="ignore", invalid="ignore"):
                     res.elasticities[o][p] = np.where(y != 0, dv * theta / y, np.nan)
     return res
-
-
-def check_model_choices(tracks: Sequence[TrackSystem], model: str, geometry: str) -> None:
-    """What the model can do with these track systems: the periodic model refuses the
-    designs it cannot represent (naming the general model), the general one the
-    linearized geometry."""
-    if model == "periodic":
-        for tr in tracks:
-            if not tr.is_periodic:
-                raise ValueError(
-                    "model = 'periodic' cannot represent a track system with a CG offset, unequal wheel "
-                    "spacing or unequal springs: use model='general'"
-                )
-    elif geometry != "exact":
-        raise ValueError(f"geometry = {geometry!r} is invalid with model='general': must be 'exact'")
-
-
-def check_wrap_tension(wrap_tension: Any, model: str) -> None:
-    """The general model's wrap tension choice, checked (the periodic model's is the paper's)."""
-    from .model import WRAP_TENSIONS
-
-    if wrap_tension not in WRAP_TENSIONS:
-        raise invalid("wrap_tension", wrap_tension, f"one of {WRAP_TENSIONS}")
-    if wrap_tension != "continuous" and model != "general":
-        raise ValueError("wrap_tension = 'exact' needs model='general' (the periodic model is the paper's)")
-
-
-def most_wheels(tracks: Sequence[TrackSystem], road_wheels: np.ndarray | None = None) -> int:
-    """The most road wheels any point of a sweep has (the width of its per-wheel outputs)."""
-    wheels = max(t.road_wheels for t in tracks)
-    if road_wheels is not None:
-        # (only counts the core accepts: the others are invalid points)
-        valid = road_wheels[(road_wheels >= 2) & (road_wheels <= 10_000) & (road_wheels == np.round(road_wheels))]
-        if valid.size:
-            wheels = max(wheels, int(valid.max()))
-    return wheels
 
 
 def _plain_real(v: Any) -> bool:

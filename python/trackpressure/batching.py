@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -14,10 +16,11 @@ import numpy as np
 from . import _core
 from ._params import PARAMETERS
 from .errors import invalid
-from .model import check_geometry
+from .model import WRAP_TENSIONS, check_geometry
 
 if TYPE_CHECKING:
     from ._sweep import SweepResult
+    from .model import TrackSystem
 
 #: the TrackSystem fields a sweep can vary (those of sweep "general" only with model="general")
 VARIABLE = tuple(name for name, spec in PARAMETERS.items() if spec.sweep != "no")
@@ -176,6 +179,96 @@ def check_geometry_and_fields(geometry: str, vary: dict[str, Any], model: str = 
             raise ValueError(
                 f"{name} can only be varied with model='general' (the periodic model has the CG at the middle)"
             )
+
+
+def check_model_choices(tracks: Sequence[TrackSystem], model: str, geometry: str) -> None:
+    """What the model can do with these track systems: the periodic model refuses the
+    designs it cannot represent (naming the general model), the general one the
+    linearized geometry."""
+    if model == "periodic":
+        for tr in tracks:
+            if not tr.is_periodic:
+                raise ValueError(
+                    "model = 'periodic' cannot represent a track system with a CG offset, unequal wheel "
+                    "spacing or unequal springs: use model='general'"
+                )
+    elif geometry != "exact":
+        raise ValueError(f"geometry = {geometry!r} is invalid with model='general': must be 'exact'")
+
+
+def check_wrap_tension(wrap_tension: Any, model: str) -> None:
+    """The general model's wrap tension choice, checked (the periodic model's is the paper's)."""
+    if wrap_tension not in WRAP_TENSIONS:
+        raise invalid("wrap_tension", wrap_tension, f"one of {WRAP_TENSIONS}")
+    if wrap_tension != "continuous" and model != "general":
+        raise ValueError("wrap_tension = 'exact' needs model='general' (the periodic model is the paper's)")
+
+
+def most_wheels(tracks: Sequence[TrackSystem], road_wheels: np.ndarray | None = None) -> int:
+    """The most road wheels any point of a sweep has (the width of its per-wheel outputs)."""
+    wheels = max(t.road_wheels for t in tracks)
+    if road_wheels is not None:
+        # (only counts the core accepts: the others are invalid points)
+        valid = road_wheels[(road_wheels >= 2) & (road_wheels <= 10_000) & (road_wheels == np.round(road_wheels))]
+        if valid.size:
+            wheels = max(wheels, int(valid.max()))
+    return wheels
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A sweep of one track system over k, n and varied fields, checked: what a streamed or
+    a Dask sweep hands out in chunks."""
+
+    track: Any
+    #: k, n and the varied fields, un-broadcast
+    arrays: dict[str, np.ndarray]
+    shape: tuple[int, ...]
+    model: str
+    geometry: str
+    wrap_tension: str
+    #: the outputs kept
+    kept: tuple[str, ...]
+    #: the width of the per-wheel outputs
+    wheels: int
+
+    @property
+    def engine(self) -> Engine:
+        return ENGINES[self.model]
+
+    @property
+    def ordered_by(self) -> list[str]:
+        """The inputs an unstructured sweep of the periodic model is ordered by."""
+        return unstructured_inputs(self.arrays, self.shape) if self.model == "periodic" else []
+
+
+def plan(
+    track: Any,
+    k: Any,
+    n: Any,
+    vary: dict[str, Any],
+    *,
+    model: str,
+    geometry: str,
+    wrap_tension: str,
+    outputs: Any,
+    what: str,
+) -> Plan:
+    """The checked :class:`Plan` of a sweep of one track system (``what`` names the sweep in
+    the error for a list of them)."""
+    from .model import TrackSystem, check_model
+
+    if not isinstance(track, TrackSystem):
+        raise TypeError(f"{what} takes one trackpressure.TrackSystem (vary its fields with keywords)")
+    check_model(model)
+    check_geometry_and_fields(geometry, vary, model)
+    check_model_choices([track], model, geometry)
+    check_wrap_tension(wrap_tension, model)
+    arrays = {"k": as_array("k", k), "n": as_array("n", n)}
+    arrays.update({name: as_array(name, v) for name, v in vary.items()})
+    shape = broadcast_shape(arrays)
+    wheels = most_wheels([track], np.asarray(arrays["road_wheels"]).ravel() if "road_wheels" in arrays else None)
+    return Plan(track, arrays, shape, model, geometry, wrap_tension, ENGINES[model].kept(outputs), wheels)
 
 
 def broadcast_shape(arrays: dict[str, np.ndarray]) -> tuple[int, ...]:

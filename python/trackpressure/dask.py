@@ -16,18 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from ._sweep import SweepResult, check_model_choices, check_wrap_tension, most_wheels
-from .batching import (
-    ENGINES,
-    Collector,
-    as_array,
-    broadcast_shape,
-    check_geometry_and_fields,
-    solve_points,
-    unstructured_inputs,
-    whole_lines,
-)
-from .model import TrackSystem, check_model
+from ._sweep import SweepResult
+from .batching import ENGINES, Collector, plan, solve_points, unstructured_inputs, whole_lines
+from .model import TrackSystem
 
 #: Default points per task: a few seconds of work on one core.
 DEFAULT_CHUNK_POINTS = 128 * 1024
@@ -65,20 +56,6 @@ def _solve_chunk(
     return solve_points(base, pts, ordered_by, geometry, threads, kept, model, wheels, wrap_tension)
 
 
-def _prepare(
-    track: TrackSystem, k: Any, n: Any, geometry: str, vary: dict[str, Any], model: str, wrap_tension: str
-) -> Any:
-    if not isinstance(track, TrackSystem):
-        raise TypeError("the Dask sweep takes one trackpressure.TrackSystem (vary its fields with keywords)")
-    check_model(model)
-    check_geometry_and_fields(geometry, vary, model)
-    check_model_choices([track], model, geometry)
-    check_wrap_tension(wrap_tension, model)
-    arrays = {"k": as_array("k", k), "n": as_array("n", n)}
-    arrays.update({name: as_array(name, v) for name, v in vary.items()})
-    return arrays, broadcast_shape(arrays)
-
-
 def sweep(
     track: TrackSystem,
     k: Any,
@@ -105,9 +82,18 @@ def sweep(
             (one per core by default) provide the parallelism.
         model, outputs, wrap_tension: as for :func:`trackpressure.sweep`.
     """
-    arrays, shape = _prepare(track, k, n, geometry, vary, model, wrap_tension)
-    kept = ENGINES[model].kept(outputs)
-    wheels = most_wheels([track], np.asarray(arrays["road_wheels"]).ravel() if "road_wheels" in arrays else None)
+    p = plan(
+        track,
+        k,
+        n,
+        vary,
+        model=model,
+        geometry=geometry,
+        wrap_tension=wrap_tension,
+        outputs=outputs,
+        what="the Dask sweep",
+    )
+    arrays, shape, kept, wheels = p.arrays, p.shape, p.kept, p.wheels
     total = int(np.prod(shape, dtype=np.int64))
     chunk = _chunk_points(chunk_points)
     base = track._core_dict()
@@ -165,10 +151,18 @@ def sweep_lazy(
     import dask.array as da
     from dask.delayed import delayed
 
-    arrays, shape = _prepare(track, k, n, geometry, vary, model, wrap_tension)
-    engine = ENGINES[model]
-    kept = engine.kept(outputs)
-    wheels = most_wheels([track], np.asarray(arrays["road_wheels"]).ravel() if "road_wheels" in arrays else None)
+    p = plan(
+        track,
+        k,
+        n,
+        vary,
+        model=model,
+        geometry=geometry,
+        wrap_tension=wrap_tension,
+        outputs=outputs,
+        what="the Dask sweep",
+    )
+    arrays, shape, kept, wheels, engine = p.arrays, p.shape, p.kept, p.wheels, p.engine
     if not shape:
         raise ValueError("the lazy sweep needs at least one array input")
     chunk = _chunk_points(chunk_points)

@@ -20,20 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from .batching import (
-    ENGINES,
-    FLAGS_DOC,
-    STATUS_DOC,
-    as_array,
-    broadcast_shape,
-    check_geometry_and_fields,
-    check_threads,
-    kept_outputs,
-    solve_points,
-    unstructured_inputs,
-    whole_lines,
-)
-from .model import TrackSystem, check_model
+from .batching import ENGINES, FLAGS_DOC, STATUS_DOC, check_threads, plan, solve_points, whole_lines
+from .model import TrackSystem
 
 #: the store format's version (group attribute ``trackpressure_sweep``)
 FORMAT = 1
@@ -194,24 +182,22 @@ def stream_sweep(
 ) -> StreamedSweep:
     """A sweep of one track system over k, n and varied fields with either model, streamed
     chunk by chunk into the Zarr store ``out`` (resuming an interrupted one)."""
-    from ._sweep import check_model_choices, check_wrap_tension, most_wheels
-
     zarr = _zarr()
-    if not isinstance(track, TrackSystem):
-        raise TypeError("a streamed sweep takes one trackpressure.TrackSystem (no list axis)")
-    check_model(model)
-    check_geometry_and_fields(geometry, vary, model)
-    check_model_choices([track], model, geometry)
-    check_wrap_tension(wrap_tension, model)
+    p = plan(
+        track,
+        k,
+        n,
+        vary,
+        model=model,
+        geometry=geometry,
+        wrap_tension=wrap_tension,
+        outputs=outputs,
+        what="a streamed sweep",
+    )
     threads = check_threads(threads)
-    arrays = {"k": as_array("k", k), "n": as_array("n", n)}
-    arrays.update({name: as_array(name, v) for name, v in vary.items()})
-    shape = broadcast_shape(arrays)
+    arrays, shape, kept, engine, wheels = p.arrays, p.shape, p.kept, p.engine, p.wheels
     total = math.prod(shape)
     chunk = whole_lines(chunk_size if chunk_size is not None else DEFAULT_CHUNK, DEFAULT_CHUNK, "chunk_size")
-    kept = kept_outputs(outputs, model)
-    engine = ENGINES[model]
-    wheels = most_wheels([track], np.asarray(arrays["road_wheels"]).ravel() if "road_wheels" in arrays else None)
     base = track._core_dict()
     fingerprint = _fingerprint(base, arrays, geometry, kept, chunk, model, wrap_tension)
     path = os.fspath(out)
@@ -252,7 +238,7 @@ def stream_sweep(
         )
     # unstructured points: each chunk solved in a Morton order of its own points (results
     # depend on the chunk size, which the store records, not on the order of the points)
-    ordered_by = unstructured_inputs(arrays, shape) if model == "periodic" else []
+    ordered_by = p.ordered_by
     done_flags = np.asarray(group["chunk_done"][:], dtype=bool)
     done_points = sum(min(chunk, total - int(i) * chunk) for i in np.flatnonzero(done_flags))
     for c in range(nchunks):
