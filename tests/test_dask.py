@@ -128,3 +128,24 @@ def test_random_designs_follow_neighbours_in_each_task(client):
     for name in ("mmp", "sinkage", "track_tension"):
         np.testing.assert_allclose(getattr(r, name), getattr(loc, name), rtol=1e-12)
     assert np.mean(r.iterations) < 1.25 * np.mean(loc.iterations)
+
+
+def test_tasks_cancelled_with_their_inputs_are_submitted_again(client, monkeypatch):
+    """A task that a lost worker took its inputs along with ends cancelled; the sweep submits
+    it again with the inputs scattered afresh, and the result is still the local sweep's."""
+    real = client.submit
+    submitted = []
+
+    def submit(*args, **kwargs):
+        future = real(*args, **kwargs)
+        submitted.append(future)
+        if len(submitted) == 2:
+            future.cancel()  # as the scheduler does when a task's data is gone
+        return future
+
+    monkeypatch.setattr(client, "submit", submit)
+    r = tpd.sweep(T, KS, NS, client=client, chunk_points=1000)
+    chunks = -(-KS.size * NS.size // 1024)
+    assert len(submitted) == chunks + 1  # the cancelled one again, nothing else
+    loc = tp.sweep(T, k=KS, n=NS)
+    assert np.array_equal(r.mmp, loc.mmp) and np.array_equal(r.status, loc.status)

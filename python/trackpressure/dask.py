@@ -12,6 +12,7 @@ lost mid-sweep is simply retried by Dask.
 
 from __future__ import annotations
 
+from concurrent.futures import CancelledError
 from typing import Any
 
 import numpy as np
@@ -22,6 +23,8 @@ from .model import TrackSystem
 
 #: Default points per task: a few seconds of work on one core.
 DEFAULT_CHUNK_POINTS = 128 * 1024
+#: Rounds of resubmitting the tasks whose inputs a lost worker took along.
+MAX_ROUNDS = 3
 
 
 def _chunk_points(chunk_points: int | None) -> int:
@@ -99,29 +102,46 @@ def sweep(
     base = track._core_dict()
     # one scatter per array (a scattered dict would use its keys, "k", "n", as the data keys
     # and collide with a previous call's); unique keys, as a content hash could collide too
-    arrays_f = {name: client.scatter(a, broadcast=True, hash=False) for name, a in arrays.items()}
     bounds = [(lo, min(total, lo + chunk)) for lo in range(0, total, chunk)]
-    futures = [
-        client.submit(
-            _solve_chunk,
-            base,
-            arrays_f,
-            shape,
-            lo,
-            hi,
-            geometry,
-            threads_per_task,
-            model,
-            kept,
-            wheels,
-            wrap_tension,
-            pure=True,
-        )
-        for lo, hi in bounds
-    ]
     collected = Collector(total, shape, kept, model, wheels)
-    for (lo, hi), out in zip(bounds, client.gather(futures)):
-        collected.add(lo, hi - lo, out)
+    pending = list(range(len(bounds)))
+    # a worker lost mid-sweep takes its tasks along, which Dask reruns, and possibly the
+    # last copy of the scattered inputs, which it cannot: the tasks cancelled for that are
+    # submitted again with the inputs scattered afresh
+    for _ in range(MAX_ROUNDS):
+        arrays_f = {name: client.scatter(a, broadcast=True, hash=False) for name, a in arrays.items()}
+        futures = {
+            i: client.submit(
+                _solve_chunk,
+                base,
+                arrays_f,
+                shape,
+                bounds[i][0],
+                bounds[i][1],
+                geometry,
+                threads_per_task,
+                model,
+                kept,
+                wheels,
+                wrap_tension,
+                pure=True,
+            )
+            for i in pending
+        }
+        lost = []
+        for i, future in futures.items():
+            try:
+                out = future.result()
+            except CancelledError:
+                lost.append(i)
+                continue
+            lo, hi = bounds[i]
+            collected.add(lo, hi - lo, out)
+        if not lost:
+            break
+        pending = lost
+    else:
+        raise RuntimeError(f"the Dask sweep lost {len(pending)} tasks in each of {MAX_ROUNDS} rounds")
     inputs = {name: np.broadcast_to(a, shape).copy() for name, a in arrays.items()}
     return collected.result(inputs, track, None, geometry)
 
