@@ -6,8 +6,9 @@ Nothing here imports dask until it is used; install the extra with
 The broadcast grid is cut into chunks of whole warm-start lines (so results are
 bit-for-bit those of a local :func:`trackpressure.sweep`); each chunk is one task that
 rebuilds its own points from the small, un-broadcast input arrays (scattered to the
-workers once) and solves them in Rust with the GIL released. Tasks are pure, so a worker
-lost mid-sweep is simply retried by Dask.
+workers once) and solves them in Rust with the GIL released. Tasks are pure: those of a
+worker lost mid-sweep are rerun by Dask, and those whose inputs it took along are submitted
+again with the inputs scattered afresh.
 """
 
 from __future__ import annotations
