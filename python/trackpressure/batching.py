@@ -121,10 +121,6 @@ class Engine:
 ENGINES = {model: Engine(model) for model in ("periodic", "general")}
 
 
-def engine(model: str) -> Engine:
-    return ENGINES[model]
-
-
 def as_array(name: str, v: Any) -> np.ndarray:
     """A sweep input as an aligned float64 array: real numbers only (no strings, booleans or
     complex numbers converted behind the user's back)."""
