@@ -1,8 +1,8 @@
 """Speed of the general model (CG anywhere, a spring per road wheel), vehicle I (N = 7).
 
 * a cold ``tp.solve(..., model="general")`` from Python (median of repeated calls), beside
-  the periodic ``tp.solve`` (issue target: general <= 150 us);
-* a general sweep over 100 cg_offset x 1000 k on all cores (target: >= 50,000 solves/s),
+  the periodic ``tp.solve`` and their ratio;
+* a general sweep over 100 cg_offset x 1000 k on all cores,
   points converged and Newton iterations per point reported;
 * a sweep along cg_offset compared point by point with cold solves.
 
@@ -42,7 +42,7 @@ def main() -> None:
     t_per = median_time(lambda: tp.solve(track, terrain), 200)
     print(
         f"cold solve, vehicle I, k = 2000, n = 1: general (cg 0.3 m) {t_gen * 1e6:.0f} us, "
-        f"periodic {t_per * 1e6:.1f} us (general target <= 150 us)"
+        f"periodic {t_per * 1e6:.1f} us (ratio {t_gen / t_per:.1f})"
     )
 
     ks = np.geomspace(350.0, 8500.0, args.k)
@@ -55,8 +55,7 @@ def main() -> None:
     ok = np.mean(res.status == 0)
     print(
         f"general sweep {args.cg} cg_offset x {args.k} k (all cores): {statistics.median(rates):,.0f} solves/s "
-        f"(median of 3), {100 * ok:.2f} % converged, {np.nanmean(res.iterations):.2f} Newton iterations a point "
-        "(target >= 50,000/s)"
+        f"(median of 3), {100 * ok:.2f} % converged, {np.nanmean(res.iterations):.2f} Newton iterations a point"
     )
 
     line = tp.sweep(track, k=2000.0, n=1.0, cg_offset=cgs, model="general")

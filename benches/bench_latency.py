@@ -1,5 +1,4 @@
-"""Latency of single calls from Python (issue targets: one tp.solve <= 5 us at n = 1; a
-one-point tp.sweep not ~3x a tp.solve): tp.solve and a one-point tp.sweep of vehicle I at
+"""Latency of single calls from Python: tp.solve and a one-point tp.sweep of vehicle I at
 k = 2000 and n = 1.0 / 0.8, measured alternately in rounds (the machine is noisy), each
 round the best of 3 timeit runs; printed: the median and the best round.
 

@@ -3,10 +3,10 @@
 The baseline is tests/reference.py: scipy.optimize.root (MINPACK hybrd) on eqs 18/38/45,
 scipy.integrate.quad for the improper integrals, fsolve for the exact geometry — warm-
 started along the sweep from the previous point, as a user of SciPy would. Both solve the
-same points of vehicle I, one thread each: the k axis of the issue's target grid (1000
+same points of vehicle I, one thread each: the k axis of the 1000 k x 100 n grid (1000
 values log-spaced over 350-8500) at a few n, and a coarse 60-point axis where warm starts
 help less; the SciPy solutions are checked against ours. Then trackpressure alone on the
-whole target grid (1000 k x 100 n) with both cores, and the median time of one tp.solve
+whole grid (1000 k x 100 n) with both cores, and the median time of one tp.solve
 call from Python. trackpressure times are medians of repeated runs (the machine is noisy);
 SciPy's is one run (seconds long).
 
@@ -66,7 +66,7 @@ def compare(track, ks, n, reps=15):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--points", type=int, default=1000, help="k values of the fine axis (the target grid's)")
+    ap.add_argument("--points", type=int, default=1000, help="k values of the fine axis (the grid's)")
     ap.add_argument(
         "--n",
         type=float,
@@ -78,7 +78,7 @@ def main():
     warnings.simplefilter("ignore")  # quad's accuracy warnings in the baseline
     track = tp.paper_vehicle("I")
     rows = []
-    for label, m in (("target k axis", args.points), ("coarse axis", 60)):
+    for label, m in (("fine k axis", args.points), ("coarse axis", 60)):
         ks = np.geomspace(350, 8500, m)
         for n in args.n:
             rows.append((label, n, m, *compare(track, ks, n)))
@@ -90,7 +90,7 @@ def main():
             f"{label:>14} {n:5.2f} {m:7d} {m / t_sp:15.1f} {m / t_tp:12.0f} {t_sp / t_tp:8.0f} {dev:11.1e} {ok:>5d}/{m}"
         )
 
-    # the target grid, all cores
+    # the whole grid, all cores
     kk = np.geomspace(350, 8500, 1000)
     nn = np.linspace(0.3, 1.6, 100)
     tp.sweep(track, k=kk[:64], n=1.0)  # warm up the thread pool
@@ -101,7 +101,7 @@ def main():
         runs.append(time.perf_counter() - t0)
     best, med = min(runs), statistics.median(runs)
     print(
-        f"\ntarget grid 1000 k x 100 n, {os.cpu_count()} cores, 5 runs: best {big.size / best:,.0f} solves/s, "
+        f"\ngrid 1000 k x 100 n, {os.cpu_count()} cores, 5 runs: best {big.size / best:,.0f} solves/s, "
         f"median {big.size / med:,.0f} ({int(big.converged.sum())}/{big.size} converged)"
     )
 

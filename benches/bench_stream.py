@@ -1,6 +1,6 @@
 """A sweep larger than memory, streamed to Zarr: vehicle I over a k x n grid of --points
 points (default 1e8), keeping MMP and sinkage; reports the time, the rate and the peak
-resident memory of the process (target: <= 1 GB at 1e8 points).
+resident memory of the process.
 
 Run: python benches/bench_stream.py [--points 1e8] [--chunk 262144] [--out DIR]
 """

@@ -1,5 +1,5 @@
-"""Traction over design x slip grids in the core (issue target: the speed class of the
-pressure sweeps): vehicle I on sandy loam (K = 0.025 m assumed), 1000 weights x 100
+"""Traction over design x slip grids in the core, beside the pressure sweeps' speed:
+vehicle I on sandy loam (K = 0.025 m assumed), 1000 weights x 100
 initial tensions x 31 slips, beside the pressure-only sweep of the same designs.
 
 Run: python benches/bench_traction.py

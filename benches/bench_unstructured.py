@@ -1,5 +1,5 @@
-"""Grid against unstructured sweeps, side by side in one run (issue targets: unstructured
->= 400,000 solves/s and >= 0.5 x the grid rate, medians of 5, 2 cores).
+"""Grid against unstructured sweeps, side by side in one run: each rate (medians of 5)
+and their ratio.
 
 * grid: vehicle I, 1000 k x 100 n (k 300-10,000 log, n 0.3-1.6);
 * unstructured: 1e6 random designs of vehicle I, weight, track width, initial tension and
@@ -57,7 +57,7 @@ def main() -> None:
         f"unstructured {m:,} random designs: {fr:,.0f} solves/s, {iters[-1][1]:.2f} iterations a point, "
         f"{100 * np.mean(u.status == 0):.2f} % converged, {100 * np.mean(u.status == 1):.2f} % invalid designs"
     )
-    print(f"ratio unstructured / grid: {fr / gr:.2f} (targets: >= 400,000/s and >= 0.5)")
+    print(f"ratio unstructured / grid: {fr / gr:.2f}")
     # (each repetition's own ratio: the spread the medians smooth over)
     reps = ", ".join(f"{f / g:.2f}" for g, f in zip(grid, free))
     print(f"ratios of the {args.repeat} repetitions (grid then unstructured, back to back): {reps}")

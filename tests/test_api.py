@@ -9,7 +9,7 @@ import trackpressure as tp
 GOOD = tp.paper_vehicle("I")
 
 
-def test_track_system_matches_issue_example():
+def test_track_system_matches_the_paper_example():
     track = tp.TrackSystem(
         weight=514, track_width=0.65, road_wheel_span=4.50, road_wheel_radius=0.35,
         road_wheels=7, sprocket_angle_deg=45, idler_angle_deg=35, idler_height=0.525,

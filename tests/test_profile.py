@@ -1,4 +1,4 @@
-"""Pressure profiles over the whole contact (issue: profiles and pictures)."""
+"""Pressure profiles over the whole contact, and their pictures."""
 
 import math
 

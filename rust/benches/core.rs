@@ -77,7 +77,7 @@ fn solves(c: &mut Criterion) {
     });
 }
 
-/// The target grid: vehicle I, 1000 values of k (350-8500, log-spaced) x 100
+/// The benchmark grid: vehicle I, 1000 values of k (350-8500, log-spaced) x 100
 /// values of n (0.3-1.6), k varying fastest; throughput in solves per second.
 fn batch(c: &mut Criterion) {
     let t = paper_vehicle("I").unwrap();

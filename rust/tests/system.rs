@@ -191,7 +191,7 @@ fn liftoff_transition_is_continuous() {
     }
 }
 
-/// It converges over the whole domain of the issue without a starting point.
+/// It converges over the whole domain of the parameters without a starting point.
 #[test]
 fn converges_over_the_domain() {
     let mut failures = Vec::new();
