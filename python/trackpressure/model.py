@@ -679,7 +679,7 @@ def _not_periodic(track: TrackSystem) -> ValueError:
     )
 
 
-REGIMES = ("valley", "surface", "monotone")
+REGIMES = ("valley", "surface", "monotone", "leaves", "rejoins", "off-ground")
 
 
 class GeneralResult(_ResultBase):

@@ -20,6 +20,9 @@ pub enum Segment {
     Wheel = 2,
     /// Track lying on the surface with zero pressure (lift-off, n < 1).
     Flat = 3,
+    /// Track above the surface (z < 0, no pressure): straight between where it leaves the
+    /// terrain and the wheel it meets (the general model).
+    Air = 4,
 }
 
 /// The solved curve: what the profile needs from a solution.

@@ -28,6 +28,8 @@ enum Piece {
     },
     /// The flat part of a span on the surface.
     Flat,
+    /// A straight part above the surface: z = z0 + slope dir (x − x0).
+    Straight { x0: f64, z0: f64, slope: f64, dir: f64 },
 }
 
 /// The solved contact of the general model, for sampling: pieces in order along x.
@@ -54,10 +56,10 @@ impl GeneralCurve {
         // is sampled graded toward it
         let start = wrap_end(0, -st.outer_angle[0]);
         let first = st.spans[0].x_l;
-        if first > xs[0] {
+        if first > xs[0] && start < xs[0] {
             pieces.push((start, xs[0], Piece::Wrap { i: 0 }));
             pieces.push((xs[0], first, Piece::Wrap { i: 0 }));
-        } else {
+        } else if start < first {
             pieces.push((start, first, Piece::Wrap { i: 0 }));
         }
         for (j, s) in st.spans.iter().enumerate() {
@@ -117,6 +119,46 @@ impl GeneralCurve {
                         },
                     ));
                 }
+                Regime::Leaves | Regime::Rejoins | Regime::OffGround => {
+                    // straight in the air from the shallow (negative-angle) end, over `air`
+                    let descending = s.phi_l < 0.0;
+                    let (z_lo, z_hi) = if descending {
+                        (s.z_l, s.z_r)
+                    } else {
+                        (s.z_r, s.z_l)
+                    };
+                    let (x_lo, dir) = if descending {
+                        (s.x_l, 1.0)
+                    } else {
+                        (s.x_r, -1.0)
+                    };
+                    let air = Piece::Straight {
+                        x0: x_lo,
+                        z0: z_lo,
+                        slope: (-s.c).sqrt() / a,
+                        dir,
+                    };
+                    if s.regime == Regime::OffGround {
+                        pieces.push((s.x_l, s.x_r, air));
+                    } else {
+                        let x_c = x_lo + dir * s.air;
+                        let rising = Piece::Rising {
+                            c: s.c,
+                            a,
+                            z_lo: 0.0,
+                            z_hi,
+                            x_lo: x_c,
+                            dir,
+                        };
+                        if descending {
+                            pieces.push((s.x_l, x_c, air));
+                            pieces.push((x_c, s.x_r, rising));
+                        } else {
+                            pieces.push((s.x_l, x_c, rising));
+                            pieces.push((x_c, s.x_r, air));
+                        }
+                    }
+                }
                 Regime::Monotone => {
                     let descending = s.phi_l < 0.0;
                     let (z_lo, z_hi) = if descending {
@@ -156,10 +198,10 @@ impl GeneralCurve {
             } else {
                 let end = wrap_end(nw - 1, st.outer_angle[1]);
                 let last = xs[nw - 1];
-                if s.x_r < last {
+                if s.x_r < last && end > last {
                     pieces.push((s.x_r, last, Piece::Wrap { i: j + 1 }));
                     pieces.push((last, end, Piece::Wrap { i: j + 1 }));
-                } else {
+                } else if s.x_r < end {
                     pieces.push((s.x_r, end, Piece::Wrap { i: j + 1 }));
                 }
             }
@@ -184,16 +226,17 @@ impl GeneralCurve {
             Piece::Wrap { i } => {
                 let d = x - self.stations[i];
                 let root = (self.r * self.r - d * d).max(0.0).sqrt();
-                let z = (self.sinkage[i] - d * d / (self.r + root)).max(0.0);
+                let z = self.sinkage[i] - d * d / (self.r + root);
                 let outer = (i == 0 && d < 0.0) || (i == self.stations.len() - 1 && d > 0.0);
-                (
-                    z,
-                    if outer {
-                        Segment::OuterWheel
-                    } else {
-                        Segment::Wheel
-                    },
-                )
+                // the outer sides end at the surface: no lower than 0 there
+                let seg = if outer {
+                    Segment::OuterWheel
+                } else if z <= 0.0 {
+                    Segment::Air
+                } else {
+                    Segment::Wheel
+                };
+                (if outer { z.max(0.0) } else { z }, seg)
             }
             Piece::Curve {
                 curve,
@@ -239,6 +282,12 @@ impl GeneralCurve {
                 (z, Segment::Terrain)
             }
             Piece::Flat => (0.0, Segment::Flat),
+            Piece::Straight {
+                x0,
+                z0,
+                slope,
+                dir,
+            } => ((z0 + slope * dir * (x - x0)).min(0.0), Segment::Air),
         }
     }
 

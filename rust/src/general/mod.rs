@@ -215,7 +215,49 @@ pub enum Regime {
     /// No interior minimum: the track runs monotonically from the shallower wheel down to
     /// the deeper one.
     Monotone,
+    /// Monotone, the track leaving the terrain toward the idler end: in the terrain at the
+    /// left (sprocket-side) wheel, straight in the air from where it crosses the surface on.
+    Leaves,
+    /// Monotone, the track coming back into the terrain toward the idler end: straight in
+    /// the air at the left wheel, in the terrain at the right one.
+    Rejoins,
+    /// The whole span above the surface: a straight segment between its two wheels.
+    OffGround,
 }
+
+impl Regime {
+    /// The regime's name in the public outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Regime::Valley => "valley",
+            Regime::Surface => "surface",
+            Regime::Monotone => "monotone",
+            Regime::Leaves => "leaves",
+            Regime::Rejoins => "rejoins",
+            Regime::OffGround => "off-ground",
+        }
+    }
+
+    /// The code of [`Regime::name`] in the outputs' `span_regime` (its index in [`REGIMES`]).
+    pub fn code(self) -> u8 {
+        REGIMES.iter().position(|&r| r == self.name()).unwrap_or(0) as u8
+    }
+
+    /// Whether some of the span is above the surface.
+    pub fn lifted(self) -> bool {
+        matches!(self, Regime::Leaves | Regime::Rejoins | Regime::OffGround)
+    }
+}
+
+/// The regimes' names, by their codes in `span_regime`.
+pub const REGIMES: [&str; 6] = [
+    "valley",
+    "surface",
+    "monotone",
+    "leaves",
+    "rejoins",
+    "off-ground",
+];
 
 /// How a span's unknowns are read (docs/model.md §11.3): C from ω; or C from the tangency
 /// at the left or the right end (the end near a regime change: C can then never exceed
@@ -261,8 +303,11 @@ pub struct Span {
     pub z_r: f64,
     /// Length of the flat part on the surface (Surface regime), m.
     pub flat: f64,
-    /// Horizontal extent of the curved part(s) on the terrain, m.
+    /// Horizontal extent of the curved part(s) on the terrain and of the straight part in
+    /// the air, m.
     pub extent: f64,
+    /// Horizontal extent of the straight part above the surface, m (0 where there is none).
+    pub air: f64,
     /// Arc length minus horizontal extent, m.
     pub excess: f64,
     /// Junction abscissae from the sprocket-end wheel axis, m.
@@ -280,11 +325,21 @@ pub struct Span {
 
 impl Span {
     /// The smallest sinkage along the span's free part, m (0 on the surface).
+    /// Negative where the span rises above the surface (its highest point's height).
     pub fn min_sinkage(&self, n: f64) -> f64 {
         match self.regime {
             Regime::Surface => 0.0,
             Regime::Valley => self.c.powf(1.0 / (n + 1.0)),
-            Regime::Monotone => self.z_l.min(self.z_r),
+            _ => self.z_l.min(self.z_r),
+        }
+    }
+
+    /// The length of the span's part above the surface, m (horizontal).
+    pub fn free_length(&self) -> f64 {
+        match self.regime {
+            Regime::OffGround => self.x_r - self.x_l,
+            Regime::Leaves | Regime::Rejoins => self.air,
+            _ => 0.0,
         }
     }
 }
@@ -397,9 +452,18 @@ fn wrap_moment(r: f64, s: f64, z: f64, n: f64) -> f64 {
 /// Gauss–Legendre panels in w; otherwise as differences of the valley forms.
 fn monotone_integrals(n: f64, c: f64, a: f64, z_lo: f64, z_hi: f64) -> Option<(f64, f64)> {
     let np1 = n + 1.0;
+    if z_lo <= 0.0 {
+        return lifted_integrals(n, c, a, z_lo, z_hi).map(|v| (v.0, v.1));
+    }
     let lo_p = pw(z_lo, np1);
     if c.is_nan() || c >= lo_p || c >= pw(z_hi, np1) {
         return None;
+    }
+    if c < 0.0 && z_lo < SURFACE_TAIL * (-c).powf(1.0 / np1) {
+        // the shallow end near the surface: from the surface, less the part below z_lo
+        let (g_hi, e_hi) = from_surface(n, c, a, z_hi);
+        let (g_lo, e_lo) = from_surface(n, c, a, z_lo);
+        return Some((g_hi - g_lo, e_hi - e_lo));
     }
     let theta = (-0.5 * np1).exp();
     if c > theta * lo_p {
@@ -424,6 +488,76 @@ fn monotone_integrals(n: f64, c: f64, a: f64, z_lo: f64, z_hi: f64) -> Option<(f
         acc[1] += v[1];
     }
     Some((acc[0], acc[1]))
+}
+
+/// Below this fraction of (−C)^{1/(n+1)} the integrands of a span with C < 0 are nearly
+/// constant in u: [`monotone_integrals`] takes such a shallow end from the surface.
+const SURFACE_TAIL: f64 = 0.05;
+
+/// [`monotone_integrals`] of a span whose shallow end z_lo ≤ 0 is above the surface (C < 0):
+/// the curved part from the surface down to z_hi (none if z_hi ≤ 0) and the straight part
+/// in the air, of slope sqrt(−C)/A, from z_lo up to min(z_hi, 0). Returns (∫ du/√P over the
+/// curve + the air part's Δz/√(−C), the excess of both, the air part's share of the first).
+fn lifted_integrals(n: f64, c: f64, a: f64, z_lo: f64, z_hi: f64) -> Option<(f64, f64, f64)> {
+    if c.is_nan() || c >= 0.0 || z_hi < z_lo {
+        return None;
+    }
+    let (g, e) = if z_hi > 0.0 {
+        from_surface(n, c, a, z_hi)
+    } else {
+        (0.0, 0.0)
+    };
+    let g_air = (z_hi.min(0.0) - z_lo) / (-c).sqrt();
+    // excess of a straight segment: Δx (sqrt(1 + t²) − 1), t² = −C/A²
+    let e_air = g_air * (-c) / ((a * a - c).sqrt() + a);
+    Some((g + g_air, e + e_air, g_air))
+}
+
+/// ∫_0^z (u^{n+1} − C)^{−1/2} du and ∫_0^z sqrt(P)/(sqrt(P + A²) + A) du, P = u^{n+1} − C,
+/// for C < 0 (the curve from where it meets the surface at slope sqrt(−C)/A). In w = ln u the
+/// integrands are analytic but near the two points w where P or P + A² would vanish for a
+/// complex u (Re w = ln(−C)/(n+1) and ln(A² − C)/(n+1), Im w = π/(n+1)); panels of 0.5 near
+/// them, wider away (the distance to the nearer one grows), wide ones deep below, and the
+/// rest below e^{−36} of the knee as the integrands' constant values.
+fn from_surface(n: f64, c: f64, a: f64, z: f64) -> (f64, f64) {
+    let np1 = n + 1.0;
+    let (sc, a2) = ((-c).sqrt(), a * a);
+    let knee = (-c).ln() / np1;
+    let knee_a = (a2 - c).ln() / np1;
+    let w_end = z.ln();
+    let e0 = sc / ((a2 - c).sqrt() + a);
+    let w_low = knee - 36.0;
+    if w_end <= w_low {
+        return (z / sc, z * e0);
+    }
+    let u_low = w_low.exp();
+    let mut acc = [u_low / sc, u_low * e0];
+    let g = gl16();
+    let mut add = |w0: f64, w1: f64| {
+        let v = g.integrate_n(w0, w1, |w| {
+            let u = w.exp();
+            let p = pw(u, np1) - c;
+            let sp = p.sqrt();
+            [u / sp, u * sp / ((p + a2).sqrt() + a)]
+        });
+        acc[0] += v[0];
+        acc[1] += v[1];
+    };
+    // deep below the knee the integrands are e^w times nearly constants: four wide panels
+    let w_mid = (knee - 3.0).min(w_end);
+    let wide = ((w_mid - w_low) / 8.0).ceil().max(1.0) as usize;
+    let hw = (w_mid - w_low) / wide as f64;
+    for i in 0..wide {
+        add(w_low + hw * i as f64, w_low + hw * (i + 1) as f64);
+    }
+    let mut w = w_mid;
+    while w < w_end {
+        let d = (w - knee).abs().min((w - knee_a).abs());
+        let next = (w + 0.5 + 0.3 * d).min(w_end);
+        add(w, next);
+        w = next;
+    }
+    (acc[0], acc[1])
 }
 
 /// ∫_{z_m}^{z} (u^{n+1} − C)^{−1/2} du and the length excess over the same part, for
@@ -470,7 +604,7 @@ mod tests {
             // a valley read by ω, as a cold solve starts it
             y[4 * j + 3] = (terrain.n + 1.0) * periodic.state.ln_q;
         }
-        let sink: Vec<f64> = (0..=ns).map(|i| y[4 * ns + i].exp()).collect();
+        let sink: Vec<f64> = (0..=ns).map(|i| p.sink_of(y[4 * ns + i])).collect();
         let mode = SpanMode::Omega;
         let mut memo = SpanMemo::default();
         for j in 0..ns {

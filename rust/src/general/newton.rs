@@ -81,7 +81,7 @@ impl GeneralProblem<'_> {
             j == ns - 1 && c % 4 != 1
         } else if c < hull + nw {
             let i = c - hull;
-            p.sink[i] = yp[c].exp();
+            p.sink[i] = self.sink_of(yp[c]);
             for j in [i.wrapping_sub(1), i] {
                 if j < ns {
                     p.spans[j] = self.span_element_memo(j, yp, &p.sink, modes[j], memo)?;
@@ -245,6 +245,10 @@ impl GeneralProblem<'_> {
         })
     }
 }
+
+/// A wheel whose sinkage is below this fraction of the deepest is near the surface: where
+/// the continuation stops there, [`GeneralProblem::lift_guess`] starts it past the lift-off.
+const LIFT_NEAR: f64 = 0.05;
 
 /// One general Newton run: the problem, the modes its spans are read in, the step caps.
 struct GeneralRun<'r, 'a> {
@@ -448,9 +452,16 @@ pub fn solve_general(
         // itself (past a span's change of regime — a valley reaching the surface — the
         // carried modes can cycle where a start in the periodic modes does not)
         let attempt = p
-            .run(guess, modes.clone(), 30)
+            .run(guess.clone(), modes.clone(), 30)
             .or_else(|_| p.run(y.clone(), modes.clone(), 30))
-            .or_else(|_| p.run(y_start.clone(), modes_start.clone(), 40));
+            .or_else(|_| p.run(y_start.clone(), modes_start.clone(), 40))
+            .or_else(|e| {
+                // a wheel reaching the surface: start past it
+                match p.lift_guess(&guess, &modes, LIFT_NEAR) {
+                    Some((yl, ml)) => p.run(yl, ml, 40),
+                    None => Err(e),
+                }
+            });
         match attempt {
             Ok((yn, st, it, run_modes)) => {
                 iterations += it;

@@ -1,7 +1,7 @@
 //! What a general solve reports, and the table of its outputs (name, unit, meaning,
 //! shape) that the Python layer and the docs take their names and units from.
 
-use super::{GeneralSolution, Layout, Regime};
+use super::{GeneralSolution, Layout};
 use crate::outputs::{warning_flags, warnings};
 use crate::params::{Terrain, TrackSystem};
 use crate::schema::{point, OutputSpec, Per};
@@ -76,7 +76,11 @@ impl GeneralOutputs {
         let x0 = layout.stations[0] - r * st.outer_angle[0].sin();
         let x1 = layout.stations[nw - 1] + r * st.outer_angle[1].sin();
         let b = track.track_width;
-        let pmax: Vec<f64> = st.wrap_max_sinkage.iter().map(|z| k * z.powf(n)).collect();
+        let pmax: Vec<f64> = st
+            .wrap_max_sinkage
+            .iter()
+            .map(|z| k * z.max(0.0).powf(n))
+            .collect();
         let smax = st.sinkage.iter().cloned().fold(0.0, f64::max);
         let mut out = GeneralOutputs {
             sinkage: smax,
@@ -114,11 +118,7 @@ impl GeneralOutputs {
             span_regime: st
                 .spans
                 .iter()
-                .map(|s| match s.regime {
-                    Regime::Valley => 0,
-                    Regime::Surface => 1,
-                    Regime::Monotone => 2,
-                })
+                .map(|s| s.regime.code())
                 .collect(),
             residual: sol.residual,
             iterations: sol.iterations,

@@ -22,6 +22,9 @@ pub struct GeneralProblem<'a> {
     f0: Vec<f64>,
     /// x_G = L/2 − cg_offset, m.
     x_g: f64,
+    /// The scale of the wheel-sinkage unknowns: s_i = s_ref sinh(y_i) (like ln s above a
+    /// few s_ref, linear through 0 where a wheel rises out of the terrain), m.
+    s_ref: f64,
 }
 
 /// Number of unknowns for N wheels: 4(N−1) + N + 2.
@@ -54,6 +57,10 @@ impl<'a> GeneralProblem<'a> {
         let f0c = sum / n as f64;
         let f1 = (mom - f0c * n as f64 * (mean - x_g)) / sxx;
         let f0 = xs.iter().map(|x| f0c + f1 * (x - mean)).collect();
+        // a twentieth of the sinkage of the weight spread evenly over b × L
+        let s_flat = (0.5 * track.weight / (b * l * terrain.k)).powf(1.0 / terrain.n);
+        let r = track.road_wheel_radius;
+        let s_ref = (0.05 * s_flat).clamp(1e-9 * r, 0.05 * r);
         Ok(GeneralProblem {
             track,
             layout,
@@ -61,7 +68,26 @@ impl<'a> GeneralProblem<'a> {
             susp,
             f0,
             x_g,
+            s_ref,
         })
+    }
+
+    /// The wheel sinkage an unknown stands for, m.
+    #[inline]
+    pub(super) fn sink_of(&self, y: f64) -> f64 {
+        self.s_ref * y.sinh()
+    }
+
+    /// The unknown of a wheel sinkage s (m).
+    #[inline]
+    pub(super) fn unknown_of_sink(&self, s: f64) -> f64 {
+        (s / self.s_ref).asinh()
+    }
+
+    /// ds/dy at a wheel sinkage s: what the spring balance's residual is relative to.
+    #[inline]
+    fn sink_scale(&self, s: f64) -> f64 {
+        s.hypot(self.s_ref)
     }
 
     pub(super) fn wheels(&self) -> usize {
@@ -103,7 +129,7 @@ impl<'a> GeneralProblem<'a> {
         if slope.abs() > 0.5 {
             return None;
         }
-        let sink = (0..nw).map(|i| y[base + i].exp()).collect();
+        let sink = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
         Some((sink, y[base + nw] * self.track.road_wheel_radius, slope))
     }
 
@@ -198,15 +224,23 @@ impl<'a> GeneralProblem<'a> {
         let ((sl, cl), (sr, cr)) = (phi_l.sin_cos(), phi_r.sin_cos());
         let z_l = sink[j] - r * sl * sl / (1.0 + cl);
         let z_r = sink[j + 1] - r * sr * sr / (1.0 + cr);
-        if !(z_l > 0.0 && z_r > 0.0) {
+        // a junction above the surface (z ≤ 0): the span leaves or rejoins the terrain
+        let lifted = !(z_l > 0.0 && z_r > 0.0);
+        if z_l.is_nan() || z_r.is_nan() || (lifted && mode == SpanMode::Surface) {
             return None;
         }
         let a = (np1 * h / (2.0 * k)).sqrt();
         let a2 = a * a;
         let gap = xs[j + 1] - xs[j];
         let (tl, tr) = (sl / cl, sr / cr);
-        let (pl, pr) = (pw(z_l, np1), pw(z_r, np1));
+        let (pl, pr) = (pw(z_l.max(0.0), np1), pw(z_r.max(0.0), np1));
         let tangency = |t: f64, c: f64, p: f64| (a2 * t * t + c - p) / p;
+        // read from the other end's tangency: relative to a scale that stays positive where
+        // that end is at or above the surface too (p = 0; = 2(p − C) at a root with C ≤ 0)
+        let anchored = |t: f64, c: f64, p: f64| {
+            (a2 * t * t + c - p) / (a2 * t * t + c.abs() + p).max(1e-300)
+        };
+        let mut air = 0.0;
         let (regime, c, flat, extent, excess, f_a, f_b) = match mode {
             SpanMode::Surface => {
                 if phi_l < 0.0 || phi_r < 0.0 || n >= 1.0 {
@@ -232,19 +266,22 @@ impl<'a> GeneralProblem<'a> {
                 let (c, fa, fb) = match mode {
                     SpanMode::Left => {
                         let c = pl - a2 * tl * tl;
-                        (c, tangency(tr, c, pr), omega)
+                        (c, anchored(tr, c, pr), omega)
                     }
                     SpanMode::Right => {
                         let c = pr - a2 * tr * tr;
-                        (c, tangency(tl, c, pl), omega)
+                        (c, anchored(tl, c, pl), omega)
                     }
                     _ => {
+                        if lifted {
+                            return None;
+                        }
                         let c = omega.exp() * pw(z_l * z_r, 0.5 * np1);
                         (c, tangency(tl, c, pl), tangency(tr, c, pr))
                     }
                 };
                 if phi_l >= 0.0 && phi_r >= 0.0 {
-                    if c.is_nan() || c <= 0.0 {
+                    if lifted || c.is_nan() || c <= 0.0 {
                         return None;
                     }
                     let (gl, el) = valley_half(n, c, a, z_l)?;
@@ -254,8 +291,23 @@ impl<'a> GeneralProblem<'a> {
                     return None;
                 } else {
                     let (lo, hi) = if phi_l < 0.0 { (z_l, z_r) } else { (z_r, z_l) };
-                    let (g, e) = monotone_integrals(n, c, a, lo, hi)?;
-                    (Regime::Monotone, c, 0.0, a * g, e, fa, fb)
+                    let (g, e) = if lo > 0.0 {
+                        monotone_integrals(n, c, a, lo, hi)?
+                    } else {
+                        let (g, e, g_air) = lifted_integrals(n, c, a, lo, hi)?;
+                        air = a * g_air;
+                        (g, e)
+                    };
+                    let regime = if z_l > 0.0 && z_r > 0.0 {
+                        Regime::Monotone
+                    } else if z_l > 0.0 {
+                        Regime::Leaves
+                    } else if z_r > 0.0 {
+                        Regime::Rejoins
+                    } else {
+                        Regime::OffGround
+                    };
+                    (regime, c, 0.0, a * g, e, fa, fb)
                 }
             }
         };
@@ -272,6 +324,7 @@ impl<'a> GeneralProblem<'a> {
             z_r,
             flat,
             extent,
+            air,
             excess,
             x_l,
             x_r,
@@ -296,43 +349,50 @@ impl<'a> GeneralProblem<'a> {
         let r = self.track.road_wheel_radius;
         let nw = self.wheels();
         let ns = nw - 1;
+        // the wrap from −lo to hi (toward the sprocket, toward the idler)
+        let (lo, hi) = match i {
+            0 => (f64::NAN, spans[0].0.phi_l),
+            _ if i == nw - 1 => (-spans[ns - 1].0.phi_r, f64::NAN),
+            _ => (-spans[i - 1].0.phi_r, spans[i].0.phi_l),
+        };
+        if hi <= lo {
+            return None; // the track pulls the wheel up: it would leave the track
+        }
+        let z_at = |phi: f64| s - 2.0 * r * (0.5 * phi).sin().powi(2);
+        if s <= 0.0 {
+            // the wheel's lowest point above the surface: its wrap carries no pressure
+            let wrap_max = match i {
+                0 => z_at(hi.min(0.0)),
+                _ if i == nw - 1 => z_at(lo.max(0.0)),
+                _ if lo <= 0.0 && hi >= 0.0 => s,
+                _ => z_at(lo.abs().min(hi.abs())),
+            };
+            return Some(WheelPart {
+                kf: 0.0,
+                km: 0.0,
+                phi_s: 0.0,
+                wrap_max,
+            });
+        }
         let wh = Wheel::new(r, s);
         let k3 = wh.k3(n);
+        // the wrap's part in the terrain: |φ| ≤ φ_s
         let signed = |phi: f64| {
+            let m = phi.abs().min(wh.phi_s);
             if phi >= 0.0 {
-                wh.k2(n, phi, k3)
+                wh.k2(n, m, k3)
             } else {
-                -wh.k2(n, -phi, k3)
+                -wh.k2(n, m, k3)
             }
         };
-        let z_at = |phi: f64| s - 2.0 * r * (0.5 * phi).sin().powi(2);
         let mom_at = |phi: f64| wrap_moment(r, s, z_at(phi), n);
         let (kf, km, lo, hi) = match i {
-            0 => {
-                let pl = spans[0].0.phi_l;
-                (
-                    k3 + signed(pl),
-                    mom_at(pl) - mom_at(wh.phi_s),
-                    -wh.phi_s,
-                    pl,
-                )
-            }
-            _ if i == nw - 1 => {
-                let pr = spans[ns - 1].0.phi_r;
-                (
-                    k3 + signed(pr),
-                    mom_at(wh.phi_s) - mom_at(pr),
-                    -pr,
-                    wh.phi_s,
-                )
-            }
-            _ => {
-                let (pr, pl) = (spans[i - 1].0.phi_r, spans[i].0.phi_l);
-                (signed(pr) + signed(pl), mom_at(pl) - mom_at(pr), -pr, pl)
-            }
+            0 => (k3 + signed(hi), mom_at(hi) - mom_at(wh.phi_s), -wh.phi_s, hi),
+            _ if i == nw - 1 => (k3 + signed(-lo), mom_at(wh.phi_s) - mom_at(-lo), lo, wh.phi_s),
+            _ => (signed(-lo) + signed(hi), mom_at(hi) - mom_at(-lo), lo, hi),
         };
-        if hi <= lo || !kf.is_finite() {
-            return None; // the wheel has lifted off the track
+        if !kf.is_finite() {
+            return None;
         }
         let wrap_max = if lo <= 0.0 && hi >= 0.0 {
             s
@@ -479,7 +539,7 @@ impl<'a> GeneralProblem<'a> {
             } else {
                 0.0
             };
-            f[fw + i] = (compression[i] - spring) / sink[i];
+            f[fw + i] = (compression[i] - spring) / self.sink_scale(sink[i]);
         }
         let half_w = 0.5 * t.weight;
         f[fw + nw] = (reaction - half_w) / half_w;
@@ -605,7 +665,7 @@ impl<'a> GeneralProblem<'a> {
         }
         let base = 4 * ns;
         for i in 0..nw {
-            y[base + i] = st.s.ln();
+            y[base + i] = self.unknown_of_sink(st.s);
         }
         y[base + nw] = (st.s + st.susp.da) / self.track.road_wheel_radius;
         y[base + nw + 1] = 0.0;
@@ -672,6 +732,61 @@ impl<'a> GeneralProblem<'a> {
             })
             .collect();
         self.modes_for(&v)
+    }
+
+    /// A start just past the point where the wheels nearly out of the terrain in `y` (sinkage
+    /// below `near` × the deepest) leave it: for n < 1 a span reaches the surface with zero
+    /// slope there (C = 0, its curve's extent ∝ z^{(1−n)/2}: Newton cannot cross it), so the
+    /// start is put on the far side — each such wheel just above the surface, its spans
+    /// meeting it past its lowest point and read from that end (C from its tangency, ≤ 0).
+    /// None where no wheel is near the surface.
+    pub(super) fn lift_guess(
+        &self,
+        y: &DVector<f64>,
+        modes: &[SpanMode],
+        near: f64,
+    ) -> Option<(DVector<f64>, Vec<SpanMode>)> {
+        let nw = self.wheels();
+        let base = 4 * (nw - 1);
+        let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
+        let smax = sink.iter().cloned().fold(0.0, f64::max);
+        let up: Vec<bool> = sink.iter().map(|&s| s < near * smax).collect();
+        if !up.iter().any(|&u| u) || smax <= 0.0 {
+            return None;
+        }
+        let mut y = y.clone();
+        let mut modes = modes.to_vec();
+        for i in 0..nw {
+            if up[i] {
+                y[base + i] = self.unknown_of_sink(-sink[i].abs().max(1e-3 * smax));
+            }
+        }
+        let least = 5e-3;
+        for j in 0..nw - 1 {
+            let (l, r) = (up[j], up[j + 1]);
+            if !(l || r) {
+                continue;
+            }
+            let (pl, pr) = (y[4 * j + 1], y[4 * j + 2]);
+            // the shallow end: the lifted one, or of two lifted the higher
+            let left_low = l && (!r || sink[j] <= sink[j + 1]);
+            let m = if left_low { pl } else { pr }.abs().max(least);
+            if left_low {
+                y[4 * j + 1] = -m;
+                if r {
+                    y[4 * j + 2] = m;
+                }
+                modes[j] = SpanMode::Left;
+            } else {
+                y[4 * j + 2] = -m;
+                if l {
+                    y[4 * j + 1] = m;
+                }
+                modes[j] = SpanMode::Right;
+            }
+            y[4 * j + 3] = 0.0;
+        }
+        Some((y, modes))
     }
 
     /// The unknown ω of span j read in `mode`, from its state.
