@@ -31,8 +31,8 @@ pub enum Error {
         reason: String,
     },
     /// The design leaves what the model represents on the way to its solution (a wheel
-    /// rising out of the terrain, a wheel deeper than its radius): a statement about the
-    /// design, not a numerical failure.
+    /// deeper than its radius, the hull on the terrain): a statement about the design, not a
+    /// numerical failure.
     #[error(
         "the design leaves the model ({}) after {iterations} iterations (residual {residual:.3e}): {detail}",
         reason.name()
@@ -54,23 +54,17 @@ pub enum Error {
 /// Which limit of the model a design reaches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OutsideReason {
-    /// A road wheel rises out of the terrain: the contact would end before it.
-    WheelLiftsOff,
     /// A road wheel sinks deeper than its radius: the hull meets the terrain.
     HullMeetsTerrain,
 }
 
 impl OutsideReason {
     /// Every reason, in the order of their codes.
-    pub const ALL: [OutsideReason; 2] = [
-        OutsideReason::WheelLiftsOff,
-        OutsideReason::HullMeetsTerrain,
-    ];
+    pub const ALL: [OutsideReason; 1] = [OutsideReason::HullMeetsTerrain];
 
     /// The reason's public name (`OutsideModelError.reason` in Python).
     pub fn name(self) -> &'static str {
         match self {
-            OutsideReason::WheelLiftsOff => "wheel_lifts_off",
             OutsideReason::HullMeetsTerrain => "hull_meets_terrain",
         }
     }

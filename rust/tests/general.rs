@@ -1,7 +1,7 @@
 //! The general model (CG anywhere, a spring per wheel) against the periodic solver, exact
 //! linearity, mirror symmetry, continuity, physics and its regimes.
 
-use trackpressure_core::error::{Error, OutsideReason};
+use trackpressure_core::error::Error;
 use trackpressure_core::general::{solve_general, GeneralProblem, Layout, Regime};
 use trackpressure_core::params::{Geometry, Terrain, TrackSystem};
 use trackpressure_core::presets::{paper_vehicle, PAPER_VEHICLES};
@@ -203,26 +203,48 @@ fn every_span_regime_occurs() {
 }
 
 #[test]
-fn a_wheel_rising_out_of_the_terrain_is_a_clear_failure() {
+fn a_wheel_rising_out_of_the_terrain_runs_in_the_air() {
+    // rigid: the sinkage stays exactly linear in the station, above the surface too
     let t = rigid("I");
+    let terrain = Terrain { k: 1000.0, n: 1.0 };
     let layout = Layout::new(&t, 1.2, None, None).unwrap();
-    match solve_general(&t, &layout, Terrain { k: 1000.0, n: 1.0 }) {
-        Err(Error::OutsideModel {
-            reason,
-            wheel,
-            detail,
-            ..
-        }) => {
-            assert_eq!(reason, OutsideReason::WheelLiftsOff);
-            let w = wheel.expect("the wheel that lifts");
-            assert!(
-                detail.contains(&format!(
-                    "road wheel {w} (from the sprocket end) is rising out of the terrain"
-                )),
-                "{detail}"
-            );
+    let sol = solve_general(&t, &layout, terrain).unwrap();
+    let st = &sol.state;
+    let s = &st.sinkage;
+    let nw = s.len();
+    assert!(s[nw - 1] < 0.0, "{s:?}");
+    let last = st.spans.last().unwrap();
+    assert_eq!(last.regime, Regime::Leaves);
+    assert!(last.c < 0.0 && last.air > 0.0 && last.phi_r < 0.0);
+    let xs = &layout.stations;
+    for i in 1..nw - 1 {
+        let lin = s[0] + (s[nw - 1] - s[0]) * xs[i] / xs[nw - 1];
+        assert!((s[i] - lin).abs() < 1e-12, "{i}: {} {lin}", s[i]);
+    }
+    // from the sampled curve: the pressure carries W/2 with its resultant under the CG,
+    // the track above the surface is straight and carries none
+    let curve = trackpressure_core::general::GeneralCurve::new(&t, &layout, terrain, st);
+    let prof = curve.profile(4000);
+    let (x, z, p) = (&prof.x, &prof.z, &prof.p);
+    let x_g = 0.5 * t.road_wheel_span - 1.2;
+    let (mut f, mut m) = (0.0, 0.0);
+    for i in 1..x.len() {
+        let dx = x[i] - x[i - 1];
+        f += 0.5 * dx * (p[i] + p[i - 1]);
+        m += 0.5 * dx * (p[i] * (x[i] - x_g) + p[i - 1] * (x[i - 1] - x_g));
+    }
+    let b = t.track_width;
+    assert!(rel(b * f, 0.5 * t.weight) < 1e-5, "{}", b * f);
+    assert!((b * m).abs() < 1e-5 * t.weight * t.road_wheel_span, "{m}");
+    let air: Vec<usize> = (0..x.len()).filter(|&i| z[i] < 0.0).collect();
+    assert!(air.len() > 10);
+    for w in air.windows(3) {
+        let (i, j, k) = (w[0], w[1], w[2]);
+        if k == i + 2 && x[k] > x[i] && x[i] > last.x_l {
+            let lin = z[i] + (z[k] - z[i]) * (x[j] - x[i]) / (x[k] - x[i]);
+            assert!((z[j] - lin).abs() < 1e-12, "{} {} {}", x[j], z[j], lin);
+            assert_eq!(p[j], 0.0);
         }
-        other => panic!("expected a failure, got {other:?}"),
     }
 }
 

@@ -376,6 +376,9 @@ pub struct GeneralState {
     pub idler_angle: f64,
     /// Angle at which each end wheel's outer side meets the surface, rad.
     pub outer_angle: [f64; 2],
+    /// Angle φ_s from each wheel's lowest point to where its rim meets the surface, rad (0
+    /// for a wheel above the surface).
+    pub surface_angle: Vec<f64>,
     pub length_gain: f64,
     pub length_take_up: f64,
     /// What the length balance's residual is relative to, m ([`solve::length_scale`]).
@@ -388,6 +391,40 @@ pub struct GeneralState {
 }
 
 impl GeneralState {
+    /// The parts of the lower run in or on the terrain, in order along x (m from the
+    /// sprocket-end wheel axis): each wheel's wrap where it is below the surface, each span
+    /// but its part in the air (a flat part on the surface counts as contact).
+    pub fn contact(&self, stations: &[f64], r: f64) -> Vec<(f64, f64)> {
+        let nw = stations.len();
+        let mut out: Vec<(f64, f64)> = Vec::new();
+        let mut push = |a: f64, b: f64| {
+            if b > a {
+                match out.last_mut() {
+                    Some(last) if a <= last.1 + 1e-12 * r => last.1 = last.1.max(b),
+                    _ => out.push((a, b)),
+                }
+            }
+        };
+        for i in 0..nw {
+            let ps = self.surface_angle[i];
+            if self.sinkage[i] > 0.0 {
+                // the wrap from −lo to hi, its part below the surface
+                let lo = if i == 0 { ps } else { self.spans[i - 1].phi_r.min(ps) };
+                let hi = if i == nw - 1 { ps } else { self.spans[i].phi_l.min(ps) };
+                push(stations[i] - r * lo.sin(), stations[i] + r * hi.sin());
+            }
+            if let Some(s) = self.spans.get(i) {
+                match s.regime {
+                    Regime::OffGround => {}
+                    Regime::Leaves => push(s.x_l, s.x_r - s.air),
+                    Regime::Rejoins => push(s.x_l + s.air, s.x_r),
+                    _ => push(s.x_l, s.x_r),
+                }
+            }
+        }
+        out
+    }
+
     /// Largest relative residual.
     pub fn residual(&self) -> f64 {
         self.f.iter().fold(0.0, |m, v| m.max(v.abs()))

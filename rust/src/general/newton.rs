@@ -424,7 +424,7 @@ pub fn solve_general(
         iterations,
         continuation_steps: steps,
     };
-    match target.run(y0.clone(), modes0.clone(), 40) {
+    match target.run(y0.clone(), modes0.clone(), 20) {
         Ok((y, st, it, m)) => return Ok(done(st, y, m, iterations + it, 0)),
         Err(stop) => iterations += stop.iterations,
     }
@@ -453,15 +453,15 @@ pub fn solve_general(
         // carried modes can cycle where a start in the periodic modes does not)
         let attempt = p
             .run(guess.clone(), modes.clone(), 30)
-            .or_else(|_| p.run(y.clone(), modes.clone(), 30))
-            .or_else(|_| p.run(y_start.clone(), modes_start.clone(), 40))
             .or_else(|e| {
                 // a wheel reaching the surface: start past it
                 match p.lift_guess(&guess, &modes, LIFT_NEAR) {
-                    Some((yl, ml)) => p.run(yl, ml, 40),
+                    Some((yl, ml)) => p.run(yl, ml, 30),
                     None => Err(e),
                 }
-            });
+            })
+            .or_else(|_| p.run(y.clone(), modes.clone(), 30))
+            .or_else(|_| p.run(y_start.clone(), modes_start.clone(), 40));
         match attempt {
             Ok((yn, st, it, run_modes)) => {
                 iterations += it;
@@ -504,56 +504,29 @@ pub fn solve_general(
          of the way ({why})",
         100.0 * lam
     );
-    // what the design does where the continuation stopped: a wheel rising out of the
-    // terrain or sinking past its radius, as reached or extrapolated to the full layout
+    // what the design does where the continuation stopped: a wheel sinking past its
+    // radius, as reached or extrapolated to the full layout
     let mut outside: Option<(OutsideReason, Option<usize>)> = None;
     if let Some((st, _)) = &last {
         let smax = st.sinkage.iter().cloned().fold(0.0, f64::max);
-        let (imin, smin) = st
-            .sinkage
-            .iter()
-            .cloned()
-            .enumerate()
-            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
-        if smin < 0.05 * smax {
-            reason.push_str(&format!(
-                "; road wheel {} (from the sprocket end) is rising out of the terrain (sinkage \
-                 {:.3e} m against {:.3e} m at the deepest): the contact would end before it, \
-                 which the model does not represent",
-                imin + 1,
-                smin,
-                smax
-            ));
-            outside = Some((OutsideReason::WheelLiftsOff, Some(imin + 1)));
-        }
+        let deepest = |s: &[f64], m: f64| s.iter().position(|&v| v == m).map(|i| i + 1);
         if smax >= track.road_wheel_radius {
             reason.push_str("; a wheel sinks deeper than its radius (the hull meets the terrain)");
-            let deepest = st.sinkage.iter().position(|&v| v == smax).map(|i| i + 1);
-            outside.get_or_insert((OutsideReason::HullMeetsTerrain, deepest));
-        }
-        // the sinkages extrapolated from the last two layouts reached to the full one
-        if let [.., (l0, s0), (l1, s1)] = trail.as_slice() {
-            if smin >= 0.05 * smax && smax < track.road_wheel_radius && l1 > l0 {
+            outside = Some((OutsideReason::HullMeetsTerrain, deepest(&st.sinkage, smax)));
+        } else if let [.., (l0, s0), (l1, s1)] = trail.as_slice() {
+            if l1 > l0 {
                 let at_full: Vec<f64> = s0
                     .iter()
                     .zip(s1)
                     .map(|(a, b)| b + (b - a) / (l1 - l0) * (1.0 - l1))
                     .collect();
-                let deepest = at_full.iter().cloned().fold(0.0, f64::max);
-                if let Some(i) = at_full.iter().position(|&v| v <= 0.02 * deepest) {
-                    reason.push_str(&format!(
-                        "; extrapolated to the full layout, road wheel {} (from the sprocket end) \
-                         would rise out of the terrain: probably outside the model",
-                        i + 1
-                    ));
-                    outside = Some((OutsideReason::WheelLiftsOff, Some(i + 1)));
-                } else if deepest >= track.road_wheel_radius {
+                let m = at_full.iter().cloned().fold(0.0, f64::max);
+                if m >= track.road_wheel_radius {
                     reason.push_str(
                         "; extrapolated to the full layout, a wheel would sink deeper than its \
                          radius: probably outside the model",
                     );
-                    let i = at_full.iter().position(|&v| v == deepest).map(|i| i + 1);
-                    outside = Some((OutsideReason::HullMeetsTerrain, i));
+                    outside = Some((OutsideReason::HullMeetsTerrain, deepest(&at_full, m)));
                 }
             }
         }

@@ -37,9 +37,16 @@ pub struct GeneralOutputs {
     pub tensioner_compression: f64,
     /// Growth of the lower run between the end wheel axes, m.
     pub length_gain: f64,
-    /// The contact from x_min to x_max, m from the sprocket-end wheel axis.
+    /// The loaded lower run from x_min to x_max, m from the sprocket-end wheel axis (a part
+    /// above the surface may lie between), and its length in or on the terrain, m.
     pub contact_start: f64,
     pub contact_end: f64,
+    pub contact_length: f64,
+    /// 1 where the wheel's lowest point is below the surface, 0 where it runs in the air.
+    pub wheel_in_contact: Vec<f64>,
+    /// 1 where the wheel presses on the track (every wheel of a solution: a wheel the
+    /// equations would need to pull the track up leaves the model's domain), 0 off it.
+    pub wheel_on_track: Vec<f64>,
     pub wheel_positions: Vec<f64>,
     pub wheel_sinkage: Vec<f64>,
     pub wheel_load: Vec<f64>,
@@ -53,6 +60,8 @@ pub struct GeneralOutputs {
     pub span_left_angle_deg: Vec<f64>,
     pub span_right_angle_deg: Vec<f64>,
     pub span_flat_length: Vec<f64>,
+    /// Horizontal length of each span's part above the surface, m.
+    pub span_free_length: Vec<f64>,
     /// 0 valley (interior minimum), 1 on the surface, 2 monotone (no interior minimum).
     pub span_regime: Vec<u8>,
     pub residual: f64,
@@ -73,8 +82,12 @@ impl GeneralOutputs {
         let (k, n) = (terrain.k, terrain.n);
         let r = track.road_wheel_radius;
         let nw = layout.stations.len();
-        let x0 = layout.stations[0] - r * st.outer_angle[0].sin();
-        let x1 = layout.stations[nw - 1] + r * st.outer_angle[1].sin();
+        let contact = st.contact(&layout.stations, r);
+        let (x0, x1) = match (contact.first(), contact.last()) {
+            (Some(a), Some(b)) => (a.0, b.1),
+            _ => (f64::NAN, f64::NAN),
+        };
+        let contact_length: f64 = contact.iter().map(|(a, b)| b - a).sum();
         let b = track.track_width;
         let pmax: Vec<f64> = st
             .wrap_max_sinkage
@@ -91,7 +104,7 @@ impl GeneralOutputs {
                 .fold(f64::INFINITY, f64::min),
             mmp: pmax.iter().sum::<f64>() / pmax.len() as f64,
             peak_pressure: k * smax.powf(n),
-            mgp: track.weight / (2.0 * b * (x1 - x0)),
+            mgp: track.weight / (2.0 * b * contact_length),
             ngp: track.nominal_pressure(),
             pitch_deg: st.slope.atan().to_degrees(),
             heave: st.heave,
@@ -104,6 +117,14 @@ impl GeneralOutputs {
             length_gain: st.length_gain,
             contact_start: x0,
             contact_end: x1,
+            contact_length,
+            wheel_in_contact: st
+                .sinkage
+                .iter()
+                .map(|&s| if s > 0.0 { 1.0 } else { 0.0 })
+                .collect(),
+            wheel_on_track: vec![1.0; nw],
+            span_free_length: st.spans.iter().map(|s| s.free_length()).collect(),
             wheel_positions: layout.stations.clone(),
             wheel_sinkage: st.sinkage.clone(),
             wheel_load: st.load.clone(),
@@ -173,7 +194,7 @@ const fn many(
 }
 
 /// The general model's numeric outputs (the span regimes, names, are not among them).
-pub const GENERAL_COLUMNS: [(OutputSpec, GeneralValue); 31] = {
+pub const GENERAL_COLUMNS: [(OutputSpec, GeneralValue); 35] = {
     use GeneralValue::{Many, Point};
     use Per::{Span, Wheel};
     [
@@ -295,6 +316,14 @@ pub const GENERAL_COLUMNS: [(OutputSpec, GeneralValue); 31] = {
         ),
         (
             point(
+                "contact_length",
+                "m",
+                "length of the lower run in or on the terrain",
+            ),
+            Point(|o| o.contact_length),
+        ),
+        (
+            point(
                 "residual",
                 "1",
                 "largest relative residual at the returned state",
@@ -325,6 +354,24 @@ pub const GENERAL_COLUMNS: [(OutputSpec, GeneralValue); 31] = {
         (
             many("wheel_sinkage", "m", "sinkage under each road wheel", Wheel),
             Many(|o| &o.wheel_sinkage),
+        ),
+        (
+            many(
+                "wheel_in_contact",
+                "1",
+                "1 where the wheel's lowest point is below the surface, 0 in the air",
+                Wheel,
+            ),
+            Many(|o| &o.wheel_in_contact),
+        ),
+        (
+            many(
+                "wheel_on_track",
+                "1",
+                "1 where the wheel presses on the track, 0 where it has left it",
+                Wheel,
+            ),
+            Many(|o| &o.wheel_on_track),
         ),
         (
             many(
@@ -406,6 +453,15 @@ pub const GENERAL_COLUMNS: [(OutputSpec, GeneralValue); 31] = {
                 Span,
             ),
             Many(|o| &o.span_flat_length),
+        ),
+        (
+            many(
+                "span_free_length",
+                "m",
+                "horizontal length of each span above the surface",
+                Span,
+            ),
+            Many(|o| &o.span_free_length),
         ),
     ]
 };

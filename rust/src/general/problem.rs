@@ -637,6 +637,7 @@ impl<'a> GeneralProblem<'a> {
             sprocket_angle: e.sin_aw.asin(),
             idler_angle: e.sin_bw.asin(),
             outer_angle: [wheels[0].phi_s, wheels[nw - 1].phi_s],
+            surface_angle: wheels.iter().map(|w| w.phi_s).collect(),
             length_gain: tm.gain,
             length_take_up: e.take_up,
             length_scale: tm.scale,
