@@ -287,10 +287,14 @@ def test_sinkage_at_matches_the_profile_and_is_zero_outside():
     np.testing.assert_allclose(res.sinkage_at(res.wheel_positions[1:-1]), res.wheel_sinkage[1:-1], rtol=1e-12)
 
 
-def test_a_wheel_rising_out_of_the_terrain_is_a_clear_convergence_error():
+def test_a_rigid_tracks_light_end_runs_in_the_air():
     t = tp.paper_vehicle("I").replace(suspension_stiffness=math.inf, cg_offset=1.2)
-    with pytest.raises(tp.ConvergenceError, match="rising out of the terrain"):
-        tp.solve(t, tp.Terrain(k=1000.0, n=1.0), model="general")
+    res = tp.solve(t, tp.Terrain(k=1000.0, n=1.0), model="general")
+    s, x = res.wheel_sinkage, res.wheel_positions
+    assert s[-1] < 0 and res.wheel_in_contact.tolist() == [True] * 6 + [False]
+    # a rigid hull: the sinkage linear in the station, above the surface too
+    np.testing.assert_allclose(s, s[0] + (s[-1] - s[0]) * x / x[-1], atol=1e-12)
+    assert res.span_regime[-1] == "leaves" and res.contact_end < x[-1]
 
 
 def test_general_sweep_equals_cold_solves_and_ignores_threads():
@@ -343,7 +347,7 @@ def test_random_designs_converge_or_say_they_leave_the_model():
         try:
             res = tp.solve(t, tp.Terrain(k=k, n=n), model="general")
         except tp.ConvergenceError as e:
-            assert any(w in str(e) for w in ("rising out of", "rise out of", "deeper than its radius")), str(e)
+            assert "deeper than its radius" in str(e), str(e)
             out += 1
             continue
         assert res.converged and res.residual < 1e-12
@@ -356,7 +360,8 @@ def test_random_designs_converge_or_say_they_leave_the_model():
         assert abs(moment) < 2e-5 * t.weight * big_l
         regimes.update(res.span_regime)
         solved += 1
-    assert solved >= 40 and regimes == {"valley", "surface", "monotone"}, (solved, out, regimes)
+    assert solved >= 55 and {"valley", "surface", "monotone", "leaves"} <= regimes, (solved, out, regimes)
+    assert regimes <= set(tp.model.REGIMES)
 
 
 def test_general_sensitivities_against_differences_of_cold_solves():
@@ -408,12 +413,16 @@ def test_the_tension_across_the_wraps(wrap_tension):
         tp.solve(t, tp.Terrain(k=800.0, n=0.8), model="general", wrap_tension="sometimes")
 
 
-def test_a_failure_short_of_the_full_offset_says_where_it_is_heading():
-    """The continuation in the layout stops before a wheel's sinkage has fallen to nothing;
-    extrapolated from the last layouts reached, it would: the message says so."""
+def test_two_wheels_in_the_air_on_a_terrain_with_n_well_below_one():
+    """The continuation in the layout passes the points where a span reaches the surface
+    with zero slope (n < 1: Newton cannot cross them) and starts past them."""
     t = tp.paper_vehicle("II").replace(suspension_stiffness=math.inf, cg_offset=1.056)
-    with pytest.raises(tp.ConvergenceError, match="extrapolated to the full layout, road wheel 5"):
-        tp.solve(t, tp.Terrain(k=167.3, n=0.387), model="general")
+    res = tp.solve(t, tp.Terrain(k=167.3, n=0.387), model="general")
+    assert res.wheel_in_contact.tolist() == [True, True, True, False, False]
+    assert res.span_regime[-2:] == ("leaves", "off-ground") and res.residual < 1e-12
+    s, x = res.wheel_sinkage, res.wheel_positions
+    np.testing.assert_allclose(s, s[0] + (s[-1] - s[0]) * x / x[-1], atol=1e-12)
+    assert res.span_free_length[-1] == pytest.approx(x[-1] - x[-2], rel=0.2)
 
 
 def _solved_along_cg(t: tp.TrackSystem, terrain: tp.Terrain, offsets, rel: float) -> set:

@@ -140,20 +140,21 @@ def test_general_sweep_on_dask_equals_the_local_sweep(grid):
 
 
 def test_a_design_leaving_the_model_is_an_outside_model_error_and_a_sweep_status():
-    t = T.replace(suspension_stiffness=math.inf, cg_offset=1.2)
-    terrain = tp.Terrain(k=1000.0, n=1.0)
+    # soft ground, the CG far forward: the heavy end's wheels sink past their radius
+    t = T.replace(cg_offset=1.2)
+    terrain = tp.Terrain(k=100.0, n=1.0)
     with pytest.raises(tp.OutsideModelError) as info:
         tp.solve(t, terrain, model="general")
     e = info.value
-    assert isinstance(e, tp.ConvergenceError) and e.reason == "wheel_lifts_off"
+    assert isinstance(e, tp.ConvergenceError) and e.reason == "hull_meets_terrain"
     assert isinstance(e.wheel, int) and 1 <= e.wheel <= t.road_wheels
-    # the wheel named is the one the message names, at the light (idler) end
-    assert f"road wheel {e.wheel} " in str(e) and e.wheel > t.road_wheels // 2
+    # the heavy (sprocket) end
+    assert "deeper than its radius" in str(e) and e.wheel <= t.road_wheels // 2
     assert type(e).__module__ == "trackpressure" and type(e).__name__ == "OutsideModelError"
     assert e.iterations > 0 and e.reason in tp.errors.OUTSIDE_REASONS
-    res = tp.sweep(t.replace(cg_offset=0.0), k=1000.0, n=1.0, cg_offset=[0.0, 1.2, 5.0], model="general")
+    res = tp.sweep(t.replace(cg_offset=0.0), k=100.0, n=1.0, cg_offset=[0.0, 1.2, 5.0], model="general")
     assert res.status.tolist() == [tp.CONVERGED, tp.OUTSIDE_MODEL, tp.INVALID_INPUT]
-    assert "rising out of the terrain" in res.messages[(1,)]
+    assert "deeper than its radius" in res.messages[(1,)]
     assert "outside the model" in repr(res)
     for name in ("mmp", "wheel_sinkage"):
         assert np.all(np.isnan(getattr(res, name)[1]))

@@ -211,15 +211,15 @@ def test_a_missing_optional_package_is_one_line_before_any_output(tmp_path, monk
 
 def test_cg_command_reports_failed_points_apart_and_fails():
     r = subprocess.run(
-        [sys.executable, "-m", "trackpressure", "cg", "I", "--terrain", "k=1000,n=1", "--range", "-0.2,0,0.2,1.6"],
+        [sys.executable, "-m", "trackpressure", "cg", "I", "--terrain", "k=100,n=1", "--range", "-0.2,0,0.2,1.2"],
         capture_output=True,
         text=True,
     )
     assert r.returncode == 1, r.stderr
     lines = r.stdout.splitlines()
     assert any(line.split()[:1] == ["0.000"] for line in lines) and "-0.000" not in r.stdout
-    assert any("1.600" in line and len(line) < 80 for line in lines)
-    assert "cg_offset = 1.600 m" in r.stderr
+    assert any("1.200" in line and len(line) < 80 for line in lines)
+    assert "cg_offset = 1.200 m" in r.stderr
 
 
 def test_sweep_command_general_model_writes_a_column_per_wheel(tmp_path):

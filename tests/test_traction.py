@@ -253,8 +253,8 @@ def test_a_general_traction_sweep_is_traction_point_by_point():
     assert hitched.shape == (2, 2) and hitched.compaction_resistance.shape == (2, 2, 3)
     one = tp.traction(t.replace(cg_offset=0.1), terrain, slips, model="general", hitch_height=0.8)
     np.testing.assert_array_equal(hitched.drawbar_pull[1, 1], one.drawbar_pull)
-    # the pull unloads the front: its wheel leaves the terrain, outside the model
+    # the pull unloads the front: its wheel leaves the terrain, and the point solves
     lifted = tp.traction_sweep(t, terrain, slips, model="general", hitch_height=0.8, cg_offset=[0.2])
-    assert lifted.status.tolist() == [tp.OUTSIDE_MODEL] and "rising out" in lifted.messages[(0,)]
+    assert lifted.status.tolist() == [tp.CONVERGED] and np.all(np.isfinite(lifted.drawbar_pull))
     with pytest.raises(ValueError, match="model='general'"):
         tp.traction_sweep(t, terrain, slips, hitch_height=0.8)

@@ -8,6 +8,7 @@ import numpy.typing as npt
 __all__ = [
     "CONCENTRATION_RANGE",
     "SOIL_PANELS",
+    "GENERAL_REGIMES",
     "soil_stress",
     "soil_stress_max",
     "parameters",
@@ -52,6 +53,8 @@ OUTPUT_COLUMNS: list[str]
 SENS_OUTPUTS: list[str]
 OUTSIDE_REASONS: list[str]
 SOIL_PANELS: int
+#: the general model's span regimes, by their codes in `span_regime`
+GENERAL_REGIMES: list[str]
 CONCENTRATION_RANGE: tuple[float, float]
 GENERAL_SENS_OUTPUTS: list[str]
 

@@ -305,7 +305,7 @@ def check_geometry(geometry: Any) -> str:
     return str(geometry)
 
 
-SEGMENTS = ("outer wheel", "terrain", "wheel", "flat")
+SEGMENTS = ("outer wheel", "terrain", "wheel", "flat", "air")
 
 
 class Profile(NamedTuple):
@@ -315,7 +315,9 @@ class Profile(NamedTuple):
     (x = L), extended by the outer parts of the end wheels to -r sin(phi_s) and
     L + r sin(phi_s). z: sinkage, m (positive down). p: pressure k z^n, kN/m².
     segment: 0 outer part of an end wheel, 1 track on the terrain between wheels, 2 track
-    on a road wheel, 3 track lying on the surface (lift-off, p = 0); see ``SEGMENTS``.
+    on a road wheel, 3 track lying on the surface (lift-off, p = 0), 4 track above the
+    surface (z < 0, p = 0: the general model's free track and wheels in the air); see
+    ``SEGMENTS``.
     """
 
     x: np.ndarray
@@ -679,7 +681,10 @@ def _not_periodic(track: TrackSystem) -> ValueError:
     )
 
 
-REGIMES = ("valley", "surface", "monotone", "leaves", "rejoins", "off-ground")
+#: the general model's span regimes: valley (an interior minimum), surface (a flat part on
+#: the surface, n < 1), monotone (no interior minimum), leaves / rejoins (the track leaves the
+#: terrain toward the idler end / comes back into it, straight in the air), off-ground
+REGIMES = tuple(_core.GENERAL_REGIMES)
 
 
 class GeneralResult(_ResultBase):
@@ -708,11 +713,14 @@ class GeneralResult(_ResultBase):
     length_gain: float
     contact_start: float
     contact_end: float
+    contact_length: float
     residual: float
     iterations: int
     continuation_steps: int
     wheel_positions: np.ndarray
     wheel_sinkage: np.ndarray
+    wheel_in_contact: np.ndarray
+    wheel_on_track: np.ndarray
     wheel_load: np.ndarray
     wheel_max_pressure: np.ndarray
     spring_compression: np.ndarray
@@ -722,6 +730,7 @@ class GeneralResult(_ResultBase):
     span_left_angle_deg: np.ndarray
     span_right_angle_deg: np.ndarray
     span_flat_length: np.ndarray
+    span_free_length: np.ndarray
     span_regime: tuple[str, ...]
 
     def __init__(self, track: TrackSystem, terrain: Terrain, k: float, solution: Any):
@@ -740,6 +749,10 @@ class GeneralResult(_ResultBase):
                 if isinstance(v, np.ndarray):
                     v.setflags(write=False)
             values["span_regime"] = tuple(REGIMES[int(i)] for i in values["span_regime"])
+            for name in ("wheel_in_contact", "wheel_on_track"):
+                flags = np.asarray(values[name]) > 0.5
+                flags.setflags(write=False)
+                values[name] = flags
             self._values = values
         return self._values
 
@@ -771,12 +784,26 @@ class GeneralResult(_ResultBase):
             ("MGP / NGP", f"{self.mgp:.2f} / {self.ngp:.2f}", "kN/m^2"),
             ("pitch (sprocket end down)", f"{self.pitch_deg:.4f}", "deg"),
             ("span regimes", " ".join(self.span_regime), ""),
+            ("contact", f"{self.contact_start:.3f} ... {self.contact_end:.3f}, {self.contact_length:.3f} long", "m"),
             ("tension sprocket / idler side", f"{self.sprocket_tension:.3f} / {self.idler_tension:.3f}", "kN/m"),
             ("sprocket holding torque", f"{self.sprocket_torque:.4f}", "kN m"),
             ("spring compression", mm(self.spring_compression), "mm"),
             ("solver", f"{self.iterations} iterations, residual {self.residual:.1e}", ""),
         ]
+        air = [i + 1 for i, c in enumerate(self.wheel_in_contact) if not c]
+        if air:
+            which = ", ".join(map(str, air))
+            rows.insert(
+                3,
+                ("wheels in the air", f"{which} (from the sprocket end: above the surface)", ""),
+            )
         return _table(rows, self.warnings)
+
+    @property
+    def wheels_in_the_air(self) -> tuple[int, ...]:
+        """The road wheels whose lowest point is above the surface, counted from 1 at the
+        sprocket end."""
+        return tuple(i + 1 for i, c in enumerate(self.wheel_in_contact) if not c)
 
 
 _with_outputs(

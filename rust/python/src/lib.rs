@@ -108,6 +108,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(soil_stress_max, m)?)?;
     m.add("SOIL_PANELS", trackpressure_core::soil::DEFAULT_PANELS)?;
     m.add(
+        "GENERAL_REGIMES",
+        trackpressure_core::general::REGIMES.to_vec(),
+    )?;
+    m.add(
         "CONCENTRATION_RANGE",
         trackpressure_core::soil::CONCENTRATION_RANGE,
     )?;

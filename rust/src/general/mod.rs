@@ -19,6 +19,7 @@ mod problem;
 pub use curve::GeneralCurve;
 pub use newton::{solve_general, GeneralSolution, NewtonOutcome, RunOutcome, Stop};
 pub use outputs::GeneralOutputs;
+
 pub use problem::{unknown_count, GeneralProblem};
 
 use nalgebra::DVector;

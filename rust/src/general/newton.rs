@@ -416,13 +416,30 @@ pub fn solve_general(
                 y: DVector<f64>,
                 modes: Vec<SpanMode>,
                 iterations: usize,
-                steps: usize| GeneralSolution {
-        residual: st.residual(),
-        state: st,
-        unknowns: y,
-        modes,
-        iterations,
-        continuation_steps: steps,
+                steps: usize| {
+        // a solution reached in modes that read it poorly (a span read from its deep end,
+        // as a start past a lift-off may leave it) polished again in the modes that read it
+        // best, kept where that is at least as good
+        let best = target.modes_of_state(&st);
+        let (st, y, modes, iterations) = if best != modes {
+            let y1 = target.remap(&y, &st, &best);
+            match target.run(y1, best, 10) {
+                Ok((y1, st1, it, m1)) if st1.residual() <= st.residual() => {
+                    (st1, y1, m1, iterations + it)
+                }
+                _ => (st, y, modes, iterations),
+            }
+        } else {
+            (st, y, modes, iterations)
+        };
+        GeneralSolution {
+            residual: st.residual(),
+            state: st,
+            unknowns: y,
+            modes,
+            iterations,
+            continuation_steps: steps,
+        }
     };
     match target.run(y0.clone(), modes0.clone(), 20) {
         Ok((y, st, it, m)) => return Ok(done(st, y, m, iterations + it, 0)),

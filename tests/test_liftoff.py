@@ -1,0 +1,166 @@
+"""The general model where the track leaves the ground: the light end's wheels in the air,
+the track straight above the surface, contact ending inside a span — checked from the
+public outputs alone against the equations (an independent ODE integration of each span),
+the balance of forces and moments, and continuity through each lift-off."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import trackpressure as tp
+
+VEHICLES = ("I", "II", "III", "IV", "V")
+OFFSETS = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
+
+
+def lifted(vehicle: str = "I", terrain: str = "sandy-loam", frac: float = 0.3) -> tp.GeneralResult:
+    t = tp.paper_vehicle(vehicle)
+    return tp.solve(t.replace(cg_offset=frac * t.road_wheel_span), tp.terrain(terrain), model="general")
+
+
+@pytest.mark.parametrize("frac", [s * f for f in OFFSETS for s in (1, -1)])
+def test_every_paper_vehicle_on_every_library_terrain_solves(frac: float) -> None:
+    lifts = 0
+    for v in VEHICLES:
+        t = tp.paper_vehicle(v)
+        for name in tp.TERRAINS:
+            res = tp.solve(t.replace(cg_offset=frac * t.road_wheel_span), tp.terrain(name), model="general")
+            assert res.residual < 1e-9, (v, name)
+            assert np.all(res.wheel_load >= 0.0), (v, name, res.wheel_load)
+            lifts += int(not res.wheel_in_contact.all())
+            # the light end is the one that lifts
+            if not res.wheel_in_contact.all():
+                air = np.flatnonzero(~res.wheel_in_contact)
+                light_end = 0 if frac < 0 else t.road_wheels - 1
+                assert light_end in air, (v, name, air)
+    if abs(frac) >= 0.2:
+        assert lifts > 0
+
+
+def junction(res: tp.GeneralResult, j: int, side: str) -> tuple[float, float, float]:
+    """x, z and dz/dx of span j's junction on its left or right wheel, from the outputs."""
+    r = res.track.road_wheel_radius
+    if side == "left":
+        phi = math.radians(res.span_left_angle_deg[j])
+        i, sign = j, 1.0
+    else:
+        phi = math.radians(res.span_right_angle_deg[j])
+        i, sign = j + 1, -1.0
+    x = res.wheel_positions[i] + sign * r * math.sin(phi)
+    z = res.wheel_sinkage[i] - r * (1.0 - math.cos(phi))
+    # a positive angle: the track rises (z falls) toward the span's interior
+    return x, z, -sign * math.tan(phi)
+
+
+@pytest.mark.parametrize(
+    "vehicle, terrain, frac",
+    [("I", "sandy-loam", 0.3), ("I", "sandy-loam", -0.2), ("III", "dry-sand", 0.25), ("V", "snow", -0.3)],
+)
+def test_each_span_is_a_solution_of_its_equation_integrated_afresh(vehicle: str, terrain: str, frac: float) -> None:
+    res = lifted(vehicle, terrain, frac)
+    assert not res.wheel_in_contact.all()
+    k, n = res.k, res.n
+    for j, h in enumerate(res.span_horizontal_tension):
+        x0, z0, d0 = junction(res, j, "left")
+        x1, z1, d1 = junction(res, j, "right")
+
+        def rhs(_x: float, y: np.ndarray, h: float = h) -> list[float]:
+            return [y[1], k * max(y[0], 0.0) ** n / h]
+
+        sol = solve_ivp(rhs, (x0, x1), [z0, d0], rtol=1e-11, atol=1e-13, dense_output=True)
+        scale = max(abs(z0), abs(z1), 1e-3)
+        assert abs(sol.y[0, -1] - z1) < 1e-6 * scale, (j, res.span_regime[j], sol.y[0, -1], z1)
+        assert abs(sol.y[1, -1] - d1) < 1e-5 * max(abs(d0), abs(d1), 1e-2), (j, sol.y[1, -1], d1)
+        # the profile follows the same curve
+        pr = res.profile(points_per_span=400)
+        inside = (pr.x > x0) & (pr.x < x1)
+        np.testing.assert_allclose(pr.z[inside], sol.sol(pr.x[inside])[0], atol=2e-6 * scale)
+
+
+def test_the_profile_covers_the_lifted_track_and_balances_the_weight() -> None:
+    for frac in (0.3, -0.3, 0.2):
+        res = lifted(frac=frac)
+        t = res.track
+        pr = res.profile(points_per_span=3000)
+        above = pr.z <= 0
+        assert above.any() and np.all(pr.p[above] == 0.0)
+        below = pr.z > 0
+        np.testing.assert_allclose(pr.p[below], res.k * pr.z[below] ** res.n, rtol=1e-13)
+        assert set(np.unique(pr.segment[pr.z < 0])) <= {tp.SEGMENTS.index("air")}
+        load = 2 * t.track_width * np.trapezoid(pr.p, pr.x)
+        assert abs(load / t.weight - 1) < 1e-6
+        x_g = t.road_wheel_span / 2 - t.cg_offset
+        moment = 2 * t.track_width * np.trapezoid(pr.p * (pr.x - x_g), pr.x)
+        assert abs(moment) < 1e-6 * t.weight * t.road_wheel_span
+        # the contact's ends and length are where the profile is in the terrain
+        xin = pr.x[pr.z > 0]
+        assert res.contact_start == pytest.approx(xin.min(), abs=2e-3)
+        assert res.contact_end == pytest.approx(xin.max(), abs=2e-3)
+        assert res.contact_length < res.contact_end - res.contact_start + 1e-12
+        assert res.mgp == pytest.approx(t.weight / (2 * t.track_width * res.contact_length), rel=1e-12)
+
+
+def test_free_parts_are_straight_and_tangent() -> None:
+    res = lifted(frac=0.3)
+    pr = res.profile(points_per_span=500)
+    air = pr.segment == tp.SEGMENTS.index("air")
+    xs = res.wheel_positions
+    for j, free in enumerate(res.span_free_length):
+        x0, _, d0 = junction(res, j, "left")
+        x1, _, d1 = junction(res, j, "right")
+        part = air & (pr.x > x0) & (pr.x < x1)
+        if free == 0.0:
+            assert not part.any()
+            continue
+        assert part.sum() > 5 and res.span_regime[j] in ("leaves", "rejoins", "off-ground")
+        x, z = pr.x[part], pr.z[part]
+        fit = np.polyfit(x, z, 1)
+        assert np.max(np.abs(np.polyval(fit, x) - z)) < 1e-12
+        # the straight part has the slope the span meets its wheel in the air with
+        end_slope = d1 if res.span_regime[j] == "leaves" else d0
+        assert fit[0] == pytest.approx(end_slope, rel=1e-9)
+        assert free == pytest.approx(x.max() - x.min(), abs=(x1 - x0) / 100)
+        assert xs[j] < x.min() and x.max() < xs[j + 1] + res.track.road_wheel_radius
+
+
+def test_continuous_through_the_lift_off() -> None:
+    t = tp.paper_vehicle("I")
+    terrain = tp.terrain("sandy-loam")
+
+    def at(f: float) -> tp.GeneralResult:
+        return tp.solve(t.replace(cg_offset=f * t.road_wheel_span), terrain, model="general")
+
+    fracs = np.linspace(0.12, 0.18, 61)
+    rows = [at(f) for f in fracs]
+    air = [bool(r.wheel_in_contact[-1]) for r in rows]
+    assert air[0] and not air[-1], "the sweep runs through the last wheel's lift-off"
+    for name in ("mmp", "pitch_deg", "wheel_load", "wheel_sinkage", "wheel_max_pressure"):
+        v = np.array([np.asarray(getattr(r, name), dtype=float).ravel() for r in rows])
+        d = np.abs(np.diff(v, axis=0)).max(axis=1)
+        # where the largest step is, halving the step again and again shrinks it: no jump
+        # (k s^n with n < 1 is continuous with an infinite slope at s = 0: it shrinks like
+        # 2^-n a halving, a jump would not shrink at all)
+        i = int(np.argmax(d))
+        lo, hi, vlo, vhi = fracs[i], fracs[i + 1], v[i], v[i + 1]
+        for _ in range(6):
+            mid = 0.5 * (lo + hi)
+            vm = np.asarray(getattr(at(mid), name), dtype=float).ravel()
+            if np.abs(vm - vlo).max() >= np.abs(vhi - vm).max():
+                hi, vhi = mid, vm
+            else:
+                lo, vlo = mid, vm
+        assert np.abs(vhi - vlo).max() < 0.2 * d[i], (name, d[i], np.abs(vhi - vlo).max())
+
+
+def test_summary_says_which_wheels_are_in_the_air() -> None:
+    res = lifted(frac=0.3)
+    air = res.wheels_in_the_air
+    assert air and air[-1] == res.track.road_wheels
+    text = res.summary()
+    assert "wheels in the air" in text and ", ".join(map(str, air)) in text
+    assert "off-ground" in text or "leaves" in text
+    assert "wheels in the air" not in lifted(frac=0.05).summary()
