@@ -5,8 +5,6 @@ leaves the model, in a solve and as a sweep status."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 import zarr  # noqa: F401  (in the test extra: a missing zarr fails, it does not skip)

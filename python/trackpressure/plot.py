@@ -335,7 +335,8 @@ def plot_general_side_view(
     """The general model's solution to scale (sinkages multiplied by ``exaggeration``):
     each road wheel at its own sinkage, the hull line through the wheel mounts (pitched),
     the CG, the track's lower run from the profile, the terrain surface and the pressure
-    drawn under it. x from the sprocket-end road-wheel axis.
+    drawn under it; where the track leaves the ground it is drawn straight above the surface
+    and the wheels in the air dashed. x from the sprocket-end road-wheel axis.
 
     Returns: the Axes.
     """
@@ -349,9 +350,13 @@ def plot_general_side_view(
     xs = np.asarray(result.wheel_positions)
     yc = r - E * np.asarray(result.wheel_sinkage)  # wheel centres
     mounts = yc + E * np.asarray(result.spring_compression)
-    for x, y in zip(xs, yc):
-        ax.add_patch(plt.Circle((x, y), r, fill=False, color="0.25", linewidth=1.2))
+    in_air = ~np.asarray(result.wheel_in_contact, dtype=bool)
+    for x, y, up in zip(xs, yc, in_air):
+        # a wheel whose lowest point is above the surface: dashed
+        ax.add_patch(plt.Circle((x, y), r, fill=False, color="0.25", linewidth=1.2, linestyle="--" if up else "-"))
         ax.plot([x], [y], marker="+", color="0.25")
+    if in_air.any():
+        ax.plot([], [], linestyle="--", color="0.25", label="wheel in the air")
     hull = np.polyfit(xs, mounts, 1)
     xh = np.array([xs[0] - r, xs[-1] + r])
     ax.plot(xh, np.polyval(hull, xh) + 1.2 * r, color="C1", linewidth=2.0, label=f"hull, pitch {result.pitch_deg:.2f}°")

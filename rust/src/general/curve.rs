@@ -29,7 +29,12 @@ enum Piece {
     /// The flat part of a span on the surface.
     Flat,
     /// A straight part above the surface: z = z0 + slope dir (x − x0).
-    Straight { x0: f64, z0: f64, slope: f64, dir: f64 },
+    Straight {
+        x0: f64,
+        z0: f64,
+        slope: f64,
+        dir: f64,
+    },
 }
 
 /// The solved contact of the general model, for sampling: pieces in order along x.
@@ -282,12 +287,9 @@ impl GeneralCurve {
                 (z, Segment::Terrain)
             }
             Piece::Flat => (0.0, Segment::Flat),
-            Piece::Straight {
-                x0,
-                z0,
-                slope,
-                dir,
-            } => ((z0 + slope * dir * (x - x0)).min(0.0), Segment::Air),
+            Piece::Straight { x0, z0, slope, dir } => {
+                ((z0 + slope * dir * (x - x0)).min(0.0), Segment::Air)
+            }
         }
     }
 

@@ -406,13 +406,21 @@ impl GeneralState {
                 }
             }
         };
-        for i in 0..nw {
+        for (i, &x_i) in stations.iter().enumerate() {
             let ps = self.surface_angle[i];
             if self.sinkage[i] > 0.0 {
                 // the wrap from −lo to hi, its part below the surface
-                let lo = if i == 0 { ps } else { self.spans[i - 1].phi_r.min(ps) };
-                let hi = if i == nw - 1 { ps } else { self.spans[i].phi_l.min(ps) };
-                push(stations[i] - r * lo.sin(), stations[i] + r * hi.sin());
+                let lo = if i == 0 {
+                    ps
+                } else {
+                    self.spans[i - 1].phi_r.min(ps)
+                };
+                let hi = if i == nw - 1 {
+                    ps
+                } else {
+                    self.spans[i].phi_l.min(ps)
+                };
+                push(x_i - r * lo.sin(), x_i + r * hi.sin());
             }
             if let Some(s) = self.spans.get(i) {
                 match s.regime {

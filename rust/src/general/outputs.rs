@@ -136,11 +136,7 @@ impl GeneralOutputs {
             span_left_angle_deg: st.spans.iter().map(|s| s.phi_l.to_degrees()).collect(),
             span_right_angle_deg: st.spans.iter().map(|s| s.phi_r.to_degrees()).collect(),
             span_flat_length: st.spans.iter().map(|s| s.flat.max(0.0)).collect(),
-            span_regime: st
-                .spans
-                .iter()
-                .map(|s| s.regime.code())
-                .collect(),
+            span_regime: st.spans.iter().map(|s| s.regime.code()).collect(),
             residual: sol.residual,
             iterations: sol.iterations,
             continuation_steps: sol.continuation_steps,

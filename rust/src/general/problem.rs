@@ -237,9 +237,8 @@ impl<'a> GeneralProblem<'a> {
         let tangency = |t: f64, c: f64, p: f64| (a2 * t * t + c - p) / p;
         // read from the other end's tangency: relative to a scale that stays positive where
         // that end is at or above the surface too (p = 0; = 2(p − C) at a root with C ≤ 0)
-        let anchored = |t: f64, c: f64, p: f64| {
-            (a2 * t * t + c - p) / (a2 * t * t + c.abs() + p).max(1e-300)
-        };
+        let anchored =
+            |t: f64, c: f64, p: f64| (a2 * t * t + c - p) / (a2 * t * t + c.abs() + p).max(1e-300);
         let mut air = 0.0;
         let (regime, c, flat, extent, excess, f_a, f_b) = match mode {
             SpanMode::Surface => {
@@ -387,8 +386,18 @@ impl<'a> GeneralProblem<'a> {
         };
         let mom_at = |phi: f64| wrap_moment(r, s, z_at(phi), n);
         let (kf, km, lo, hi) = match i {
-            0 => (k3 + signed(hi), mom_at(hi) - mom_at(wh.phi_s), -wh.phi_s, hi),
-            _ if i == nw - 1 => (k3 + signed(-lo), mom_at(wh.phi_s) - mom_at(-lo), lo, wh.phi_s),
+            0 => (
+                k3 + signed(hi),
+                mom_at(hi) - mom_at(wh.phi_s),
+                -wh.phi_s,
+                hi,
+            ),
+            _ if i == nw - 1 => (
+                k3 + signed(-lo),
+                mom_at(wh.phi_s) - mom_at(-lo),
+                lo,
+                wh.phi_s,
+            ),
             _ => (signed(-lo) + signed(hi), mom_at(hi) - mom_at(-lo), lo, hi),
         };
         if !kf.is_finite() {
