@@ -164,3 +164,17 @@ def test_summary_says_which_wheels_are_in_the_air() -> None:
     assert "wheels in the air" in text and ", ".join(map(str, air)) in text
     assert "off-ground" in text or "leaves" in text
     assert "wheels in the air" not in lifted(frac=0.05).summary()
+
+
+@pytest.mark.parametrize("terrain", ["sandy-loam", "clayey-soil", "dry-sand"])
+def test_traction_at_any_hitch_height_and_slip_solves(terrain: str) -> None:
+    """A pull at a high hitch unloads the front until its wheels leave the ground: the
+    drawbar pull keeps coming (it saturates with slip) instead of the solve failing."""
+    t = tp.paper_vehicle("I")
+    ground = tp.terrain(terrain).replace(K=0.025)
+    slips = np.array([0.0, 0.4, 0.8])
+    for h in (0.0, 0.75, 1.5):
+        tr = tp.traction(t, ground, slips, model="general", hitch_height=h)
+        dp = np.asarray(tr.drawbar_pull)
+        assert np.all(np.isfinite(dp)), (terrain, h, dp)
+        assert dp[1] > dp[0] and dp[2] >= dp[1] - 1e-9 * abs(dp[1]), (terrain, h, dp)

@@ -75,7 +75,13 @@ impl<'a> GeneralProblem<'a> {
     /// The wheel sinkage an unknown stands for, m.
     #[inline]
     pub(super) fn sink_of(&self, y: f64) -> f64 {
-        self.s_ref * y.sinh()
+        if y.abs() < 0.5 {
+            self.s_ref * y.sinh()
+        } else {
+            // one exponential: sinh y = (e^y − e^−y) / 2, no cancellation for |y| ≥ 1/2
+            let e = y.exp();
+            0.5 * self.s_ref * (e - 1.0 / e)
+        }
     }
 
     /// The unknown of a wheel sinkage s (m).
@@ -87,7 +93,7 @@ impl<'a> GeneralProblem<'a> {
     /// ds/dy at a wheel sinkage s: what the spring balance's residual is relative to.
     #[inline]
     fn sink_scale(&self, s: f64) -> f64 {
-        s.hypot(self.s_ref)
+        (s * s + self.s_ref * self.s_ref).sqrt()
     }
 
     pub(super) fn wheels(&self) -> usize {
