@@ -50,6 +50,11 @@ FIELDS_DOC: Final[str] = """\
         track_gauge: g, centre distance of the two tracks, for the stress in the soil below the
             vehicle, m; valid: None or a finite number > 0 m; default: None (needed only for the
             soil stress).
+        ground_clearance: h_b, height of the hull's flat belly above the road wheels' lowest
+            points, vehicle on hard ground (general model), m; valid: None or a finite number >
+            0 m; default: None (no belly: the hull never meets the terrain).
+        belly_width: B_b, width of the hull's belly, the whole vehicle (general model), m;
+            valid: None or a finite number > 0 m; default: None (needed with ground_clearance).
 """
 
 
@@ -79,6 +84,8 @@ class TrackFields:
     wheel_positions: tuple[float, ...] | None = None
     wheel_stiffness: tuple[float, ...] | None = None
     track_gauge: float | None = None
+    ground_clearance: float | None = None
+    belly_width: float | None = None
 
 
 class Parameter(NamedTuple):
@@ -305,5 +312,25 @@ PARAMETERS: Final[dict[str, Parameter]] = {
         default_text="None (needed only for the soil stress)",
         sweep="no",
         meaning="centre distance of the two tracks, for the stress in the soil below the vehicle",
+    ),
+    "ground_clearance": Parameter(
+        symbol="h_b",
+        unit="m",
+        kind="optional real",
+        valid="None or a finite number > 0 m",
+        required=False,
+        default_text="None (no belly: the hull never meets the terrain)",
+        sweep="general",
+        meaning="height of the hull's flat belly above the road wheels' lowest points, vehicle on hard ground (general model)",
+    ),
+    "belly_width": Parameter(
+        symbol="B_b",
+        unit="m",
+        kind="optional real",
+        valid="None or a finite number > 0 m",
+        required=False,
+        default_text="None (needed with ground_clearance)",
+        sweep="general",
+        meaning="width of the hull's belly, the whole vehicle (general model)",
     ),
 }

@@ -33,7 +33,10 @@ class TractionResult:
             deepest sinkage it passes under).
         thrust: 2 b ∫ τ dx over the predicted pressure, τ = (c + p tan φ)(1 − e^(−i x'/K)),
             x' from the front of the contact.
-        drawbar_pull: thrust − compaction resistance.
+        drawbar_pull: thrust − compaction resistance − belly drag.
+        belly_drag: what the hull's belly drags where it is pressed into the terrain (the
+            general model with a ``ground_clearance``): ``B_b (c ℓ_b + tan φ ∫ p_b dx)``,
+            soil–hull friction at the terrain's φ; 0 where the belly is clear of it.
         tractive_efficiency: drawbar_pull (1 − i) / thrust (NaN at i = 0, where thrust = 0).
         drawbar_pull_coefficient: drawbar_pull / W.
         uniform_thrust, uniform_compaction_resistance, uniform_drawbar_pull: the same from a
@@ -56,6 +59,7 @@ class TractionResult:
     pressure: Any
     hitch_height: float | None = None
     pressures: tuple[np.ndarray, ...] | None = None
+    belly_drag: Any = 0.0
 
     def summary(self) -> str:
         """A table of the curve: slip, thrust, compaction resistance, drawbar pull and its
@@ -96,15 +100,24 @@ def _parts(
     c, tan_phi, k_shear = terrain.shear()
     b, k, n = track.track_width, res.k, res.n
     prof = res.profile(points)
+    x, p = prof.x, prof.p
+    belly_drag = 0.0
+    if isinstance(res, GeneralResult):
+        # the shear acts where the track is on the terrain: from the contact's first point
+        # to its last (the track lifted at an end carries none)
+        inside = (x >= res.contact_start) & (x <= res.contact_end)
+        x, p = np.ascontiguousarray(x[inside]), np.ascontiguousarray(p[inside])
+        if track.belly_width is not None and res.belly_load > 0:
+            belly_drag = track.belly_width * c * res.belly_contact_length + tan_phi * res.belly_load
     # the general model's x runs from the sprocket-end wheel toward the idler; the periodic
     # profile is symmetric, so its direction does not matter
     front_at_max = front == "idler"
     flat = slips.ravel()
-    per_width = _core.thrust_per_width(prof.x, prof.p, c, tan_phi, k_shear, flat, front_at_max)
+    per_width = _core.thrust_per_width(x, p, c, tan_phi, k_shear, flat, front_at_max)
     thrust = 2 * b * per_width.reshape(slips.shape)
     z_max = res.sinkage
     resistance = 2 * b * k * z_max ** (n + 1) / (n + 1)
-    length = float(prof.x[-1] - prof.x[0])
+    length = float(res.contact_length) if isinstance(res, GeneralResult) else float(x[-1] - x[0])
     load = track.weight / 2
     uniform = np.array(
         [2 * _core.uniform_thrust(b, length, load, c, tan_phi, k_shear, float(i)) for i in flat]
@@ -112,7 +125,7 @@ def _parts(
     p_u = track.weight / (2 * b * length)
     z_u = (p_u / k) ** (1 / n)
     r_u = 2 * b * k * z_u ** (n + 1) / (n + 1)
-    return thrust, resistance, uniform, r_u, length
+    return thrust, resistance, uniform, r_u, length, belly_drag
 
 
 def traction(
@@ -163,8 +176,8 @@ def traction(
             raise ValueError("hitch_height needs model='general' (the pull pitches the vehicle)")
         return _with_hitch(track, terrain, slips, h, front, points_per_span)
     res = solve(track, terrain, geometry=geometry, model=model)
-    thrust, resistance, uniform, r_u, length = _parts(res, track, terrain, slips, front, points_per_span)
-    return _result(track, slips, thrust, np.full(slips.shape, resistance), uniform, r_u, length, res, None, None)
+    thrust, resistance, uniform, r_u, length, drag = _parts(res, track, terrain, slips, front, points_per_span)
+    return _result(track, slips, thrust, np.full(slips.shape, resistance), uniform, r_u, length, res, None, None, drag)
 
 
 def _result(
@@ -178,8 +191,9 @@ def _result(
     res: Any,
     hitch: float | None,
     pressures: Any,
+    belly_drag: Any = 0.0,
 ) -> TractionResult:
-    dp = thrust - resistance
+    dp = thrust - resistance - belly_drag
     with np.errstate(divide="ignore", invalid="ignore"):
         eta = np.where(thrust > 0, dp * (1 - slips) / thrust, np.nan)
     return TractionResult(
@@ -196,6 +210,7 @@ def _result(
         pressure=res,
         hitch_height=hitch,
         pressures=pressures,
+        belly_drag=belly_drag,
     )
 
 
@@ -208,7 +223,7 @@ def _with_hitch(
     a fixed-point iteration on DP, each step a general solve with that pitching moment."""
     sign = -1.0 if front == "idler" else 1.0
     k = terrain.k_for(track.track_width)
-    thrusts, resist, uniforms, states = [], [], [], []
+    thrusts, resist, uniforms, states, drags = [], [], [], [], []
     flat = slips.ravel()
     r_u = length = math.nan
     for i in flat:
@@ -217,8 +232,8 @@ def _with_hitch(
         for _ in range(50):
             sol = _core.solve_general(track._checked(), k, terrain.n, moment)
             res = GeneralResult(track, terrain, k, sol)
-            f, r, u, r_u, length = _parts(res, track, terrain, np.array([i]), front, points)
-            dp = float(f[0] - r)
+            f, r, u, r_u, length, drag = _parts(res, track, terrain, np.array([i]), front, points)
+            dp = float(f[0] - r - drag)
             if abs(dp - dp_prev) <= 1e-11 * track.weight:
                 break
             dp_prev = dp
@@ -230,6 +245,7 @@ def _with_hitch(
         resist.append(r)
         uniforms.append(float(u[0]))
         states.append(res)
+        drags.append(drag)
     shape = slips.shape
     return _result(
         track,
@@ -242,6 +258,7 @@ def _with_hitch(
         states[-1],
         h,
         tuple(states),
+        np.array(drags).reshape(shape),
     )
 
 

@@ -266,6 +266,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
     track = load_track(args.vehicle, args.name)
     if args.cg_offset is not None:
         track = track.replace(cg_offset=args.cg_offset)
+    for name in ("ground_clearance", "belly_width"):
+        if getattr(args, name) is not None:
+            track = track.replace(**{name: getattr(args, name)})
     _check_periodic(track, args.model)
     terrain = parse_terrain(args.terrain, args.terrain_file)
     res = solve(track, terrain, geometry=args.geometry, model=args.model)
@@ -699,6 +702,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--model", choices=MODELS, default="periodic", help="periodic (the paper's) or general (CG anywhere)"
     )
     ss.add_argument("--cg-offset", type=float, metavar="M", help="CG offset toward the sprocket end, m (general model)")
+    ss.add_argument(
+        "--ground-clearance", type=float, metavar="M", help="the belly's height above the wheels' lowest points, m"
+    )
+    ss.add_argument("--belly-width", type=float, metavar="M", help="the belly's width, m (with --ground-clearance)")
     ss.set_defaults(func=cmd_solve)
 
     sc = sub.add_parser(

@@ -714,6 +714,9 @@ class GeneralResult(_ResultBase):
     contact_start: float
     contact_end: float
     contact_length: float
+    belly_load: float
+    belly_contact_length: float
+    belly_max_pressure: float
     residual: float
     iterations: int
     continuation_steps: int
@@ -790,6 +793,15 @@ class GeneralResult(_ResultBase):
             ("spring compression", mm(self.spring_compression), "mm"),
             ("solver", f"{self.iterations} iterations, residual {self.residual:.1e}", ""),
         ]
+        if self.track.ground_clearance is not None:
+            rows.insert(
+                -1,
+                (
+                    "belly load / contact / max pressure",
+                    f"{self.belly_load:.2f} kN / {self.belly_contact_length:.3f} m / {self.belly_max_pressure:.1f} kN/m^2",
+                    "",
+                ),
+            )
         air = [i + 1 for i, c in enumerate(self.wheel_in_contact) if not c]
         if air:
             which = ", ".join(map(str, air))

@@ -56,16 +56,23 @@ pub enum Error {
 pub enum OutsideReason {
     /// A road wheel sinks deeper than its radius: the hull meets the terrain.
     HullMeetsTerrain,
+    /// The hull's belly is pressed into the terrain, which the periodic model does not
+    /// include (the general model does).
+    BellyOnTerrain,
 }
 
 impl OutsideReason {
     /// Every reason, in the order of their codes.
-    pub const ALL: [OutsideReason; 1] = [OutsideReason::HullMeetsTerrain];
+    pub const ALL: [OutsideReason; 2] = [
+        OutsideReason::HullMeetsTerrain,
+        OutsideReason::BellyOnTerrain,
+    ];
 
     /// The reason's public name (`OutsideModelError.reason` in Python).
     pub fn name(self) -> &'static str {
         match self {
             OutsideReason::HullMeetsTerrain => "hull_meets_terrain",
+            OutsideReason::BellyOnTerrain => "belly_on_terrain",
         }
     }
 }

@@ -374,6 +374,12 @@ parameters! {
     track_gauge: Option<f64>, TrackGauge, "track_gauge", "g", "m",
         OptionalReal, Positive, Default::Derived("None (needed only for the soil stress)"), No,
         "centre distance of the two tracks, for the stress in the soil below the vehicle";
+    ground_clearance: Option<f64>, GroundClearance, "ground_clearance", "h_b", "m",
+        OptionalReal, Positive, Default::Derived("None (no belly: the hull never meets the terrain)"), General,
+        "height of the hull's flat belly above the road wheels' lowest points, vehicle on hard ground (general model)";
+    belly_width: Option<f64>, BellyWidth, "belly_width", "B_b", "m",
+        OptionalReal, Positive, Default::Derived("None (needed with ground_clearance)"), General,
+        "width of the hull's belly, the whole vehicle (general model)";
 }
 
 impl Field {
@@ -593,7 +599,11 @@ impl TrackSystem {
     /// Whether any of the general model's layout fields is given (a CG offset, stations or
     /// per-wheel stiffnesses).
     pub fn has_layout(&self) -> bool {
-        self.cg_offset != 0.0 || self.wheel_positions.is_some() || self.wheel_stiffness.is_some()
+        self.cg_offset != 0.0
+            || self.wheel_positions.is_some()
+            || self.wheel_stiffness.is_some()
+            || self.ground_clearance.is_some()
+            || self.belly_width.is_some()
     }
 
     /// [`TrackSystem::validate`], and an error naming `cg_offset` where the periodic model
@@ -619,6 +629,8 @@ impl TrackSystem {
             cg_offset: 0.0,
             wheel_positions: None,
             wheel_stiffness: None,
+            ground_clearance: None,
+            belly_width: None,
             ..self.clone()
         }
     }

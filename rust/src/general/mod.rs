@@ -49,6 +49,55 @@ pub struct Layout {
     /// magnitude continuous; true exactly, less the terrain's push along the wrapped track
     /// (a free wheel passes no net tangential force, §11.3).
     pub exact_wraps: bool,
+    /// The hull's flat belly, where one is given (`ground_clearance`, `belly_width`).
+    pub belly: Option<Belly>,
+}
+
+/// The hull's flat belly between the end road-wheel axes: its height above the wheels'
+/// lowest points on hard ground and its width (the whole vehicle's), m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Belly {
+    pub clearance: f64,
+    pub width: f64,
+}
+
+/// What the belly carries: over x in [0, L] its sinkage is z_b(x) = a0 + a1 x (the hull's,
+/// less the clearance), the pressure k z_b^n where positive. Returns (∫ z_b₊^n dx,
+/// ∫ z_b₊^n x dx, the length in contact, the largest z_b).
+pub fn belly_integrals(a0: f64, a1: f64, l: f64, n: f64) -> (f64, f64, f64, f64) {
+    let (z0, z1) = (a0, a0 + a1 * l);
+    let zmax = z0.max(z1);
+    if zmax <= 0.0 {
+        return (0.0, 0.0, 0.0, zmax);
+    }
+    // the part in contact, [x0, x1]
+    let (x0, x1) = if z0 > 0.0 && z1 > 0.0 {
+        (0.0, l)
+    } else if z0 > 0.0 {
+        (0.0, -a0 / a1)
+    } else {
+        (-a0 / a1, l)
+    };
+    let (za, zb) = (a0 + a1 * x0, a0 + a1 * x1);
+    if za.min(zb) > 0.1 * zmax {
+        // smooth and bounded away from 0 over the contact: Gauss–Legendre
+        let v = gl16().integrate_n(x0, x1, |x| {
+            let p = pw(a0 + a1 * x, n);
+            [p, p * x]
+        });
+        return (v[0], v[1], x1 - x0, zmax);
+    }
+    // one end at (or near) the surface: closed forms, no cancellation (|a1| (x1 − x0) is
+    // at least 0.9 z_max)
+    let np1 = n + 1.0;
+    let f0 = (pw(zb.max(0.0), np1) - pw(za.max(0.0), np1)) / (np1 * a1);
+    // ∫ x z^n dx = ∫ (z − a0)/a1 z^n dz / a1
+    let g = |z: f64| {
+        let z = z.max(0.0);
+        pw(z, n + 2.0) / (n + 2.0) - a0 * pw(z, np1) / np1
+    };
+    let f1 = (g(zb) - g(za)) / (a1 * a1);
+    (f0, f1, x1 - x0, zmax)
 }
 
 impl Layout {
@@ -63,6 +112,7 @@ impl Layout {
             stiffness: vec![track.suspension_stiffness / n as f64; n],
             pitch_moment: 0.0,
             exact_wraps: false,
+            belly: None,
         }
     }
 
@@ -89,12 +139,32 @@ impl Layout {
     /// The layout the track system's own fields give (`cg_offset`, `wheel_positions`,
     /// `wheel_stiffness`), checked against it.
     pub fn of(track: &TrackSystem) -> Result<Self> {
-        Layout::new(
+        let mut out = Layout::new(
             track,
             track.cg_offset,
             track.wheel_positions.clone(),
             track.wheel_stiffness.clone(),
-        )
+        )?;
+        out.belly = match (track.ground_clearance, track.belly_width) {
+            (Some(clearance), Some(width)) => Some(Belly { clearance, width }),
+            (None, None) => None,
+            (Some(_), None) => {
+                return Err(Error::invalid(
+                    "belly_width",
+                    "None",
+                    "a width > 0 m where ground_clearance is given (the belly's)",
+                ))
+            }
+            (None, Some(_)) => {
+                return Err(Error::invalid(
+                    "ground_clearance",
+                    "None",
+                    "a height > 0 m where belly_width is given (the belly's above the road \
+                     wheels' lowest points on hard ground)",
+                ))
+            }
+        };
+        Ok(out)
     }
 
     /// A layout from the optional inputs (defaults: equal spacing, k_s / N each), checked
@@ -190,6 +260,7 @@ impl Layout {
             cg_offset: mix(from.cg_offset, self.cg_offset),
             pitch_moment: mix(from.pitch_moment, self.pitch_moment),
             exact_wraps: self.exact_wraps,
+            belly: self.belly,
             stations: from
                 .stations
                 .iter()
@@ -384,9 +455,15 @@ pub struct GeneralState {
     pub length_take_up: f64,
     /// What the length balance's residual is relative to, m ([`solve::length_scale`]).
     pub length_scale: f64,
-    /// Total terrain reaction per track, kN, and its moment about the CG, kN m.
+    /// Total terrain reaction per track (the belly's half included), kN, and its moment
+    /// about the CG, kN m.
     pub reaction: f64,
     pub moment: f64,
+    /// What the belly carries, the whole vehicle, kN; its length in contact, m; its largest
+    /// sinkage, m (negative: its lowest point's height above the surface; NaN: no belly).
+    pub belly_load: f64,
+    pub belly_contact_length: f64,
+    pub belly_max_sinkage: f64,
     /// Scaled residuals (Newton's), equal to the relative ones.
     pub f: DVector<f64>,
 }
@@ -467,6 +544,8 @@ struct Terms {
     compression: Vec<f64>,
     reaction: f64,
     moment: f64,
+    /// The belly's load (whole vehicle), contact length and largest sinkage.
+    belly: (f64, f64, f64),
     t_spr: f64,
     gain: f64,
     scale: f64,

@@ -418,7 +418,8 @@ pub fn solve_general(
                 iterations: usize,
                 steps: usize| {
         // a solution reached in modes that read it poorly (a span read from its deep end,
-        // as a start past a lift-off may leave it) polished again in the modes that read it
+        // as a start past a lift-off may leave it: it may not polish to round-off, and a
+        // sweep's next points start in its modes) polished again in the modes that read it
         // best, kept where that is at least as good
         let best = target.modes_of_state(&st);
         let (st, y, modes, iterations) = if best != modes {

@@ -62,6 +62,11 @@ pub struct GeneralOutputs {
     pub span_flat_length: Vec<f64>,
     /// Horizontal length of each span's part above the surface, m.
     pub span_free_length: Vec<f64>,
+    /// What the hull's belly carries (the whole vehicle), kN; its length in contact, m;
+    /// its largest pressure, kN/m² (NaN without a belly).
+    pub belly_load: f64,
+    pub belly_contact_length: f64,
+    pub belly_max_pressure: f64,
     /// 0 valley (interior minimum), 1 on the surface, 2 monotone (no interior minimum).
     pub span_regime: Vec<u8>,
     pub residual: f64,
@@ -125,6 +130,17 @@ impl GeneralOutputs {
                 .collect(),
             wheel_on_track: vec![1.0; nw],
             span_free_length: st.spans.iter().map(|s| s.free_length()).collect(),
+            belly_load: if layout.belly.is_some() {
+                st.belly_load
+            } else {
+                f64::NAN
+            },
+            belly_contact_length: if layout.belly.is_some() {
+                st.belly_contact_length
+            } else {
+                f64::NAN
+            },
+            belly_max_pressure: k * st.belly_max_sinkage.max(0.0).powf(n),
             wheel_positions: layout.stations.clone(),
             wheel_sinkage: st.sinkage.clone(),
             wheel_load: st.load.clone(),
@@ -190,7 +206,7 @@ const fn many(
 }
 
 /// The general model's numeric outputs (the span regimes, names, are not among them).
-pub const GENERAL_COLUMNS: [(OutputSpec, GeneralValue); 35] = {
+pub const GENERAL_COLUMNS: [(OutputSpec, GeneralValue); 38] = {
     use GeneralValue::{Many, Point};
     use Per::{Span, Wheel};
     [
@@ -317,6 +333,30 @@ pub const GENERAL_COLUMNS: [(OutputSpec, GeneralValue); 35] = {
                 "length of the lower run in or on the terrain",
             ),
             Point(|o| o.contact_length),
+        ),
+        (
+            point(
+                "belly_load",
+                "kN",
+                "load the hull's belly carries, the whole vehicle (NaN: no belly)",
+            ),
+            Point(|o| o.belly_load),
+        ),
+        (
+            point(
+                "belly_contact_length",
+                "m",
+                "length of the belly pressed into the terrain",
+            ),
+            Point(|o| o.belly_contact_length),
+        ),
+        (
+            point(
+                "belly_max_pressure",
+                "kN/m^2",
+                "largest pressure under the belly",
+            ),
+            Point(|o| o.belly_max_pressure),
         ),
         (
             point(

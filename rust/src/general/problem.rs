@@ -241,10 +241,13 @@ impl<'a> GeneralProblem<'a> {
         let (tl, tr) = (sl / cl, sr / cr);
         let (pl, pr) = (pw(z_l.max(0.0), np1), pw(z_r.max(0.0), np1));
         let tangency = |t: f64, c: f64, p: f64| (a2 * t * t + c - p) / p;
-        // read from the other end's tangency: relative to a scale that stays positive where
-        // that end is at or above the surface too (p = 0; = 2(p − C) at a root with C ≤ 0)
-        let anchored =
-            |t: f64, c: f64, p: f64| (a2 * t * t + c - p) / (a2 * t * t + c.abs() + p).max(1e-300);
+        // read from the other end's tangency: relative to z^{n+1} as from ω, plus a term
+        // that keeps the scale positive where that end is at or above the surface (p = 0,
+        // C < 0: then 2|C|) and vanishes against p where it is well below (and for C ≥ 0)
+        let anchored = |t: f64, c: f64, p: f64| {
+            let m = (-c).max(0.0);
+            (a2 * t * t + c - p) / (p + 2.0 * m * m / (p + m)).max(1e-300)
+        };
         let mut air = 0.0;
         let (regime, c, flat, extent, excess, f_a, f_b) = match mode {
             SpanMode::Surface => {
@@ -546,6 +549,16 @@ impl<'a> GeneralProblem<'a> {
             moment +=
                 b * s.h * (tr * (s.x_r - self.x_g) + tl * (s.x_l - self.x_g) - (s.z_r - s.z_l));
         }
+        // the belly: pressed in where the hull sinks past its clearance (§11.8)
+        let mut belly = (0.0, 0.0, f64::NAN);
+        if let Some(bl) = self.layout.belly {
+            let a0 = heave + slope * 0.5 * l - bl.clearance;
+            let (f0, f1, len, zmax) = belly_integrals(a0, -slope, l, self.terrain.n);
+            let force = bl.width * k * f0;
+            reaction += 0.5 * force;
+            moment += 0.5 * bl.width * k * (f1 - self.x_g * f0);
+            belly = (force, len, zmax);
+        }
         let fw = fb + ns - 1;
         for i in 0..nw {
             let ki = self.layout.stiffness[i];
@@ -584,6 +597,7 @@ impl<'a> GeneralProblem<'a> {
             compression,
             reaction,
             moment,
+            belly,
             t_spr,
             gain,
             scale,
@@ -658,6 +672,9 @@ impl<'a> GeneralProblem<'a> {
             length_scale: tm.scale,
             reaction: tm.reaction,
             moment: tm.moment,
+            belly_load: tm.belly.0,
+            belly_contact_length: tm.belly.1,
+            belly_max_sinkage: tm.belly.2,
             f: tm.f,
         })
     }

@@ -80,6 +80,41 @@ pub fn solve_from_budget(
     first: Accuracy,
     near: Option<&State>,
 ) -> Result<Solution> {
+    let sol = solve_any(p, starts, budget, first, near)?;
+    belly_clear(p.track, &sol)?;
+    Ok(sol)
+}
+
+/// The periodic model has no belly: a solution whose hull sinks past its
+/// `ground_clearance` (s + Δa from hard ground) is outside it.
+fn belly_clear(t: &crate::params::TrackSystem, sol: &Solution) -> Result<()> {
+    let Some(clearance) = t.ground_clearance else {
+        return Ok(());
+    };
+    let hull = sol.state.s + sol.state.susp.da;
+    if hull <= clearance {
+        return Ok(());
+    }
+    Err(crate::error::Error::OutsideModel {
+        iterations: sol.iterations,
+        residual: sol.residual,
+        reason: crate::error::OutsideReason::BellyOnTerrain,
+        wheel: None,
+        detail: format!(
+            "the hull sinks {hull:.4} m from hard ground, past its ground_clearance = \
+             {clearance} m: the belly is on the terrain, which the periodic model does not \
+             include (solve with model='general')"
+        ),
+    })
+}
+
+fn solve_any(
+    p: &Problem,
+    starts: &[Start],
+    budget: usize,
+    first: Accuracy,
+    near: Option<&State>,
+) -> Result<Solution> {
     let mut tries = Attempts {
         iterations: 0,
         failure: None,
