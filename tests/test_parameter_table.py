@@ -78,6 +78,8 @@ def test_a_vehicle_file_carries_every_parameter(tmp_path):
         wheel_positions=(0, 0.75, 1.5, 2.25, 3.0, 3.75, 4.5),
         wheel_stiffness=(200.0,) * 6 + (math.inf,),
         track_gauge=2.6,
+        ground_clearance=0.45,
+        belly_width=2.0,
     )
     path = tmp_path / "v.toml"
     path.write_text(t.to_toml())

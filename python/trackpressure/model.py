@@ -798,7 +798,8 @@ class GeneralResult(_ResultBase):
                 -1,
                 (
                     "belly load / contact / max pressure",
-                    f"{self.belly_load:.2f} kN / {self.belly_contact_length:.3f} m / {self.belly_max_pressure:.1f} kN/m^2",
+                    f"{self.belly_load:.2f} kN / {self.belly_contact_length:.3f} m / "
+                    f"{self.belly_max_pressure:.1f} kN/m^2",
                     "",
                 ),
             )

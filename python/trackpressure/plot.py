@@ -336,7 +336,8 @@ def plot_general_side_view(
     each road wheel at its own sinkage, the hull line through the wheel mounts (pitched),
     the CG, the track's lower run from the profile, the terrain surface and the pressure
     drawn under it; where the track leaves the ground it is drawn straight above the surface
-    and the wheels in the air dashed. x from the sprocket-end road-wheel axis.
+    and the wheels in the air dashed; a belly (``ground_clearance``) is drawn with its
+    imprint. x from the sprocket-end road-wheel axis.
 
     Returns: the Axes.
     """
@@ -366,6 +367,13 @@ def plot_general_side_view(
     )
     prof = result.profile(points_per_span=300)
     ax.plot(prof.x, -E * prof.z, color="k", linewidth=1.6, label="track (lower run)")
+    if t.ground_clearance is not None:
+        # the belly: the hull's bottom between the end wheels, its imprint where below 0
+        xb = np.linspace(0.0, t.road_wheel_span, 200)
+        hull = result.heave + math.tan(math.radians(result.pitch_deg)) * (t.road_wheel_span / 2 - xb)
+        yb = E * (t.ground_clearance - hull)
+        ax.plot(xb, yb, color="C4", linewidth=2.0, label=f"belly, {result.belly_load:.1f} kN")
+        ax.fill_between(xb, yb, 0.0, where=yb < 0, color="C4", alpha=0.35, lw=0)
     ax.axhline(0.0, color="0.5", linewidth=0.8)
     if show_pressure:
         scale = 0.6 * r / max(float(np.max(prof.p)), 1e-300)

@@ -714,6 +714,81 @@ mod tests {
     use crate::params::{Geometry, Terrain};
     use crate::solve;
 
+    /// A fine composite Simpson rule of f over [a, b] (the independent reference).
+    fn simpson(a: f64, b: f64, m: usize, f: impl Fn(f64) -> f64) -> f64 {
+        let h = (b - a) / m as f64;
+        let mut acc = f(a) + f(b);
+        for i in 1..m {
+            acc += f(a + h * i as f64) * if i % 2 == 1 { 4.0 } else { 2.0 };
+        }
+        acc * h / 3.0
+    }
+
+    /// The curve from the surface (C < 0) against Simpson's rule in u, which the integrands
+    /// allow there (bounded, smooth but for u^{n+1} at 0: graded by u = U v²).
+    #[test]
+    fn integrals_from_the_surface_against_a_fine_rule() {
+        for &(n, c, a, z) in &[
+            (0.7, -1e-4, 0.05, 0.03),
+            (1.0, -2e-3, 0.2, 0.1),
+            (0.3, -1e-9, 0.01, 0.2),
+            (1.6, -1e-6, 0.3, 0.004),
+            (0.5, -0.5, 0.1, 0.05),
+        ] {
+            let (g, e) = from_surface(n, c, a, z);
+            let np1 = n + 1.0;
+            let shape = |u: f64| 1.0 / (u.powf(np1) - c).sqrt();
+            let excess = |u: f64| {
+                let p = u.powf(np1) - c;
+                p.sqrt() / ((p + a * a).sqrt() + a)
+            };
+            // u = z v²: du = 2 z v dv, smooth in v
+            let rg = simpson(0.0, 1.0, 400_000, |v| shape(z * v * v) * 2.0 * z * v);
+            let re = simpson(0.0, 1.0, 400_000, |v| excess(z * v * v) * 2.0 * z * v);
+            assert!((g - rg).abs() <= 1e-10 * rg, "{n} {c}: {g} {rg}");
+            assert!((e - re).abs() <= 1e-10 * re, "{n} {c}: {e} {re}");
+        }
+    }
+
+    /// The belly's force and moment integrals against Simpson's rule, in both branches
+    /// (contact over the whole length; one end at the surface) and clear of the terrain.
+    #[test]
+    fn belly_integrals_against_a_fine_rule() {
+        let l = 4.5;
+        for &(a0, a1, n) in &[
+            (0.05, -0.001, 0.7),
+            (0.05, -0.02, 1.0),
+            (-0.01, 0.01, 0.5),
+            (0.2, 0.0, 1.3),
+            (-0.1, 0.001, 1.0),
+        ] {
+            let (f0, f1, len, zmax) = belly_integrals(a0, a1, l, n);
+            let p = |x: f64| (a0 + a1 * x).max(0.0).powf(n);
+            // the kink where the belly leaves the terrain split off, each side graded toward
+            // it (x = xc ± d v²: the power of the distance made smooth)
+            let xc = if a1 != 0.0 {
+                (-a0 / a1).clamp(0.0, l)
+            } else {
+                l
+            };
+            let side = |end: f64, f: &dyn Fn(f64) -> f64| {
+                let d = end - xc;
+                simpson(0.0, 1.0, 200_000, |v| f(xc + d * v * v) * 2.0 * d * v)
+            };
+            let (r0, r1) = (
+                side(l, &p) - side(0.0, &p),
+                side(l, &|x| x * p(x)) - side(0.0, &|x| x * p(x)),
+            );
+            let tol = 1e-9 * r0.abs().max(1e-12);
+            assert!((f0 - r0).abs() <= tol, "{a0} {a1}: {f0} {r0}");
+            assert!((f1 - r1).abs() <= l * tol, "{a0} {a1}: {f1} {r1}");
+            assert!(zmax == a0.max(a0 + a1 * l));
+            if zmax <= 0.0 {
+                assert_eq!((f0, f1, len), (0.0, 0.0, 0.0));
+            }
+        }
+    }
+
     /// Spans alike come out of the memo as they would from their own evaluation: the
     /// shape the same to the bit, the positions moved to the station and the extent
     /// residual (a difference of positions) to round-off.

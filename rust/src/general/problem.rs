@@ -241,13 +241,10 @@ impl<'a> GeneralProblem<'a> {
         let (tl, tr) = (sl / cl, sr / cr);
         let (pl, pr) = (pw(z_l.max(0.0), np1), pw(z_r.max(0.0), np1));
         let tangency = |t: f64, c: f64, p: f64| (a2 * t * t + c - p) / p;
-        // read from the other end's tangency: relative to z^{n+1} as from ω, plus a term
-        // that keeps the scale positive where that end is at or above the surface (p = 0,
-        // C < 0: then 2|C|) and vanishes against p where it is well below (and for C ≥ 0)
-        let anchored = |t: f64, c: f64, p: f64| {
-            let m = (-c).max(0.0);
-            (a2 * t * t + c - p) / (p + 2.0 * m * m / (p + m)).max(1e-300)
-        };
+        // read from the other end's tangency: relative to a scale that stays positive where
+        // that end is at or above the surface too (p = 0; = 2(p − C) at a root with C ≤ 0)
+        let anchored =
+            |t: f64, c: f64, p: f64| (a2 * t * t + c - p) / (a2 * t * t + c.abs() + p).max(1e-300);
         let mut air = 0.0;
         let (regime, c, flat, extent, excess, f_a, f_b) = match mode {
             SpanMode::Surface => {
