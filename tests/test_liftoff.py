@@ -178,3 +178,36 @@ def test_traction_at_any_hitch_height_and_slip_solves(terrain: str) -> None:
         dp = np.asarray(tr.drawbar_pull)
         assert np.all(np.isfinite(dp)), (terrain, h, dp)
         assert dp[1] > dp[0] and dp[2] >= dp[1] - 1e-9 * abs(dp[1]), (terrain, h, dp)
+
+
+def test_a_sweep_through_the_lift_off_keeps_its_warm_starts_on_every_path(tmp_path) -> None:
+    """Along cg_offset through the last wheel's lift-off (n < 1): every point equals its
+    cold solve, at a fraction of the cold solves' Newton iterations; streamed to Zarr and on
+    Dask the same numbers, bit for bit."""
+    import trackpressure.dask as tpd
+
+    t = tp.paper_vehicle("I")
+    terrain = tp.terrain("sandy-loam")
+    cgs = np.linspace(0.0, 0.3, 41) * t.road_wheel_span
+    k = terrain.k_for(t.track_width)
+    sw = tp.sweep(t, k=k, n=terrain.n, cg_offset=cgs, model="general", threads=1)
+    assert np.all(sw.status == tp.CONVERGED)
+    lifted = sw.wheel_in_contact[:, -1] == 0
+    assert 0 < lifted.sum() < len(cgs)
+    cold = [tp.solve(t.replace(cg_offset=float(c)), terrain, model="general") for c in cgs]
+    for i, r in enumerate(cold):
+        assert sw.mmp[i] == pytest.approx(r.mmp, rel=1e-12)
+        np.testing.assert_allclose(sw.wheel_sinkage[i], r.wheel_sinkage, rtol=1e-10, atol=1e-13)
+        np.testing.assert_array_equal(sw.span_free_length[i] > 0, r.span_free_length > 0)
+    assert sw.iterations.sum() < 0.3 * sum(r.iterations for r in cold)
+    streamed = tp.sweep(t, k=k, n=terrain.n, cg_offset=cgs, model="general", out=tmp_path / "l.zarr")
+    for name in ("mmp", "wheel_in_contact", "span_free_length", "contact_length"):
+        np.testing.assert_array_equal(streamed[name], getattr(sw, name))
+    distributed = pytest.importorskip("distributed")
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        on_dask = tpd.sweep(t, k, terrain.n, client=client, cg_offset=cgs, model="general")
+        for name in ("mmp", "wheel_in_contact", "span_free_length"):
+            np.testing.assert_array_equal(getattr(on_dask, name), getattr(sw, name))

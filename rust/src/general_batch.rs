@@ -103,7 +103,7 @@ fn solve_warm(
         // polynomial extrapolation in the point index through the last solutions (degree
         // up to EXTRAPOLATION_DEGREE): y_next = Σ_i (−1)^i C(d+1, i+1) y_{−i}
         let guess = extrapolate(&w.y, &w.prev);
-        let (out, lu) = p.newton_lu(guess, &w.modes, 20, w.lu);
+        let (out, lu) = p.newton_lu(guess.clone(), &w.modes, 20, w.lu);
         let sol = out
             .ok()
             .map(|c| GeneralSolution::direct(c, w.modes.clone()));
@@ -120,7 +120,15 @@ fn solve_warm(
             };
             return Ok((sol, next));
         }
-        if let Ok((y, st, it, modes)) = p.run(w.y.clone(), w.modes.clone(), 30) {
+        // from the previous solution; past a wheel's lift-off (n < 1: a corner Newton cannot
+        // cross), from the start just past it
+        let again = p.run(w.y.clone(), w.modes.clone(), 30).or_else(|e| {
+            match p.lift_guess(&guess, &w.modes, crate::general::LIFT_NEAR) {
+                Some((yl, ml)) => p.run(yl, ml, 30),
+                None => Err(e),
+            }
+        });
+        if let Ok((y, st, it, modes)) = again {
             let sol = GeneralSolution {
                 residual: st.residual(),
                 state: st,

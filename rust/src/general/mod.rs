@@ -17,7 +17,7 @@ pub mod outputs;
 mod problem;
 
 pub use curve::GeneralCurve;
-pub use newton::{solve_general, GeneralSolution, NewtonOutcome, RunOutcome, Stop};
+pub use newton::{solve_general, GeneralSolution, NewtonOutcome, RunOutcome, Stop, LIFT_NEAR};
 pub use outputs::GeneralOutputs;
 
 pub use problem::{unknown_count, GeneralProblem};

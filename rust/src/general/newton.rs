@@ -248,7 +248,7 @@ impl GeneralProblem<'_> {
 
 /// A wheel whose sinkage is below this fraction of the deepest is near the surface: where
 /// the continuation stops there, [`GeneralProblem::lift_guess`] starts it past the lift-off.
-const LIFT_NEAR: f64 = 0.05;
+pub const LIFT_NEAR: f64 = 0.05;
 
 /// One general Newton run: the problem, the modes its spans are read in, the step caps.
 struct GeneralRun<'r, 'a> {
@@ -442,9 +442,15 @@ pub fn solve_general(
             continuation_steps: steps,
         }
     };
-    match target.run(y0.clone(), modes0.clone(), 20) {
-        Ok((y, st, it, m)) => return Ok(done(st, y, m, iterations + it, 0)),
-        Err(stop) => iterations += stop.iterations,
+    // a direct attempt, unless the weight's resultant lies outside the middle third of the
+    // wheel span (a rigid hull on a linear foundation would lift its light end: the direct
+    // attempt from the level periodic start then fails, and failing is the costly part)
+    let lever = layout.cg_offset.abs() + layout.pitch_moment.abs() / (0.5 * track.weight);
+    if lever <= track.road_wheel_span / 6.0 {
+        match target.run(y0.clone(), modes0.clone(), 20) {
+            Ok((y, st, it, m)) => return Ok(done(st, y, m, iterations + it, 0)),
+            Err(stop) => iterations += stop.iterations,
+        }
     }
     // continuation from the periodic layout, secant-predicted, the step halved on failure
     let start = Layout::periodic(track);
@@ -469,17 +475,24 @@ pub fn solve_general(
         // from the prediction, from the last layout's solution, and from the periodic start
         // itself (past a span's change of regime — a valley reaching the surface — the
         // carried modes can cycle where a start in the periodic modes does not)
+        // (near a lift-off the periodic start is far from anything: not tried there)
+        let lift = p.lift_guess(&guess, &modes, LIFT_NEAR);
+        let near_lift = lift.is_some();
         let attempt = p
             .run(guess.clone(), modes.clone(), 30)
-            .or_else(|e| {
+            .or_else(|e| match lift {
                 // a wheel reaching the surface: start past it
-                match p.lift_guess(&guess, &modes, LIFT_NEAR) {
-                    Some((yl, ml)) => p.run(yl, ml, 30),
-                    None => Err(e),
-                }
+                Some((yl, ml)) => p.run(yl, ml, 30),
+                None => Err(e),
             })
             .or_else(|_| p.run(y.clone(), modes.clone(), 30))
-            .or_else(|_| p.run(y_start.clone(), modes_start.clone(), 40));
+            .or_else(|e| {
+                if near_lift {
+                    Err(e)
+                } else {
+                    p.run(y_start.clone(), modes_start.clone(), 40)
+                }
+            });
         match attempt {
             Ok((yn, st, it, run_modes)) => {
                 iterations += it;

@@ -770,7 +770,7 @@ impl<'a> GeneralProblem<'a> {
     /// start is put on the far side — each such wheel just above the surface, its spans
     /// meeting it past its lowest point and read from that end (C from its tangency, ≤ 0).
     /// None where no wheel is near the surface.
-    pub(super) fn lift_guess(
+    pub fn lift_guess(
         &self,
         y: &DVector<f64>,
         modes: &[SpanMode],
