@@ -211,3 +211,30 @@ def test_a_sweep_through_the_lift_off_keeps_its_warm_starts_on_every_path(tmp_pa
         on_dask = tpd.sweep(t, k, terrain.n, client=client, cg_offset=cgs, model="general")
         for name in ("mmp", "wheel_in_contact", "span_free_length"):
             np.testing.assert_array_equal(getattr(on_dask, name), getattr(sw, name))
+
+
+def test_continuous_along_the_hitch_height_through_the_lift_off() -> None:
+    t = tp.paper_vehicle("I").replace(cg_offset=0.1 * tp.paper_vehicle("I").road_wheel_span)
+    ground = tp.terrain("sandy-loam").replace(K=0.025)
+
+    def at(h: float) -> tuple[np.ndarray, bool]:
+        tr = tp.traction(t, ground, 0.3, model="general", hitch_height=h)
+        res = tr.pressure
+        row = np.concatenate([[res.mmp, res.pitch_deg, float(np.ravel(tr.drawbar_pull)[0])], res.wheel_load])
+        return row, bool(res.wheel_in_contact.all())
+
+    hs = np.linspace(0.0, 1.5, 13)
+    rows = [at(float(h)) for h in hs]
+    assert rows[0][1] and not rows[-1][1], "the pull lifts the front within the sweep"
+    v = np.array([r[0] for r in rows])
+    d = np.abs(np.diff(v, axis=0)).max(axis=1)
+    i = int(np.argmax(d))
+    lo, hi, vlo, vhi = hs[i], hs[i + 1], v[i], v[i + 1]
+    for _ in range(5):
+        mid = 0.5 * (lo + hi)
+        vm = at(mid)[0]
+        if np.abs(vm - vlo).max() >= np.abs(vhi - vm).max():
+            hi, vhi = mid, vm
+        else:
+            lo, vlo = mid, vm
+    assert np.abs(vhi - vlo).max() < 0.2 * d[i], (d[i], np.abs(vhi - vlo).max())

@@ -50,17 +50,20 @@ struct Warm {
     modes: Vec<SpanMode>,
     lu: Option<JacobianInverse>,
     wheels: u32,
+    /// The sinkage scale `y` and `prev` are read in ([`GeneralProblem::sinkage_scale`]).
+    s_ref: f64,
 }
 
 impl Warm {
     /// A line restarting at a solution (no history, no Jacobian).
-    fn fresh(sol: &GeneralSolution, wheels: u32) -> Self {
+    fn fresh(sol: &GeneralSolution, wheels: u32, s_ref: f64) -> Self {
         Warm {
             prev: Vec::new(),
             y: sol.unknowns.clone(),
             modes: sol.modes.clone(),
             lu: None,
             wheels,
+            s_ref,
         }
     }
 }
@@ -98,8 +101,13 @@ fn solve_warm(
     warm: Option<Warm>,
 ) -> Result<(GeneralSolution, Warm)> {
     let wheels = t.road_wheels;
-    if let Some(w) = warm.filter(|w| w.wheels == wheels) {
+    if let Some(mut w) = warm.filter(|w| w.wheels == wheels) {
         let p = GeneralProblem::new(t, layout.clone(), terrain)?;
+        // the line's solutions re-read in this point's sinkage scale
+        for y in std::iter::once(&mut w.y).chain(w.prev.iter_mut()) {
+            p.rescale_sinkage(y, w.s_ref);
+        }
+        let s_ref = p.sinkage_scale();
         // polynomial extrapolation in the point index through the last solutions (degree
         // up to EXTRAPOLATION_DEGREE): y_next = Σ_i (−1)^i C(d+1, i+1) y_{−i}
         let guess = extrapolate(&w.y, &w.prev);
@@ -117,6 +125,7 @@ fn solve_warm(
                 modes: sol.modes.clone(),
                 lu,
                 wheels,
+                s_ref,
             };
             return Ok((sol, next));
         }
@@ -137,12 +146,13 @@ fn solve_warm(
                 iterations: it,
                 continuation_steps: 0,
             };
-            let next = Warm::fresh(&sol, wheels);
+            let next = Warm::fresh(&sol, wheels, s_ref);
             return Ok((sol, next));
         }
     }
     let sol = solve_general(t, layout, terrain)?;
-    let next = Warm::fresh(&sol, wheels);
+    let s_ref = GeneralProblem::new(t, layout.clone(), terrain)?.sinkage_scale();
+    let next = Warm::fresh(&sol, wheels, s_ref);
     Ok((sol, next))
 }
 

@@ -448,9 +448,6 @@ pub struct GeneralState {
     pub idler_angle: f64,
     /// Angle at which each end wheel's outer side meets the surface, rad.
     pub outer_angle: [f64; 2],
-    /// Angle φ_s from each wheel's lowest point to where its rim meets the surface, rad (0
-    /// for a wheel above the surface).
-    pub surface_angle: Vec<f64>,
     pub length_gain: f64,
     pub length_take_up: f64,
     /// What the length balance's residual is relative to, m ([`solve::length_scale`]).
@@ -484,8 +481,10 @@ impl GeneralState {
             }
         };
         for (i, &x_i) in stations.iter().enumerate() {
-            let ps = self.surface_angle[i];
-            if self.sinkage[i] > 0.0 {
+            let s_i = self.sinkage[i];
+            if s_i > 0.0 {
+                // φ_s, from the wheel's lowest point to where its rim meets the surface
+                let ps = crate::section::Wheel::new(r, s_i).phi_s;
                 // the wrap from −lo to hi, its part below the surface
                 let lo = if i == 0 {
                     ps

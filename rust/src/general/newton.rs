@@ -424,11 +424,19 @@ pub fn solve_general(
         let best = target.modes_of_state(&st);
         let (st, y, modes, iterations) = if best != modes {
             let y1 = target.remap(&y, &st, &best);
-            match target.run(y1, best, 10) {
-                Ok((y1, st1, it, m1)) if st1.residual() <= st.residual() => {
-                    (st1, y1, m1, iterations + it)
+            // re-read: one evaluation; polished again only where the new reading is not
+            // already a solution to round-off
+            let again = target.evaluate(&y1, &best, Some(st.ends));
+            match again {
+                Some(st1) if st1.residual() <= st.residual().max(newton::POLISHED) => {
+                    (st1, y1, best, iterations)
                 }
-                _ => (st, y, modes, iterations),
+                _ => match target.run(y1, best, 10) {
+                    Ok((y1, st1, it, m1)) if st1.residual() <= st.residual() => {
+                        (st1, y1, m1, iterations + it)
+                    }
+                    _ => (st, y, modes, iterations),
+                },
             }
         } else {
             (st, y, modes, iterations)
@@ -447,7 +455,7 @@ pub fn solve_general(
     // attempt from the level periodic start then fails, and failing is the costly part)
     let lever = layout.cg_offset.abs() + layout.pitch_moment.abs() / (0.5 * track.weight);
     if lever <= track.road_wheel_span / 6.0 {
-        match target.run(y0.clone(), modes0.clone(), 20) {
+        match target.run(y0.clone(), modes0.clone(), 40) {
             Ok((y, st, it, m)) => return Ok(done(st, y, m, iterations + it, 0)),
             Err(stop) => iterations += stop.iterations,
         }

@@ -84,6 +84,23 @@ impl<'a> GeneralProblem<'a> {
         }
     }
 
+    /// The scale of this problem's sinkage unknowns, m (it follows the terrain's k).
+    pub fn sinkage_scale(&self) -> f64 {
+        self.s_ref
+    }
+
+    /// Unknowns of a problem whose sinkage scale was `from` (m) re-read in this one's: the
+    /// same sinkages (a sweep's neighbours have other k, so other scales).
+    pub fn rescale_sinkage(&self, y: &mut DVector<f64>, from: f64) {
+        if from == self.s_ref {
+            return;
+        }
+        let base = 4 * (self.wheels() - 1);
+        for i in 0..self.wheels() {
+            y[base + i] = self.unknown_of_sink(from * y[base + i].sinh());
+        }
+    }
+
     /// The unknown of a wheel sinkage s (m).
     #[inline]
     pub(super) fn unknown_of_sink(&self, s: f64) -> f64 {
@@ -663,7 +680,6 @@ impl<'a> GeneralProblem<'a> {
             sprocket_angle: e.sin_aw.asin(),
             idler_angle: e.sin_bw.asin(),
             outer_angle: [wheels[0].phi_s, wheels[nw - 1].phi_s],
-            surface_angle: wheels.iter().map(|w| w.phi_s).collect(),
             length_gain: tm.gain,
             length_take_up: e.take_up,
             length_scale: tm.scale,
