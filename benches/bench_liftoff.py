@@ -11,21 +11,12 @@ Run: python benches/bench_liftoff.py
 
 from __future__ import annotations
 
-import statistics
 import time
 
 import numpy as np
+from bench_general import median_time  # run from benches/ or as python benches/bench_liftoff.py
 
 import trackpressure as tp
-
-
-def median_time(f, repeat):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        f()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main() -> None:

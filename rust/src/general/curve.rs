@@ -37,6 +37,16 @@ enum Piece {
     },
 }
 
+/// A monotone span read from its shallow (negative-angle) end: (whether that is the left
+/// end, z there, z at the deep end, x there, the direction along x toward the deep end).
+fn shallow_end(s: &Span) -> (bool, f64, f64, f64, f64) {
+    if s.phi_l < 0.0 {
+        (true, s.z_l, s.z_r, s.x_l, 1.0)
+    } else {
+        (false, s.z_r, s.z_l, s.x_r, -1.0)
+    }
+}
+
 /// The solved contact of the general model, for sampling: pieces in order along x.
 #[derive(Debug, Clone)]
 pub struct GeneralCurve {
@@ -126,17 +136,7 @@ impl GeneralCurve {
                 }
                 Regime::Leaves | Regime::Rejoins | Regime::OffGround => {
                     // straight in the air from the shallow (negative-angle) end, over `air`
-                    let descending = s.phi_l < 0.0;
-                    let (z_lo, z_hi) = if descending {
-                        (s.z_l, s.z_r)
-                    } else {
-                        (s.z_r, s.z_l)
-                    };
-                    let (x_lo, dir) = if descending {
-                        (s.x_l, 1.0)
-                    } else {
-                        (s.x_r, -1.0)
-                    };
+                    let (descending, z_lo, z_hi, x_lo, dir) = shallow_end(s);
                     let air = Piece::Straight {
                         x0: x_lo,
                         z0: z_lo,
@@ -165,17 +165,7 @@ impl GeneralCurve {
                     }
                 }
                 Regime::Monotone => {
-                    let descending = s.phi_l < 0.0;
-                    let (z_lo, z_hi) = if descending {
-                        (s.z_l, s.z_r)
-                    } else {
-                        (s.z_r, s.z_l)
-                    };
-                    let (x_lo, dir) = if descending {
-                        (s.x_l, 1.0)
-                    } else {
-                        (s.x_r, -1.0)
-                    };
+                    let (_, z_lo, z_hi, x_lo, dir) = shallow_end(s);
                     let piece = if s.c > 0.0 {
                         let z_m = s.c.powf(1.0 / (n + 1.0));
                         let g = |z: f64| a * valley_half(n, s.c, a, z).map_or(f64::NAN, |v| v.0);
