@@ -483,7 +483,9 @@ pub fn solve_general(
         // from the prediction, from the last layout's solution, and from the periodic start
         // itself (past a span's change of regime — a valley reaching the surface — the
         // carried modes can cycle where a start in the periodic modes does not)
-        // (near a lift-off the periodic start is far from anything: not tried there)
+        // (near a lift-off the last solution unpredicted gets a short run and the periodic
+        // start none: where the prediction and the start past the lift-off failed, a
+        // shorter step is what helps)
         let lift = p.lift_guess(&guess, &modes, LIFT_NEAR);
         let near_lift = lift.is_some();
         let attempt = p
@@ -493,7 +495,7 @@ pub fn solve_general(
                 Some((yl, ml)) => p.run(yl, ml, 30),
                 None => Err(e),
             })
-            .or_else(|_| p.run(y.clone(), modes.clone(), 30))
+            .or_else(|_| p.run(y.clone(), modes.clone(), if near_lift { 12 } else { 30 }))
             .or_else(|e| {
                 if near_lift {
                     Err(e)
