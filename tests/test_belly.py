@@ -63,7 +63,7 @@ def test_the_belly_load_vanishes_continuously_as_the_clearance_grows() -> None:
     for name in ("mmp", "pitch_deg", "heave"):
         assert getattr(clear, name) == pytest.approx(getattr(free, name), rel=1e-12, abs=1e-15)
     np.testing.assert_allclose(clear.wheel_load, free.wheel_load, rtol=1e-12)
-    assert math.isnan(free.belly_load)
+    assert math.isnan(free.belly_load) and math.isnan(free.belly_max_pressure)
 
 
 def test_the_periodic_model_refuses_a_belly_on_the_terrain() -> None:
@@ -113,3 +113,22 @@ def test_a_general_sweep_over_the_clearance_equals_cold_solves() -> None:
         assert sw.belly_load[i] == pytest.approx(cold.belly_load, rel=1e-10, abs=1e-12)
         assert sw.mmp[i] == pytest.approx(cold.mmp, rel=1e-10)
     assert sw.belly_load[0] > sw.belly_load[6] > 0 and sw.belly_load[12] == 0.0
+
+
+def test_a_belly_sweep_is_the_same_streamed_and_on_dask(tmp_path) -> None:
+    import trackpressure.dask as tpd
+
+    t = tp.paper_vehicle("I").replace(cg_offset=1.0, ground_clearance=0.5, belly_width=WIDTH)
+    clearances = np.linspace(0.2, 0.8, 7)
+    local = tp.sweep(t, k=300.0, n=1.0, ground_clearance=clearances, model="general")
+    streamed = tp.sweep(t, k=300.0, n=1.0, ground_clearance=clearances, model="general", out=tmp_path / "b.zarr")
+    for name in ("belly_load", "belly_contact_length", "mmp"):
+        np.testing.assert_array_equal(streamed[name], getattr(local, name))
+    distributed = pytest.importorskip("distributed")
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        on_dask = tpd.sweep(t, 300.0, 1.0, client=client, ground_clearance=clearances, model="general")
+        for name in ("belly_load", "belly_max_pressure", "mmp"):
+            np.testing.assert_array_equal(getattr(on_dask, name), getattr(local, name))

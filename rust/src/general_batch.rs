@@ -9,7 +9,8 @@ use rayon::prelude::*;
 use crate::batch::{BatchInput, PointResult, LINE};
 use crate::error::Result;
 use crate::general::{
-    solve_general, GeneralOutputs, GeneralProblem, GeneralSolution, Layout, Regime, SpanMode,
+    sinkage_scale, solve_general, GeneralOutputs, GeneralProblem, GeneralSolution, Layout, Regime,
+    SpanMode,
 };
 use crate::general_sensitivity::{parameter_names, point_sensitivity, GENERAL_SENS_OUTPUTS};
 use crate::linalg::JacobianInverse;
@@ -151,7 +152,7 @@ fn solve_warm(
         }
     }
     let sol = solve_general(t, layout, terrain)?;
-    let s_ref = GeneralProblem::new(t, layout.clone(), terrain)?.sinkage_scale();
+    let s_ref = sinkage_scale(t, terrain);
     let next = Warm::fresh(&sol, wheels, s_ref);
     Ok((sol, next))
 }

@@ -299,3 +299,55 @@ fn unequal_stations_and_stiffnesses_solve() {
         "the rigid wheel does not compress"
     );
 }
+
+/// Random designs over a wide domain (the five vehicles, rigid or sprung, the CG within
+/// ±0.3 L, n 0.3–1.6, k from soft to firm): every returned solution, the lifted ones
+/// included, is a solution when its equations are evaluated afresh at its unknowns, with
+/// the weight carried and no wheel pulling the track up.
+#[test]
+fn random_designs_are_solutions_evaluated_afresh() {
+    let mut seed: u64 = 0x2545_F491_4F6C_DD1D;
+    let mut uniform = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (mut solved, mut lifted, mut tried) = (0, 0, 0);
+    for _ in 0..80 {
+        let name = PAPER_VEHICLES[(uniform() * 5.0) as usize % 5];
+        let mut t = paper_vehicle(name).unwrap();
+        if uniform() < 0.3 {
+            t.suspension_stiffness = f64::INFINITY;
+        }
+        let n = 0.3 + 1.3 * uniform();
+        let ngp = t.nominal_pressure();
+        let (lo, hi) = (
+            (ngp / (0.5 * t.road_wheel_radius).powf(n)).ln(),
+            (ngp / 0.002f64.powf(n)).ln(),
+        );
+        let terrain = Terrain {
+            k: (lo + (hi - lo) * uniform()).exp(),
+            n,
+        };
+        let cg = (uniform() - 0.5) * 0.6 * t.road_wheel_span;
+        let layout = Layout::new(&t, cg, None, None).unwrap();
+        tried += 1;
+        let Ok(sol) = solve_general(&t, &layout, terrain) else {
+            continue;
+        };
+        solved += 1;
+        let p = GeneralProblem::new(&t, layout.clone(), terrain).unwrap();
+        let again = p.evaluate(&sol.unknowns, &sol.modes, None).unwrap();
+        assert!(
+            again.residual() <= ACCEPT,
+            "{name} cg {cg} {terrain:?}: {}",
+            again.residual()
+        );
+        assert!(rel(again.reaction, 0.5 * t.weight) < 1e-9);
+        assert!(again.load.iter().all(|&f| f >= 0.0), "{:?}", again.load);
+        lifted += usize::from(again.sinkage.iter().any(|&s| s <= 0.0));
+    }
+    assert!(solved * 20 >= tried * 19, "{solved} of {tried}");
+    assert!(lifted >= 5, "{lifted} lifted of {solved}");
+}

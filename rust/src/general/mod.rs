@@ -20,7 +20,7 @@ pub use curve::GeneralCurve;
 pub use newton::{solve_general, GeneralSolution, NewtonOutcome, RunOutcome, Stop, LIFT_NEAR};
 pub use outputs::GeneralOutputs;
 
-pub use problem::{unknown_count, GeneralProblem};
+pub use problem::{sinkage_scale, unknown_count, GeneralProblem};
 
 use nalgebra::DVector;
 
@@ -281,7 +281,7 @@ impl Layout {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Regime {
     /// Both ends rising toward an interior minimum z_m = C^(1/(n+1)) > 0.
-    Valley,
+    Valley = 0,
     /// n < 1: the middle lies on the surface (C = 0) over a flat part of zero pressure.
     Surface,
     /// No interior minimum: the track runs monotonically from the shallower wheel down to
@@ -300,19 +300,12 @@ pub enum Regime {
 impl Regime {
     /// The regime's name in the public outputs.
     pub fn name(self) -> &'static str {
-        match self {
-            Regime::Valley => "valley",
-            Regime::Surface => "surface",
-            Regime::Monotone => "monotone",
-            Regime::Leaves => "leaves",
-            Regime::Rejoins => "rejoins",
-            Regime::OffGround => "off-ground",
-        }
+        REGIMES[self as usize]
     }
 
-    /// The code of [`Regime::name`] in the outputs' `span_regime` (its index in [`REGIMES`]).
+    /// The regime's code in the outputs' `span_regime` (its index in [`REGIMES`]).
     pub fn code(self) -> u8 {
-        REGIMES.iter().position(|&r| r == self.name()).unwrap_or(0) as u8
+        self as u8
     }
 
     /// Whether some of the span is above the surface.
@@ -321,7 +314,7 @@ impl Regime {
     }
 }
 
-/// The regimes' names, by their codes in `span_regime`.
+/// The regimes' names, by their codes in `span_regime` (the order of [`Regime`]).
 pub const REGIMES: [&str; 6] = [
     "valley",
     "surface",
@@ -403,15 +396,6 @@ impl Span {
             Regime::Surface => 0.0,
             Regime::Valley => self.c.powf(1.0 / (n + 1.0)),
             _ => self.z_l.min(self.z_r),
-        }
-    }
-
-    /// The length of the span's part above the surface, m (horizontal).
-    pub fn free_length(&self) -> f64 {
-        match self.regime {
-            Regime::OffGround => self.x_r - self.x_l,
-            Regime::Leaves | Regime::Rejoins => self.air,
-            _ => 0.0,
         }
     }
 }

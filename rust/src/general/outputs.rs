@@ -129,7 +129,7 @@ impl GeneralOutputs {
                 .map(|&s| if s > 0.0 { 1.0 } else { 0.0 })
                 .collect(),
             wheel_on_track: vec![1.0; nw],
-            span_free_length: st.spans.iter().map(|s| s.free_length()).collect(),
+            span_free_length: st.spans.iter().map(|s| s.air).collect(),
             belly_load: if layout.belly.is_some() {
                 st.belly_load
             } else {
@@ -140,7 +140,11 @@ impl GeneralOutputs {
             } else {
                 f64::NAN
             },
-            belly_max_pressure: k * st.belly_max_sinkage.max(0.0).powf(n),
+            belly_max_pressure: if layout.belly.is_some() {
+                k * st.belly_max_sinkage.max(0.0).powf(n)
+            } else {
+                f64::NAN
+            },
             wheel_positions: layout.stations.clone(),
             wheel_sinkage: st.sinkage.clone(),
             wheel_load: st.load.clone(),

@@ -27,6 +27,15 @@ pub struct GeneralProblem<'a> {
     s_ref: f64,
 }
 
+/// The scale of a general problem's sinkage unknowns, m: a twentieth of the sinkage of the
+/// weight spread evenly over b × L (within 1e-9 r … 0.05 r).
+pub fn sinkage_scale(track: &TrackSystem, terrain: Terrain) -> f64 {
+    let b_l = track.track_width * track.road_wheel_span;
+    let s_flat = (0.5 * track.weight / (b_l * terrain.k)).powf(1.0 / terrain.n);
+    let r = track.road_wheel_radius;
+    (0.05 * s_flat).clamp(1e-9 * r, 0.05 * r)
+}
+
 /// Number of unknowns for N wheels: 4(N−1) + N + 2.
 pub fn unknown_count(wheels: usize) -> usize {
     5 * wheels - 2
@@ -57,10 +66,7 @@ impl<'a> GeneralProblem<'a> {
         let f0c = sum / n as f64;
         let f1 = (mom - f0c * n as f64 * (mean - x_g)) / sxx;
         let f0 = xs.iter().map(|x| f0c + f1 * (x - mean)).collect();
-        // a twentieth of the sinkage of the weight spread evenly over b × L
-        let s_flat = (0.5 * track.weight / (b * l * terrain.k)).powf(1.0 / terrain.n);
-        let r = track.road_wheel_radius;
-        let s_ref = (0.05 * s_flat).clamp(1e-9 * r, 0.05 * r);
+        let s_ref = sinkage_scale(track, terrain);
         Ok(GeneralProblem {
             track,
             layout,
