@@ -50,7 +50,7 @@ def test_plot_vs_k():
     assert len(axes) == 3
     for ax in axes:
         assert len(ax.get_lines()) == 2
-        assert "kN/m^3" in ax.get_xlabel()
+        assert "kN/m³" in ax.get_xlabel()
     mmp_v = axes[0].get_lines()[1].get_ydata()
     assert mmp_v[-1] == pytest.approx(tp.solve(tracks["V"], tp.Terrain(k=8500.0, n=1.0)).mmp)
     plt.close(fig)
@@ -172,14 +172,102 @@ def test_solve_command_general_model(tmp_path):
     assert proc.returncode == 2 and "--model general" in proc.stderr and "Traceback" not in proc.stderr
 
 
-def test_general_side_view_draws_each_wheel_at_its_sinkage():
+def _texts(fig):
+    """Every string a figure shows: titles, axis labels, tick labels, annotations, legends."""
+    out = []
+    for ax in fig.axes:
+        out += [ax.get_title(), ax.get_xlabel(), ax.get_ylabel()]
+        out += [t.get_text() for t in ax.texts]
+        legend = ax.get_legend()
+        if legend is not None:
+            out += [t.get_text() for t in legend.get_texts()]
+    return [t for t in out if t]
+
+
+def test_general_side_view_draws_the_whole_track_system():
     t = tp.paper_vehicle("II").replace(cg_offset=0.4)
     res = tp.solve(t, tp.Terrain(k=3000.0, n=1.0), model="general")
-    ax = plot.plot_side_view(res, exaggeration=3.0)
+    ax = plot.plot_side_view(res, exaggeration=3.0, name="vehicle II")
     circles = [p for p in ax.patches if isinstance(p, Circle)]
-    assert len(circles) == t.road_wheels
-    ys = np.array([c.center[1] for c in circles])
-    np.testing.assert_allclose(ys, t.road_wheel_radius - 3.0 * res.wheel_sinkage)
+    # road wheels, sprocket, tensioning wheel, rollers
+    assert len(circles) == t.road_wheels + 2 + t.rollers
+    wheels = [c for c in circles if c.get_radius() == t.road_wheel_radius and not c.get_label().strip("_")]
+    np.testing.assert_allclose([c.center[1] for c in wheels], t.road_wheel_radius - 3.0 * res.wheel_sinkage)
+    labelled = {c.get_label(): c.center for c in circles if c.get_label().strip("_")}
+    # the sprocket beyond the sprocket-end wheel (x < 0), the tensioning wheel beyond the last
+    assert labelled["sprocket"][0] < 0 < t.road_wheel_span < labelled["tensioning wheel"][0]
+    assert ax.get_title().startswith("vehicle II: ")
+    # the legend lies below the drawing: it covers no wheel
+    ax.figure.canvas.draw()
+    legend_box = ax.get_legend().get_window_extent()
+    assert legend_box.y1 <= ax.get_window_extent().y0
+    # the pressure has its scale, in the one unit the pictures use
+    texts = _texts(ax.figure)
+    assert any(re.fullmatch(r"\d+ kN/m²", s) for s in texts), texts
+    assert not any("kN/m^" in s for s in texts), texts
+    plt.close("all")
+
+
+def test_general_side_view_names_the_wheels_in_the_air_and_dashes_them():
+    t = tp.paper_vehicle("I").replace(cg_offset=0.9)
+    res = tp.solve(t, tp.Terrain(k=1500.0, n=0.7), model="general")
+    assert res.wheels_in_the_air == (7,)
+    ax = plot.plot_side_view(res)
+    assert "wheel 7 in the air" in ax.get_title()
+    dashed = [c for c in ax.patches if isinstance(c, Circle) and c.get_linestyle() == "--"]
+    assert len(dashed) == 1 and dashed[0].center[0] == pytest.approx(t.road_wheel_span)
+    plt.close("all")
+
+
+@pytest.mark.parametrize("model", ["periodic", "general"])
+def test_solve_plot_lines_up_its_two_x_axes_and_keeps_its_labels_inside(tmp_path, model):
+    import matplotlib.image as mpimg
+
+    from trackpressure.cli import main
+
+    out = tmp_path / "s.png"
+    argv = ["solve", "I", "--terrain", "sandy-loam", "--model", model, "--plot", str(out)]
+    if model == "general":
+        argv += ["--cg-offset", "0.3"]
+    figures = []
+    real_savefig = plt.Figure.savefig
+
+    def spy(fig, *a, **kw):
+        figures.append(fig)
+        return real_savefig(fig, *a, **kw)
+
+    plt.Figure.savefig = spy
+    try:
+        assert main(argv) == 0
+    finally:
+        plt.Figure.savefig = real_savefig
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = figures[0]  # closed by the command: drawn again on a canvas of its own
+    FigureCanvasAgg(fig).draw()
+    top, side = fig.axes[:2]
+    assert top.get_xlim() == side.get_xlim()
+    assert top.get_position().x0 == pytest.approx(side.get_position().x0, abs=1e-3)
+    assert top.get_position().x1 == pytest.approx(side.get_position().x1, abs=1e-3)
+    renderer = fig.canvas.get_renderer()
+    bbox = fig.get_tightbbox(renderer)  # inches; the whole figure's drawn extent
+    w, h = fig.get_size_inches()
+    assert bbox.x0 >= -1e-6 and bbox.y0 >= -1e-6 and bbox.x1 <= w + 1e-6 and bbox.y1 <= h + 1e-6
+    assert top.get_title().startswith("vehicle I: ") and side.get_title().startswith("vehicle I: ")
+    assert mpimg.imread(out).shape[2] in (3, 4)
+    plt.close("all")
+
+
+def test_cg_plot_marks_the_offsets_without_a_solution(tmp_path):
+    cg = np.array([-0.2, 0.0, 0.2, 1.2])
+    res = tp.sweep(tp.paper_vehicle("I"), terrain=tp.Terrain(k=100.0, n=1.0), cg_offset=cg, model="general")
+    failed = ~np.isfinite(res.mmp)
+    assert failed.tolist() == [False, False, False, True]
+    ax = plot.plot_vs_cg_offset(cg, res.wheel_max_pressure, res.mmp, name="vehicle I")
+    marks = [ln for ln in ax.get_lines() if ln.get_label().startswith("no solution")]
+    assert len(marks) == 1 and marks[0].get_label() == "no solution (1 of 4)"
+    np.testing.assert_array_equal(marks[0].get_xdata(), cg[failed])
+    assert ax.get_title().startswith("vehicle I: ")
     plt.close("all")
 
 

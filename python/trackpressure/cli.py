@@ -85,6 +85,15 @@ def load_track(spec: str, name: str | None = None) -> TrackSystem:
     raise UsageError(f"vehicle {spec!r} is unknown: give one of {', '.join(PAPER_VEHICLES)} or a .toml vehicle file")
 
 
+def vehicle_label(spec: str, name: str | None = None) -> str:
+    """How a picture's title names the vehicle: "vehicle I", a file's vehicle by its name."""
+    if name:
+        return name
+    if spec in PAPER_VEHICLES and not os.path.exists(spec):
+        return f"vehicle {spec}"
+    return os.path.splitext(os.path.basename(spec))[0]
+
+
 def parse_range(text: str, what: str) -> np.ndarray:
     """'a:b:count' (linear), 'a:b:count:log' (log-spaced) or 'v1,v2,...'."""
     try:
@@ -276,10 +285,13 @@ def cmd_solve(args: argparse.Namespace) -> int:
         plt = _plot_backend()
         from .plot import plot_pressure, plot_side_view
 
-        fig = plt.figure(figsize=(11, 8))
-        ax1, ax2 = fig.subplots(2, 1)
-        plot_pressure(res, ax=ax1)
-        plot_side_view(res, exaggeration=args.exaggeration, ax=ax2)
+        # one x axis for both (the side view's limits), the layout keeping every label inside
+        fig = plt.figure(figsize=(11, 8), layout="constrained")
+        ax1, ax2 = fig.subplots(2, 1, sharex=True)
+        label = vehicle_label(args.vehicle, args.name)
+        plot_pressure(res, ax=ax1, name=label)
+        plot_side_view(res, exaggeration=args.exaggeration, ax=ax2, name=label)
+        ax1.xaxis.set_tick_params(labelbottom=True)
         _savefig_atomic(fig, args.plot)
         plt.close(fig)
     d = {k: _jsonable(v) for k, v in res.as_dict().items()}
@@ -446,8 +458,10 @@ def cmd_cg(args: argparse.Namespace) -> int:
         plt = _plot_backend()
         from .plot import plot_vs_cg_offset
 
-        fig = plt.figure(figsize=(9, 5))
-        plot_vs_cg_offset(cg, res.wheel_max_pressure, res.mmp, ax=fig.subplots())
+        fig = plt.figure(figsize=(9, 5), layout="constrained")
+        plot_vs_cg_offset(
+            cg, res.wheel_max_pressure, res.mmp, ax=fig.subplots(), name=vehicle_label(args.vehicle, args.name)
+        )
         _savefig_atomic(fig, args.plot)
         plt.close(fig)
     if args.json or args.csv:
