@@ -191,9 +191,9 @@ def test_general_side_view_draws_the_whole_track_system():
     circles = [p for p in ax.patches if isinstance(p, Circle)]
     # road wheels, sprocket, tensioning wheel, rollers
     assert len(circles) == t.road_wheels + 2 + t.rollers
-    wheels = [c for c in circles if c.get_radius() == t.road_wheel_radius and not c.get_label().strip("_")]
+    wheels = [c for c in circles if c.get_gid() == "road wheel"]
     np.testing.assert_allclose([c.center[1] for c in wheels], t.road_wheel_radius - 3.0 * res.wheel_sinkage)
-    labelled = {c.get_label(): c.center for c in circles if c.get_label().strip("_")}
+    labelled = {c.get_gid(): c.center for c in circles if c.get_gid() in ("sprocket", "tensioning wheel")}
     # the sprocket beyond the sprocket-end wheel (x < 0), the tensioning wheel beyond the last
     assert labelled["sprocket"][0] < 0 < t.road_wheel_span < labelled["tensioning wheel"][0]
     assert ax.get_title().startswith("vehicle II: ")

@@ -286,8 +286,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
         from .plot import plot_pressure, plot_side_view
 
         # one x axis for both (the side view's limits), the layout keeping every label inside
-        fig = plt.figure(figsize=(11, 8), layout="constrained")
-        ax1, ax2 = fig.subplots(2, 1, sharex=True)
+        fig = plt.figure(figsize=(11, 9), layout="constrained")
+        ax1, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=[1.0, 1.35])
         label = vehicle_label(args.vehicle, args.name)
         plot_pressure(res, ax=ax1, name=label)
         plot_side_view(res, exaggeration=args.exaggeration, ax=ax2, name=label)

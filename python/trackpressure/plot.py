@@ -12,24 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import invalid
+from ._sideview import PRESSURE_UNIT, STYLES, SideView, side_view, stiffness_unit
+from ._sideview import _titled as _title
 from .model import GeneralResult, Result, TrackSystem
-
-#: the unit of pressure on every picture
-PRESSURE_UNIT = "kN/m²"
-
-_SUPERSCRIPT = str.maketrans("0123456789+-()n", "⁰¹²³⁴⁵⁶⁷⁸⁹⁺⁻⁽⁾ⁿ")
-
-
-def stiffness_unit(n: float | None = None) -> str:
-    """The unit of k in p = k z^n, written as on every picture: kN/m³ for n = 1, kN/mⁿ⁺² for
-    an unspecified n, a mathtext superscript for a fractional exponent."""
-    if n is None:
-        return "kN/m" + "(n+2)".translate(_SUPERSCRIPT)
-    power = f"{n + 2:g}"
-    if power.lstrip("-").isdigit():
-        return "kN/m" + power.translate(_SUPERSCRIPT)
-    return f"kN/m$^{{{power}}}$"
 
 
 def _plt() -> Any:
@@ -167,129 +152,57 @@ def plot_vs_k(
     return plot_curves_vs_k(ks, curves, quantities=quantities, k_unit=stiffness_unit(n), fig=fig)
 
 
-def _belt_tangent(a: Any, ra: float, b: Any, rb: float) -> Any:
-    """Tangent points of the belt from circle a to circle b, both on the belt's left
-    (the loop runs counter-clockwise)."""
-    d = np.subtract(b, a)
-    dist = float(np.hypot(*d))
-    u = d / dist
-    right = np.array([u[1], -u[0]])
-    c = (ra - rb) / dist
-    nrm = c * u + math.sqrt(max(0.0, 1 - c * c)) * right
-    return np.asarray(a) + ra * nrm, np.asarray(b) + rb * nrm
-
-
-def _arc(center: Any, radius: float, p_from: Any, p_to: Any, num: int = 40) -> Any:
-    """Counter-clockwise arc on a circle between the directions of two points; a point
-    off the circle (the exaggerated contact end) is joined by a straight piece. A sweep
-    of more than half a turn can only come from the exaggeration: join directly."""
-    a0 = math.atan2(p_from[1] - center[1], p_from[0] - center[0])
-    a1 = math.atan2(p_to[1] - center[1], p_to[0] - center[0])
-    while a1 <= a0:
-        a1 += 2 * math.pi
-    if a1 - a0 > math.pi:
-        return np.array([p_from[0], p_to[0]]), np.array([p_from[1], p_to[1]])
-    t = np.linspace(a0, a1, num)
-    x = center[0] + radius * np.cos(t)
-    y = center[1] + radius * np.sin(t)
-    x[0], y[0] = p_from
-    x[-1], y[-1] = p_to
-    return x, y
-
-
-def _nice_step(value: float) -> float:
-    """The largest of 1, 2, 5 × 10^k not above ``value`` (> 0)."""
-    e = math.floor(math.log10(value))
-    base = 10.0**e
-    return max(m * base for m in (1.0, 2.0, 5.0) if m * base <= value * (1 + 1e-12))
-
-
-def _pressure_scale_bar(ax: Any, x: float, base: float, scale: float, p_top: float, color: str) -> None:
-    """A vertical bar giving the drawn pressure's scale: the largest round pressure (1, 2 or
-    5 × 10^k) not above the largest drawn, downward from ``base`` at ``x`` (``scale`` m per
-    kN/m²)."""
-    if not (p_top > 0 and math.isfinite(p_top)):
-        return
-    ref = _nice_step(p_top)
-    ax.plot([x, x], [base, base - scale * ref], color=color, lw=2.5, solid_capstyle="butt")
-    ax.annotate(
-        f"{ref:g} {PRESSURE_UNIT}",
-        (x, base - scale * ref / 2),
-        xytext=(5, 0),
-        textcoords="offset points",
-        va="center",
-        fontsize="small",
-        color=color,
-    )
-
-
-def _draw_loop(
-    ax: Any,
-    *,
-    first: Any,
-    last: Any,
-    r: float,
-    left: Any,
-    r_left: float,
-    right: Any,
-    r_right: float,
-    supports_x: Sequence[float],
-    sag: float,
-    roller_r: float,
-) -> None:
-    """The track around the end wheels and over the top, the lower run between the end
-    wheels' lowest points drawn by the caller: the last road wheel up to the right-hand end
-    wheel (sprocket or tensioning wheel), over its top, the upper run over the supporting
-    rollers (x of every support from the right end to the left, the ends included; a
-    catenary-like sag ``sag`` × (x − x_a)(x_b − x) between them), the left end wheel down
-    to the first road wheel. The loop runs counter-clockwise."""
+def _draw(ax: Any, view: SideView, adjustable: str = "box") -> None:
+    """Draw a side view's shapes with matplotlib, each role in its style, labelled once; to
+    scale, the Axes' box (``adjustable="box"``) or its y limits (``"datalim"``, for an Axes
+    sharing its x axis) fitted to the equal aspect."""
     plt = _plt()
-    kw = {"color": "k", "lw": 2.2}
-    p1, p2 = _belt_tangent(last, r, right, r_right)
-    ax.plot(*_arc(last, r, (last[0], last[1] - r), p1), **kw)
-    ax.plot([p1[0], p2[0]], [p1[1], p2[1]], **kw)
-    top_r = np.asarray(right) + [0, r_right]
-    top_l = np.asarray(left) + [0, r_left]
-    ax.plot(*_arc(right, r_right, p2, top_r), **kw)
-    total = top_r[0] - top_l[0]
+    labelled: set[str] = set()
 
-    def y_line(x: Any) -> Any:
-        return top_r[1] + (top_l[1] - top_r[1]) * (top_r[0] - x) / total
+    def label(role: str) -> str:
+        if role in view.legend and role not in labelled:
+            labelled.add(role)
+            return view.legend[role]
+        return "_nolegend_"
 
-    for x in supports_x[1:-1]:
-        ax.add_patch(plt.Circle((x, y_line(x) - roller_r), roller_r, fc="#bbbbbb", ec="k", lw=1))
-    for xa, xb in zip(supports_x[:-1], supports_x[1:]):
-        xx = np.linspace(xa, xb, 50)
-        ax.plot(xx, y_line(xx) - sag * (xa - xx) * (xx - xb), **kw)
-    q1, q2 = _belt_tangent(left, r_left, first, r)
-    ax.plot(*_arc(left, r_left, top_l, q1), **kw)
-    ax.plot([q1[0], q2[0]], [q1[1], q2[1]], **kw)
-    ax.plot(*_arc(first, r, q2, (first[0], first[1] - r)), **kw)
-
-
-def _supports(track: TrackSystem, x_from: float, x_to: float) -> list[float]:
-    """The upper run's supports from the sprocket (``x_from``) to the tensioning wheel
-    (``x_to``): the track's spans, or m + 1 equal ones."""
-    m = track.rollers
-    direction = 1.0 if x_to >= x_from else -1.0
-    spans = list(track.upper_spans) if track.upper_spans is not None else [abs(x_to - x_from) / (m + 1)] * (m + 1)
-    xs = [x_from]
-    for lam in spans[:-1]:
-        xs.append(xs[-1] + direction * lam)
-    xs.append(x_to)
-    return xs
-
-
-def _title(name: str | None, text: str) -> str:
-    return f"{name}: {text}" if name else text
-
-
-def _finish(ax: Any, own_figure: bool) -> None:
-    """The legend below the drawing (it covers nothing), the layout tightened only on a
-    figure made here (a caller's figure keeps its own layout)."""
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), fontsize="small", ncol=6, frameon=False)
-    if own_figure:
-        ax.figure.tight_layout()
+    for role, x, y1, y2 in view.fills:
+        st = STYLES[role]
+        ax.fill_between(x, y1, y2, color=st["fill"], alpha=st.get("alpha", 1.0), lw=0, label=label(role))
+    for role, x, y in view.lines:
+        st = STYLES[role]
+        ax.plot(x, y, color=st["color"], lw=st["width"], ls="--" if st.get("dash") else "-", label=label(role))
+    for role, x, y, radius in view.circles:
+        st = STYLES[role]
+        circle = plt.Circle(
+            (x, y), radius, fc=st["fill"], ec=st["color"], lw=st["width"], ls="--" if st.get("dash") else "-"
+        )
+        circle.set_label(label(role))
+        circle.set_gid(role)  # what it is, for a reader of the figure
+        ax.add_patch(circle)
+    for role, x, y in view.markers:
+        st = STYLES[role]
+        if role == "axle":
+            ax.plot([x], [y], "+", color=st["color"], ms=6, label="_nolegend_")
+        else:
+            ax.plot([x], [y], "v", color=st["color"], ms=10, ls="none", label=label(role))
+    for role, text, x, y in view.texts:
+        ax.annotate(
+            text,
+            (x, y),
+            xytext=(5, 0),
+            textcoords="offset points",
+            va="center",
+            fontsize="small",
+            color=STYLES[role]["color"],
+        )
+    for role in view.legend:  # roles drawn only as dashed circles still get a legend entry
+        if role not in labelled and role in ("wheel in the air",):
+            ax.plot([], [], ls="--", color=STYLES[role]["color"], label=view.legend[role])
+    ax.set_aspect("equal", adjustable=adjustable)
+    ax.set_xlim(*view.xlim)
+    ax.set_xlabel(view.xlabel)
+    ax.set_ylabel("height (m)")
+    ax.set_title(view.title)
 
 
 def plot_side_view(
@@ -303,114 +216,28 @@ def plot_side_view(
     name: str | None = None,
 ) -> Any:
     """The track system to scale, loaded on the terrain: road wheels, sprocket, tensioning
-    wheel (at the front or the rear end, ``idler_end``; the model is the same either way),
-    supporting rollers, the track with its deflection (sinkages multiplied by
-    ``exaggeration``), the terrain surface and the pressure drawn under it with its scale.
-    A general-model result is drawn by :func:`plot_general_side_view`. ``name`` (the
-    vehicle's) heads the title.
+    wheel (for the periodic model at the front or the rear end, ``idler_end``; the model is
+    the same either way), supporting rollers, the track with its deflection (sinkages
+    multiplied by ``exaggeration``), the terrain surface and the pressure drawn under it
+    with its scale; for the general model see :func:`plot_general_side_view`. ``name`` (the
+    vehicle's) heads the title; the legend lies below the drawing.
 
     Returns: the Axes.
     """
-    if isinstance(result, GeneralResult):
-        return plot_general_side_view(result, exaggeration=exaggeration, ax=ax, show_pressure=show_pressure, name=name)
-    if not (exaggeration > 0 and math.isfinite(exaggeration)):
-        raise invalid("exaggeration", exaggeration, "a finite number > 0")
-    if idler_end not in ("front", "rear"):
-        raise invalid("idler_end", idler_end, "'front' or 'rear'")
-    first = (len(ax.lines), len(ax.patches), len(ax.collections), len(ax.texts)) if ax is not None else (0, 0, 0, 0)
+    view = side_view(
+        result,
+        exaggeration=exaggeration,
+        show_pressure=show_pressure,
+        pressure_scale=pressure_scale,
+        idler_end=idler_end,
+        name=name,
+    )
     own_figure = ax is None
-    plt = _plt()
-    t = result.track
     ax = _new_ax(ax, figsize=(11, 4.2))
-    E = exaggeration
-    r, rt, rs = t.road_wheel_radius, t.idler_radius, t.sprocket_radius
-    L, N = t.road_wheel_span, t.road_wheels
-    two_l = L / (N - 1)
-    s = result.sinkage
-    yc = r - E * s  # road-wheel centres
-    beta = math.radians(result.idler_angle_deg)
-    alpha = math.radians(result.sprocket_angle_deg)
-    a = t.idler_height - result.suspension_compression
-    d = a + rt - rs
-    c = a / math.tan(beta) + (r - rt) / math.sin(beta)
-    e = d / math.tan(alpha) + (r - rs) / math.sin(alpha)
-    idler = np.array([-c, yc + a])
-    sprocket = np.array([L + e, yc + d])
-    wheels = [np.array([two_l * i, yc]) for i in range(N)]
-
-    # terrain
-    x_lo, x_hi = idler[0] - rt - 0.3, sprocket[0] + rs + 0.3
-    ax.fill_between([x_lo, x_hi], [0, 0], [-(E * s + 0.15 * r)] * 2, color="#d9c9a3", alpha=0.5, lw=0)
-    ax.axhline(0, color="#8a6d3b", lw=1.2)
-
-    # lower run between the end-wheel axes from the profile; the track on the outer parts
-    # of the end wheels follows the (lowered) wheel circle
-    pr = result.profile(points_per_span=300)
-    inner = pr.segment != 0
-    ax.plot(pr.x[inner], -E * pr.z[inner], color="k", lw=2.2, label="track")
-    supports = _supports(t, float(sprocket[0] + 0.0), float(idler[0]))
-    _draw_loop(
-        ax,
-        first=wheels[0],
-        last=wheels[-1],
-        r=r,
-        left=idler,
-        r_left=rt,
-        right=sprocket,
-        r_right=rs,
-        supports_x=supports,
-        sag=t.track_weight / (2 * t.track_width * result.track_tension),
-        roller_r=0.25 * r,
-    )
-
-    for w in wheels:
-        ax.add_patch(plt.Circle(tuple(w), r, fc="#e8e8e8", ec="#333333", lw=1.2))
-        ax.plot(*w, "k+", ms=6)
-    ax.add_patch(plt.Circle(tuple(idler), rt, fc="#cfe0f3", ec="#1f4e79", lw=1.2, label="tensioning wheel"))
-    ax.add_patch(plt.Circle(tuple(sprocket), rs, fc="#f3d9cf", ec="#7a2e0e", lw=1.2, label="sprocket"))
-
-    if show_pressure:
-        base = -(E * s + 0.2 * r)
-        scale = pressure_scale if pressure_scale is not None else 0.6 * r / max(result.mmp, 1e-300)
-        ax.fill_between(pr.x, base, base - scale * pr.p, color="#c0392b", alpha=0.55, lw=0, label="pressure")
-        ax.plot([pr.x[0], pr.x[-1]], [base - scale * result.mgp] * 2, "--", color="#7b241c", lw=1, label="MGP")
-        ax.annotate(
-            f"MMP {result.mmp:.0f} {PRESSURE_UNIT}",
-            (0.0, base - scale * result.mmp),
-            xytext=(4, -10),
-            textcoords="offset points",
-            fontsize="small",
-            color="#7b241c",
-        )
-        _pressure_scale_bar(ax, float(pr.x[-1]) + 0.15, base, scale, float(np.max(pr.p)), "#7b241c")
-    if idler_end == "rear":
-        # mirror everything drawn here about the middle of the wheel span: x -> L - x
-        from matplotlib.transforms import Affine2D
-
-        mirror = Affine2D().scale(-1, 1).translate(L, 0) + ax.transData
-        for line in list(ax.lines)[first[0] :]:
-            if line.get_transform() == ax.transData:  # not the axhline (axes coordinates in x)
-                line.set_transform(mirror)
-        for artists, start in ((ax.patches, first[1]), (ax.collections, first[2])):
-            for a in list(artists)[start:]:
-                a.set_transform(mirror)
-        for txt in list(ax.texts)[first[3] :]:
-            x, y = txt.xy
-            txt.xy = (L - x, y)
-        x_lo, x_hi = L - x_hi, L - x_lo
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlim(x_lo, x_hi)
-    ax.set_xlabel("x (m) from the front road-wheel axis")
-    ax.set_ylabel("height (m)")
-    ex = "" if E == 1 else f", sinkage ×{E:g}"
-    ax.set_title(
-        _title(
-            name,
-            f"k = {result.k:g} {stiffness_unit(result.n)}, n = {result.n:g}: s = {s * 1000:.1f} mm, "
-            f"MMP = {result.mmp:.1f} {PRESSURE_UNIT}{ex}",
-        )
-    )
-    _finish(ax, own_figure)
+    _draw(ax, view, "box" if own_figure else "datalim")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), fontsize="small", ncol=6, frameon=False)
+    if own_figure:  # a caller's figure keeps its own layout
+        ax.figure.tight_layout()
     return ax
 
 
@@ -450,98 +277,7 @@ def plot_general_side_view(
 
     Returns: the Axes.
     """
-    if not (exaggeration > 0 and math.isfinite(exaggeration)):
-        raise invalid("exaggeration", exaggeration, "a finite number > 0")
-    plt = _plt()
-    own_figure = ax is None
-    t = result.track
-    ax = _new_ax(ax, figsize=(11, 4.2))
-    E = exaggeration
-    r, rt, rs, L = t.road_wheel_radius, t.idler_radius, t.sprocket_radius, t.road_wheel_span
-    xs = np.asarray(result.wheel_positions)
-    sink = np.asarray(result.wheel_sinkage)
-    comp = np.asarray(result.spring_compression)
-    yc = r - E * sink  # wheel centres
-    tan_p = math.tan(math.radians(result.pitch_deg))
-
-    def hull_drop(x: Any) -> Any:  # the hull's sinkage from hard ground, drawn ×E
-        return E * (result.heave + tan_p * (L / 2 - np.asarray(x)))
-
-    # the sprocket on the hull at the sprocket end (x < 0), the tensioning wheel at the other;
-    # their offsets from the end wheels from the loaded angles (the hull's frame)
-    alpha = math.radians(result.sprocket_angle_deg)
-    beta = math.radians(result.idler_angle_deg)
-    d = t.idler_height + rt - rs - comp[0]
-    a = t.idler_height - comp[-1]
-    e = d / math.tan(alpha) + (r - rs) / math.sin(alpha)
-    c = a / math.tan(beta) + (r - rt) / math.sin(beta)
-    sprocket = np.array([-e, r + t.idler_height + rt - rs - float(hull_drop(-e))])
-    idler = np.array([L + c, r + t.idler_height - float(hull_drop(L + c))])
-
-    x_lo, x_hi = sprocket[0] - rs - 0.3, idler[0] + rt + 0.3
-    depth = E * float(np.max(sink, initial=0.0)) + 0.15 * r
-    ax.fill_between([x_lo, x_hi], [0, 0], [-depth] * 2, color="#d9c9a3", alpha=0.5, lw=0)
-    ax.axhline(0.0, color="#8a6d3b", lw=1.2)
-
-    prof = result.profile(points_per_span=300)
-    ax.plot(prof.x, -E * prof.z, color="k", lw=2.2, label="track")
-    _draw_loop(
-        ax,
-        first=np.array([xs[0], yc[0]]),
-        last=np.array([xs[-1], yc[-1]]),
-        r=r,
-        left=sprocket,
-        r_left=rs,
-        right=idler,
-        r_right=rt,
-        supports_x=_supports(t, float(sprocket[0]), float(idler[0]))[::-1],
-        sag=t.track_weight / (2 * t.track_width * result.idler_tension),
-        roller_r=0.25 * r,
-    )
-    in_air = ~np.asarray(result.wheel_in_contact, dtype=bool)
-    for x, y, up in zip(xs, yc, in_air):
-        # a wheel whose lowest point is above the surface: dashed
-        ax.add_patch(plt.Circle((x, y), r, fc="#e8e8e8", ec="#333333", lw=1.2, ls="--" if up else "-"))
-        ax.plot([x], [y], "k+", ms=6)
-    if in_air.any():
-        ax.plot([], [], ls="--", color="#333333", label="wheel in the air")
-    ax.add_patch(plt.Circle(tuple(sprocket), rs, fc="#f3d9cf", ec="#7a2e0e", lw=1.2, label="sprocket"))
-    ax.add_patch(plt.Circle(tuple(idler), rt, fc="#cfe0f3", ec="#1f4e79", lw=1.2, label="tensioning wheel"))
-
-    # the hull line above the wheels, through their mounts; the CG on it
-    xh = np.array([sprocket[0], idler[0]])
-    top = r + t.idler_height + max(rt, rs) + 0.15 * r
-    ax.plot(xh, top - hull_drop(xh), color="C1", lw=2.0, label=f"hull, pitch {result.pitch_deg:.2f}°")
-    x_g = L / 2 - t.cg_offset
-    ax.plot([x_g], [top - hull_drop(x_g)], marker="v", ms=10, color="C3", ls="none", label="CG")
-    if t.ground_clearance is not None:
-        # the belly: the hull's bottom between the end wheels, its imprint where below 0
-        xb = np.linspace(0.0, L, 200)
-        yb = E * t.ground_clearance - hull_drop(xb)
-        ax.plot(xb, yb, color="C4", lw=2.0, label=f"belly, {result.belly_load:.1f} kN")
-        ax.fill_between(xb, yb, 0.0, where=yb < 0, color="C4", alpha=0.35, lw=0)
-    if show_pressure:
-        p_top = float(np.max(prof.p))
-        scale = 0.6 * r / max(p_top, 1e-300)
-        y0 = -E * prof.z
-        ax.fill_between(prof.x, y0, y0 - scale * prof.p, color="#c0392b", alpha=0.55, lw=0, label="pressure")
-        base = -E * float(np.max(prof.z)) - 0.05 * r
-        _pressure_scale_bar(ax, float(prof.x[-1]) + r + 0.15, base, scale, p_top, "#7b241c")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlim(x_lo, x_hi)
-    ax.set_xlabel("x (m) from the sprocket-end road-wheel axis")
-    ax.set_ylabel("height (m)")
-    up = result.wheels_in_the_air
-    air = f", wheel{'s' if len(up) > 1 else ''} {', '.join(map(str, up))} in the air" if up else ""
-    ax.set_title(
-        _title(
-            name,
-            f"general model, cg_offset = {t.cg_offset:g} m: MMP = {result.mmp:.1f} {PRESSURE_UNIT}, "
-            f"pitch {result.pitch_deg:.2f}°{air}, sinkage ×{E:g}",
-        )
-    )
-    _finish(ax, own_figure)
-    return ax
+    return plot_side_view(result, exaggeration=exaggeration, ax=ax, show_pressure=show_pressure, name=name)
 
 
 def plot_vs_cg_offset(
