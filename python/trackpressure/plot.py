@@ -171,24 +171,24 @@ def _draw(ax: Any, view: SideView, adjustable: str = "box") -> None:
     for role, x, y in view.lines:
         st = STYLES[role]
         ax.plot(x, y, color=st["color"], lw=st["width"], ls="--" if st.get("dash") else "-", label=label(role))
-    for role, x, y, radius in view.circles:
+    for role, xc, yc, radius in view.circles:
         st = STYLES[role]
         circle = plt.Circle(
-            (x, y), radius, fc=st["fill"], ec=st["color"], lw=st["width"], ls="--" if st.get("dash") else "-"
+            (xc, yc), radius, fc=st["fill"], ec=st["color"], lw=st["width"], ls="--" if st.get("dash") else "-"
         )
         circle.set_label(label(role))
         circle.set_gid(role)  # what it is, for a reader of the figure
         ax.add_patch(circle)
-    for role, x, y in view.markers:
+    for role, xm, ym in view.markers:
         st = STYLES[role]
         if role == "axle":
-            ax.plot([x], [y], "+", color=st["color"], ms=6, label="_nolegend_")
+            ax.plot([xm], [ym], "+", color=st["color"], ms=6, label="_nolegend_")
         else:
-            ax.plot([x], [y], "v", color=st["color"], ms=10, ls="none", label=label(role))
-    for role, text, x, y in view.texts:
+            ax.plot([xm], [ym], "v", color=st["color"], ms=10, ls="none", label=label(role))
+    for role, text, xt, yt in view.texts:
         ax.annotate(
             text,
-            (x, y),
+            (xt, yt),
             xytext=(5, 0),
             textcoords="offset points",
             va="center",
