@@ -9,6 +9,8 @@ Bekker terrain ``p = k z^n``, solved in Rust for any n > 0.
 89.4
 """
 
+from typing import Any
+
 from . import streaming
 from ._params import PARAMETERS, Parameter
 from ._sensitivity import Sensitivity, sensitivity
@@ -45,6 +47,7 @@ from .terrains import LIBRARY as TERRAINS
 from .terrains import TerrainFileError, load_terrains, terrain
 
 __all__ = [
+    "explore",
     "PARAMETERS",
     "Parameter",
     "InvalidParameterError",
@@ -91,3 +94,13 @@ __all__ = [
     "soil_stress_max",
 ]
 from ._core import __version__ as __version__  # the crate's version (Cargo.toml): one source
+
+
+def explore(track: TrackSystem | None = None, terrain: Terrain | str = "sandy-loam", name: str = "") -> Any:
+    """The interactive design explorer for ``track`` (default: the paper's vehicle I) on
+    ``terrain`` (a library name or a :class:`Terrain`), as a Panel object that shows itself
+    in Jupyter; needs the explore extra (``pip install 'trackpressure[explore]'``). From the
+    shell: ``trackpressure explore``."""
+    from .explorer import explore as _explore
+
+    return _explore(track, terrain, name)

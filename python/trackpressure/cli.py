@@ -211,7 +211,15 @@ def _savefig_atomic(fig: Any, path: str) -> None:
 
 
 #: the extra that installs each optional package
-EXTRAS = {"matplotlib": "plot", "xarray": "xarray", "zarr": "xarray", "pyarrow": "pandas", "pandas": "pandas"}
+EXTRAS = {
+    "matplotlib": "plot",
+    "panel": "explore",
+    "bokeh": "explore",
+    "xarray": "xarray",
+    "zarr": "xarray",
+    "pyarrow": "pandas",
+    "pandas": "pandas",
+}
 
 
 def require(module: str, what: str) -> None:
@@ -679,6 +687,16 @@ def cmd_paper(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_explore(args: argparse.Namespace) -> int:
+    for module in ("panel", "bokeh", "matplotlib"):
+        require(module, "the explorer")
+    track = load_track(args.vehicle, args.name)
+    from .explorer import serve
+
+    serve(track, vehicle_label(args.vehicle, args.name), port=args.port, show=not args.no_browser)
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="trackpressure",
@@ -838,6 +856,27 @@ def build_parser() -> argparse.ArgumentParser:
     fmt.add_argument("--csv", action="store_true", help="print the depths as CSV")
     so.add_argument("--plot", metavar="FILE.png", help="isobars along and across the track, and stress with depth")
     so.set_defaults(func=cmd_soil)
+
+    sx = sub.add_parser(
+        "explore",
+        help="the design explorer in the browser",
+        description="Serve the interactive design explorer on 127.0.0.1 and open it in the browser: every "
+        "TrackSystem field, the terrain, the model, CG offset, slip and hitch height as controls; the side view, "
+        "the pressure, each wheel's maximum pressure, the drawbar pull and the outputs redrawn on every change. "
+        "Needs the explore extra: pip install 'trackpressure[explore]'. Stop it with Ctrl-C.",
+        epilog="examples:\n  trackpressure explore\n  trackpressure explore my_tank.toml --port 5007 --no-browser",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sx.add_argument(
+        "vehicle",
+        nargs="?",
+        default="I",
+        help=f"a paper vehicle ({', '.join(PAPER_VEHICLES)}; default I) or a .toml file",
+    )
+    sx.add_argument("--name", help="which vehicle of a file holding several")
+    sx.add_argument("--port", type=int, default=5006, help="the port on 127.0.0.1 (default 5006)")
+    sx.add_argument("--no-browser", action="store_true", help="serve only; do not open a browser")
+    sx.set_defaults(func=cmd_explore)
 
     sv = sub.add_parser(
         "vehicles",

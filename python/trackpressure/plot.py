@@ -14,7 +14,7 @@ import numpy as np
 
 from ._sideview import PRESSURE_UNIT, STYLES, SideView, side_view, stiffness_unit
 from ._sideview import _titled as _title
-from .model import GeneralResult, Result, TrackSystem
+from .model import GeneralResult, Result, TrackSystem, rowland_mmp
 
 
 def _plt() -> Any:
@@ -33,7 +33,7 @@ def _new_ax(ax: Any, figsize: tuple[float, float] = (8, 4)) -> Any:
 
 
 def plot_pressure(
-    results: Result | Sequence[Result],
+    results: Result | GeneralResult | Sequence[Result | GeneralResult],
     *,
     period: bool = False,
     ax: Any = None,
@@ -239,6 +239,78 @@ def plot_side_view(
     if own_figure:  # a caller's figure keeps its own layout
         ax.figure.tight_layout()
     return ax
+
+
+def plot_wheel_pressures(result: Result | GeneralResult, *, ax: Any = None, name: str | None = None) -> Any:
+    """Each road wheel's maximum pressure (bars, from the sprocket end for the general
+    model) beside MMP, MGP, NGP and Rowland's MMP (where the track has a ``track_pitch``).
+
+    Returns: the Axes.
+    """
+    ax = _new_ax(ax, figsize=(6, 4))
+    w = np.asarray(result.wheel_max_pressure, dtype=float)
+    idx = np.arange(1, len(w) + 1)
+    ax.bar(idx, w, width=0.6, color="#c0392b", alpha=0.6, label="wheel maximum")
+    levels = [("MMP", result.mmp, "k", "-"), ("MGP", result.mgp, "#7b241c", "--"), ("NGP", result.ngp, "0.5", ":")]
+    if result.track.track_pitch is not None:
+        levels.append(("Rowland MMP", rowland_mmp(result.track), "#8e44ad", "-."))
+    for label, v, color, ls in levels:
+        ax.plot([0.5, len(w) + 0.5], [v, v], color=color, ls=ls, lw=1.8, label=f"{label} {v:.0f}")
+    ax.set_xticks(idx)
+    ax.set_xlabel("road wheel" + (" (from the sprocket end)" if isinstance(result, GeneralResult) else ""))
+    ax.set_ylabel(f"maximum pressure ({PRESSURE_UNIT})")
+    ax.set_ylim(bottom=0)
+    ax.set_title(_title(name, "each wheel's maximum pressure"))
+    ax.legend(fontsize="small", loc="lower right")
+    return ax
+
+
+def plot_drawbar_pull(traction: Any, *, ax: Any = None, name: str | None = None) -> Any:
+    """Drawbar pull / weight against slip (a :class:`~trackpressure.TractionResult`), from
+    the predicted pressure and from a uniform one over the same contact.
+
+    Returns: the Axes.
+    """
+    ax = _new_ax(ax, figsize=(6, 4))
+    slips = np.asarray(traction.slip, dtype=float)
+    weight = traction.pressure.track.weight
+    ax.plot(slips, traction.drawbar_pull_coefficient, lw=2, label="predicted pressure")
+    ax.plot(slips, np.broadcast_to(traction.uniform_drawbar_pull, slips.shape) / weight, "--", label="uniform pressure")
+    ax.set_xlabel("slip i")
+    ax.set_ylabel("drawbar pull / weight")
+    ax.set_title(_title(name, "drawbar pull against slip"))
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small", loc="lower right")
+    return ax
+
+
+def plot_overview(
+    result: Result | GeneralResult, traction: Any = None, *, name: str | None = None, exaggeration: float = 3.0
+) -> Any:
+    """One figure of a design: the side view above; the pressure under the track, each
+    wheel's maximum pressure and (given a traction result) the drawbar pull below.
+
+    Returns: the Figure.
+    """
+    fig = _plt().figure(figsize=(15, 9), layout="constrained")
+    grid = fig.add_gridspec(2, 3, height_ratios=[1.25, 1.0])
+    plot_side_view(result, exaggeration=exaggeration, ax=fig.add_subplot(grid[0, :]), name=name)
+    plot_pressure(result, ax=fig.add_subplot(grid[1, 0]))
+    plot_wheel_pressures(result, ax=fig.add_subplot(grid[1, 1]))
+    ax = fig.add_subplot(grid[1, 2])
+    if traction is not None:
+        plot_drawbar_pull(traction, ax=ax)
+    else:
+        ax.text(
+            0.5,
+            0.5,
+            "no drawbar pull: the terrain lacks c, phi_deg or K",
+            ha="center",
+            va="center",
+            transform=ax.transAxes,
+        )
+        ax.set_axis_off()
+    return fig
 
 
 def plot_tornado(sens: Any, output: str = "mmp", *, top: int = 12, ax: Any = None) -> Any:

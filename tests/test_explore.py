@@ -1,0 +1,297 @@
+"""The design explorer: the app's state without a browser, then the page in a real one
+(Debian's chromium driven by Selenium through the system chromedriver)."""
+
+import math
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+
+import numpy as np
+import pytest
+
+import trackpressure as tp
+from trackpressure import PARAMETERS
+from trackpressure.explorer import SLIPS, Explorer
+
+
+def _terrain(ex: Explorer) -> tp.Terrain:
+    return ex.last["terrain"]
+
+
+def _shown(ex: Explorer, name: str) -> str:
+    """The text of an output's cell in the app's table."""
+    html = ex.table.object
+    key = f'data-name="{name}">'
+    start = html.index(key) + len(key)
+    return html[start : html.index("</td>", start)]
+
+
+def test_every_field_has_a_control_with_its_unit_and_valid_range():
+    ex = Explorer(tp.paper_vehicle("II"), name="vehicle II")
+    assert set(ex.fields) | {"cg_offset"} == set(PARAMETERS)
+    for name, w in ex.fields.items():
+        p = PARAMETERS[name]
+        assert w.label.startswith(name)
+        if p.unit not in ("-", "1"):
+            assert "(" in w.label
+        assert p.valid in w.description
+    assert ex.cg.label.startswith("cg_offset")
+
+
+@pytest.mark.parametrize("model", ["general", "periodic"])
+@pytest.mark.parametrize("vehicle", tp.PAPER_VEHICLES)
+def test_the_views_show_the_solution_of_the_design(vehicle, model):
+    ex = Explorer(tp.paper_vehicle(vehicle), name=f"vehicle {vehicle}")
+    ex.model.value = model
+    assert not ex.message.visible, ex.message.object
+    track, terrain = ex.design()
+    assert track == tp.paper_vehicle(vehicle)
+    res = tp.solve(track, terrain, model=model)
+    assert _shown(ex, "mmp") == f"{res.mmp:.5g}"
+    assert _shown(ex, "sinkage") == f"{res.sinkage:.5g}"
+    np.testing.assert_array_equal(ex.w_src.data["top"], res.wheel_max_pressure)
+    prof = res.profile(points_per_span=200)
+    np.testing.assert_array_equal(ex.p_src.data["p"], prof.p)
+    assert ex.levels["MGP"].data["y"] == [res.mgp, res.mgp]
+    # the side view is the package's: every road wheel drawn at its centre
+    wheels = ex.src[("circle", "road wheel")].data
+    assert len(wheels["x"]) + len(ex.src[("circle", "wheel in the air")].data["x"]) == track.road_wheels
+    tr = tp.traction(track, terrain, SLIPS, model=model, points_per_span=200)
+    np.testing.assert_array_equal(ex.dp_src.data["y"], tr.drawbar_pull_coefficient)
+    assert math.isfinite(ex.server_ms)
+
+
+def test_a_lifted_design_draws_its_wheels_in_the_air():
+    ex = Explorer(tp.paper_vehicle("I"))
+    ex.cg.value = 1.2
+    res = ex.last["result"]
+    assert res.wheels_in_the_air, "the light end lifts at this offset"
+    assert len(ex.src[("circle", "wheel in the air")].data["x"]) == len(res.wheels_in_the_air)
+    assert "in the air" in ex.side.title.text
+
+
+def test_an_invalid_value_is_a_message_naming_it_and_the_picture_stays():
+    ex = Explorer(tp.paper_vehicle("I"))
+    before = dict(ex.w_src.data)
+    table = ex.table.object
+    ex.fields["track_width"].value = "-0.5"
+    assert ex.message.visible and "track_width" in ex.message.object and "&gt; 0" in ex.message.object
+    assert ex.table.object == table and dict(ex.w_src.data).keys() == before.keys()
+    np.testing.assert_array_equal(ex.w_src.data["top"], before["top"])
+    ex.fields["road_wheels"].value = "seven"
+    assert "road_wheels" in ex.message.object and "integer" in ex.message.object
+    ex.fields["road_wheels"].value = "7"
+    ex.fields["track_width"].value = "0.6"
+    assert not ex.message.visible
+    # a design the periodic model does not take: its reason, inline
+    ex.cg.value = 0.3
+    ex.model.value = "periodic"
+    assert ex.message.visible and "general" in ex.message.object
+    ex.model.value = "general"
+    assert not ex.message.visible
+
+
+def test_terrain_choices_library_k_n_and_bekker():
+    ex = Explorer(tp.paper_vehicle("III"))
+    ex.terrain_choice.value = "dry-sand"
+    e = tp.TERRAINS["dry-sand"]
+    t = _terrain(ex)
+    assert (t.k_c, t.k_phi, t.n, t.c, t.phi_deg) == (e.k_c, e.k_phi, e.n, e.cohesion, e.friction_angle_deg)
+    ex.terrain_choice.value = "k and n"
+    ex.k.value = "1500"
+    ex.n.value = "0.8"
+    t = _terrain(ex)
+    assert (t.k, t.n) == (1500.0, 0.8)
+    assert _shown(ex, "mmp") == f"{tp.solve(ex.last['track'], t, model='general').mmp:.5g}"
+    ex.K.value = ""
+    assert not ex.message.visible and "K" in ex.notes.object  # no drawbar pull without K, said so
+    assert ex.dp_src.data["y"] == []
+
+
+def test_compare_pins_a_reference_and_tabulates_the_differences():
+    ex = Explorer(tp.paper_vehicle("I"))
+    ex.pin.clicks += 1
+    ref_mmp = ex.last["result"].mmp
+    ex.fields["track_width"].value = "0.7"
+    html = ex.table.object
+    assert "<th>reference</th>" in html and "<th>difference</th>" in html
+    now = ex.last["result"].mmp
+    row = html[html.index('data-name="mmp"') :]
+    cells = [c.split("<")[0] for c in row.split("<td>")[1:4]]
+    assert cells[1] == f"{ref_mmp:.5g}" and cells[2].startswith(f"{now - ref_mmp:.5g}")
+    assert len(ex.src[("line", "ref track")].data["xs"]) > 0
+    assert len(ex.src[("circle", "ref wheel")].data["x"]) == 7
+    np.testing.assert_array_equal(ex.p_ref.data["p"], ex.reference["profile"].p)
+    ex.unpin.clicks += 1
+    assert "<th>reference</th>" not in ex.table.object and ex.src[("line", "ref track")].data["xs"] == []
+
+
+def test_save_and_open_a_design_as_toml_and_save_the_views_as_png(tmp_path):
+    ex = Explorer(tp.paper_vehicle("IV"), name="vehicle IV")
+    ex.fields["track_width"].value = "0.55"
+    ex.cg.value = 0.2
+    text = ex._toml().read()
+    path = tmp_path / "d.toml"
+    path.write_text(text)
+    (loaded,) = tp.load_vehicles(path).values()
+    assert loaded == ex.last["track"]
+    png = ex._png().read()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000
+    other = Explorer(tp.paper_vehicle("I"))
+    other.open_file.filename = "d.toml"
+    other.open_file.value = path.read_bytes()
+    assert other.last["track"] == loaded and other.name == "vehicle_IV"
+    other.open_file.filename = "bad.toml"
+    other.open_file.value = b"weight = 'heavy'\n"
+    assert other.message.visible and "weight" in other.message.object
+    assert other.last["track"] == loaded  # the last good design stays
+
+
+def test_a_hitch_moves_the_load_rearward():
+    ex = Explorer(tp.paper_vehicle("I"))
+    ex.slip.value = 0.3
+    free = ex.last["result"]
+    ex.use_hitch.value = True
+    assert not ex.message.visible, ex.message.object
+    at = ex.last["at"]
+    assert at.hitch_height == ex.hitch.value
+    assert at.pressure.wheel_load[-1] < free.wheel_load[-1]  # the front (idler end) unloaded
+
+
+# -- in a real browser -------------------------------------------------------------------
+
+_FIND = """
+const [hostSelector, innerSelector] = arguments;
+function deep(root, sel) {
+  const hit = root.querySelector(sel);
+  if (hit) return hit;
+  for (const el of root.querySelectorAll('*')) {
+    if (el.shadowRoot) { const h = deep(el.shadowRoot, sel); if (h) return h; }
+  }
+  return null;
+}
+const host = deep(document, hostSelector);
+if (!host || !innerSelector) return host;
+return deep(host.shadowRoot || host, innerSelector) || deep(host, innerSelector);
+"""
+
+
+def _chromium():
+    found = [shutil.which(n) for n in ("chromium", "chromedriver")]
+    if not all(found):
+        if os.environ.get("CI"):
+            pytest.fail("CI needs Debian's chromium and chromium-driver (scripts/test-all installs them)")
+        pytest.skip("no chromium/chromedriver on this machine: apt-get install chromium chromium-driver")
+    return found
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def served(tmp_path):
+    port = _free_port()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "trackpressure", "explore", "I", "--port", str(port), "--no-browser"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        cwd=tmp_path,
+    )
+    url = f"http://127.0.0.1:{port}/"
+    deadline = time.time() + 60
+    while True:
+        try:
+            with urllib.request.urlopen(url, timeout=2) as r:
+                if r.status == 200:
+                    break
+        except OSError:
+            if proc.poll() is not None or time.time() > deadline:
+                proc.kill()
+                pytest.fail(f"the explorer did not start: {proc.stdout.read()}")
+            time.sleep(0.3)
+    yield url
+    proc.terminate()
+    proc.wait(timeout=10)
+    proc.stdout.close()
+
+
+def _text(driver, el):
+    """What an element shows (its text content: inside a shadow root WebDriver's own
+    rendered-text reading sees nothing)."""
+    return driver.execute_script("return arguments[0].textContent", el).strip()
+
+
+def _wait_for(driver, host, inner=None, text=None, timeout=30.0):
+    deadline = time.time() + timeout
+    seen = None
+    while time.time() < deadline:
+        el = driver.execute_script(_FIND, host, inner)
+        seen = None if el is None else _text(driver, el)
+        if el is not None and (text is None or text(seen)):
+            return el
+        time.sleep(0.2)
+    message = _text(
+        driver, driver.execute_script(_FIND, ".tp-message", "div") or driver.find_element("tag name", "body")
+    )
+    raise AssertionError(f"{host} {inner or ''}: not shown in {timeout} s (it shows {seen!r}; message {message!r})")
+
+
+def test_in_a_browser_a_change_redraws_and_an_error_is_shown_inline(served, tmp_path):
+    from selenium import webdriver
+    from selenium.webdriver.chrome.options import Options
+    from selenium.webdriver.chrome.service import Service
+    from selenium.webdriver.common.keys import Keys
+
+    chromium, driver_path = _chromium()
+    opts = Options()
+    opts.binary_location = chromium
+    for arg in (
+        "--headless=new",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-dev-shm-usage",
+        "--window-size=1600,1100",
+    ):
+        opts.add_argument(arg)
+    driver = webdriver.Chrome(service=Service(driver_path), options=opts)
+    try:
+        driver.get(served)
+        terrain = tp.terrain("sandy-loam").replace(K=0.025)
+        first = tp.solve(tp.paper_vehicle("I"), terrain, model="general")
+        _wait_for(driver, 'td.tp-out[data-name="mmp"]', text=lambda t: t == f"{first.mmp:.5g}")
+
+        box = _wait_for(driver, ".tp-field-track_width", "input")
+        driver.execute_script("arguments[0].value = ''", box)  # the old value selected and typed over
+        box.send_keys("0.6", Keys.ENTER)
+        want = tp.solve(tp.paper_vehicle("I").replace(track_width=0.6), terrain, model="general")
+        assert f"{want.mmp:.5g}" != f"{first.mmp:.5g}"
+        _wait_for(driver, 'td.tp-out[data-name="mmp"]', text=lambda t: t == f"{want.mmp:.5g}")
+        timing = _wait_for(driver, ".tp-timing", ".tp-timing-ms", text=lambda t: t.startswith("server"))
+        assert _text(driver, timing).endswith(" ms")
+
+        driver.execute_script("arguments[0].value = ''", box)
+        box.send_keys("-1", Keys.ENTER)
+        msg = _wait_for(driver, ".tp-message", "div", text=lambda t: "track_width" in t)
+        assert "invalid" in _text(driver, msg)
+        # the last good picture stays
+        assert _text(driver, _wait_for(driver, 'td.tp-out[data-name="mmp"]')) == f"{want.mmp:.5g}"
+
+        shot = tmp_path / "explorer.png"
+        driver.save_screenshot(str(shot))
+        import matplotlib.image as mpimg
+
+        img = mpimg.imread(shot)[..., :3]
+        assert img.shape[0] > 500 and img.shape[1] > 1000
+        # not blank: many colours, and the drawing's ink is not a few pixels
+        colours = np.unique((img.reshape(-1, 3) * 255).astype(np.uint8), axis=0)
+        assert len(colours) > 200 and float(img.std()) > 0.05
+    finally:
+        driver.quit()
