@@ -60,8 +60,11 @@ def test_the_views_show_the_solution_of_the_design(vehicle, model):
     # the side view is the package's: every road wheel drawn at its centre
     wheels = ex.src[("circle", "road wheel")].data
     assert len(wheels["x"]) + len(ex.src[("circle", "wheel in the air")].data["x"]) == track.road_wheels
-    tr = tp.traction(track, terrain, SLIPS, model=model, points_per_span=200)
+    slips = np.unique(np.append(SLIPS, ex.slip.value))
+    tr = tp.traction(track, terrain, slips, model=model, points_per_span=200)
     np.testing.assert_array_equal(ex.dp_src.data["y"], tr.drawbar_pull_coefficient)
+    at = int(np.flatnonzero(slips == ex.slip.value)[0])
+    assert _shown(ex, "drawbar_pull") == f"{tr.drawbar_pull[at]:.5g}"
     assert math.isfinite(ex.server_ms)
 
 
@@ -157,9 +160,27 @@ def test_a_hitch_moves_the_load_rearward():
     free = ex.last["result"]
     ex.use_hitch.value = True
     assert not ex.message.visible, ex.message.object
-    at = ex.last["at"]
-    assert at.hitch_height == ex.hitch.value
-    assert at.pressure.wheel_load[-1] < free.wheel_load[-1]  # the front (idler end) unloaded
+    tr, at = ex.last["traction"], ex.last["at"]
+    assert tr.hitch_height == ex.hitch.value and tr.slip[at] == ex.slip.value
+    assert tr.pressures[at].wheel_load[-1] < free.wheel_load[-1]  # the front (idler end) unloaded
+    assert _shown(ex, "drawbar_pull") == f"{tr.drawbar_pull[at]:.5g}"
+
+
+def test_tp_explore_is_the_app_as_a_panel_object():
+    import panel as pn
+
+    app = tp.explore(tp.paper_vehicle("II"), "dry-sand", name="vehicle II")
+    assert isinstance(app, pn.viewable.Viewable)
+    html = pn.panel(app).get_root()  # builds every model, as Jupyter's display does
+    assert html is not None
+
+
+def test_the_explore_command_says_its_options_and_refuses_an_unknown_vehicle():
+    run = [sys.executable, "-m", "trackpressure", "explore"]
+    r = subprocess.run([*run, "--help"], capture_output=True, text=True)
+    assert r.returncode == 0 and "--port" in r.stdout and "--no-browser" in r.stdout
+    r = subprocess.run([*run, "VI", "--no-browser"], capture_output=True, text=True)
+    assert r.returncode == 2 and "vehicle 'VI' is unknown" in r.stderr and "Traceback" not in r.stderr
 
 
 # -- in a real browser -------------------------------------------------------------------

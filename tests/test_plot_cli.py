@@ -287,6 +287,8 @@ def _cli_without(module: str, *argv: str) -> subprocess.CompletedProcess[str]:
         ("matplotlib", ["sweep", "I", "--k", "350,8500", "--n", "1", "--plot", "c.png"], "plot"),
         ("xarray", ["sweep", "I", "--k", "350,8500", "--n", "1", "--out", "s.nc"], "xarray"),
         ("matplotlib", ["solve", "I", "--terrain", "k=2000,n=1", "--plot", "p.png"], "plot"),
+        ("panel", ["explore", "I", "--no-browser"], "explore"),
+        ("bokeh", ["explore", "I", "--no-browser"], "explore"),
     ],
 )
 def test_a_missing_optional_package_is_one_line_before_any_output(tmp_path, monkeypatch, module, argv, extra):

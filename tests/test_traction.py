@@ -258,3 +258,36 @@ def test_a_general_traction_sweep_is_traction_point_by_point():
     assert lifted.status.tolist() == [tp.CONVERGED] and np.all(np.isfinite(lifted.drawbar_pull))
     with pytest.raises(ValueError, match="model='general'"):
         tp.traction_sweep(t, terrain, slips, hitch_height=0.8)
+
+
+@pytest.mark.parametrize("cg", [0.0, 0.3, 1.0])
+def test_a_solve_from_a_nearby_solution_is_the_cold_solution(cg):
+    # the hitch iteration starts each solve from the last (its pitch moment a little
+    # different); that start must not change the answer, here also across a lift-off
+    t = tp.paper_vehicle("I").replace(cg_offset=cg)
+    k, n = 1523.15, 0.7
+    near = _core.solve_general(t._checked(), k, n, 0.0)
+    for moment in (-5.0, -60.0, -120.0):
+        warm = _core.solve_general(t._checked(), k, n, moment, False, near).outputs()
+        cold = _core.solve_general(t._checked(), k, n, moment).outputs()
+        assert warm["residual"] <= 1e-10
+        for name in ("sinkage", "mmp", "pitch_deg", "sprocket_tension", "idler_tension"):
+            assert warm[name] == pytest.approx(cold[name], rel=1e-9, abs=1e-12), name
+        np.testing.assert_allclose(warm["wheel_load"], cold["wheel_load"], rtol=1e-9, atol=1e-9)
+
+
+def test_traction_from_a_solved_pressure_equals_traction_solving_it():
+    t = tp.paper_vehicle("II").replace(cg_offset=0.2)
+    terrain = tp.terrain("sandy-loam").replace(K=0.025)
+    slips = np.linspace(0.0, 0.6, 7)
+    res = tp.solve(t, terrain, model="general")
+    a = tp.traction(t, terrain, slips, model="general", pressure=res)
+    b = tp.traction(t, terrain, slips, model="general")
+    np.testing.assert_array_equal(a.drawbar_pull, b.drawbar_pull)
+    assert a.pressure is res
+    with pytest.raises(ValueError, match="another design"):
+        tp.traction(t.replace(weight=300.0), terrain, slips, model="general", pressure=res)
+    with pytest.raises(ValueError, match="another design"):
+        tp.traction(t, terrain, slips, model="periodic", pressure=res)
+    with pytest.raises(ValueError, match="hitch_height"):
+        tp.traction(t, terrain, slips, model="general", hitch_height=0.5, pressure=res)

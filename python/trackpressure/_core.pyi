@@ -222,6 +222,7 @@ def solve_general(
     n: float,
     pitch_moment: float = 0.0,
     exact_wraps: bool = False,
+    near: GeneralSolution | None = None,
 ) -> GeneralSolution: ...
 def solve_general_batch(
     track: CoreTrack | dict[str, Any],

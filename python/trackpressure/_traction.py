@@ -14,7 +14,7 @@ import numpy as np
 
 from . import _core
 from .errors import invalid
-from .model import GeneralResult, Terrain, TrackSystem, check_model, solve
+from .model import GeneralResult, Result, Terrain, TrackSystem, check_model, solve
 
 #: which end of the contact leads
 FRONTS = ("idler", "sprocket")
@@ -138,6 +138,7 @@ def traction(
     front: str = "idler",
     geometry: str = "exact",
     points_per_span: int = 2000,
+    pressure: Result | GeneralResult | None = None,
 ) -> TractionResult:
     """Motion resistance, thrust and drawbar pull against slip for one vehicle on one terrain.
 
@@ -152,6 +153,9 @@ def traction(
         front: which end leads, "idler" (default: the sprocket at the rear) or "sprocket";
             the shear displacement is counted from the front of the contact.
         points_per_span: sampling of the predicted profile the thrust is integrated over.
+        pressure: the solution of this design on this terrain with this model, if already
+            solved (``tp.solve(track, terrain, model=model)``): its pressure is used, not
+            solved again. Not with a ``hitch_height`` (the pull moves the pressure).
 
     Raises:
         ValueError: a slip outside [0, 1], missing shear parameters, a bad input.
@@ -169,13 +173,24 @@ def traction(
     slips = _slips(slip)
     terrain.shear()  # the missing shear parameters named before any work
     if hitch_height is not None:
+        if pressure is not None:
+            raise ValueError("pressure cannot be given with a hitch_height: the pull moves the pressure")
         h = float(hitch_height)
         if not (math.isfinite(h) and h >= 0):
             raise invalid("hitch_height", hitch_height, "a finite number >= 0 m above the terrain surface")
         if model != "general":
             raise ValueError("hitch_height needs model='general' (the pull pitches the vehicle)")
         return _with_hitch(track, terrain, slips, h, front, points_per_span)
-    res = solve(track, terrain, geometry=geometry, model=model)
+    if pressure is None:
+        res = solve(track, terrain, geometry=geometry, model=model)
+    else:
+        same = pressure.track == track and pressure.terrain == terrain and pressure.model == model
+        if not same or (model == "periodic" and pressure.geometry != geometry):
+            raise ValueError(
+                "pressure is the solution of another design, terrain, model or geometry: "
+                "give tp.solve(track, terrain, model=model) of this one, or None"
+            )
+        res = pressure
     thrust, resistance, uniform, r_u, length, drag = _parts(res, track, terrain, slips, front, points_per_span)
     return _result(track, slips, thrust, np.full(slips.shape, resistance), uniform, r_u, length, res, None, None, drag)
 
@@ -220,27 +235,51 @@ def _with_hitch(
     """At each slip, the drawbar pull DP at height h pitches the vehicle: the terrain's
     resultant moves toward the rear so that 2b ∫ p (x − x_G) dx = ∓ DP (h + s) (rear toward
     the smaller x when the idler leads). DP depends on the pressure through the thrust:
-    a fixed-point iteration on DP, each step a general solve with that pitching moment."""
+    the fixed point DP = DP(pressure(DP)) by secant steps, each a general solve with that
+    pitching moment, from the previous slip's pull."""
     sign = -1.0 if front == "idler" else 1.0
     k = terrain.k_for(track.track_width)
     thrusts, resist, uniforms, states, drags = [], [], [], [], []
     flat = slips.ravel()
     r_u = length = math.nan
+    tol = 1e-11 * track.weight
+
+    def pull(i: float, dp: float) -> tuple[float, Any]:
+        """The drawbar pull at slip i of the vehicle pitched by a pull dp (and its parts)."""
+        # per track: half the pull, at the lever arm from the hitch to the interface (the
+        # sinkage of the last solve: at the fixed point, the solve's own)
+        moment = sign * 0.5 * dp * (h + last_sinkage[0])
+        # from the last solve (its pitch moment a little different): a few iterations
+        sol = _core.solve_general(track._checked(), k, terrain.n, moment, False, last_solution[0])
+        res = GeneralResult(track, terrain, k, sol)
+        last_sinkage[0] = res.sinkage
+        last_solution[0] = sol
+        parts = _parts(res, track, terrain, np.array([i]), front, points)
+        f, r, _, _, _, drag = parts
+        return float(f[0] - r - drag), (res, parts)
+
+    last_sinkage = [0.0]
+    last_solution: list[Any] = [None]
+    dp_start = 0.0  # the previous slip's pull: the pull moves little from one slip to the next
     for i in flat:
-        moment = 0.0
-        dp_prev = math.inf
-        for _ in range(50):
-            sol = _core.solve_general(track._checked(), k, terrain.n, moment)
-            res = GeneralResult(track, terrain, k, sol)
-            f, r, u, r_u, length, drag = _parts(res, track, terrain, np.array([i]), front, points)
-            dp = float(f[0] - r - drag)
-            if abs(dp - dp_prev) <= 1e-11 * track.weight:
+        # the fixed point dp = DP(dp) by secant steps on g(dp) = DP(dp) - dp, from the
+        # previous slip's pull; the lever's sinkage settles with it
+        x0 = dp_start
+        g0_val, state = pull(i, x0)
+        g0 = g0_val - x0
+        x1 = g0_val
+        for _ in range(60):
+            dp1, state = pull(i, x1)
+            g1 = dp1 - x1
+            if abs(g1) <= tol:
                 break
-            dp_prev = dp
-            # per track: half the pull, at the lever arm from the hitch to the interface
-            moment = sign * 0.5 * dp * (h + res.sinkage)
+            step = g1 * (x1 - x0) / (g1 - g0) if g1 != g0 else g1
+            x0, g0 = x1, g1
+            x1 = x1 - step if math.isfinite(step) else dp1
         else:
             raise RuntimeError(f"hitch iteration did not settle at slip {i}")  # pragma: no cover
+        dp_start = x1
+        res, (f, r, u, r_u, length, drag) = state
         thrusts.append(float(f[0]))
         resist.append(r)
         uniforms.append(float(u[0]))

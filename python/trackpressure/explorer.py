@@ -149,7 +149,7 @@ class Explorer:
         self.use_hitch = pn.widgets.Checkbox(label="pull at a hitch (general model; slower)", value=False)
         self.hitch = pn.widgets.FloatSlider(label="hitch_height (m)", start=0.0, end=1.5, step=0.05, value=0.5)
         self.exaggeration = pn.widgets.FloatSlider(label="sinkage drawn ×", start=1.0, end=10.0, step=0.5, value=3.0)
-        self.pin = pn.widgets.Button(label="pin as reference", color="primary", width=140)
+        self.pin = pn.widgets.Button(label="pin as reference", color="primary", width=140, css_classes=["tp-pin"])
         self.unpin = pn.widgets.Button(label="clear reference", width=120)
         self.save_toml = pn.widgets.FileDownload(
             callback=self._toml, filename="design.toml", label="save design (TOML)", color="success", width=170
@@ -161,7 +161,7 @@ class Explorer:
         self.message = pn.pane.HTML("", visible=False, css_classes=["tp-message"], sizing_mode="stretch_width")
         self.notes = pn.pane.HTML("", visible=False, sizing_mode="stretch_width")
         self.timing = pn.pane.HTML("", css_classes=["tp-timing"], align="end")
-        self.table = pn.pane.HTML("", css_classes=["tp-table"], width=430)
+        self.table = pn.pane.HTML("", css_classes=["tp-table"], width=560)
         self._figures()
         if entry is not None:
             self._fill_terrain(entry.name)
@@ -184,13 +184,16 @@ class Explorer:
         files = pn.Row(self.vehicle, pn.Column("open a vehicle file", self.open_file))
         sidebar = pn.Column(files, self.in_file, terrain, design, width=300, scroll=True, height=900)
         header = pn.Row(
-            pn.pane.HTML(f"<b>trackpressure explorer</b> — {html.escape(self.name)}"),
+            pn.pane.HTML(f"<b>trackpressure explorer</b> — {html.escape(self.name)}", width=260),
+            self.pin,
+            self.unpin,
+            self.save_toml,
+            self.save_png,
             pn.layout.HSpacer(),
             self.timing,
             sizing_mode="stretch_width",
         )
         operation = pn.Row(self.model, self.cg, self.slip, pn.Column(self.use_hitch, self.hitch), self.exaggeration)
-        actions = pn.Row(self.pin, self.unpin, self.save_toml, self.save_png)
         views = pn.Column(
             header,
             operation,
@@ -199,7 +202,6 @@ class Explorer:
             pn.pane.Bokeh(self.side, sizing_mode="stretch_width"),
             pn.Row(pn.pane.Bokeh(self.pressure), pn.pane.Bokeh(self.wheels)),
             pn.Row(pn.pane.Bokeh(self.dp), self.table),
-            actions,
             sizing_mode="stretch_width",
         )
         return pn.Row(sidebar, views, sizing_mode="stretch_width")
@@ -207,7 +209,7 @@ class Explorer:
     def _figures(self) -> None:
         tools = "pan,wheel_zoom,box_zoom,reset,save"
         self.side = figure(
-            height=360, sizing_mode="stretch_width", match_aspect=True, tools=tools, y_axis_label="height (m)"
+            height=330, sizing_mode="stretch_width", match_aspect=True, tools=tools, y_axis_label="height (m)"
         )
         self.src: dict[tuple[str, str], Any] = {}
         items: dict[str, list[Any]] = {}
@@ -239,7 +241,7 @@ class Explorer:
         self.side.y_range.renderers = fitted
 
         self.pressure = figure(
-            height=280,
+            height=250,
             width=520,
             tools=tools,
             y_axis_label=f"ground pressure p ({PRESSURE_UNIT})",
@@ -248,8 +250,10 @@ class Explorer:
         self.p_src = ColumnDataSource({"x": [], "p": []})
         self.p_ref = ColumnDataSource({"x": [], "p": []})
         self.mgp_src = ColumnDataSource({"x": [], "y": []})
-        self.pressure.line("x", "p", source=self.p_src, line_width=2, legend_label="pressure")
-        self.pressure.line("x", "y", source=self.mgp_src, line_dash="dashed", legend_label="MGP")
+        self.pressure.line("x", "p", source=self.p_src, line_width=2, line_color="#c0392b", legend_label="pressure")
+        self.pressure.line(
+            "x", "y", source=self.mgp_src, line_dash="dashed", line_color=STYLES["MGP"]["color"], legend_label="MGP"
+        )
         self.pressure.line(
             "x", "p", source=self.p_ref, line_color="#2e86c1", line_dash="dashed", legend_label="reference"
         )
@@ -257,7 +261,7 @@ class Explorer:
         self.pressure.add_layout(self.pressure.legend[0], "right")
 
         self.wheels = figure(
-            height=280,
+            height=250,
             width=430,
             tools=tools,
             x_axis_label="road wheel (from the sprocket end)",
@@ -295,7 +299,7 @@ class Explorer:
         self.wheels.y_range.start = 0
 
         self.dp = figure(
-            height=280,
+            height=250,
             width=520,
             tools=tools,
             x_axis_label="slip i",
@@ -305,8 +309,12 @@ class Explorer:
         self.dp_src = ColumnDataSource({"x": [], "y": [], "u": []})
         self.dp_ref = ColumnDataSource({"x": [], "y": []})
         self.dp_at = ColumnDataSource({"x": [], "y": []})
-        self.dp.line("x", "y", source=self.dp_src, line_width=2, legend_label="predicted pressure")
-        self.dp.line("x", "u", source=self.dp_src, line_dash="dashed", legend_label="uniform pressure")
+        self.dp.line(
+            "x", "y", source=self.dp_src, line_width=2, line_color="#c0392b", legend_label="predicted pressure"
+        )
+        self.dp.line(
+            "x", "u", source=self.dp_src, line_dash="dashed", line_color="#7f8c8d", legend_label="uniform pressure"
+        )
         self.dp.line("x", "y", source=self.dp_ref, line_color="#2e86c1", line_dash="dashed", legend_label="reference")
         self.dp.scatter("x", "y", source=self.dp_at, size=9, color="#c0392b")
         self.dp.legend.label_text_font_size = "8pt"
@@ -526,9 +534,14 @@ class Explorer:
             if hitch is not None and model != "general":
                 tr_note = "a hitch needs the general model: drawbar pull drawn without its moment"
                 hitch = None
-            tr = traction(track, terrain, SLIPS, model=model, hitch_height=hitch, points_per_span=200)
-            at = traction(track, terrain, float(self.slip.value), model=model, hitch_height=hitch,
-                          points_per_span=200)  # fmt: skip
+            # the curve and the operating slip in one call, from the pressure just solved
+            # (with a hitch the pull moves the pressure: solved again at each slip)
+            slips = np.unique(np.append(SLIPS, float(self.slip.value)))
+            at = int(np.searchsorted(slips, float(self.slip.value)))
+            if hitch is None:
+                tr = traction(track, terrain, slips, model=model, points_per_span=200, pressure=res)
+            else:
+                tr = traction(track, terrain, slips, model=model, hitch_height=hitch, points_per_span=100)
         except ValueError as e:
             tr_note = f"drawbar pull: {e}"
             at = None
@@ -558,16 +571,16 @@ class Explorer:
         tr, at = s["traction"], s["at"]
         if tr is not None:
             self.dp_src.data = {
-                "x": SLIPS,
+                "x": tr.slip,
                 "y": tr.drawbar_pull_coefficient,
                 "u": tr.uniform_drawbar_pull / track.weight,
             }
-            self.dp_at.data = {"x": [float(self.slip.value)], "y": [float(at.drawbar_pull_coefficient)]}
+            self.dp_at.data = {"x": [float(tr.slip[at])], "y": [float(tr.drawbar_pull_coefficient[at])]}
         else:
             self.dp_src.data = {"x": [], "y": [], "u": []}
             self.dp_at.data = {"x": [], "y": []}
         rt = ref["traction"] if ref else None
-        self.dp_ref.data = {"x": SLIPS, "y": rt.drawbar_pull_coefficient} if rt is not None else {"x": [], "y": []}
+        self.dp_ref.data = {"x": rt.slip, "y": rt.drawbar_pull_coefficient} if rt is not None else {"x": [], "y": []}
         notes = [*res.warnings, *([s["traction_note"]] if s["traction_note"] else [])]
         if not math.isfinite(s["rowland"]):
             notes.append("Rowland's MMP needs track_pitch")
@@ -634,10 +647,11 @@ class Explorer:
                 if r["per"] == "":
                     out[r["name"]] = (float(getattr(st["result"], r["name"])), _pretty(r["unit"]), r["long_name"])
             out["rowland_mmp"] = (st["rowland"], PRESSURE_UNIT, "Rowland's empirical MMP")
-            at = st["at"]
-            if at is not None:
-                out["drawbar_pull"] = (float(at.drawbar_pull), "kN", f"drawbar pull at slip {self.slip.value:g}")
-                out["drawbar_pull_coefficient"] = (float(at.drawbar_pull_coefficient), "1", "drawbar pull / weight")
+            tr, at = st["traction"], st["at"]
+            if tr is not None:
+                slip = f"at slip {tr.slip[at]:g}"
+                out["drawbar_pull"] = (float(tr.drawbar_pull[at]), "kN", f"drawbar pull {slip}")
+                out["drawbar_pull_coefficient"] = (float(tr.drawbar_pull_coefficient[at]), "1", f"DP / W {slip}")
             return out
 
         now = rows(s)
@@ -659,12 +673,12 @@ class Explorer:
             body.append(f"<tr>{cells}</tr>")
         style = (
             "<style>.tpt{border-collapse:collapse;font-size:12px}.tpt td,.tpt th{padding:1px 6px;"
-            "border-bottom:1px solid #eee;text-align:right}.tpt td:first-child,.tpt th:first-child"
+            "border-bottom:1px solid #eee;text-align:right;white-space:nowrap}.tpt td:first-child,.tpt th:first-child"
             "{text-align:left}</style>"
         )
         title = f"<b>{html.escape(self.name)}</b>, {s['model']} model, {_terrain_text(s['terrain'], res)}"
         table = f'<table class="tpt">{head}{"".join(body)}</table>'
-        return f'{style}{title}<div style="max-height:330px;overflow-y:auto">{table}</div>'
+        return f'{style}{title}<div style="max-height:250px;overflow-y:auto">{table}</div>'
 
     # -- files ----------------------------------------------------------------------------
     def _toml(self) -> io.StringIO:

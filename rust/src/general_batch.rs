@@ -94,6 +94,49 @@ fn consistent(sol: &GeneralSolution, n: f64) -> bool {
         })
 }
 
+/// Where a solution of one problem starts a nearby one (the same track system with a
+/// changed pitch moment, terrain or layout, as in the drawbar pull's iteration at a hitch):
+/// its unknowns and modes in its sinkage scale.
+#[derive(Clone, Debug)]
+pub struct NearStart {
+    y: DVector<f64>,
+    modes: Vec<SpanMode>,
+    wheels: u32,
+    s_ref: f64,
+}
+
+impl NearStart {
+    /// The start a solution of `t` on `terrain` gives.
+    pub fn of(sol: &GeneralSolution, t: &TrackSystem, terrain: Terrain) -> Self {
+        NearStart {
+            y: sol.unknowns.clone(),
+            modes: sol.modes.clone(),
+            wheels: t.road_wheels,
+            s_ref: sinkage_scale(t, terrain),
+        }
+    }
+}
+
+/// Solve from a nearby problem's solution (Newton from it; past a wheel's lift-off from
+/// the start just past it), cold where that fails: the same solution as a cold solve, to
+/// its tolerance, at the cost of a few iterations.
+pub fn solve_general_near(
+    t: &TrackSystem,
+    layout: &Layout,
+    terrain: Terrain,
+    near: &NearStart,
+) -> Result<GeneralSolution> {
+    let warm = Warm {
+        y: near.y.clone(),
+        prev: Vec::new(),
+        modes: near.modes.clone(),
+        lu: None,
+        wheels: near.wheels,
+        s_ref: near.s_ref,
+    };
+    solve_warm(t, layout, terrain, Some(warm)).map(|(sol, _)| sol)
+}
+
 /// One point from its line's previous solution; cold where that fails.
 fn solve_warm(
     t: &TrackSystem,

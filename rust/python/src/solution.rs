@@ -5,6 +5,7 @@ use super::*;
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::types::PyDict;
 use trackpressure_core::general::{solve_general as core_general, GeneralCurve, GeneralOutputs};
+use trackpressure_core::general_batch::{solve_general_near, NearStart};
 use trackpressure_core::outputs::{Outputs, COLUMN_NAMES};
 use trackpressure_core::params::{Geometry, Terrain, TrackSystem};
 use trackpressure_core::profile::{profile as core_profile, sinkage_at, Curve};
@@ -132,6 +133,8 @@ pub(crate) struct PyGeneralSolution {
     pub(crate) curve: GeneralCurve,
     /// The road-wheel radius, for the warnings' words.
     pub(crate) radius: f64,
+    /// Where this solution starts a nearby problem (`solve_general(..., near=self)`).
+    pub(crate) near: NearStart,
 }
 
 #[pymethods]
@@ -181,9 +184,10 @@ impl PyGeneralSolution {
 }
 
 /// Solve the general model for a [`CoreTrack`] (CG anywhere, a spring per road wheel; `pitch_moment`: an
-/// external pitching moment per track, kN m, that the terrain's resultant balances).
+/// external pitching moment per track, kN m, that the terrain's resultant balances); `near`: the
+/// solution of a nearby problem to start from (the same solution, in a few iterations).
 #[pyfunction]
-#[pyo3(signature = (track, k, n, pitch_moment = 0.0, exact_wraps = false))]
+#[pyo3(signature = (track, k, n, pitch_moment = 0.0, exact_wraps = false, near = None))]
 pub(crate) fn solve_general(
     py: Python<'_>,
     track: &CoreTrack,
@@ -191,6 +195,7 @@ pub(crate) fn solve_general(
     n: f64,
     pitch_moment: f64,
     exact_wraps: bool,
+    near: Option<PyRef<'_, PyGeneralSolution>>,
 ) -> PyResult<PyGeneralSolution> {
     let t = &track.t;
     let terrain = Terrain { k, n };
@@ -198,18 +203,25 @@ pub(crate) fn solve_general(
         .with_pitch_moment(pitch_moment)
         .map_err(|e| to_pyerr(py, e))?
         .with_exact_wraps(exact_wraps);
+    let start = near.map(|s| s.near.clone());
     let solved = py.detach(|| {
-        core_general(t, &layout, terrain).map(|sol| {
+        let sol = match &start {
+            Some(s) => solve_general_near(t, &layout, terrain, s),
+            None => core_general(t, &layout, terrain),
+        };
+        sol.map(|sol| {
             (
                 GeneralOutputs::new(t, &layout, terrain, &sol),
                 GeneralCurve::new(t, &layout, terrain, &sol.state),
+                NearStart::of(&sol, t, terrain),
             )
         })
     });
-    let (out, curve) = solved.map_err(|e| to_pyerr(py, e))?;
+    let (out, curve, near) = solved.map_err(|e| to_pyerr(py, e))?;
     Ok(PyGeneralSolution {
         out,
         curve,
         radius: t.road_wheel_radius,
+        near,
     })
 }
