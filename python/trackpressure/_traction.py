@@ -235,51 +235,48 @@ def _with_hitch(
     """At each slip, the drawbar pull DP at height h pitches the vehicle: the terrain's
     resultant moves toward the rear so that 2b ∫ p (x − x_G) dx = ∓ DP (h + s) (rear toward
     the smaller x when the idler leads). DP depends on the pressure through the thrust:
-    the fixed point DP = DP(pressure(DP)) by secant steps, each a general solve with that
-    pitching moment, from the previous slip's pull."""
+    the moment M that the pull of the pressure solved at M implies, by secant steps, each
+    a general solve with that pitching moment started from the last, from the previous
+    slip's moment."""
     sign = -1.0 if front == "idler" else 1.0
     k = terrain.k_for(track.track_width)
     thrusts, resist, uniforms, states, drags = [], [], [], [], []
     flat = slips.ravel()
     r_u = length = math.nan
-    tol = 1e-11 * track.weight
+    last: list[Any] = [None]
 
-    def pull(i: float, dp: float) -> tuple[float, Any]:
-        """The drawbar pull at slip i of the vehicle pitched by a pull dp (and its parts)."""
-        # per track: half the pull, at the lever arm from the hitch to the interface (the
-        # sinkage of the last solve: at the fixed point, the solve's own)
-        moment = sign * 0.5 * dp * (h + last_sinkage[0])
-        # from the last solve (its pitch moment a little different): a few iterations
-        sol = _core.solve_general(track._checked(), k, terrain.n, moment, False, last_solution[0])
+    def gap(i: float, moment: float) -> tuple[float, Any]:
+        """G(M) = ∓ DP(M) (h + s(M)) / 2 − M at slip i: the pitch moment per track (half the
+        pull at the lever arm from the hitch to the interface) the pressure solved at M
+        implies, less M; zero at the solution. Each solve starts from the last one."""
+        sol = _core.solve_general(track._checked(), k, terrain.n, moment, False, last[0])
+        last[0] = sol
         res = GeneralResult(track, terrain, k, sol)
-        last_sinkage[0] = res.sinkage
-        last_solution[0] = sol
         parts = _parts(res, track, terrain, np.array([i]), front, points)
         f, r, _, _, _, drag = parts
-        return float(f[0] - r - drag), (res, parts)
+        dp = float(f[0] - r - drag)
+        lever = 0.5 * (h + res.sinkage)
+        # stop where the pull it implies has settled to 1e-11 W, the fixed point's old test
+        return sign * dp * lever - moment, (res, parts, 1e-11 * track.weight * lever)
 
-    last_sinkage = [0.0]
-    last_solution: list[Any] = [None]
-    dp_start = 0.0  # the previous slip's pull: the pull moves little from one slip to the next
+    m_start = 0.0  # the previous slip's moment: it moves little from one slip to the next
     for i in flat:
-        # the fixed point dp = DP(dp) by secant steps on g(dp) = DP(dp) - dp, from the
-        # previous slip's pull; the lever's sinkage settles with it
-        x0 = dp_start
-        g0_val, state = pull(i, x0)
-        g0 = g0_val - x0
-        x1 = g0_val
+        # G(M) = 0 by secant steps from the previous slip's moment (the first step the
+        # fixed-point one, M + G(M))
+        x0 = m_start
+        g0, state = gap(i, x0)
+        x1 = x0 + g0
         for _ in range(60):
-            dp1, state = pull(i, x1)
-            g1 = dp1 - x1
-            if abs(g1) <= tol:
+            g1, state = gap(i, x1)
+            if abs(g1) <= state[2]:
                 break
-            step = g1 * (x1 - x0) / (g1 - g0) if g1 != g0 else g1
+            step = g1 * (x1 - x0) / (g1 - g0) if g1 != g0 else -g1
             x0, g0 = x1, g1
-            x1 = x1 - step if math.isfinite(step) else dp1
+            x1 = x1 - step if math.isfinite(step) else x1 + g1
         else:
             raise RuntimeError(f"hitch iteration did not settle at slip {i}")  # pragma: no cover
-        dp_start = x1
-        res, (f, r, u, r_u, length, drag) = state
+        m_start = x1
+        res, (f, r, u, r_u, length, drag), _ = state
         thrusts.append(float(f[0]))
         resist.append(r)
         uniforms.append(float(u[0]))
