@@ -4,11 +4,17 @@ wheel maxima, drawbar pull over the slips and at the slip, the output table), wi
 browser, for both models, vehicle I on sandy loam; with the general model also through
 lift-offs (CG up to 0.3 L forward) and with a pull at a hitch.
 
-Run: python benches/bench_explore.py
+With ``--served``: the app served and driven in headless chromium (Debian's, through its
+chromedriver), the server time its corner shows after each of 20 track widths (it then
+includes sending the views' changes to the page; the browser shares the machine's cores).
+
+Run: python benches/bench_explore.py [--served]
 """
 
 from __future__ import annotations
 
+import pathlib
+import sys
 import time
 
 import numpy as np
@@ -49,5 +55,26 @@ def main() -> None:
     )
 
 
+def served() -> None:
+    sys.path.insert(0, str(pathlib.Path(__file__).parents[1] / "tests"))
+    import browser
+
+    shown = []
+    with browser.served("I") as url, browser.chromium("/usr/bin/chromium", "/usr/bin/chromedriver") as driver:
+        driver.get(url)
+        browser.wait_for(driver, 'td.tp-out[data-name="mmp"]')
+        for w in np.linspace(0.5, 0.8, 21)[1:]:
+            design = tp.paper_vehicle("I").replace(track_width=float(w))
+            want = f"{tp.solve(design, _SANDY, model='general').mmp:.5g}"
+            browser.type_into(driver, "track_width", f"{w:.3f}")
+            browser.wait_for(driver, 'td.tp-out[data-name="mmp"]', shows=lambda x, want=want: x == want)
+            text = browser.text(driver, browser.wait_for(driver, ".tp-timing", ".tp-timing-ms"))
+            shown.append(float(text.split()[1]))
+    ms = np.array(shown)
+    print(f"served, general model, track_width changes: median {np.median(ms):.1f} ms, max {ms.max():.1f} ms shown")
+
+
+_SANDY = tp.terrain("sandy-loam").replace(K=0.025)
+
 if __name__ == "__main__":
-    main()
+    served() if "--served" in sys.argv else main()

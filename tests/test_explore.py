@@ -4,15 +4,13 @@
 import math
 import os
 import shutil
-import socket
 import subprocess
 import sys
-import time
-import urllib.request
 
 import numpy as np
 import pytest
 
+import browser
 import trackpressure as tp
 from trackpressure import PARAMETERS
 from trackpressure.explorer import SLIPS, Explorer
@@ -185,21 +183,6 @@ def test_the_explore_command_says_its_options_and_refuses_an_unknown_vehicle():
 
 # -- in a real browser -------------------------------------------------------------------
 
-_FIND = """
-const [hostSelector, innerSelector] = arguments;
-function deep(root, sel) {
-  const hit = root.querySelector(sel);
-  if (hit) return hit;
-  for (const el of root.querySelectorAll('*')) {
-    if (el.shadowRoot) { const h = deep(el.shadowRoot, sel); if (h) return h; }
-  }
-  return null;
-}
-const host = deep(document, hostSelector);
-if (!host || !innerSelector) return host;
-return deep(host.shadowRoot || host, innerSelector) || deep(host, innerSelector);
-"""
-
 
 def _chromium():
     found = [shutil.which(n) for n in ("chromium", "chromedriver")]
@@ -210,109 +193,34 @@ def _chromium():
     return found
 
 
-def _free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def test_in_a_browser_a_change_redraws_and_an_error_is_shown_inline(tmp_path):
+    import matplotlib.image as mpimg
 
+    binary, driver_path = _chromium()
+    terrain = tp.terrain("sandy-loam").replace(K=0.025)
+    first = tp.solve(tp.paper_vehicle("I"), terrain, model="general")
+    want = tp.solve(tp.paper_vehicle("I").replace(track_width=0.6), terrain, model="general")
+    assert f"{want.mmp:.5g}" != f"{first.mmp:.5g}"
+    mmp = 'td.tp-out[data-name="mmp"]'
+    with browser.served("I", cwd=str(tmp_path)) as url, browser.chromium(binary, driver_path) as driver:
+        driver.get(url)
+        browser.wait_for(driver, mmp, shows=lambda t: t == f"{first.mmp:.5g}")
 
-@pytest.fixture
-def served(tmp_path):
-    port = _free_port()
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "trackpressure", "explore", "I", "--port", str(port), "--no-browser"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        cwd=tmp_path,
-    )
-    url = f"http://127.0.0.1:{port}/"
-    deadline = time.time() + 60
-    while True:
-        try:
-            with urllib.request.urlopen(url, timeout=2) as r:
-                if r.status == 200:
-                    break
-        except OSError:
-            if proc.poll() is not None or time.time() > deadline:
-                proc.kill()
-                pytest.fail(f"the explorer did not start: {proc.stdout.read()}")
-            time.sleep(0.3)
-    yield url
-    proc.terminate()
-    proc.wait(timeout=10)
-    proc.stdout.close()
+        browser.type_into(driver, "track_width", "0.6")
+        browser.wait_for(driver, mmp, shows=lambda t: t == f"{want.mmp:.5g}")
+        timing = browser.wait_for(driver, ".tp-timing", ".tp-timing-ms", shows=lambda t: t.startswith("server"))
+        assert browser.text(driver, timing).endswith(" ms")
 
-
-def _text(driver, el):
-    """What an element shows (its text content: inside a shadow root WebDriver's own
-    rendered-text reading sees nothing)."""
-    return driver.execute_script("return arguments[0].textContent", el).strip()
-
-
-def _wait_for(driver, host, inner=None, text=None, timeout=30.0):
-    deadline = time.time() + timeout
-    seen = None
-    while time.time() < deadline:
-        el = driver.execute_script(_FIND, host, inner)
-        seen = None if el is None else _text(driver, el)
-        if el is not None and (text is None or text(seen)):
-            return el
-        time.sleep(0.2)
-    message = _text(
-        driver, driver.execute_script(_FIND, ".tp-message", "div") or driver.find_element("tag name", "body")
-    )
-    raise AssertionError(f"{host} {inner or ''}: not shown in {timeout} s (it shows {seen!r}; message {message!r})")
-
-
-def test_in_a_browser_a_change_redraws_and_an_error_is_shown_inline(served, tmp_path):
-    from selenium import webdriver
-    from selenium.webdriver.chrome.options import Options
-    from selenium.webdriver.chrome.service import Service
-    from selenium.webdriver.common.keys import Keys
-
-    chromium, driver_path = _chromium()
-    opts = Options()
-    opts.binary_location = chromium
-    for arg in (
-        "--headless=new",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-dev-shm-usage",
-        "--window-size=1600,1100",
-    ):
-        opts.add_argument(arg)
-    driver = webdriver.Chrome(service=Service(driver_path), options=opts)
-    try:
-        driver.get(served)
-        terrain = tp.terrain("sandy-loam").replace(K=0.025)
-        first = tp.solve(tp.paper_vehicle("I"), terrain, model="general")
-        _wait_for(driver, 'td.tp-out[data-name="mmp"]', text=lambda t: t == f"{first.mmp:.5g}")
-
-        box = _wait_for(driver, ".tp-field-track_width", "input")
-        driver.execute_script("arguments[0].value = ''", box)  # the old value selected and typed over
-        box.send_keys("0.6", Keys.ENTER)
-        want = tp.solve(tp.paper_vehicle("I").replace(track_width=0.6), terrain, model="general")
-        assert f"{want.mmp:.5g}" != f"{first.mmp:.5g}"
-        _wait_for(driver, 'td.tp-out[data-name="mmp"]', text=lambda t: t == f"{want.mmp:.5g}")
-        timing = _wait_for(driver, ".tp-timing", ".tp-timing-ms", text=lambda t: t.startswith("server"))
-        assert _text(driver, timing).endswith(" ms")
-
-        driver.execute_script("arguments[0].value = ''", box)
-        box.send_keys("-1", Keys.ENTER)
-        msg = _wait_for(driver, ".tp-message", "div", text=lambda t: "track_width" in t)
-        assert "invalid" in _text(driver, msg)
+        browser.type_into(driver, "track_width", "-1")
+        msg = browser.wait_for(driver, ".tp-message", "div", shows=lambda t: "track_width" in t)
+        assert "invalid" in browser.text(driver, msg)
         # the last good picture stays
-        assert _text(driver, _wait_for(driver, 'td.tp-out[data-name="mmp"]')) == f"{want.mmp:.5g}"
+        assert browser.text(driver, browser.wait_for(driver, mmp)) == f"{want.mmp:.5g}"
 
         shot = tmp_path / "explorer.png"
         driver.save_screenshot(str(shot))
-        import matplotlib.image as mpimg
-
-        img = mpimg.imread(shot)[..., :3]
-        assert img.shape[0] > 500 and img.shape[1] > 1000
-        # not blank: many colours, and the drawing's ink is not a few pixels
-        colours = np.unique((img.reshape(-1, 3) * 255).astype(np.uint8), axis=0)
-        assert len(colours) > 200 and float(img.std()) > 0.05
-    finally:
-        driver.quit()
+    img = mpimg.imread(shot)[..., :3]
+    assert img.shape[0] > 500 and img.shape[1] > 1000
+    # not blank: many colours, and the drawing's ink more than a few pixels
+    colours = np.unique((img.reshape(-1, 3) * 255).astype(np.uint8), axis=0)
+    assert len(colours) > 200 and float(img.std()) > 0.05

@@ -511,9 +511,11 @@ class Explorer:
             self._error(f"{type(e).__name__}: {e}")
             self.timing.object = f"server {1e3 * (time.perf_counter() - t0):.1f} ms (no solution)"
             return
-        self.message.visible = False
         self.last = state
-        self._show(state)
+        # the views' changes sent together (in a served app: one message, not one a source)
+        with pn.io.hold():
+            self.message.visible = False
+            self._show(state)
         self.server_ms = 1e3 * (time.perf_counter() - t0)
         self.timing.object = (
             f'<span class="tp-timing-ms" title="time on the server for the last change: solve and draw">'
