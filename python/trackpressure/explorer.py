@@ -134,10 +134,10 @@ class Explorer:
             label="terrain", options=[*LIBRARY, CUSTOM_K, CUSTOM_BEKKER], value=entry.name if entry else CUSTOM_K
         )
         given = terrain if isinstance(terrain, Terrain) else None
-        self.k = pn.widgets.TextInput(label="k (kN/m^(n+2))", value=_text(given.k if given else 2000.0), width=110)
+        self.k = pn.widgets.TextInput(label="k (kN/mⁿ⁺²)", value=_text(given.k if given else 2000.0), width=110)
         self.n = pn.widgets.TextInput(label="n (-)", value=_text(given.n if given else 1.0), width=110)
-        self.k_c = pn.widgets.TextInput(label="k_c (kN/m^(n+1))", value="", width=110)
-        self.k_phi = pn.widgets.TextInput(label="k_phi (kN/m^(n+2))", value="", width=110)
+        self.k_c = pn.widgets.TextInput(label="k_c (kN/mⁿ⁺¹)", value="", width=110)
+        self.k_phi = pn.widgets.TextInput(label="k_phi (kN/mⁿ⁺²)", value="", width=110)
         self.c = pn.widgets.TextInput(label="c (kPa)", value="", width=110)
         self.phi = pn.widgets.TextInput(label="phi_deg (deg)", value="", width=110)
         self.K = pn.widgets.TextInput(
@@ -591,48 +591,38 @@ class Explorer:
         self.table.object = self._table(s, ref)
 
     def _draw_side(self, view: SideView, ref: SideView | None) -> None:
+        """The side view's shapes into the glyphs' sources, a source a (kind, role); the
+        reference's track and road wheels into the reference glyphs."""
         groups: dict[tuple[str, str], dict[str, list[Any]]] = {
             key: {"xs": [], "ys": []} if key[0] in ("fill", "line") else {"x": [], "y": [], "r": [], "text": []}
             for key in self.src
         }
+
+        def point(key: tuple[str, str], x: float, y: float, r: float = 0.0, text: str = "") -> None:
+            for col, v in zip(("x", "y", "r", "text"), (x, y, r, text)):
+                groups[key][col].append(v)
+
+        def path(key: tuple[str, str], x: Any, y: Any) -> None:
+            if key in groups:
+                groups[key]["xs"].append(x)
+                groups[key]["ys"].append(y)
+
         for role, x, y1, y2 in view.fills:
-            if ("fill", role) in groups:
-                groups[("fill", role)]["xs"].append(np.concatenate([x, x[::-1]]))
-                groups[("fill", role)]["ys"].append(np.concatenate([y1, y2[::-1]]))
+            path(("fill", role), np.concatenate([x, x[::-1]]), np.concatenate([y1, y2[::-1]]))
         for role, x, y in view.lines:
-            if ("line", role) in groups:
-                groups[("line", role)]["xs"].append(x)
-                groups[("line", role)]["ys"].append(y)
+            path(("line", role), x, y)
         for role, xc, yc, radius in view.circles:
-            g = groups[("circle", role)]
-            g["x"].append(xc)
-            g["y"].append(yc)
-            g["r"].append(radius)
-            g["text"].append("")
+            point(("circle", role), xc, yc, radius)
         for role, xm, ym in view.markers:
-            g = groups[("marker", role)]
-            g["x"].append(xm)
-            g["y"].append(ym)
-            g["r"].append(0.0)
-            g["text"].append("")
+            point(("marker", role), xm, ym)
         for role, text, xt, yt in view.texts:
-            g = groups[("text", role)]
-            g["x"].append(xt)
-            g["y"].append(yt)
-            g["r"].append(0.0)
-            g["text"].append(text)
-        if ref is not None:
-            for role, x, y in ref.lines:
-                if role == "track":
-                    groups[("line", "ref track")]["xs"].append(x)
-                    groups[("line", "ref track")]["ys"].append(y)
-            for role, xc, yc, radius in ref.circles:
-                if role in ("road wheel", "wheel in the air"):
-                    g = groups[("circle", "ref wheel")]
-                    g["x"].append(xc)
-                    g["y"].append(yc)
-                    g["r"].append(radius)
-                    g["text"].append("")
+            point(("text", role), xt, yt, text=text)
+        for role, x, y in ref.lines if ref is not None else ():
+            if role == "track":
+                path(("line", "ref track"), x, y)
+        for role, xc, yc, radius in ref.circles if ref is not None else ():
+            if role in ("road wheel", "wheel in the air"):
+                point(("circle", "ref wheel"), xc, yc, radius)
         for key, data in groups.items():
             self.src[key].data = data
         self.side.title.text = view.title
