@@ -238,3 +238,26 @@ def test_continuous_along_the_hitch_height_through_the_lift_off() -> None:
         else:
             lo, vlo = mid, vm
     assert np.abs(vhi - vlo).max() < 0.2 * d[i], (d[i], np.abs(vhi - vlo).max())
+
+
+def test_a_solve_from_a_nearby_design_is_the_cold_solve_through_the_lift_offs():
+    # tp.solve(..., near=previous): each design of a line through two lift-offs started from
+    # the one before (as the explorer's slider does) equals its cold solve
+    base = tp.paper_vehicle("I")
+    terrain = tp.terrain("sandy-loam")
+    prev = None
+    for cg in np.linspace(0.0, 1.3, 27):
+        t = base.replace(cg_offset=float(cg))
+        warm = tp.solve(t, terrain, model="general", near=prev)
+        cold = tp.solve(t, terrain, model="general")
+        assert warm.residual <= 1e-10
+        assert warm.wheels_in_the_air == cold.wheels_in_the_air
+        for name in ("sinkage", "mmp", "pitch_deg", "contact_end", "sprocket_tension"):
+            assert getattr(warm, name) == pytest.approx(getattr(cold, name), rel=1e-9, abs=1e-12), (cg, name)
+        np.testing.assert_allclose(warm.wheel_load, cold.wheel_load, rtol=1e-9, atol=1e-9)
+        prev = warm
+    assert prev.wheels_in_the_air == (6, 7)
+    with pytest.raises(TypeError, match="near"):
+        tp.solve(base, terrain, model="general", near="the last one")
+    with pytest.raises(ValueError, match="near"):
+        tp.solve(base, terrain, near=prev)

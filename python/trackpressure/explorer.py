@@ -526,7 +526,11 @@ class Explorer:
         """The solution and everything the views show, for the design the controls hold."""
         track, terrain = self.design()
         model = self.model.value
-        res = solve(track, terrain, model=model)
+        # the general model from the last solution (a slider's previous position): the same
+        # solution, without a cold solve's continuation where wheels leave the ground
+        last = self.last["result"] if self.last is not None else None
+        near = last if model == "general" and getattr(last, "model", "") == "general" else None
+        res = solve(track, terrain, model=model, near=near)
         view = side_view(res, exaggeration=float(self.exaggeration.value), name=self.name)
         prof = res.profile(points_per_span=200)
         tr, tr_note = None, ""

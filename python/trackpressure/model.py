@@ -590,6 +590,7 @@ def solve(
     geometry: str = ...,
     model: Literal["periodic"] = ...,
     wrap_tension: str = ...,
+    near: None = ...,
 ) -> Result: ...
 
 
@@ -601,6 +602,7 @@ def solve(
     geometry: str = ...,
     model: Literal["general"],
     wrap_tension: str = ...,
+    near: GeneralResult | None = ...,
 ) -> GeneralResult: ...
 
 
@@ -612,6 +614,7 @@ def solve(
     geometry: str = ...,
     model: str,
     wrap_tension: str = ...,
+    near: GeneralResult | None = ...,
 ) -> Result | GeneralResult: ...
 
 
@@ -622,6 +625,7 @@ def solve(
     geometry: str = "exact",
     model: str = "periodic",
     wrap_tension: str = "continuous",
+    near: GeneralResult | None = None,
 ) -> Result | GeneralResult:
     """Solve the Garber & Wong model for one track system on one terrain.
 
@@ -637,6 +641,10 @@ def solve(
         wrap_tension: general model only: "continuous" (default, the paper's choice: the
             tension magnitude continuous across every wheel's wrap) or "exact" (less the
             terrain's push along the wrapped track, as a free wheel passes it).
+        near: general model only: the solution of a nearby design (a slider's last position,
+            the previous design of a loop) to start from: the same solution, in a few
+            iterations where a cold solve may need a continuation (a design whose wheels
+            leave the ground); cold where that start fails.
 
     Returns:
         :class:`Result` (periodic) or :class:`GeneralResult` (general).
@@ -650,7 +658,7 @@ def solve(
     if not isinstance(terrain, Terrain):
         raise TypeError(f"terrain must be a trackpressure.Terrain, not {type(terrain).__name__}")
     k = terrain.k_for(track.track_width)
-    if model == "periodic" and wrap_tension == "continuous":
+    if model == "periodic" and wrap_tension == "continuous" and near is None:
         # the single-solve path: the core checks the geometry name and whether the track
         # system is periodic (its CoreTrack knows), the message is made here on failure
         try:
@@ -667,8 +675,13 @@ def solve(
     if model == "general":
         if geometry != "exact":
             raise invalid("geometry", geometry, '"exact" with model="general"')
-        sol = _core.solve_general(track._checked(), k, terrain.n, 0.0, wrap_tension == "exact")
+        if near is not None and not isinstance(near, GeneralResult):
+            raise TypeError(f"near must be a trackpressure.GeneralResult or None, not {type(near).__name__}")
+        start = near._solution if near is not None else None
+        sol = _core.solve_general(track._checked(), k, terrain.n, 0.0, wrap_tension == "exact", start)
         return GeneralResult(track, terrain, k, sol)
+    if near is not None:
+        raise ValueError("near (a nearby design's solution to start from) needs model='general'")
     raise ValueError("wrap_tension = 'exact' needs model='general' (the periodic model is the paper's)")
 
 
