@@ -131,6 +131,23 @@ def test_a_hitch_moves_the_load_to_the_rear_by_the_moment_balance():
     np.testing.assert_array_equal(res0.wheel_sinkage, plain.pressure.wheel_sinkage)
 
 
+@pytest.mark.parametrize("h", [2.0, 3.0])
+def test_a_high_hitch_lifts_the_front_and_the_pull_still_balances_the_moment(h):
+    # the pull's moment lifts the front wheels (the idler end) off the ground; the moment
+    # iteration crosses those lift-offs, each solve from the last
+    t = tp.paper_vehicle("I")
+    slips = np.array([0.05, 0.2, 0.4, 0.6])
+    tr = tp.traction(t, SANDY, slips, model="general", hitch_height=h)
+    x_g = t.road_wheel_span / 2 - t.cg_offset
+    for dp, res in zip(tr.drawbar_pull, tr.pressures):
+        prof = res.profile(3000)
+        moment = 2 * t.track_width * np.trapezoid(prof.p * (prof.x - x_g), prof.x)
+        assert moment == pytest.approx(-dp * (h + res.sinkage), rel=1e-5, abs=1e-6 * t.weight * t.road_wheel_span)
+        assert res.residual <= 1e-10
+    assert tr.pressures[-1].wheels_in_the_air[-1] == t.road_wheels  # the front wheel up
+    assert np.all(np.diff(tr.drawbar_pull) > 0)
+
+
 def test_non_uniform_pressure_costs_pull():
     """On the paper's vehicles the predicted pressure peaks under the wheels: the sinkage,
     hence the compaction resistance, is larger than a uniform pressure's."""

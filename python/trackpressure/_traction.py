@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from .errors import invalid
+from .errors import ConvergenceError, invalid
 from .model import GeneralResult, Result, Terrain, TrackSystem, check_model, solve
 
 #: which end of the contact leads
@@ -244,12 +244,13 @@ def _with_hitch(
     flat = slips.ravel()
     r_u = length = math.nan
     last: list[Any] = [None]
+    core = track._checked()
 
     def gap(i: float, moment: float) -> tuple[float, Any]:
         """G(M) = ∓ DP(M) (h + s(M)) / 2 − M at slip i: the pitch moment per track (half the
         pull at the lever arm from the hitch to the interface) the pressure solved at M
         implies, less M; zero at the solution. Each solve starts from the last one."""
-        sol = _core.solve_general(track._checked(), k, terrain.n, moment, False, last[0])
+        sol = _core.solve_general(core, k, terrain.n, moment, False, last[0])
         last[0] = sol
         res = GeneralResult(track, terrain, k, sol)
         parts = _parts(res, track, terrain, np.array([i]), front, points)
@@ -261,20 +262,59 @@ def _with_hitch(
 
     m_start = 0.0  # the previous slip's moment: it moves little from one slip to the next
     for i in flat:
-        # G(M) = 0 by secant steps from the previous slip's moment (the first step the
-        # fixed-point one, M + G(M))
+        # G(M) = 0 from the previous slip's moment: secant steps, the first the fixed-point
+        # step M + G(M). G's slope is −1 plus the pull's weak dependence on M (|dDP/dM| ≪ 1),
+        # so the secant step stays near the fixed-point step; where it does not, the
+        # fixed-point step is taken. Once G has changed sign the root is kept bracketed
+        # (bisection where a step would leave the bracket): the thrust's quadrature jumps by
+        # its own error (~1e-5 of DP) where the contact gains or loses a piece, so G may have
+        # no zero, only a sign change, there; a bracket of width 1e-12 |M| then ends it.
         x0 = m_start
-        g0, state = gap(i, x0)
+        g0, state0 = gap(i, x0)
+        pos = (x0, g0, state0) if g0 > 0 else None
+        neg = (x0, g0, state0) if g0 < 0 else None
         x1 = x0 + g0
-        for _ in range(60):
-            g1, state = gap(i, x1)
+        failed = 0
+        for _ in range(100):
+            try:
+                g1, state = gap(i, x1)
+            except ConvergenceError:
+                failed += 1
+                if failed > 8:  # (a failed solve costs a cold one's continuation)
+                    raise
+                # a moment the solver does not reach (just past a wheel's lift-off, n < 1):
+                # back toward the last one it solved; where the two meet, the root lies on
+                # that boundary, and the last solved state is taken if it is the root to
+                # 1e-6 of its moment
+                if abs(x1 - x0) > 1e-12 * max(1.0, abs(x0)):
+                    x1 = 0.5 * (x0 + x1)
+                    continue
+                if abs(g0) > 1e-6 * max(1.0, abs(x0)):
+                    raise
+                x1, g1, state = x0, g0, state0
+                break
             if abs(g1) <= state[2]:
                 break
-            step = g1 * (x1 - x0) / (g1 - g0) if g1 != g0 else -g1
-            x0, g0 = x1, g1
-            x1 = x1 - step if math.isfinite(step) else x1 + g1
+            if g1 > 0:
+                pos = (x1, g1, state)
+            else:
+                neg = (x1, g1, state)
+            if pos is not None and neg is not None and abs(pos[0] - neg[0]) <= 1e-12 * max(1.0, abs(x1)):
+                x1, g1, state = min(pos, neg, key=lambda e: abs(e[1]))
+                break
+            fixed = g1  # the fixed-point step
+            step = -g1 * (x1 - x0) / (g1 - g0) if g1 != g0 else fixed
+            if not (math.isfinite(step) and 0.5 * abs(fixed) <= abs(step) <= 2.0 * abs(fixed) and step * fixed > 0):
+                step = fixed
+            x0, g0, state0 = x1, g1, state
+            x1 = x1 + step
+            if pos is not None and neg is not None and not (min(pos[0], neg[0]) < x1 < max(pos[0], neg[0])):
+                x1 = 0.5 * (pos[0] + neg[0])
         else:
-            raise RuntimeError(f"hitch iteration did not settle at slip {i}")  # pragma: no cover
+            raise ConvergenceError(
+                f"the drawbar pull at hitch_height = {h} m did not settle at slip {i}: the pitch moment "
+                f"{x1:.6g} kN m still changes by {g1:.3g}"
+            )
         m_start = x1
         res, (f, r, u, r_u, length, drag), _ = state
         thrusts.append(float(f[0]))
