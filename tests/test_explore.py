@@ -52,7 +52,7 @@ def test_the_views_show_the_solution_of_the_design(vehicle, model):
     assert _shown(ex, "mmp") == f"{res.mmp:.5g}"
     assert _shown(ex, "sinkage") == f"{res.sinkage:.5g}"
     np.testing.assert_array_equal(ex.w_src.data["top"], res.wheel_max_pressure)
-    prof = res.profile(points_per_span=200)
+    prof = res.profile(points_per_span=300)
     np.testing.assert_array_equal(ex.p_src.data["p"], prof.p)
     assert ex.levels["MGP"].data["y"] == [res.mgp, res.mgp]
     # the side view is the package's: every road wheel drawn at its centre

@@ -308,3 +308,10 @@ def test_traction_from_a_solved_pressure_equals_traction_solving_it():
         tp.traction(t, terrain, slips, model="periodic", pressure=res)
     with pytest.raises(ValueError, match="hitch_height"):
         tp.traction(t, terrain, slips, model="general", hitch_height=0.5, pressure=res)
+    # the periodic model alike (its geometry must match too)
+    t2 = tp.paper_vehicle("II")
+    per = tp.solve(t2, terrain)
+    a = tp.traction(t2, terrain, slips, pressure=per)
+    np.testing.assert_array_equal(a.drawbar_pull, tp.traction(t2, terrain, slips).drawbar_pull)
+    with pytest.raises(ValueError, match="another design"):
+        tp.traction(t2, terrain, slips, geometry="linearized", pressure=per)

@@ -214,22 +214,27 @@ def side_view(
     pressure_scale: float | None = None,
     idler_end: str = "front",
     name: str | None = None,
+    profile: Any = None,
 ) -> SideView:
     """The shapes of the side view of a solution of either model (sinkages, and for the
     general model the spring travel, multiplied by ``exaggeration``); for the periodic model
     the tensioning wheel at the ``idler_end`` ("front": x < 0, or "rear"). ``name`` (the
-    vehicle's) heads the title."""
+    vehicle's) heads the title; ``profile``: the result's profile where the caller has it
+    (default: ``result.profile(points_per_span=300)``)."""
     if not (exaggeration > 0 and math.isfinite(exaggeration)):
         raise invalid("exaggeration", exaggeration, "a finite number > 0")
+    prof = profile if profile is not None else result.profile(points_per_span=300)
     if getattr(result, "model", "periodic") == "general":
-        return _general(result, exaggeration, show_pressure, name)
+        return _general(result, prof, exaggeration, show_pressure, name)
     if idler_end not in ("front", "rear"):
         raise invalid("idler_end", idler_end, "'front' or 'rear'")
-    view = _periodic(result, exaggeration, show_pressure, pressure_scale, name)
+    view = _periodic(result, prof, exaggeration, show_pressure, pressure_scale, name)
     return view.mirrored(result.track.road_wheel_span) if idler_end == "rear" else view
 
 
-def _periodic(result: Any, E: float, show_pressure: bool, pressure_scale: float | None, name: str | None) -> SideView:
+def _periodic(
+    result: Any, pr: Any, E: float, show_pressure: bool, pressure_scale: float | None, name: str | None
+) -> SideView:
     t = result.track
     view = SideView()
     r, rt, rs = t.road_wheel_radius, t.idler_radius, t.sprocket_radius
@@ -251,7 +256,6 @@ def _periodic(result: Any, E: float, show_pressure: bool, pressure_scale: float 
     _terrain(view, x_lo, x_hi, E * s + 0.15 * r)
     # the lower run between the end-wheel axes from the profile; on the outer parts of the
     # end wheels the track follows the (lowered) wheel circle
-    pr = result.profile(points_per_span=300)
     inner = pr.segment != 0
     view.line("track", pr.x[inner], -E * pr.z[inner])
     _loop(
@@ -292,7 +296,7 @@ def _periodic(result: Any, E: float, show_pressure: bool, pressure_scale: float 
     return view
 
 
-def _general(result: Any, E: float, show_pressure: bool, name: str | None) -> SideView:
+def _general(result: Any, prof: Any, E: float, show_pressure: bool, name: str | None) -> SideView:
     t = result.track
     view = SideView()
     r, rt, rs, L = t.road_wheel_radius, t.idler_radius, t.sprocket_radius, t.road_wheel_span
@@ -319,7 +323,6 @@ def _general(result: Any, E: float, show_pressure: bool, name: str | None) -> Si
     x_lo, x_hi = sprocket[0] - rs - 0.3, idler[0] + rt + 0.3
     depth = E * float(np.max(sink, initial=0.0)) + 0.15 * r
     _terrain(view, x_lo, x_hi, depth)
-    prof = result.profile(points_per_span=300)
     view.line("track", prof.x, -E * prof.z)
     _loop(
         view,

@@ -257,7 +257,7 @@ def _with_hitch(
         f, r, _, _, _, drag = parts
         dp = float(f[0] - r - drag)
         lever = 0.5 * (h + res.sinkage)
-        # stop where the pull it implies has settled to 1e-11 W, the fixed point's old test
+        # stop where the pull it implies has settled to 1e-11 W
         return sign * dp * lever - moment, (res, parts, 1e-11 * track.weight * lever)
 
     m_start = 0.0  # the previous slip's moment: it moves little from one slip to the next

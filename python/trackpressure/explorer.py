@@ -28,7 +28,7 @@ from ._params import PARAMETERS, Parameter
 from ._sideview import PRESSURE_UNIT, STYLES, SideView, side_view
 from ._traction import traction
 from .errors import invalid
-from .files import load_vehicles
+from .files import _fmt, load_vehicles
 from .model import PAPER_VEHICLES, Terrain, TrackSystem, paper_vehicle, rowland_mmp, solve
 from .terrains import LIBRARY
 
@@ -59,14 +59,12 @@ def _pretty(unit: str) -> str:
 
 
 def _text(value: Any) -> str:
-    """A field's value as its input box shows it (empty: None)."""
+    """A field's value as its input box shows it (empty: None; a list comma-separated)."""
     if value is None:
         return ""
     if isinstance(value, (tuple, list)):
-        return ", ".join(_text(v) for v in value)
-    if isinstance(value, float):
-        return "inf" if value == math.inf else repr(value)
-    return str(value)
+        return ", ".join(_fmt(v) for v in value)
+    return _fmt(value)
 
 
 def _parse(name: str, p: Parameter, text: str) -> Any:
@@ -531,8 +529,9 @@ class Explorer:
         last = self.last["result"] if self.last is not None else None
         near = last if model == "general" and getattr(last, "model", "") == "general" else None
         res = solve(track, terrain, model=model, near=near)
-        view = side_view(res, exaggeration=float(self.exaggeration.value), name=self.name)
-        prof = res.profile(points_per_span=200)
+        # one profile for the side view and the pressure view
+        prof = res.profile(points_per_span=300)
+        view = side_view(res, exaggeration=float(self.exaggeration.value), name=self.name, profile=prof)
         tr, tr_note = None, ""
         try:
             terrain.shear()
@@ -678,7 +677,7 @@ class Explorer:
 
     # -- files ----------------------------------------------------------------------------
     def _toml(self) -> io.StringIO:
-        track, _ = self.design() if self.last is None else (self.last["track"], None)
+        track = self.last["track"] if self.last is not None else self.design()[0]
         self.save_toml.filename = f"{_slug(self.name)}.toml"
         return io.StringIO(track.to_toml(_slug(self.name)))
 

@@ -195,9 +195,6 @@ def _draw(ax: Any, view: SideView, adjustable: str = "box") -> None:
             fontsize="small",
             color=STYLES[role]["color"],
         )
-    for role in view.legend:  # roles drawn only as dashed circles still get a legend entry
-        if role not in labelled and role in ("wheel in the air",):
-            ax.plot([], [], ls="--", color=STYLES[role]["color"], label=view.legend[role])
     ax.set_aspect("equal", adjustable=adjustable)
     ax.set_xlim(*view.xlim)
     ax.set_xlabel(view.xlabel)

@@ -44,6 +44,7 @@ const _: () = assert!(
 );
 
 /// What a point hands the next one in its line.
+#[derive(Clone, Debug)]
 struct Warm {
     y: DVector<f64>,
     /// The line's solutions before `y` (most recent first), in the same modes.
@@ -96,24 +97,14 @@ fn consistent(sol: &GeneralSolution, n: f64) -> bool {
 
 /// Where a solution of one problem starts a nearby one (the same track system with a
 /// changed pitch moment, terrain or layout, as in the drawbar pull's iteration at a hitch):
-/// its unknowns and modes in its sinkage scale.
+/// a line's start with no history behind it.
 #[derive(Clone, Debug)]
-pub struct NearStart {
-    y: DVector<f64>,
-    modes: Vec<SpanMode>,
-    wheels: u32,
-    s_ref: f64,
-}
+pub struct NearStart(Warm);
 
 impl NearStart {
     /// The start a solution of `t` on `terrain` gives.
     pub fn of(sol: &GeneralSolution, t: &TrackSystem, terrain: Terrain) -> Self {
-        NearStart {
-            y: sol.unknowns.clone(),
-            modes: sol.modes.clone(),
-            wheels: t.road_wheels,
-            s_ref: sinkage_scale(t, terrain),
-        }
+        NearStart(Warm::fresh(sol, t.road_wheels, sinkage_scale(t, terrain)))
     }
 }
 
@@ -126,15 +117,7 @@ pub fn solve_general_near(
     terrain: Terrain,
     near: &NearStart,
 ) -> Result<GeneralSolution> {
-    let warm = Warm {
-        y: near.y.clone(),
-        prev: Vec::new(),
-        modes: near.modes.clone(),
-        lu: None,
-        wheels: near.wheels,
-        s_ref: near.s_ref,
-    };
-    solve_warm(t, layout, terrain, Some(warm)).map(|(sol, _)| sol)
+    solve_warm(t, layout, terrain, Some(near.0.clone())).map(|(sol, _)| sol)
 }
 
 /// One point from its line's previous solution; cold where that fails.

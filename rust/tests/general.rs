@@ -351,3 +351,70 @@ fn random_designs_are_solutions_evaluated_afresh() {
     assert!(solved * 20 >= tried * 19, "{solved} of {tried}");
     assert!(lifted >= 5, "{lifted} lifted of {solved}");
 }
+
+/// A solve started from a nearby design's solution (`solve_general_near`: the explorer's
+/// slider, the pitch moment's iteration at a hitch) is a solution when its equations are
+/// evaluated afresh, over random designs and random steps in CG offset, terrain stiffness
+/// and pitch moment — and the cold solve's where both converge.
+#[test]
+fn solves_from_a_nearby_solution_are_solutions_evaluated_afresh() {
+    use trackpressure_core::general_batch::{solve_general_near, NearStart};
+    let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut uniform = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (mut checked, mut lifted) = (0, 0);
+    for _ in 0..60 {
+        let name = PAPER_VEHICLES[(uniform() * 5.0) as usize % 5];
+        let t = paper_vehicle(name).unwrap();
+        let n = 0.3 + 1.3 * uniform();
+        let ngp = t.nominal_pressure();
+        let k = ngp / (0.005 + 0.1 * uniform()).powf(n);
+        let cg = (uniform() - 0.5) * 0.5 * t.road_wheel_span;
+        let Ok(first) = solve_general(
+            &t,
+            &Layout::new(&t, cg, None, None).unwrap(),
+            Terrain { k, n },
+        ) else {
+            continue;
+        };
+        let near = NearStart::of(&first, &t, Terrain { k, n });
+        // the next design: a step in each
+        let terrain = Terrain {
+            k: k * (0.3 * (uniform() - 0.5)).exp(),
+            n,
+        };
+        let moment = (uniform() - 0.5) * 0.05 * t.weight * t.road_wheel_span;
+        let layout = Layout::new(
+            &t,
+            cg + (uniform() - 0.5) * 0.1 * t.road_wheel_span,
+            None,
+            None,
+        )
+        .unwrap()
+        .with_pitch_moment(moment)
+        .unwrap();
+        let Ok(sol) = solve_general_near(&t, &layout, terrain, &near) else {
+            continue;
+        };
+        let p = GeneralProblem::new(&t, layout.clone(), terrain).unwrap();
+        let again = p.evaluate(&sol.unknowns, &sol.modes, None).unwrap();
+        assert!(again.residual() <= ACCEPT, "{name}: {}", again.residual());
+        assert!(again.load.iter().all(|&f| f >= 0.0), "{:?}", again.load);
+        if let Ok(cold) = solve_general(&t, &layout, terrain) {
+            for (a, b) in sol.state.sinkage.iter().zip(&cold.state.sinkage) {
+                assert!(
+                    (a - b).abs() <= 1e-9 * t.road_wheel_radius,
+                    "{name}: {a} vs {b}"
+                );
+            }
+        }
+        checked += 1;
+        lifted += usize::from(again.sinkage.iter().any(|&s| s <= 0.0));
+    }
+    assert!(checked >= 50, "{checked} checked");
+    assert!(lifted >= 3, "{lifted} lifted");
+}
