@@ -24,6 +24,16 @@ fn general(
         .unwrap_or_else(|e| panic!("cg={cg} k={k} n={n}: {e}"))
 }
 
+/// Uniform numbers in [0, 1) from a xorshift generator with this seed.
+fn uniform_from(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
@@ -306,13 +316,7 @@ fn unequal_stations_and_stiffnesses_solve() {
 /// the weight carried and no wheel pulling the track up.
 #[test]
 fn random_designs_are_solutions_evaluated_afresh() {
-    let mut seed: u64 = 0x2545_F491_4F6C_DD1D;
-    let mut uniform = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut uniform = uniform_from(0x2545_F491_4F6C_DD1D);
     let (mut solved, mut lifted, mut tried) = (0, 0, 0);
     for _ in 0..80 {
         let name = PAPER_VEHICLES[(uniform() * 5.0) as usize % 5];
@@ -359,13 +363,7 @@ fn random_designs_are_solutions_evaluated_afresh() {
 #[test]
 fn solves_from_a_nearby_solution_are_solutions_evaluated_afresh() {
     use trackpressure_core::general_batch::{solve_general_near, NearStart};
-    let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
-    let mut uniform = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut uniform = uniform_from(0x9E37_79B9_7F4A_7C15);
     let (mut checked, mut lifted) = (0, 0);
     for _ in 0..60 {
         let name = PAPER_VEHICLES[(uniform() * 5.0) as usize % 5];
