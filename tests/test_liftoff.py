@@ -261,3 +261,53 @@ def test_a_solve_from_a_nearby_design_is_the_cold_solve_through_the_lift_offs():
         tp.solve(base, terrain, model="general", near="the last one")
     with pytest.raises(ValueError, match="near"):
         tp.solve(base, terrain, near=prev)
+
+
+def test_a_wheel_that_would_leave_the_track_is_refused_by_name_on_every_path(tmp_path) -> None:
+    """Soft springs, the CG far toward the front: the first wheel's load falls through zero.
+    Every solution returned has no negative spring force; the designs past the point where
+    it would be negative are refused as outside the model (the wheel would leave the track),
+    alone and in every sweep path, and the boundary is where the load reaches zero."""
+    import trackpressure.dask as tpd
+
+    base = tp.paper_vehicle("II")
+    t = base.replace(suspension_stiffness=0.2 * base.suspension_stiffness)
+    terrain = tp.terrain("lean-clay")
+    k = terrain.k_for(t.track_width)
+    cgs = np.linspace(-0.2, -0.3, 41) * t.road_wheel_span
+    sw = tp.sweep(t, k=k, n=terrain.n, cg_offset=cgs, model="general", threads=1)
+    ok = sw.status == tp.CONVERGED
+    assert np.all(sw.wheel_load[ok] >= 0.0)
+    refused = np.flatnonzero(~ok)
+    assert refused.size > 0 and np.all(sw.status[refused] == tp.OUTSIDE_MODEL)
+    first = refused[0]
+    assert np.all(ok[:first]) and first >= 3
+    # the first wheel's load, extrapolated linearly from the last two solutions, is < 0 at
+    # the first refused design and was > 0 at the last solved one
+    w = sw.wheel_load[:, 0]
+    assert w[first - 1] > 0.0
+    assert w[first - 1] + (w[first - 1] - w[first - 2]) < 0.0
+    with pytest.raises(tp.OutsideModelError) as info:
+        tp.solve(t.replace(cg_offset=float(cgs[first])), terrain, model="general")
+    assert info.value.reason == "wheel_leaves_track" and info.value.wheel == 1
+    assert "road wheel 1" in str(info.value) and "leave the track" in str(info.value)
+    # the solved designs are the cold solves
+    cold = tp.solve(t.replace(cg_offset=float(cgs[first - 1])), terrain, model="general")
+    np.testing.assert_allclose(sw.wheel_load[first - 1], cold.wheel_load, rtol=1e-9, atol=1e-12)
+    streamed = tp.sweep(t, k=k, n=terrain.n, cg_offset=cgs, model="general", out=tmp_path / "w.zarr")
+    np.testing.assert_array_equal(np.asarray(streamed["status"]), sw.status)
+    distributed = pytest.importorskip("distributed")
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        on_dask = tpd.sweep(t, k, terrain.n, client=client, cg_offset=cgs, model="general")
+        np.testing.assert_array_equal(on_dask.status, sw.status)
+    # and the static solve under the terrain's memory refuses it alike
+    with pytest.raises(tp.OutsideModelError, match="wheel_leaves_track"):
+        tp.solve(
+            t.replace(cg_offset=float(cgs[-1])),
+            terrain.replace(k0=0.0, Au=5e5),
+            model="general",
+            travel="sprocket-first",
+        )

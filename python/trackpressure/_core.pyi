@@ -127,7 +127,8 @@ class ConvergenceError(RuntimeError):
 
 class OutsideModelError(ConvergenceError):
     """The design leaves what the model represents; `reason` names the limit reached
-    ("wheel_lifts_off" or "hull_meets_terrain") and `wheel` the road
+    (one of `OUTSIDE_REASONS`: "hull_meets_terrain", "belly_on_terrain",
+    "wheel_leaves_track") and `wheel` the road
     wheel concerned (from 1 at the sprocket end, or None)."""
 
     reason: str

@@ -59,13 +59,17 @@ pub enum OutsideReason {
     /// The hull's belly is pressed into the terrain, which the periodic model does not
     /// include (the general model does).
     BellyOnTerrain,
+    /// A road wheel would need a negative spring force (the track pulling it down): it
+    /// would leave the track, which the general model does not include.
+    WheelLeavesTrack,
 }
 
 impl OutsideReason {
     /// Every reason, in the order of their codes.
-    pub const ALL: [OutsideReason; 2] = [
+    pub const ALL: [OutsideReason; 3] = [
         OutsideReason::HullMeetsTerrain,
         OutsideReason::BellyOnTerrain,
+        OutsideReason::WheelLeavesTrack,
     ];
 
     /// The reason's public name (`OutsideModelError.reason` in Python).
@@ -73,6 +77,7 @@ impl OutsideReason {
         match self {
             OutsideReason::HullMeetsTerrain => "hull_meets_terrain",
             OutsideReason::BellyOnTerrain => "belly_on_terrain",
+            OutsideReason::WheelLeavesTrack => "wheel_leaves_track",
         }
     }
 }

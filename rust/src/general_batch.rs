@@ -9,8 +9,8 @@ use rayon::prelude::*;
 use crate::batch::{BatchInput, PointResult, LINE};
 use crate::error::Result;
 use crate::general::{
-    sinkage_scale, solve_general, GeneralOutputs, GeneralProblem, GeneralSolution, Layout, Memory,
-    Regime, SpanMode,
+    on_track, sinkage_scale, solve_general, GeneralOutputs, GeneralProblem, GeneralSolution,
+    Layout, Memory, Regime, SpanMode,
 };
 use crate::general_sensitivity::{parameter_names, point_sensitivity, GENERAL_SENS_OUTPUTS};
 use crate::linalg::JacobianInverse;
@@ -122,6 +122,16 @@ pub fn solve_general_near(
 
 /// One point from its line's previous solution; cold where that fails.
 fn solve_warm(
+    t: &TrackSystem,
+    layout: &Layout,
+    terrain: Terrain,
+    warm: Option<Warm>,
+) -> Result<(GeneralSolution, Warm)> {
+    let (sol, next) = solve_warm_any(t, layout, terrain, warm)?;
+    Ok((on_track(t, sol)?, next))
+}
+
+fn solve_warm_any(
     t: &TrackSystem,
     layout: &Layout,
     terrain: Terrain,

@@ -463,6 +463,38 @@ pub fn solve_general(
     layout: &Layout,
     terrain: Terrain,
 ) -> Result<GeneralSolution> {
+    solve_any(track, layout, terrain).and_then(|sol| on_track(track, sol))
+}
+
+/// The solution, unless a wheel in it would need a negative spring force: the track would
+/// have to pull that wheel down, so the wheel leaves the track (load 0, the track straight
+/// beneath it) — a state the model does not include, refused by name rather than returned.
+pub(crate) fn on_track(track: &TrackSystem, sol: GeneralSolution) -> Result<GeneralSolution> {
+    let tolerance = 1e-9 * 0.5 * track.weight;
+    let lightest = sol
+        .state
+        .load
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1));
+    match lightest {
+        Some((i, &load)) if load < -tolerance => Err(Error::OutsideModel {
+            iterations: sol.iterations,
+            residual: sol.residual,
+            reason: OutsideReason::WheelLeavesTrack,
+            wheel: Some(i + 1),
+            detail: format!(
+                "road wheel {} would need a spring force of {load:.4} kN (< 0): the track would \
+                 have to pull it down, so it would leave the track and hang free; the model \
+                 does not include a wheel off the track",
+                i + 1
+            ),
+        }),
+        _ => Ok(sol),
+    }
+}
+
+fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<GeneralSolution> {
     if layout.memory.is_some() {
         return super::solve_memory(track, layout, terrain);
     }
