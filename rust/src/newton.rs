@@ -30,6 +30,16 @@ pub const ACCEPT: f64 = 1e-9;
 /// 1e-14 < [`POLISHED`]): a model with value steps tries it by a value-only evaluation.
 const LAST_STEP: f64 = 1e-7;
 
+/// The residual below which a run is not ended for want of progress ([`System::patience`]).
+pub const STALL_ABOVE: f64 = 1e-6;
+
+/// The patience of both models' runs: ended where ten iterates in a row bring the smallest
+/// residual down by less than 1 %. Measured over the five paper vehicles × the library
+/// terrains × CG offsets ±0.3 L × spring stiffnesses 0.2–5 (1170 general solves): of the
+/// iterations spent in runs that fail, 60 % came after such a stretch; of 1509 runs that
+/// converge, one had one (its solve converged by another run).
+pub const PATIENCE: (usize, f64) = (10, 0.99);
+
 /// The unknowns of a model: a vector the driver can step along and measure.
 pub trait Unknowns: Clone {
     /// self + lam · d
@@ -150,6 +160,17 @@ pub trait System {
     fn settled(&self, _st: &Self::State) -> bool {
         true
     }
+    /// How long a run may go without progress: Some((w, q)) ends it (stagnated) where the
+    /// smallest residual of the last w iterates is not below q × the smallest before them
+    /// (the current one above [`STALL_ABOVE`]); None (the default): never.
+    fn patience(&self) -> Option<(usize, f64)> {
+        None
+    }
+    /// The shortest fraction of a Newton step the line search tries before it gives up
+    /// (the default: 2⁻³⁹, forty halvings).
+    fn shortest_step(&self) -> f64 {
+        0.0
+    }
     /// Whether the line search takes a step of length `lam` (of the capped Newton step)
     /// that reduced the merit from `m0` to `m` without meeting Armijo's condition, from an
     /// iterate at relative residual `residual`.
@@ -268,6 +289,10 @@ pub fn solve<S: System>(
         fresh = true;
     }
     let mut it = 0;
+    let patience = sys.patience();
+    let shortest = sys.shortest_step();
+    // the smallest residual up to each iterate so far (where the run has a patience)
+    let mut seen: Vec<f64> = Vec::new();
     let reason = loop {
         if let Some(again) = sys.refine(&y, &st) {
             match again {
@@ -306,6 +331,14 @@ pub fn solve<S: System>(
             continue;
         };
         let worst = sys.residual(&st);
+        if let Some((w, q)) = patience {
+            // the smallest residual so far, iterate by iterate
+            let best = seen.last().map_or(worst, |&b: &f64| b.min(worst));
+            seen.push(best);
+            if seen.len() > w && worst > STALL_ABOVE && best > q * seen[seen.len() - 1 - w] {
+                break FailureReason::Stagnated;
+            }
+        }
         if sys.value_steps() {
             if worst < TOLERANCE {
                 // the last step to round-off: its value alone decides
@@ -343,7 +376,7 @@ pub fn solve<S: System>(
             },
             |lam, m| sys.accept_short(lam, worst, m, m0),
             // a stale linearization: renew it rather than crawl
-            |lam| !fresh && lam < 0.2,
+            |lam| (!fresh && lam < 0.2) || lam < shortest,
         );
         let Some((_, (yt, s, l, m1))) = accepted else {
             if fresh {

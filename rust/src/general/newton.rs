@@ -186,6 +186,20 @@ impl GeneralProblem<'_> {
     /// part of negative length, a valley whose C falls to 0 for n < 1): at most a few
     /// switches, each continuing from the last iterate.
     pub fn run(&self, y0: DVector<f64>, modes: Vec<SpanMode>, max_iter: usize) -> RunOutcome {
+        self.run_lu(y0, modes, max_iter, None).0
+    }
+
+    /// [`GeneralProblem::run`] starting from a Jacobian's inverse (a nearby layout's, read in
+    /// the same modes), handing back the last one where the run converges without a switch
+    /// of modes.
+    pub fn run_lu(
+        &self,
+        y0: DVector<f64>,
+        modes: Vec<SpanMode>,
+        max_iter: usize,
+        lu_in: Option<JacobianInverse>,
+    ) -> (RunOutcome, Option<JacobianInverse>) {
+        let mut lu_in = lu_in;
         let mut y = y0;
         let mut modes = modes;
         let mut spent = 0;
@@ -193,7 +207,8 @@ impl GeneralProblem<'_> {
         // the spans already moved off the surface once in this run
         let mut off_surface = vec![false; modes.len()];
         for _ in 0..6 {
-            match self.newton(y.clone(), &modes, max_iter) {
+            let (out, lu) = self.newton_lu(y.clone(), &modes, max_iter, lu_in.take());
+            match out {
                 Ok(newton::Converged {
                     y: yn,
                     state: st,
@@ -208,7 +223,7 @@ impl GeneralProblem<'_> {
                         }
                     }
                     if next == modes {
-                        return Ok((yn, st, spent, modes));
+                        return (Ok((yn, st, spent, modes)), lu);
                     }
                     y = self.remap(&yn, &st, &next);
                     if let Some(m) = &self.layout.memory {
@@ -231,10 +246,13 @@ impl GeneralProblem<'_> {
                 Err(stop) => {
                     spent += stop.iterations;
                     let Some(last) = &stop.last else {
-                        return Err(Stop {
-                            iterations: spent,
-                            ..stop
-                        });
+                        return (
+                            Err(Stop {
+                                iterations: spent,
+                                ..stop
+                            }),
+                            None,
+                        );
                     };
                     let (yl, sl) = &**last;
                     // a valley whose C is heading for 0 with n < 1: the span is on the
@@ -251,10 +269,13 @@ impl GeneralProblem<'_> {
                         }
                     }
                     if next == modes {
-                        return Err(Stop {
-                            iterations: spent,
-                            ..stop
-                        });
+                        return (
+                            Err(Stop {
+                                iterations: spent,
+                                ..stop
+                            }),
+                            None,
+                        );
                     }
                     y = self.remap(yl, sl, &next);
                     if let Some(m) = &self.layout.memory {
@@ -264,12 +285,15 @@ impl GeneralProblem<'_> {
                 }
             }
         }
-        Err(Stop {
-            iterations: spent,
-            residual: f64::NAN,
-            last: None,
-            reason: FailureReason::RegimesKeptChanging,
-        })
+        (
+            Err(Stop {
+                iterations: spent,
+                residual: f64::NAN,
+                last: None,
+                reason: FailureReason::RegimesKeptChanging,
+            }),
+            None,
+        )
     }
 }
 
@@ -395,6 +419,16 @@ impl System for GeneralRun<'_, '_> {
 
     fn accept_short(&self, _lam: f64, residual: f64, m: f64, m0: f64) -> bool {
         residual < TOLERANCE && m <= m0
+    }
+
+    fn patience(&self) -> Option<(usize, f64)> {
+        Some(newton::PATIENCE)
+    }
+
+    fn shortest_step(&self) -> f64 {
+        // (measured on the cold solves of the five vehicles × library terrains × CG offsets:
+        // below a millionth of the step no search that went on succeeded usefully)
+        1e-6
     }
 
     fn secant_update(
@@ -525,7 +559,8 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
     // wheel span (a rigid hull on a linear foundation would lift its light end: the direct
     // attempt from the level periodic start then fails, and failing is the costly part)
     let lever = layout.cg_offset.abs() + layout.pitch_moment.abs() / (0.5 * track.weight);
-    if lever <= track.road_wheel_span / 6.0 {
+    let direct = lever <= track.road_wheel_span / 6.0;
+    if direct {
         match target.run(y0.clone(), modes0.clone(), 40) {
             Ok((y, st, it, m)) => return Ok(done(st, y, m, iterations + it, 0)),
             Err(stop) => iterations += stop.iterations,
@@ -539,6 +574,7 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
     let mut y = y0;
     let mut modes = modes0;
     let mut prev: Option<(f64, DVector<f64>)> = None;
+    let mut carried: Option<JacobianInverse> = None;
     let mut steps = 0;
     let mut last: Option<(GeneralState, Stop)> = None;
     let mut reached: Option<GeneralState> = None;
@@ -557,18 +593,36 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
         // (near a lift-off the last solution unpredicted gets a short run and the periodic
         // start none: where the prediction and the start past the lift-off failed, a
         // shorter step is what helps)
-        let lift = p.lift_guess(&guess, &modes, LIFT_NEAR);
+        let lift = p.lift_guess(&guess, &modes, LIFT_NEAR).or_else(|| {
+            // the unknowns extrapolate a sinkage like its logarithm, which never reaches the
+            // surface: a wheel whose sinkage extrapolated linearly in itself passes below it
+            // is about to lift
+            let (lp, yp) = prev.as_ref()?;
+            let linear = p.sinkages_extrapolated(&guess, &y, yp, (next - lam) / (lam - lp));
+            p.lift_guess(&linear, &modes, LIFT_NEAR)
+        });
         let near_lift = lift.is_some();
-        let attempt = p
-            .run(guess.clone(), modes.clone(), 30)
+        // (a start past the lift-off that is the prediction itself: tried already)
+        let lift = lift.filter(|(yl, ml)| *yl != guess || *ml != modes);
+        let (first, lu_first) = p.run_lu(guess.clone(), modes.clone(), 30, carried.take());
+        let first_ok = first.is_ok();
+        let attempt = first
             .or_else(|e| match lift {
                 // a wheel reaching the surface: start past it
                 Some((yl, ml)) => p.run(yl, ml, 30),
                 None => Err(e),
             })
-            .or_else(|_| p.run(y.clone(), modes.clone(), if near_lift { 12 } else { 30 }))
             .or_else(|e| {
-                if near_lift {
+                // (without a secant the prediction is the last solution: tried already)
+                if prev.is_none() {
+                    Err(e)
+                } else {
+                    p.run(y.clone(), modes.clone(), if near_lift { 12 } else { 30 })
+                }
+            })
+            .or_else(|e| {
+                // (at the full layout the periodic start's run is the direct attempt's)
+                if near_lift || (direct && next >= 1.0) {
                     Err(e)
                 } else {
                     p.run(y_start.clone(), modes_start.clone(), 40)
@@ -586,6 +640,8 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
                 if next_modes == modes {
                     prev = Some((lam, y));
                     y = yn;
+                    // the prediction's run's last inverse: the next one's first
+                    carried = if first_ok { lu_first } else { None };
                 } else {
                     // ω means something else now: no secant across the change
                     prev = None;
@@ -600,7 +656,12 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
             Err(stop) => {
                 iterations += stop.iterations;
                 last = reached.clone().map(|st| (st, stop));
+                // half the step, and less where that would try the same layout again (a
+                // step cut short at the full layout)
                 step *= 0.5;
+                if lam + step >= next {
+                    step = 0.5 * (next - lam);
+                }
                 if step < 1e-3 {
                     break;
                 }

@@ -842,6 +842,25 @@ impl<'a> GeneralProblem<'a> {
         Some((y, modes))
     }
 
+    /// `guess` with its wheel sinkages replaced by the linear extrapolation s + (s − s_prev)
+    /// × `ratio` from the unknowns `y` and `prev`.
+    pub(super) fn sinkages_extrapolated(
+        &self,
+        guess: &DVector<f64>,
+        y: &DVector<f64>,
+        prev: &DVector<f64>,
+        ratio: f64,
+    ) -> DVector<f64> {
+        let nw = self.wheels();
+        let base = 4 * (nw - 1);
+        let mut out = guess.clone();
+        for i in base..base + nw {
+            let (s, sp) = (self.sink_of(y[i]), self.sink_of(prev[i]));
+            out[i] = self.unknown_of_sink(s + (s - sp) * ratio);
+        }
+        out
+    }
+
     /// The unknown ω of span j read in `mode`, from its state.
     pub(super) fn omega_for(&self, s: &Span, mode: SpanMode, gap: f64) -> f64 {
         if !s.law.is_virgin() {

@@ -102,6 +102,10 @@ impl System for PeriodicRun<'_, '_> {
         st.residual()
     }
 
+    fn patience(&self) -> Option<(usize, f64)> {
+        Some(newton::PATIENCE)
+    }
+
     #[inline]
     fn merit(&self, st: &State) -> f64 {
         st.f.iter().map(|v| v * v).sum::<f64>()
