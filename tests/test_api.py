@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 import trackpressure as tp
@@ -169,3 +170,58 @@ def test_replace_validates_the_changes_and_keeps_the_rest():
     d = t.to_dict()
     d["weight"] = -1.0  # a copy: the track system is not changed through it
     assert t.weight == tp.paper_vehicle("II").weight
+
+
+GROUPED = (
+    "road_wheels",
+    "wheel_positions",
+    "wheel_stiffness",
+    "rollers",
+    "upper_spans",
+    "ground_clearance",
+    "belly_width",
+)
+
+
+def test_replace_sets_the_cores_copy_as_a_new_track_system_would():
+    """replace() changes only the changed fields of the core's copy: that copy, the solve on
+    it and the error for a bad value equal those of a track system built afresh."""
+    t = tp.paper_vehicle("I")
+    # every other field a little changed (and the optional ones given)
+    d = t.to_dict()
+    other = tp.TrackSystem(
+        **{
+            **{k: v * 1.03 for k, v in d.items() if type(v) is float},
+            "rollers": d["rollers"] + 1,
+            "cg_offset": 0.2,
+            "ground_clearance": 0.4,
+            "belly_width": 1.5,
+            "track_gauge": 2.6,
+            "road_wheels": d["road_wheels"],
+        }
+    )
+    terrain = tp.Terrain(k=2000.0, n=0.9)
+    for name in tp.PARAMETERS:
+        if name in GROUPED:
+            continue  # (they go together: below)
+        v = getattr(other, name)
+        fresh = tp.TrackSystem(**{**t.to_dict(), name: v})
+        changed = t.replace(**{name: v})
+        assert changed._checked().as_dict() == fresh._checked().as_dict(), name
+        assert changed == fresh and changed.is_periodic == fresh.is_periodic, name
+    five = {"road_wheels": 5, "wheel_positions": (0.0, 1.0, 2.1, 3.3, 4.5), "wheel_stiffness": (300.0,) * 5}
+    rollers = {"rollers": 5, "upper_spans": (1.0, 1.2, 1.1, 1.0, 0.9, 0.8)}
+    belly = {"ground_clearance": 0.4, "belly_width": 1.5}
+    for group in (rollers, five, belly):
+        fresh = tp.TrackSystem(**{**t.to_dict(), **group})
+        changed = t.replace(**group)
+        assert changed._checked().as_dict() == fresh._checked().as_dict()
+    a = tp.solve(changed, terrain, model="general")
+    b = tp.solve(fresh, terrain, model="general")
+    assert a.mmp == b.mmp and np.array_equal(a.wheel_sinkage, b.wheel_sinkage)
+    for bad in ({"weight": -1.0}, {"idler_angle_deg": 120.0}, {"wheel_positions": (0.0, 1.0)}, {"track_gauge": -1.0}):
+        with pytest.raises(tp.InvalidParameterError) as by_replace:
+            t.replace(**bad)
+        with pytest.raises(tp.InvalidParameterError) as afresh:
+            tp.TrackSystem(**{**t.to_dict(), **bad})
+        assert str(by_replace.value) == str(afresh.value)

@@ -95,19 +95,25 @@ class TrackSystem(TrackFields):
 
     def replace(self, **changes: Any) -> TrackSystem:
         """A copy with some fields changed (validated like a new one)."""
-        bad = [name for name in changes if name not in PARAMETERS]
-        if bad:
-            return dataclasses.replace(self, **changes)  # (its TypeError names the field)
         # the unchanged fields are converted already: only the changed ones are, then the
         # whole is validated in the core as a new one is (a frozen dataclass's __init__
         # would set every field again through its guarded setattr)
+        core = dict(self._core)  # type: ignore[attr-defined]
+        for name, v in changes.items():
+            spec = _KIND_OF.get(name)
+            if spec is None:
+                return dataclasses.replace(self, **changes)  # (its TypeError names the field)
+            kind, valid = spec
+            if type(v) is not float or kind not in _REAL_KINDS:
+                v = changes[name] = _converted(name, v, kind, valid)
+            core[name] = v
+        # the core's copy changed in the changed fields only
+        checked = self._checked().replaced(changes)
         new = object.__new__(TrackSystem)
         fields = new.__dict__
-        fields.update(self._core)  # type: ignore[attr-defined]
-        for name, v in changes.items():
-            kind, valid = _KIND_OF[name]
-            fields[name] = v if type(v) is float and kind in _REAL_KINDS else _converted(name, v, kind, valid)
-        new._seal()
+        fields.update(core)
+        fields["_core_track"] = checked
+        fields["_core"] = core
         return new
 
     def to_dict(self) -> dict[str, Any]:

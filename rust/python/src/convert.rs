@@ -31,22 +31,29 @@ pub fn track_from_dict(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<TrackS
             }
             continue;
         };
-        let bad = || to_pyerr(py, Error::invalid(spec.name, &v, &spec.valid()));
-        let set = match spec.kind {
-            Kind::List | Kind::OptionalReal if v.is_none() => f.apply_list(&mut t, None),
-            Kind::List => {
-                let list = v.extract::<Vec<f64>>().map_err(|_| bad())?;
-                f.apply_list(&mut t, Some(list))
-            }
-            Kind::Count => {
-                let n = v.extract::<i64>().map_err(|_| bad())?;
-                f.apply(&mut t, n as f64)
-            }
-            _ => f.apply(&mut t, v.extract::<f64>().map_err(|_| bad())?),
-        };
-        set.map_err(|e| to_pyerr(py, e))?;
+        set_field(py, &mut t, f, &v)?;
     }
     Ok(t)
+}
+
+/// Field `f` of `t` set from the Python value `v` (converted by its kind, the unit the
+/// edge's).
+fn set_field(py: Python<'_>, t: &mut TrackSystem, f: Field, v: &Bound<'_, PyAny>) -> PyResult<()> {
+    let spec = f.spec();
+    let bad = || to_pyerr(py, Error::invalid(spec.name, v, &spec.valid()));
+    let set = match spec.kind {
+        Kind::List | Kind::OptionalReal if v.is_none() => f.apply_list(t, None),
+        Kind::List => {
+            let list = v.extract::<Vec<f64>>().map_err(|_| bad())?;
+            f.apply_list(t, Some(list))
+        }
+        Kind::Count => {
+            let n = v.extract::<i64>().map_err(|_| bad())?;
+            f.apply(t, n as f64)
+        }
+        _ => f.apply(t, v.extract::<f64>().map_err(|_| bad())?),
+    };
+    set.map_err(|e| to_pyerr(py, e))
 }
 
 /// The fields of a track system as a dict with the Python API's names and edge units.
@@ -181,14 +188,41 @@ impl CoreTrack {
     pub(crate) fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         track_to_dict(py, &self.t)
     }
+
+    /// This track system with the fields of `changes` (name → value) set, validated as a
+    /// new one is (only the changed fields are converted).
+    pub(crate) fn replaced(
+        &self,
+        py: Python<'_>,
+        changes: &Bound<'_, PyDict>,
+    ) -> PyResult<CoreTrack> {
+        let mut set = Vec::with_capacity(changes.len());
+        for (name, v) in changes.iter() {
+            let name: String = name.extract()?;
+            let f = Field::from_name(&name).ok_or_else(|| {
+                PyValueError::new_err(format!("{name:?} is not a track system field"))
+            })?;
+            set.push((f, v));
+        }
+        // in the table's order, as a dict's fields are set
+        set.sort_by_key(|(f, _)| *f as usize);
+        let mut t = self.t.clone();
+        for (f, v) in &set {
+            set_field(py, &mut t, *f, v)?;
+        }
+        checked(py, t)
+    }
 }
 
 /// The track system of a dict, validated, as a [`CoreTrack`].
 #[pyfunction]
 pub(crate) fn core_track(py: Python<'_>, track: &Bound<'_, PyDict>) -> PyResult<CoreTrack> {
-    let t = track_from_dict(py, track)?;
-    // validated once: as a periodic track system, or else (a layout the periodic model
-    // cannot represent, or an invalid field) by the plain check that names the field
+    checked(py, track_from_dict(py, track)?)
+}
+
+/// `t` validated once: as a periodic track system, or else (a layout the periodic model
+/// cannot represent, or an invalid field) by the plain check that names the field.
+fn checked(py: Python<'_>, t: TrackSystem) -> PyResult<CoreTrack> {
     let periodic = match PeriodicTrack::new(t.clone()) {
         Ok(p) => Some(p),
         Err(_) => {
