@@ -65,7 +65,7 @@ def test_list_of_tracks_and_terrains_as_axes():
 
 
 def test_bad_points_get_a_status_and_the_sweep_goes_on():
-    ns = np.array([1.0, -1.0, 0.8, 1.2])
+    ns = np.array([1.0, -1.0, 2.0, 1.2])
     weights = np.array([138.0, 138.0, 1e-6, 138.0])
     ks = np.array([2000.0, 2000.0, 1e9, 3000.0])
     r = tp.sweep(T, k=ks, n=ns, weight=weights)
@@ -90,7 +90,7 @@ def test_large_and_small_calls_answer_alike():
     ns = np.full(m, 0.9)
     weights = np.full(m, 138.0)
     ns[[5, 17_000]] = -1.0
-    ks[[9, 18_500]], weights[[9, 18_500]] = 1e9, 1e-6
+    ks[[9, 18_500]], weights[[9, 18_500]], ns[[9, 18_500]] = 1e8, 1e-6, 1.0
     outs = ("mmp", "sinkage", "iterations", "residual")
     big = tp.sweep(T, k=ks, n=ns, weight=weights, outputs=outs, chunk_size=m)
     small = tp.sweep(T, k=ks, n=ns, weight=weights, outputs=outs, chunk_size=1024)

@@ -175,14 +175,7 @@ fn solve_warm_any(
             }
         });
         if let Ok((y, st, it, modes)) = again {
-            let sol = GeneralSolution {
-                residual: st.residual(),
-                state: st,
-                unknowns: y,
-                modes,
-                iterations: it,
-                continuation_steps: 0,
-            };
+            let sol = p.finish(st, y, modes, it, 0);
             let next = Warm::fresh(&sol, wheels, s_ref);
             return Ok((sol, next));
         }

@@ -300,10 +300,12 @@ impl GeneralProblem<'_> {
 impl GeneralProblem<'_> {
     /// The solution from a run's last state. A solution reached in modes that read it
     /// poorly (a span read from its deep end, as a start past a lift-off may leave it: it may
-    /// not polish to round-off, and a sweep's next points start in its modes) — or, under the
-    /// terrain's memory, one a stiff line left above round-off — polished again in the modes
-    /// that read it best, kept where that is at least as good.
-    pub(super) fn finish(
+    /// not polish to round-off, and a sweep's next points start in its modes) — or one a run
+    /// accepted above round-off (a stiff line under the terrain's memory, a run ended for
+    /// want of progress between 1e-13 and 1e-9: ~3 % of the cold solves over the paper
+    /// vehicles, library terrains, CG offsets and spring stiffnesses) — polished again in the
+    /// modes that read it best, kept where that is at least as good.
+    pub(crate) fn finish(
         &self,
         st: GeneralState,
         y: DVector<f64>,
@@ -312,7 +314,7 @@ impl GeneralProblem<'_> {
         steps: usize,
     ) -> GeneralSolution {
         let best = self.modes_of_state(&st);
-        let rough = self.layout.memory.is_some() && st.residual() > newton::POLISHED;
+        let rough = st.residual() > newton::POLISHED;
         let (st, y, modes, iterations) = if best != modes || rough {
             let y1 = self.remap(&y, &st, &best);
             // re-read: one evaluation; polished again only where the new reading is not

@@ -100,12 +100,26 @@ impl Problem<'_> {
 
     /// Generic starting points, tried in turn: the uniform-pressure sinkage and a
     /// moderately curved track first, then a softer and a firmer variant.
+    ///
+    /// For small n the uniform-pressure sinkage (NGP/k)^(1/n) is orders of magnitude below
+    /// the wheels' (heavy clay, n = 0.13: 2·10⁻¹⁰ m against 2 mm): where the sinkage of a
+    /// wheel carrying its share alone on its own contact, `W/(2N) = b k √(2 r) s^(n+1/2)
+    /// · 2/(2n+1)` (a start: the factor is ∫(1 − u²)^n du within 30 % for n ≤ 1/2), is more
+    /// than ten times it, the points are taken about that one instead.
     pub fn starting_points(&self) -> Vec<Vector3<f64>> {
         let t = self.track;
         let Terrain { k, n } = self.terrain;
         let np1 = n + 1.0;
-        let zbar = (t.nominal_pressure() / k).powf(1.0 / n);
         let r = t.road_wheel_radius;
+        let uniform = (t.nominal_pressure() / k).powf(1.0 / n);
+        let share = 0.5 * t.weight / f64::from(t.road_wheels);
+        let alone = (share * (2.0 * n + 1.0) / (2.0 * t.track_width * k * (2.0 * r).sqrt()))
+            .powf(1.0 / (n + 0.5));
+        let zbar = if alone > 10.0 * uniform && alone.is_finite() {
+            alone / 1.5
+        } else {
+            uniform
+        };
         let shape_var = |q: f64| self.shape_variable(q.ln(), 0.0);
         let point = |f: f64, theta: f64, q: f64| {
             Vector3::new((f * zbar).ln(), (theta / (1.0 - theta)).ln(), shape_var(q))
