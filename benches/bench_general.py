@@ -4,9 +4,10 @@
   the periodic ``tp.solve`` and their ratio;
 * a general sweep over 100 cg_offset x 1000 k on all cores,
   points converged and Newton iterations per point reported;
+* an unstructured general sweep (random designs) and its ratio to the grid's rate;
 * a sweep along cg_offset compared point by point with cold solves.
 
-Run: python benches/bench_general.py [--k 1000] [--cg 100]
+Run: python benches/bench_general.py [--k 1000] [--cg 100] [--random 5000]
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--k", type=int, default=1000)
     ap.add_argument("--cg", type=int, default=100)
+    ap.add_argument("--random", type=int, default=5000)
     args = ap.parse_args()
     track = tp.paper_vehicle("I")
     terrain = tp.Terrain(k=2000.0, n=1.0)
@@ -56,6 +58,33 @@ def main() -> None:
     print(
         f"general sweep {args.cg} cg_offset x {args.k} k (all cores): {statistics.median(rates):,.0f} solves/s "
         f"(median of 3), {100 * ok:.2f} % converged, {np.nanmean(res.iterations):.2f} Newton iterations a point"
+    )
+
+    # unstructured: random designs, every point different (no line for warm starts to follow)
+    rng = np.random.default_rng(16)
+    m = args.random
+
+    def vary(v):
+        return v * rng.uniform(0.7, 1.3, m)
+
+    designs = {
+        "weight": vary(track.weight),
+        "track_width": vary(track.track_width),
+        "initial_tension": vary(track.initial_tension),
+        "suspension_stiffness": vary(track.suspension_stiffness),
+        "cg_offset": rng.uniform(-0.1, 0.1, m) * track.road_wheel_span,
+    }
+    rk = np.exp(rng.uniform(np.log(300.0), np.log(1e4), m))
+    rn = rng.uniform(0.3, 1.6, m)
+    t0 = time.perf_counter()
+    u = tp.sweep(track, k=rk, n=rn, model="general", **designs)
+    free = u.size / (time.perf_counter() - t0)
+    grid = statistics.median(rates)
+    print(
+        f"unstructured general sweep, {m:,} random designs (weight, width, tension, springs +-30 %, "
+        f"CG +-0.1 L, k 300-10,000, n 0.3-1.6): {free:,.0f} solves/s, {np.nanmean(u.iterations):.1f} Newton "
+        f"iterations a point, {100 * np.mean(u.status == 0):.2f} % converged; "
+        f"ratio to the general grid {free / grid:.3f}"
     )
 
     line = tp.sweep(track, k=2000.0, n=1.0, cg_offset=cgs, model="general")

@@ -246,3 +246,34 @@ def test_a_general_sweep_gives_the_sensitivities_of_its_points():
                 assert res.sensitivities[out][p][i] == pytest.approx(s.d(out, p), rel=1e-9, abs=1e-12), (out, p)
         want = s.e("mmp", "weight")
         assert res.elasticities["mmp"]["weight"][i] == pytest.approx(want, rel=1e-9)
+
+
+def test_an_unstructured_general_sweep_solves_each_far_point_as_its_cold_solve(tmp_path):
+    """Random designs, each far from the one before it (k a decade away, n, weight and the
+    CG changed): every point equals its cold solve, at the cold solve's own cost (the line's
+    warm start is not tried from a design that far), locally, streamed and on Dask."""
+    rng = np.random.default_rng(5)
+    t = tp.paper_vehicle("II")
+    m = 10
+    k = np.where(np.arange(m) % 2 == 0, 500.0, 5000.0) * rng.uniform(0.9, 1.1, m)
+    n = rng.uniform(0.5, 1.3, m)
+    weight = t.weight * rng.uniform(0.7, 1.3, m)
+    cg = rng.uniform(-0.1, 0.1, m) * t.road_wheel_span
+    sw = tp.sweep(t, k=k, n=n, weight=weight, cg_offset=cg, model="general", threads=1)
+    assert np.all(sw.status == tp.CONVERGED)
+    for i in range(m):
+        cold = tp.solve(
+            t.replace(weight=float(weight[i]), cg_offset=float(cg[i])), tp.Terrain(k=k[i], n=n[i]), model="general"
+        )
+        assert sw.mmp[i] == pytest.approx(cold.mmp, rel=1e-10)
+        np.testing.assert_allclose(sw.wheel_sinkage[i], cold.wheel_sinkage, rtol=1e-10)
+        assert sw.iterations[i] == cold.iterations
+    streamed = tp.sweep(t, k=k, n=n, weight=weight, cg_offset=cg, model="general", out=tmp_path / "u.zarr")
+    np.testing.assert_array_equal(streamed["mmp"], sw.mmp)
+    distributed = pytest.importorskip("distributed")
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        on_dask = tpd.sweep(t, k, n, client=client, weight=weight, cg_offset=cg, model="general")
+        np.testing.assert_array_equal(on_dask.mmp, sw.mmp)

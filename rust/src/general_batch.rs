@@ -14,7 +14,7 @@ use crate::general::{
 };
 use crate::general_sensitivity::{parameter_names, point_sensitivity, GENERAL_SENS_OUTPUTS};
 use crate::linalg::JacobianInverse;
-use crate::params::{Terrain, TrackSystem};
+use crate::params::{Field, Terrain, TrackSystem};
 
 /// The degree of the extrapolation along a line: exact through the last d + 1 solutions.
 /// Measured on 100 cg_offset × 1000 k (vehicle I): degree 2 4.2 Newton iterations a point,
@@ -54,11 +54,51 @@ struct Warm {
     wheels: u32,
     /// The sinkage scale `y` and `prev` are read in ([`GeneralProblem::sinkage_scale`]).
     s_ref: f64,
+    /// The design `y` solves ([`design_of`]).
+    design: Vec<f64>,
+}
+
+/// The largest step between a line's consecutive designs ([`distance`]) that the next point
+/// starts from the last: beyond it (an unstructured sweep's neighbours) a cold solve is
+/// cheaper. Measured on 3000 random designs of vehicle I (weight, width, initial tension,
+/// suspension stiffness ±30 %, CG ±0.1 L, k 300–10,000, n 0.3–1.6): 513 → 1,860 points/s,
+/// the structured sweeps (the grid, a line through the lift-offs, a coarse 20 k × 25 CG
+/// grid) unchanged.
+const FAR: f64 = 0.5;
+
+/// A point's design as numbers a line's steps can be measured in: the logarithm of every
+/// positive field of the track system and of k and n, the CG offset over L (lists and
+/// absent fields NaN).
+fn design_of(t: &TrackSystem, terrain: Terrain) -> Vec<f64> {
+    let l = t.road_wheel_span;
+    Field::ALL
+        .iter()
+        .map(|&f| {
+            let v = f.get(t);
+            if f == Field::CgOffset {
+                v / l
+            } else if v > 0.0 {
+                v.ln()
+            } else {
+                f64::NAN
+            }
+        })
+        .chain([terrain.k.ln(), terrain.n.ln()])
+        .collect()
+}
+
+/// The largest step between two designs ([`design_of`]) in any of their numbers.
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .filter(|d| d.is_finite())
+        .fold(0.0, f64::max)
 }
 
 impl Warm {
     /// A line restarting at a solution (no history, no Jacobian).
-    fn fresh(sol: &GeneralSolution, wheels: u32, s_ref: f64) -> Self {
+    fn fresh(sol: &GeneralSolution, wheels: u32, s_ref: f64, design: Vec<f64>) -> Self {
         Warm {
             prev: Vec::new(),
             y: sol.unknowns.clone(),
@@ -66,6 +106,7 @@ impl Warm {
             lu: None,
             wheels,
             s_ref,
+            design,
         }
     }
 }
@@ -104,7 +145,12 @@ pub struct NearStart(Warm);
 impl NearStart {
     /// The start a solution of `t` on `terrain` gives.
     pub fn of(sol: &GeneralSolution, t: &TrackSystem, terrain: Terrain) -> Self {
-        NearStart(Warm::fresh(sol, t.road_wheels, sinkage_scale(t, terrain)))
+        NearStart(Warm::fresh(
+            sol,
+            t.road_wheels,
+            sinkage_scale(t, terrain),
+            Vec::new(),
+        ))
     }
 }
 
@@ -138,7 +184,9 @@ fn solve_warm_any(
     warm: Option<Warm>,
 ) -> Result<(GeneralSolution, Warm)> {
     let wheels = t.road_wheels;
-    if let Some(mut w) = warm.filter(|w| w.wheels == wheels) {
+    let design = design_of(t, terrain);
+    let near = |w: &Warm| w.wheels == wheels && distance(&w.design, &design) <= FAR;
+    if let Some(mut w) = warm.filter(near) {
         let p = GeneralProblem::new(t, layout.clone(), terrain)?;
         // the line's solutions re-read in this point's sinkage scale
         for y in std::iter::once(&mut w.y).chain(w.prev.iter_mut()) {
@@ -163,6 +211,7 @@ fn solve_warm_any(
                 lu,
                 wheels,
                 s_ref,
+                design,
             };
             return Ok((sol, next));
         }
@@ -176,13 +225,13 @@ fn solve_warm_any(
         });
         if let Ok((y, st, it, modes)) = again {
             let sol = p.finish(st, y, modes, it, 0);
-            let next = Warm::fresh(&sol, wheels, s_ref);
+            let next = Warm::fresh(&sol, wheels, s_ref, design);
             return Ok((sol, next));
         }
     }
     let sol = solve_general(t, layout, terrain)?;
     let s_ref = sinkage_scale(t, terrain);
-    let next = Warm::fresh(&sol, wheels, s_ref);
+    let next = Warm::fresh(&sol, wheels, s_ref, design);
     Ok((sol, next))
 }
 
