@@ -44,8 +44,8 @@ pub struct GeneralOutputs {
     pub contact_length: f64,
     /// 1 where the wheel's lowest point is below the surface, 0 where it runs in the air.
     pub wheel_in_contact: Vec<f64>,
-    /// 1 where the wheel presses on the track (every wheel of a solution: a wheel the
-    /// equations would need to pull the track up leaves the model's domain), 0 off it.
+    /// 1 where the wheel presses on the track: every wheel of a solution (a design where the
+    /// equations would need a negative spring force is refused, `wheel_leaves_track`).
     pub wheel_on_track: Vec<f64>,
     pub wheel_positions: Vec<f64>,
     pub wheel_sinkage: Vec<f64>,
@@ -483,7 +483,7 @@ pub const GENERAL_COLUMNS: [(OutputSpec, GeneralValue); 42] = {
             many(
                 "wheel_on_track",
                 "1",
-                "1 where the wheel presses on the track, 0 where it has left it",
+                "1 where the wheel presses on the track (every wheel of a solution: a design where one would leave it is refused, reason wheel_leaves_track)",
                 Wheel,
             ),
             Many(|o| &o.wheel_on_track),
