@@ -12,6 +12,7 @@ import pytest
 from scipy.integrate import quad, solve_ivp
 
 import trackpressure as tp
+from checks import length_gain_of_profile
 
 # (vehicle, cg_offset as a fraction of L, k, n, rigid suspension)
 CASES = [
@@ -159,15 +160,7 @@ def test_length_gain_is_the_arc_length_of_the_profile(solved):
     """The lower run between the end-wheel axes, from a fine profile's arc length, less the
     chord correction of the pitch (docs/model.md §11.4)."""
     t, res = solved
-    prof = res.profile(20000)
-    inside = (prof.x >= 0) & (prof.x <= t.road_wheel_span)
-    x, z = prof.x[inside], prof.z[inside]
-    arc = np.sum(np.hypot(np.diff(x), np.diff(z))) - (x[-1] - x[0])
-    big_l = t.road_wheel_span
-    dz = res.wheel_sinkage[-1] - res.wheel_sinkage[0]
-    dd = res.spring_compression[-1] - res.spring_compression[0]
-    chord = (dz * dz - dd * dd) / (math.hypot(big_l, dz) + math.hypot(big_l, dd))
-    assert arc - chord == pytest.approx(res.length_gain, rel=1e-4)
+    assert length_gain_of_profile(t, res, 20000) == pytest.approx(res.length_gain, rel=1e-4)
 
 
 def test_mmp_is_the_mean_of_the_wheel_maxima(solved):

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import trackpressure as tp
+from checks import length_gain_of_profile
 
 #: the five paper vehicles x three library terrains (each with its own unloading law) x
 #: both travel directions x two CG offsets, and three made-up terrains over n
@@ -155,18 +156,11 @@ def test_track_length_and_springs_hold(case):
     hard-ground forces linear in the station; no wheel pulls on the track."""
     _, t, ter, res = case
     assert np.all(res.wheel_load >= 0)
-    prof = res.profile(6000)
-    inside = (prof.x >= 0) & (prof.x <= t.road_wheel_span)
-    x, z = prof.x[inside], prof.z[inside]
-    arc = np.sum(np.hypot(np.diff(x), np.diff(z))) - (x[-1] - x[0])
-    big_l = t.road_wheel_span
-    dz = res.wheel_sinkage[-1] - res.wheel_sinkage[0]
-    dd = res.spring_compression[-1] - res.spring_compression[0]
-    chord = (dz * dz - dd * dd) / (np.hypot(big_l, dz) + np.hypot(big_l, dd))
     if res.span_left_angle_deg[0] >= 0 and res.span_right_angle_deg[-1] >= 0:
         # (where an end wheel meets the track past its lowest point the lower run does not
         # pass below that wheel's axis, and the growth is not this arc's)
-        assert arc - chord == pytest.approx(res.length_gain, rel=1e-4)
+        assert length_gain_of_profile(t, res, 6000) == pytest.approx(res.length_gain, rel=1e-4)
+    big_l = t.road_wheel_span
     nw = t.road_wheels
     b = t.track_width
     xw = res.wheel_positions

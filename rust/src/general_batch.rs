@@ -61,9 +61,9 @@ struct Warm {
 /// The largest step between a line's consecutive designs ([`distance`]) that the next point
 /// starts from the last: beyond it (an unstructured sweep's neighbours) a cold solve is
 /// cheaper. Measured on 3000 random designs of vehicle I (weight, width, initial tension,
-/// suspension stiffness ±30 %, CG ±0.1 L, k 300–10,000, n 0.3–1.6): 513 → 1,860 points/s,
-/// the structured sweeps (the grid, a line through the lift-offs, a coarse 20 k × 25 CG
-/// grid) unchanged.
+/// suspension stiffness ±30 %, CG ±0.1 L, k 300–10,000, n 0.3–1.6): 3.6 × the rate of
+/// starting each from the last; the structured sweeps (the grid, a line through the
+/// lift-offs, a coarse 20 k × 25 CG grid) never step this far.
 const FAR: f64 = 0.5;
 
 /// A point's design as numbers a line's steps can be measured in: the logarithm of every

@@ -40,6 +40,9 @@ pub const STALL_ABOVE: f64 = 1e-6;
 /// converge, one had one (its solve converged by another run).
 pub const PATIENCE: (usize, f64) = (10, 0.99);
 
+/// The longest patience a run keeps its smallest residuals for (less one).
+const PATIENCE_RING: usize = 16;
+
 /// The unknowns of a model: a vector the driver can step along and measure.
 pub trait Unknowns: Clone {
     /// self + lam · d
@@ -291,8 +294,10 @@ pub fn solve<S: System>(
     let mut it = 0;
     let patience = sys.patience();
     let shortest = sys.shortest_step();
-    // the smallest residual up to each iterate so far (where the run has a patience)
-    let mut seen: Vec<f64> = Vec::new();
+    // the smallest residual up to each of the last iterates (where the run has a patience:
+    // a ring, no allocation on the sweeps' path), and how many there were
+    let mut best_of = [f64::INFINITY; PATIENCE_RING];
+    let mut seen = 0;
     let reason = loop {
         if let Some(again) = sys.refine(&y, &st) {
             match again {
@@ -332,10 +337,16 @@ pub fn solve<S: System>(
         };
         let worst = sys.residual(&st);
         if let Some((w, q)) = patience {
-            // the smallest residual so far, iterate by iterate
-            let best = seen.last().map_or(worst, |&b: &f64| b.min(worst));
-            seen.push(best);
-            if seen.len() > w && worst > STALL_ABOVE && best > q * seen[seen.len() - 1 - w] {
+            let w = w.min(PATIENCE_RING - 1);
+            let best = if seen == 0 {
+                worst
+            } else {
+                best_of[(seen - 1) % PATIENCE_RING].min(worst)
+            };
+            best_of[seen % PATIENCE_RING] = best;
+            seen += 1;
+            if seen > w && worst > STALL_ABOVE && best > q * best_of[(seen - 1 - w) % PATIENCE_RING]
+            {
                 break FailureReason::Stagnated;
             }
         }
@@ -454,10 +465,25 @@ mod tests {
     struct Circle {
         broyden: bool,
         evaluations: std::cell::Cell<usize>,
+        /// The run's patience ([`System::patience`]); None: none.
+        patience: Option<(usize, f64)>,
+        /// The circle's squared radius (negative: no root).
+        r2: f64,
     }
 
-    fn f(y: &Vector3<f64>) -> Vector3<f64> {
-        Vector3::new(y[0] * y[0] + y[1] * y[1] - 4.0, y[1] - y[0], y[2] - 1.0)
+    impl Circle {
+        fn new(broyden: bool) -> Self {
+            Circle {
+                broyden,
+                evaluations: Default::default(),
+                patience: None,
+                r2: 4.0,
+            }
+        }
+
+        fn f(&self, y: &Vector3<f64>) -> Vector3<f64> {
+            Vector3::new(y[0] * y[0] + y[1] * y[1] - self.r2, y[1] - y[0], y[2] - 1.0)
+        }
     }
 
     fn jac(y: &Vector3<f64>) -> nalgebra::Matrix3<f64> {
@@ -472,7 +498,7 @@ mod tests {
             if !y.finite() {
                 return Err("not finite".into());
             }
-            Ok((f(y), (!self.broyden).then(|| jac(y))))
+            Ok((self.f(y), (!self.broyden).then(|| jac(y))))
         }
         fn evaluate(
             &self,
@@ -481,7 +507,7 @@ mod tests {
             _purpose: Purpose,
         ) -> Option<(Self::State, Option<Self::Lin>)> {
             self.evaluations.set(self.evaluations.get() + 1);
-            Some((f(y), (!self.broyden).then(|| jac(y))))
+            Some((self.f(y), (!self.broyden).then(|| jac(y))))
         }
         fn residual(&self, st: &Self::State) -> f64 {
             st.amax()
@@ -491,12 +517,12 @@ mod tests {
         }
         fn linearize(&self, y: &Self::Y, _st: &Self::State) -> Result<Self::Lin, FailureReason> {
             // forward differences
-            let f0 = f(y);
+            let f0 = self.f(y);
             let mut j = nalgebra::Matrix3::zeros();
             for c in 0..3 {
                 let mut yp = *y;
                 yp[c] += 1e-7;
-                j.set_column(c, &((f(&yp) - f0) / 1e-7));
+                j.set_column(c, &((self.f(&yp) - f0) / 1e-7));
             }
             Ok(j)
         }
@@ -511,6 +537,9 @@ mod tests {
         }
         fn accept_short(&self, lam: f64, _residual: f64, m: f64, m0: f64) -> bool {
             lam < 1e-3 && m < m0
+        }
+        fn patience(&self) -> Option<(usize, f64)> {
+            self.patience
         }
         fn secant_update(
             &self,
@@ -535,10 +564,7 @@ mod tests {
     fn the_driver_finds_a_root_either_way() {
         let root = Vector3::new(2f64.sqrt(), 2f64.sqrt(), 1.0);
         for broyden in [false, true] {
-            let sys = Circle {
-                broyden,
-                evaluations: Default::default(),
-            };
+            let sys = Circle::new(broyden);
             let mut lin = None;
             let c = solve(&sys, Vector3::new(3.0, 0.5, -2.0), 60, &mut lin).unwrap();
             assert!((c.y - root).amax() < 1e-12, "{broyden}: {:?}", c.y);
@@ -559,12 +585,30 @@ mod tests {
     /// wrong root: the circle's Jacobian at the origin is singular.
     #[test]
     fn a_singular_start_is_named() {
-        let sys = Circle {
-            broyden: false,
-            evaluations: Default::default(),
-        };
+        let sys = Circle::new(false);
         let out = solve(&sys, Vector3::new(0.0, 0.0, 1.0), 60, &mut None).unwrap_err();
         assert_eq!(out.reason, FailureReason::SingularJacobian);
         assert_eq!(sys.evaluations.get(), 0);
+    }
+
+    /// A run without a root to find (x² + y² = −1) ends for want of progress once ten
+    /// iterates bring the smallest residual down by less than 1 %, and only with a patience;
+    /// one that converges is not cut by it, with either linearization.
+    #[test]
+    fn patience_ends_a_run_that_makes_no_progress() {
+        let start = Vector3::new(3.0, 0.5, -2.0);
+        for broyden in [false, true] {
+            let mut sys = Circle::new(broyden);
+            sys.patience = Some(PATIENCE);
+            let root = solve(&sys, start, 60, &mut None).unwrap();
+            assert!(root.state.amax() < POLISHED);
+            sys.r2 = -1.0;
+            let stalled = solve(&sys, start, 200, &mut None).unwrap_err();
+            assert_eq!(stalled.reason, FailureReason::Stagnated, "{broyden}");
+            assert!(stalled.iterations > PATIENCE.0 && stalled.iterations < 200);
+            sys.patience = None;
+            let on = solve(&sys, start, 200, &mut None).unwrap_err();
+            assert_ne!(on.reason, FailureReason::Stagnated, "{broyden}");
+        }
     }
 }

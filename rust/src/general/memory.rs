@@ -648,15 +648,25 @@ impl GeneralProblem<'_> {
     }
 }
 
+/// [`GeneralProblem::ruts_picked`]: the wheel sinkages, the law each wheel meets its
+/// terrain elements with, the laws, and the wheels picked.
+type RutsPicked = (Vec<f64>, Vec<Law>, Laws, Vec<bool>);
+
 impl GeneralProblem<'_> {
-    /// The wheel sinkages at `y` and the law each wheel meets its terrain elements with:
-    /// the rut the wheels ahead of it left.
-    fn ruts_ahead(&self, y: &DVector<f64>, m: &Memory) -> (Vec<f64>, Vec<Law>) {
+    /// [`RutsPicked`] at `y`: the wheels `pick(s, law)` chooses by their sinkage s and the
+    /// law they meet their terrain elements with (the rut the wheels ahead of them left);
+    /// None where it chooses none.
+    fn ruts_picked(
+        &self,
+        y: &DVector<f64>,
+        m: &Memory,
+        pick: impl Fn(f64, Law) -> bool,
+    ) -> Option<RutsPicked> {
         let nw = self.wheels();
         let base = 4 * (nw - 1);
         let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
         let laws = self.laws(y, &sink, m);
-        let ahead = laws
+        let ahead: Vec<Law> = laws
             .wheels
             .iter()
             .map(|&(neg, pos)| match m.front {
@@ -664,7 +674,11 @@ impl GeneralProblem<'_> {
                 Front::Idler => pos,
             })
             .collect();
-        (sink, ahead)
+        let picked: Vec<bool> = (0..nw).map(|i| pick(sink[i], ahead[i])).collect();
+        picked
+            .iter()
+            .any(|&p| p)
+            .then_some((sink, ahead, laws, picked))
     }
 
     /// A start just past the point where the wheels in `y` that run barely below the rut
@@ -684,16 +698,9 @@ impl GeneralProblem<'_> {
     ) -> Option<(DVector<f64>, Vec<SpanMode>)> {
         let nw = self.wheels();
         let base = 4 * (nw - 1);
-        let (sink, ahead) = self.ruts_ahead(y, m);
-        let up: Vec<bool> = (0..nw)
-            .map(|i| {
-                let l = ahead[i];
-                !l.is_virgin() && sink[i] < l.zu && sink[i] - l.zb < near * l.zu
-            })
-            .collect();
-        if !up.iter().any(|&u| u) {
-            return None;
-        }
+        let (sink, ahead, _, up) = self.ruts_picked(y, m, |s, l| {
+            !l.is_virgin() && s < l.zu && s - l.zb < near * l.zu
+        })?;
         let mut y = y.clone();
         let mut modes = modes.to_vec();
         for i in 0..nw {
@@ -804,17 +811,9 @@ impl GeneralProblem<'_> {
     ) -> Option<(DVector<f64>, Vec<SpanMode>)> {
         let nw = self.wheels();
         let base = 4 * (nw - 1);
-        let (sink, ahead) = self.ruts_ahead(y, m);
-        let laws = self.laws(y, &sink, m);
-        let down: Vec<bool> = (0..nw)
-            .map(|i| {
-                let l = ahead[i];
-                !l.is_virgin() && sink[i] <= l.zb && l.zb - sink[i] < near * l.zu
-            })
-            .collect();
-        if !down.iter().any(|&d| d) {
-            return None;
-        }
+        let (_, ahead, laws, down) = self.ruts_picked(y, m, |s, l| {
+            !l.is_virgin() && s <= l.zb && l.zb - s < near * l.zu
+        })?;
         let mut y = y.clone();
         let mut modes = modes.to_vec();
         for i in 0..nw {
