@@ -585,9 +585,16 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
     while lam < 1.0 {
         let next = (lam + step).min(1.0);
         let p = GeneralProblem::new(track, layout.blend(&start, next), terrain)?;
-        let guess = match &prev {
-            Some((lp, yp)) => &y + (&y - yp) * ((next - lam) / (lam - lp)),
-            None => y.clone(),
+        // the secant prediction, and where a wheel is in the air the same with its sinkage
+        // read from the predicted hull (the secant's wheel in the air is a fallback's start)
+        let (guess, hull_read) = match &prev {
+            Some((lp, yp)) => {
+                let ratio = (next - lam) / (lam - lp);
+                let secant = &y + (&y - yp) * ratio;
+                let hull_read = p.air_wheels_from_hull(&secant, &y, yp, ratio);
+                (secant, hull_read)
+            }
+            None => (y.clone(), None),
         };
         // from the prediction, from the last layout's solution, and from the periodic start
         // itself (past a span's change of regime — a valley reaching the surface — the
@@ -595,24 +602,63 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
         // (near a lift-off the last solution unpredicted gets a short run and the periodic
         // start none: where the prediction and the start past the lift-off failed, a
         // shorter step is what helps)
-        let lift = p.lift_guess(&guess, &modes, LIFT_NEAR).or_else(|| {
-            // the unknowns extrapolate a sinkage like its logarithm, which never reaches the
-            // surface: a wheel whose sinkage extrapolated linearly in itself passes below it
-            // is about to lift
-            let (lp, yp) = prev.as_ref()?;
-            let linear = p.sinkages_extrapolated(&guess, &y, yp, (next - lam) / (lam - lp));
-            p.lift_guess(&linear, &modes, LIFT_NEAR)
-        });
+        let lift = prev
+            .as_ref()
+            .and_then(|(lp, yp)| {
+                // the unknowns extrapolate a sinkage like its logarithm, which never reaches
+                // the surface: a wheel whose sinkage extrapolated linearly in itself passes
+                // below it is about to lift (read first: a wheel already in the air would
+                // make the prediction's own guess, which misses the next one to lift)
+                let linear = p.sinkages_extrapolated(&guess, &y, yp, (next - lam) / (lam - lp));
+                p.lift_guess(&linear, &modes, LIFT_NEAR)
+            })
+            .or_else(|| p.lift_guess(&guess, &modes, LIFT_NEAR));
         let near_lift = lift.is_some();
         // (a start past the lift-off that is the prediction itself: tried already)
         let lift = lift.filter(|(yl, ml)| *yl != guess || *ml != modes);
-        let (first, lu_first) = p.run_lu(guess.clone(), modes.clone(), 30, carried.take());
-        let first_ok = first.is_ok();
-        let attempt = first
-            .or_else(|e| match lift {
-                // a wheel reaching the surface: start past it
-                Some((yl, ml)) => p.run(yl, ml, 30),
+        let lift_modes = lift.as_ref().map(|(_, m)| m.clone());
+        // a start past a wheel's lift-off that the last layout's modes do not read yet: run
+        // first where its residual is well below the prediction's (each failing run costs a
+        // difference Jacobian an iteration; two evaluations decide which to run first)
+        let lift_first = match &lift {
+            Some((yl, ml)) if *ml != modes => {
+                let worst = |y: &DVector<f64>, m: &[SpanMode]| {
+                    p.evaluate(y, m, None)
+                        .map_or(f64::INFINITY, |s| s.residual())
+                };
+                worst(yl, ml) < 0.5 * worst(&guess, &modes)
+            }
+            _ => false,
+        };
+        let mut lu_first = None;
+        let mut first_ok = false;
+        let mut predicted_run = |carried: Option<JacobianInverse>| {
+            let (out, lu) = p.run_lu(guess.clone(), modes.clone(), 30, carried);
+            first_ok = out.is_ok();
+            lu_first = lu;
+            out
+        };
+        let lift_run = |(yl, ml): (DVector<f64>, Vec<SpanMode>)| p.run(yl, ml, 30);
+        let carried_in = carried.take();
+        let mut predicted_runs = |carried| {
+            predicted_run(carried).or_else(|e| match &hull_read {
+                Some(g) => p.run(g.clone(), modes.clone(), 30),
                 None => Err(e),
+            })
+        };
+        let attempt = match lift {
+            Some(l) if lift_first => lift_run(l).or_else(|_| predicted_runs(carried_in)),
+            // a wheel reaching the surface: start past it
+            Some(l) => predicted_runs(carried_in).or_else(|_| lift_run(l)),
+            None => predicted_runs(carried_in),
+        };
+        let attempt = attempt
+            .or_else(|e| {
+                // a wheel in the air already: the next one inward may be lifting too
+                match p.next_lift_guess(hull_read.as_ref().unwrap_or(&guess), &modes) {
+                    Some(l) if lift_modes.as_ref() != Some(&l.1) => lift_run(l),
+                    _ => Err(e),
+                }
             })
             .or_else(|e| {
                 // (without a secant the prediction is the last solution: tried already)

@@ -828,6 +828,49 @@ impl<'a> GeneralProblem<'a> {
         let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
         let smax = sink.iter().cloned().fold(0.0, f64::max);
         let up: Vec<bool> = sink.iter().map(|&s| s < near * smax).collect();
+        self.lifted_at(y, modes, &up)
+    }
+
+    /// A start in which the wheels in the air at `y` and the next one inward of each lifted
+    /// end leave the terrain (the next wheel to lift where the last layout's wheels in the
+    /// air stay so); None where no end wheel is in the air or every wheel would be.
+    pub fn next_lift_guess(
+        &self,
+        y: &DVector<f64>,
+        modes: &[SpanMode],
+    ) -> Option<(DVector<f64>, Vec<SpanMode>)> {
+        let nw = self.wheels();
+        let base = 4 * (nw - 1);
+        let mut up: Vec<bool> = (0..nw).map(|i| self.sink_of(y[base + i]) <= 0.0).collect();
+        let first_in = up.iter().position(|&u| !u)?;
+        let last_in = up.iter().rposition(|&u| !u)?;
+        if first_in == 0 && last_in == nw - 1 {
+            return None;
+        }
+        if first_in > 0 {
+            up[first_in] = true;
+        }
+        if last_in < nw - 1 {
+            up[last_in] = true;
+        }
+        if up.iter().all(|&u| u) {
+            return None;
+        }
+        self.lifted_at(y, modes, &up)
+    }
+
+    /// `y` with the wheels `up` just above the surface (sinkage −|s|, at least 1e-3 of the
+    /// deepest), their spans read from their lifted ends.
+    fn lifted_at(
+        &self,
+        y: &DVector<f64>,
+        modes: &[SpanMode],
+        up: &[bool],
+    ) -> Option<(DVector<f64>, Vec<SpanMode>)> {
+        let nw = self.wheels();
+        let base = 4 * (nw - 1);
+        let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
+        let smax = sink.iter().cloned().fold(0.0, f64::max);
         if !up.iter().any(|&u| u) || smax <= 0.0 {
             return None;
         }
@@ -838,8 +881,39 @@ impl<'a> GeneralProblem<'a> {
                 y[base + i] = self.unknown_of_sink(-sink[i].abs().max(1e-3 * smax));
             }
         }
-        read_from_lifted_ends(&mut y, &mut modes, &up, &sink);
+        read_from_lifted_ends(&mut y, &mut modes, up, &sink);
         Some((y, modes))
+    }
+
+    /// The secant prediction `secant` (`ratio` × (y − prev) past `y`) with the sinkage of
+    /// each wheel in the air at either point read from the predicted hull instead; None where
+    /// no wheel is in the air. The unknown of a height above the surface (like −ln|s| there)
+    /// extrapolates it geometrically; the wheel's spring compression is extrapolated instead
+    /// (constant with a rigid suspension, smooth with springs).
+    pub(super) fn air_wheels_from_hull(
+        &self,
+        secant: &DVector<f64>,
+        y: &DVector<f64>,
+        prev: &DVector<f64>,
+        ratio: f64,
+    ) -> Option<DVector<f64>> {
+        let nw = self.wheels();
+        let base = 4 * (nw - 1);
+        let r = self.track.road_wheel_radius;
+        let half = 0.5 * self.track.road_wheel_span;
+        // the compression at station x_i: heave + slope (L/2 − x_i) − s_i (§11.2)
+        let hull = |v: &DVector<f64>, x: f64| r * v[base + nw] + v[base + nw + 1] * (half - x);
+        let mut out = None;
+        for i in 0..nw {
+            let (s, sp) = (self.sink_of(y[base + i]), self.sink_of(prev[base + i]));
+            if s <= 0.0 || sp <= 0.0 {
+                let x = self.layout.stations[i];
+                let (c, cp) = (hull(y, x) - s, hull(prev, x) - sp);
+                let v = out.get_or_insert_with(|| secant.clone());
+                v[base + i] = self.unknown_of_sink(hull(secant, x) - (c + (c - cp) * ratio));
+            }
+        }
+        out
     }
 
     /// `guess` with its wheel sinkages replaced by the linear extrapolation s + (s − s_prev)
