@@ -720,6 +720,30 @@ impl GeneralProblem<'_> {
     /// carries from another share of the memory (another z_b) can put the junction above
     /// the rebounded surface, where a valley cannot begin. Such a junction is moved to half
     /// the wheel's depth below z_b (none is moved where the wheel itself is above z_b).
+    /// `y` with each wheel no deeper than the rut the wheels ahead left (their largest
+    /// sinkage z_u rebounded to z_b: on the reloading line it would carry nothing) started
+    /// halfway down that line, at (z_b + z_u)/2 — the static solution's rear wheels, which
+    /// sink less than the front ones on virgin terrain; None where no wheel is.
+    pub(super) fn into_the_rut(&self, y: &DVector<f64>, m: &Memory) -> Option<DVector<f64>> {
+        let nw = self.wheels();
+        let base = 4 * (nw - 1);
+        let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
+        let laws = self.laws(y, &sink, m);
+        let mut out = None;
+        for i in 0..nw {
+            // (the law on the side the terrain comes from)
+            let ahead = match m.front {
+                Front::Sprocket => laws.wheels[i].0,
+                Front::Idler => laws.wheels[i].1,
+            };
+            if !ahead.is_virgin() && sink[i] <= ahead.zb {
+                let v = out.get_or_insert_with(|| y.clone());
+                v[base + i] = self.unknown_of_sink(0.5 * (ahead.zb + ahead.zu));
+            }
+        }
+        out
+    }
+
     pub(super) fn admissible_start(&self, y: &DVector<f64>, m: &Memory) -> DVector<f64> {
         let nw = self.wheels();
         let base = 4 * (nw - 1);
@@ -1015,9 +1039,18 @@ pub fn solve_memory(
             }
             _ => Err(e),
         };
+        let into_rut = p.into_the_rut(&guess, &here).map(|g| {
+            let g = p.admissible_start(&g, &here);
+            g
+        });
         let attempt = p
             .run(guess, modes.clone(), 30)
             .or_else(go_on)
+            .or_else(|e| match into_rut {
+                // a wheel above the rut ahead of it: started in it
+                Some(g) => p.run(g, modes.clone(), 30).or_else(go_on),
+                None => Err(e),
+            })
             .or_else(|e| match lift {
                 // a wheel rising out of the rut ahead of it: start past it
                 Some((yl, ml)) => p.run(yl, ml, 30).or_else(go_on),
