@@ -724,7 +724,7 @@ impl GeneralProblem<'_> {
     /// sinkage z_u rebounded to z_b: on the reloading line it would carry nothing) started
     /// halfway down that line, at (z_b + z_u)/2 — the static solution's rear wheels, which
     /// sink less than the front ones on virgin terrain; None where no wheel is.
-    pub(super) fn into_the_rut(&self, y: &DVector<f64>, m: &Memory) -> Option<DVector<f64>> {
+    pub(super) fn started_in_the_rut(&self, y: &DVector<f64>, m: &Memory) -> Option<DVector<f64>> {
         let nw = self.wheels();
         let base = 4 * (nw - 1);
         let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
@@ -1039,10 +1039,9 @@ pub fn solve_memory(
             }
             _ => Err(e),
         };
-        let into_rut = p.into_the_rut(&guess, &here).map(|g| {
-            let g = p.admissible_start(&g, &here);
-            g
-        });
+        let into_rut = p
+            .started_in_the_rut(&guess, &here)
+            .map(|g| p.admissible_start(&g, &here));
         let attempt = p
             .run(guess, modes.clone(), 30)
             .or_else(go_on)
