@@ -94,6 +94,26 @@ pub fn small_cosh(x: f64) -> f64 {
                     + z * (1.0 / 40_320.0 + z * (1.0 / 3_628_800.0 + z / 479_001_600.0)))))
 }
 
+/// sinh x from one exponential, (e^x − e^−x)/2, where |x| ≥ 1/2 (the difference loses at
+/// most a bit there; libm's `sinh` goes through `expm1`, several times the instructions);
+/// libm's below.
+#[inline]
+pub fn sinh_fast(x: f64) -> f64 {
+    if x.abs() < 0.5 {
+        x.sinh()
+    } else {
+        let e = x.exp();
+        0.5 * (e - 1.0 / e)
+    }
+}
+
+/// cosh x from one exponential, (e^x + e^−x)/2 (no cancellation anywhere).
+#[inline]
+pub fn cosh_fast(x: f64) -> f64 {
+    let e = x.exp();
+    0.5 * (e + 1.0 / e)
+}
+
 /// sinh(x)/x − 1 to full relative precision (the series below |x| = 1).
 #[inline]
 pub fn sinhc_m1(x: f64) -> f64 {
@@ -222,6 +242,23 @@ pub fn richardson<E>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The one-exponential sinh and cosh agree with libm's to a few ulp over the range the
+    /// memory's line branches and the sinkage unknowns use (and sinh is libm's below 1/2).
+    #[test]
+    fn sinh_and_cosh_from_one_exponential_match_libm() {
+        let mut worst: f64 = 0.0;
+        for i in -40_000..=40_000 {
+            let x = 700.0 * (i as f64 / 40_000.0).powi(3);
+            worst = worst.max((sinh_fast(x) / x.sinh() - 1.0).abs());
+            worst = worst.max((cosh_fast(x) / x.cosh() - 1.0).abs());
+        }
+        assert!(worst < 1e-15, "{worst:e}");
+        assert_eq!(sinh_fast(0.0), 0.0);
+        assert_eq!(sinh_fast(0.3), 0.3f64.sinh());
+        assert_eq!(sinh_fast(-0.49), (-0.49f64).sinh());
+        assert_eq!(cosh_fast(0.0), 1.0);
+    }
 
     /// Richardson's derivative is exact for polynomials up to degree 4 (to round-off) and
     /// fourth order beyond; the step scale caps the largest ratio and keeps small steps.

@@ -15,7 +15,7 @@
 
 use super::*;
 use crate::error::{Error, Result};
-use crate::numerics::x_minus_sin;
+use crate::numerics::{cosh_fast, sinh_fast, x_minus_sin};
 use crate::params::{Terrain, TrackSystem};
 use crate::section::Wheel;
 
@@ -331,7 +331,7 @@ pub(super) fn branch(
             u2,
             |u| (u * u + d0 * d0).sqrt().clamp(1e-3, 1.5),
             |u| {
-                let w = if hyp { wa * u.sinh() } else { wa * u.cosh() };
+                let w = wa * if hyp { sinh_fast(u) } else { cosh_fast(u) };
                 let w2 = w * w;
                 [w2 / ((1.0 + w2).sqrt() + 1.0)]
             },
@@ -808,14 +808,52 @@ impl GeneralProblem<'_> {
                 out[4 * j + 3] = y[4 * j + 3];
                 continue;
             }
+            // regula falsi with the Illinois halving where both ends have values, bisection
+            // where the shallow end has none (outside the domain)
+            let (mut f_lo, mut f_hi) = (f_lo, f_hi);
+            let mut kept = 0;
             for _ in 0..60 {
-                let mid = 0.5 * (lo + hi);
+                if hi - lo <= 1e-12 * (1.0 + lo.abs()) {
+                    break;
+                }
+                let mid = match f_hi {
+                    Some(fh) if fh < 0.0 => {
+                        let m = (lo * fh - hi * f_lo) / (fh - f_lo);
+                        if m > lo && m < hi {
+                            m
+                        } else {
+                            0.5 * (lo + hi)
+                        }
+                    }
+                    _ => 0.5 * (lo + hi),
+                };
                 match ext(mid, &mut out) {
-                    Some(f) if f > 0.0 => lo = mid,
-                    _ => hi = mid,
+                    Some(f) if f > 0.0 => {
+                        (lo, f_lo) = (mid, f);
+                        if kept == 1 {
+                            f_hi = f_hi.map(|v| 0.5 * v);
+                        }
+                        kept = 1;
+                    }
+                    Some(f) if f < 0.0 => {
+                        (hi, f_hi) = (mid, Some(f));
+                        if kept == -1 {
+                            f_lo *= 0.5;
+                        }
+                        kept = -1;
+                    }
+                    Some(_) => {
+                        (lo, hi) = (mid, mid);
+                    }
+                    None => {
+                        (hi, f_hi, kept) = (mid, None, 0);
+                    }
                 }
             }
-            out[4 * j + 3] = lo;
+            out[4 * j + 3] = match f_hi {
+                Some(fh) if fh.abs() < f_lo.abs() => hi,
+                _ => lo,
+            };
         }
         out
     }

@@ -5,7 +5,7 @@ use nalgebra::DVector;
 
 use super::*;
 use crate::error::Result;
-use crate::numerics::{pw, x_minus_sin};
+use crate::numerics::{pw, sinh_fast, x_minus_sin};
 use crate::params::{Terrain, TrackSystem};
 use crate::section::Wheel;
 use crate::solve::{self};
@@ -81,13 +81,7 @@ impl<'a> GeneralProblem<'a> {
     /// The wheel sinkage an unknown stands for, m.
     #[inline]
     pub(super) fn sink_of(&self, y: f64) -> f64 {
-        if y.abs() < 0.5 {
-            self.s_ref * y.sinh()
-        } else {
-            // one exponential: sinh y = (e^y − e^−y) / 2, no cancellation for |y| ≥ 1/2
-            let e = y.exp();
-            0.5 * self.s_ref * (e - 1.0 / e)
-        }
+        self.s_ref * sinh_fast(y)
     }
 
     /// The scale of this problem's sinkage unknowns, m (it follows the terrain's k).
