@@ -31,7 +31,7 @@ use crate::error::{Error, Result};
 use crate::numerics::pw;
 use crate::params::TrackSystem;
 use crate::quadrature::gl16;
-use crate::section::{length_excess, shape_integral};
+use crate::section::{length_excess, length_excess_d, shape_integral, shape_integral_dlq};
 use crate::suspension::SuspensionState;
 
 /// What the general model adds to a track system: where the CG is, where the road wheels
@@ -354,10 +354,14 @@ struct SpanKey {
     bits: [u64; 7],
 }
 
-/// The span elements computed in one Jacobian, by their inputs, with the station they
-/// were computed at.
+/// What one Jacobian's columns reuse: the span elements computed, by their inputs, with
+/// the station they were computed at; and each valley span's halves modelled at the base
+/// (its columns read them to first order instead of running the quadrature again).
 #[derive(Default)]
-struct SpanMemo(Vec<(SpanKey, (Span, [f64; 3]), f64)>);
+struct SpanMemo {
+    spans: Vec<(SpanKey, (Span, [f64; 3]), f64)>,
+    models: Vec<Option<[HalfModel; 2]>>,
+}
 
 /// One span's solved shape.
 #[derive(Debug, Clone, Copy)]
@@ -696,6 +700,30 @@ fn from_surface(n: f64, c: f64, a: f64, z: f64) -> (f64, f64) {
 /// ∫_{z_m}^{z} (u^{n+1} − C)^{−1/2} du and the length excess over the same part, for
 /// C = z_m^{n+1} > 0 or C = 0 (the surface, n < 1), with A = sqrt((n+1)H/(2k)).
 fn valley_half(n: f64, c: f64, a: f64, z: f64) -> Option<(f64, f64)> {
+    let (lq, cc) = half_variables(n, c, a, z)?;
+    half_of(n, z, shape_integral(n, lq), length_excess(n, lq, cc))
+}
+
+/// A valley half's integrals at one point with their partial derivatives in ln q and in
+/// c = A / z^{(n+1)/2} — the shape's I in closed form ([`shape_integral_dlq`]), the length
+/// excess's Ê on its own nodes ([`length_excess_d`]) — for the difference Jacobian, whose
+/// columns move a half by ~1e-7 relative: read to first order there ([`valley_half_near`]),
+/// the quadrature's value and its derivative exact to O(step²), without running the rules.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct HalfModel {
+    lq: f64,
+    cc: f64,
+    i: f64,
+    i_lq: f64,
+    e: f64,
+    e_lq: f64,
+    e_cc: f64,
+}
+
+/// The variables of a valley half: ln q (−∞ on the surface) and c; None outside the half's
+/// domain (as [`valley_half`]).
+#[inline]
+fn half_variables(n: f64, c: f64, a: f64, z: f64) -> Option<(f64, f64)> {
     let np1 = n + 1.0;
     let lq = if c == 0.0 {
         f64::NEG_INFINITY
@@ -705,15 +733,61 @@ fn valley_half(n: f64, c: f64, a: f64, z: f64) -> Option<(f64, f64)> {
     if lq > 0.0 || (c == 0.0 && n >= 1.0) {
         return None;
     }
-    let lq = lq.min(0.0);
-    let shape = pw(z, 0.5 * (1.0 - n)) * shape_integral(n, lq);
-    let cc = a / pw(z, 0.5 * np1);
-    let excess = z * length_excess(n, lq, cc);
-    if shape.is_finite() && excess.is_finite() {
-        Some((shape, excess))
+    Some((lq.min(0.0), a / pw(z, 0.5 * np1)))
+}
+
+/// The shape and excess of a half from its I and Ê at z.
+#[inline]
+fn half_of(n: f64, z: f64, i: f64, e: f64) -> Option<(f64, f64)> {
+    let shape = pw(z, 0.5 * (1.0 - n)) * i;
+    let excess = z * e;
+    (shape.is_finite() && excess.is_finite()).then_some((shape, excess))
+}
+
+/// [`valley_half`]'s model at (c, a, z).
+pub(super) fn valley_half_model(n: f64, c: f64, a: f64, z: f64) -> Option<HalfModel> {
+    let (lq, cc) = half_variables(n, c, a, z)?;
+    let i = shape_integral(n, lq);
+    let [e, e_lq, e_cc] = length_excess_d(n, lq, cc);
+    let m = HalfModel {
+        lq,
+        cc,
+        i,
+        i_lq: shape_integral_dlq(n, lq, i),
+        e,
+        e_lq,
+        e_cc,
+    };
+    [m.i, m.i_lq, m.e, m.e_lq, m.e_cc]
+        .iter()
+        .all(|v| v.is_finite())
+        .then_some(m)
+}
+
+/// [`valley_half`] at (c, a, z) read from a model at a nearby point, to first order in
+/// (ln q, c); None outside the half's domain, or where the point leaves the model's
+/// surface or valley (ln q finite at one, −∞ at the other).
+pub(super) fn valley_half_near(
+    m: &HalfModel,
+    n: f64,
+    c: f64,
+    a: f64,
+    z: f64,
+) -> Option<(f64, f64)> {
+    let (lq, cc) = half_variables(n, c, a, z)?;
+    let dlq = if m.lq == f64::NEG_INFINITY {
+        if lq != f64::NEG_INFINITY {
+            return None;
+        }
+        0.0
     } else {
-        None
-    }
+        if lq == f64::NEG_INFINITY {
+            return None;
+        }
+        lq - m.lq
+    };
+    let dcc = cc - m.cc;
+    half_of(n, z, m.i + m.i_lq * dlq, m.e + m.e_lq * dlq + m.e_cc * dcc)
 }
 
 #[cfg(test)]
@@ -828,6 +902,95 @@ mod tests {
             assert!((a.x_r - b.x_r).abs() <= 1e-14 * t.road_wheel_span, "{j}");
         }
         // every span alike: computed once
-        assert_eq!(memo.0.len(), 1);
+        assert_eq!(memo.spans.len(), 1);
+    }
+
+    /// A valley half read from its model at a nearby point is the quadrature's value to
+    /// second order: the error falls fourfold as the displacement halves, and at the
+    /// Jacobian's steps (~1e-7 relative) it is ~1e-14–1e-13; at the model's own point it is
+    /// the value itself.
+    #[test]
+    fn valley_half_model_is_second_order() {
+        for &(n, c_rel, a, z) in &[
+            (0.8, 0.3, 0.05, 0.04f64),
+            (1.0, 0.9, 0.2, 0.1),
+            (0.3, 0.01, 0.02, 0.2),
+            (1.6, 0.6, 0.3, 0.004),
+            (0.5, 0.0, 0.1, 0.05),
+        ] {
+            let c = c_rel * z.powf(n + 1.0);
+            let m = valley_half_model(n, c, a, z).unwrap();
+            let exact = valley_half(n, c, a, z).unwrap();
+            assert_eq!(valley_half_near(&m, n, c, a, z).unwrap(), exact);
+            let err = |d: f64| {
+                let (cd, ad, zd) = (c * (1.0 + d), a * (1.0 - d), z * (1.0 + 0.7 * d));
+                let (g, e) = valley_half(n, cd, ad, zd).unwrap();
+                let (gn, en) = valley_half_near(&m, n, cd, ad, zd).unwrap();
+                ((gn - g) / g).abs().max(((en - e) / e).abs())
+            };
+            let (e1, e2) = (err(1e-3), err(5e-4));
+            assert!(
+                e1 > 0.0 && (3.0..5.0).contains(&(e1 / e2)),
+                "{n}: {e1:e} {e2:e}"
+            );
+            // (a shallow valley's I has a large second derivative: 1.6e-13 at n = 1, q near
+            // 1 — the forward difference's own truncation error over the same step)
+            assert!(err(1e-7) < 1e-12, "{n}: {:e}", err(1e-7));
+            // (the surface stays the surface: a valley point is not read from its model)
+            if c == 0.0 {
+                assert!(valley_half_near(&m, n, 1e-9, a, z).is_none());
+            }
+        }
+    }
+
+    /// The difference Jacobian whose valley columns read the halves' models agrees with
+    /// central differences of whole evaluations, on a tilted hull over valleys, over
+    /// spans on the surface (n < 1) and with wheels in the air (spans not modelled).
+    #[test]
+    fn jacobian_with_modelled_halves_matches_central_differences() {
+        for &(v, k, n, cg) in &[
+            ("I", 2000.0, 1.0, 0.3),
+            ("II", 1578.0, 0.13, -0.4),
+            ("I", 1523.0, 0.7, 1.35),
+            ("IV", 700.0, 1.3, 0.5),
+        ] {
+            let t = crate::presets::paper_vehicle(v).unwrap();
+            let terrain = Terrain { k, n };
+            let layout = Layout::new(&t, cg, None, None).unwrap();
+            let sol = solve_general(&t, &layout, terrain).unwrap();
+            let p = GeneralProblem::new(&t, layout, terrain).unwrap();
+            let (y, modes) = (&sol.unknowns, &sol.modes);
+            let st = p.evaluate(y, modes, None).unwrap();
+            let modelled = p
+                .parts(y, modes, Some(st.ends))
+                .unwrap()
+                .spans
+                .iter()
+                .filter(|(s, _)| p.span_models(s).is_some())
+                .count();
+            assert!(modelled > 0, "{v}");
+            let jac = p.jacobian(y, modes, &st).unwrap();
+            let scale = Some(st.length_scale);
+            let at = |yp: &DVector<f64>| {
+                p.terms(&p.parts(yp, modes, Some(st.ends)).unwrap(), scale)
+                    .f
+            };
+            for c in 0..y.len() {
+                let h = 1e-5 * (1.0 + y[c].abs());
+                let (mut yp, mut ym) = (y.clone(), y.clone());
+                yp[c] += h;
+                ym[c] -= h;
+                let col = (at(&yp) - at(&ym)) / (2.0 * h);
+                for r in 0..y.len() {
+                    let tol = 2e-5 * (1.0 + col[r].abs());
+                    assert!(
+                        (jac[(r, c)] - col[r]).abs() <= tol,
+                        "{v} cg {cg}: row {r} column {c}: {} {}",
+                        jac[(r, c)],
+                        col[r]
+                    );
+                }
+            }
+        }
     }
 }

@@ -30,7 +30,17 @@ impl GeneralProblem<'_> {
         let mut yp = y.clone();
         // one working copy, perturbed in place and restored from `base` after each column
         let mut work = base.clone();
-        let mut memo = SpanMemo::default();
+        let mut memo = SpanMemo {
+            spans: Vec::new(),
+            models: if self.layout.memory.is_none() {
+                base.spans
+                    .iter()
+                    .map(|(s, _)| self.span_models(s))
+                    .collect()
+            } else {
+                Vec::new()
+            },
+        };
         // under the terrain's memory a law follows every wheel ahead: each column evaluates
         // the laws afresh and the elements whose inputs they changed
         let memory = self.layout.memory;

@@ -203,7 +203,7 @@ impl<'a> GeneralProblem<'a> {
     /// [`GeneralProblem::span_element`] through a memo of the element's inputs (its four
     /// unknowns, end sinkages, spacing and mode): spans alike — every span of the periodic
     /// start a cold solve begins from — are computed once a Jacobian, the copies moved to
-    /// their stations.
+    /// their stations; a span whose valley halves the memo models is read from them.
     pub(super) fn span_element_memo(
         &self,
         j: usize,
@@ -212,6 +212,9 @@ impl<'a> GeneralProblem<'a> {
         mode: SpanMode,
         memo: &mut SpanMemo,
     ) -> Option<(Span, [f64; 3])> {
+        if let Some(Some(m)) = memo.models.get(j) {
+            return self.span_element_with(j, y, sink, mode, Some(m));
+        }
         let xs = &self.layout.stations;
         let key = SpanKey {
             mode,
@@ -225,7 +228,7 @@ impl<'a> GeneralProblem<'a> {
                 (xs[j + 1] - xs[j]).to_bits(),
             ],
         };
-        if let Some((_, (span, f), x0)) = memo.0.iter().find(|(k, _, _)| *k == key) {
+        if let Some((_, (span, f), x0)) = memo.spans.iter().find(|(k, _, _)| *k == key) {
             let shift = xs[j] - x0;
             let mut span = *span;
             span.x_l += shift;
@@ -233,7 +236,7 @@ impl<'a> GeneralProblem<'a> {
             return Some((span, *f));
         }
         let out = self.span_element(j, y, sink, mode)?;
-        memo.0.push((key, out, xs[j]));
+        memo.spans.push((key, out, xs[j]));
         Some(out)
     }
 
@@ -243,6 +246,34 @@ impl<'a> GeneralProblem<'a> {
         y: &DVector<f64>,
         sink: &[f64],
         mode: SpanMode,
+    ) -> Option<(Span, [f64; 3])> {
+        self.span_element_with(j, y, sink, mode, None)
+    }
+
+    /// The models of a span's valley halves at its state (for the difference Jacobian's
+    /// columns, [`GeneralProblem::span_element_with`]); None for a span of another regime
+    /// or under a law with memory.
+    pub(super) fn span_models(&self, s: &Span) -> Option<[HalfModel; 2]> {
+        if !s.law.is_virgin() || !matches!(s.regime, Regime::Valley | Regime::Surface) {
+            return None;
+        }
+        let (k, n) = (self.terrain.k, self.terrain.n);
+        let a = ((n + 1.0) * s.h / (2.0 * k)).sqrt();
+        Some([
+            valley_half_model(n, s.c, a, s.z_l)?,
+            valley_half_model(n, s.c, a, s.z_r)?,
+        ])
+    }
+
+    /// [`GeneralProblem::span_element`], its valley halves read from `models` (the span's
+    /// at a nearby state, to first order) where given.
+    pub(super) fn span_element_with(
+        &self,
+        j: usize,
+        y: &DVector<f64>,
+        sink: &[f64],
+        mode: SpanMode,
+        models: Option<&[HalfModel; 2]>,
     ) -> Option<(Span, [f64; 3])> {
         let (k, n) = (self.terrain.k, self.terrain.n);
         let np1 = n + 1.0;
@@ -274,13 +305,18 @@ impl<'a> GeneralProblem<'a> {
         let anchored =
             |t: f64, c: f64, p: f64| (a2 * t * t + c - p) / (a2 * t * t + c.abs() + p).max(1e-300);
         let mut air = 0.0;
+        // the left (0) or right (1) valley half at (c, z)
+        let half = |side: usize, c: f64, z: f64| match models {
+            Some(m) => valley_half_near(&m[side], n, c, a, z),
+            None => valley_half(n, c, a, z),
+        };
         let (regime, c, flat, extent, excess, f_a, f_b) = match mode {
             SpanMode::Surface => {
                 if phi_l < 0.0 || phi_r < 0.0 || n >= 1.0 {
                     return None;
                 }
-                let (gl, el) = valley_half(n, 0.0, a, z_l)?;
-                let (gr, er) = valley_half(n, 0.0, a, z_r)?;
+                let (gl, el) = half(0, 0.0, z_l)?;
+                let (gr, er) = half(1, 0.0, z_r)?;
                 let fa = tangency(tl, 0.0, pl);
                 let fb = tangency(tr, 0.0, pr);
                 (
@@ -317,8 +353,8 @@ impl<'a> GeneralProblem<'a> {
                     if lifted || c.is_nan() || c <= 0.0 {
                         return None;
                     }
-                    let (gl, el) = valley_half(n, c, a, z_l)?;
-                    let (gr, er) = valley_half(n, c, a, z_r)?;
+                    let (gl, el) = half(0, c, z_l)?;
+                    let (gr, er) = half(1, c, z_r)?;
                     (Regime::Valley, c, 0.0, a * (gl + gr), el + er, fa, fb)
                 } else if phi_l < 0.0 && phi_r < 0.0 {
                     return None;
