@@ -715,11 +715,6 @@ impl GeneralProblem<'_> {
 }
 
 impl GeneralProblem<'_> {
-    /// `y` with every valley's junctions moved into the terrain: under a stiff unloading
-    /// line the rut behind a wheel rebounds by p_u/k_u only, so a junction angle a start
-    /// carries from another share of the memory (another z_b) can put the junction above
-    /// the rebounded surface, where a valley cannot begin. Such a junction is moved to half
-    /// the wheel's depth below z_b (none is moved where the wheel itself is above z_b).
     /// `y` with each wheel no deeper than the rut the wheels ahead left (their largest
     /// sinkage z_u rebounded to z_b: on the reloading line it would carry nothing) started
     /// halfway down that line, at (z_b + z_u)/2 — the static solution's rear wheels, which
@@ -744,6 +739,11 @@ impl GeneralProblem<'_> {
         out
     }
 
+    /// `y` with every valley's junctions moved into the terrain: under a stiff unloading
+    /// line the rut behind a wheel rebounds by p_u/k_u only, so a junction angle a start
+    /// carries from another share of the memory (another z_b) can put the junction above
+    /// the rebounded surface, where a valley cannot begin. Such a junction is moved to half
+    /// the wheel's depth below z_b (none is moved where the wheel itself is above z_b).
     pub(super) fn admissible_start(&self, y: &DVector<f64>, m: &Memory) -> DVector<f64> {
         let nw = self.wheels();
         let base = 4 * (nw - 1);
