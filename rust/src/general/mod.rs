@@ -744,11 +744,18 @@ fn half_of(n: f64, z: f64, i: f64, e: f64) -> Option<(f64, f64)> {
     (shape.is_finite() && excess.is_finite()).then_some((shape, excess))
 }
 
-/// [`valley_half`]'s model at (c, a, z).
-pub(super) fn valley_half_model(n: f64, c: f64, a: f64, z: f64) -> Option<HalfModel> {
+/// [`valley_half`] at (c, a, z), and its model there where its derivatives are finite
+/// (the same integrals: the value is [`valley_half`]'s to the bit).
+pub(super) fn valley_half_modelled(
+    n: f64,
+    c: f64,
+    a: f64,
+    z: f64,
+) -> Option<((f64, f64), Option<HalfModel>)> {
     let (lq, cc) = half_variables(n, c, a, z)?;
     let i = shape_integral(n, lq);
     let [e, e_lq, e_cc] = length_excess_d(n, lq, cc);
+    let value = half_of(n, z, i, e)?;
     let m = HalfModel {
         lq,
         cc,
@@ -758,10 +765,19 @@ pub(super) fn valley_half_model(n: f64, c: f64, a: f64, z: f64) -> Option<HalfMo
         e_lq,
         e_cc,
     };
-    [m.i, m.i_lq, m.e, m.e_lq, m.e_cc]
-        .iter()
-        .all(|v| v.is_finite())
-        .then_some(m)
+    let finite = [m.i_lq, m.e_lq, m.e_cc].iter().all(|v| v.is_finite());
+    Some((value, finite.then_some(m)))
+}
+
+/// How a span's valley halves are integrated.
+#[derive(Clone, Copy)]
+pub(super) enum Halves<'m> {
+    /// By the quadrature.
+    Integrate,
+    /// Read to first order from their models at a nearby state (a Jacobian's column).
+    Read(&'m [HalfModel; 2]),
+    /// By the quadrature, their models kept (a Jacobian's base).
+    Record(&'m std::cell::Cell<[Option<HalfModel>; 2]>),
 }
 
 /// [`valley_half`] at (c, a, z) read from a model at a nearby point, to first order in
@@ -919,8 +935,10 @@ mod tests {
             (0.5, 0.0, 0.1, 0.05),
         ] {
             let c = c_rel * z.powf(n + 1.0);
-            let m = valley_half_model(n, c, a, z).unwrap();
+            let (value, m) = valley_half_modelled(n, c, a, z).unwrap();
+            let m = m.unwrap();
             let exact = valley_half(n, c, a, z).unwrap();
+            assert_eq!(value, exact);
             assert_eq!(valley_half_near(&m, n, c, a, z).unwrap(), exact);
             let err = |d: f64| {
                 let (cd, ad, zd) = (c * (1.0 + d), a * (1.0 - d), z * (1.0 + 0.7 * d));
@@ -961,16 +979,14 @@ mod tests {
             let p = GeneralProblem::new(&t, layout, terrain).unwrap();
             let (y, modes) = (&sol.unknowns, &sol.modes);
             let st = p.evaluate(y, modes, None).unwrap();
-            let modelled = p
-                .parts(y, modes, Some(st.ends))
-                .unwrap()
-                .spans
-                .iter()
-                .filter(|(s, _)| p.span_models(s).is_some())
-                .count();
+            let scale = Some(st.length_scale);
+            // the base that records the models is the plain evaluation, bit for bit
+            let (recorded, models) = p.parts_with(y, modes, Some(st.ends), true).unwrap();
+            let plain = p.parts(y, modes, Some(st.ends)).unwrap();
+            assert_eq!(p.terms(&recorded, scale).f, p.terms(&plain, scale).f, "{v}");
+            let modelled = models.iter().filter(|m| m.is_some()).count();
             assert!(modelled > 0, "{v}");
             let jac = p.jacobian(y, modes, &st).unwrap();
-            let scale = Some(st.length_scale);
             let at = |yp: &DVector<f64>| {
                 p.terms(&p.parts(yp, modes, Some(st.ends)).unwrap(), scale)
                     .f

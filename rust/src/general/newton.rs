@@ -24,7 +24,8 @@ impl GeneralProblem<'_> {
     ) -> Option<DMatrix<f64>> {
         let m = y.len();
         let scale = Some(st.length_scale);
-        let base = self.parts(y, modes, Some(st.ends))?;
+        // (each valley span's halves modelled on the way: its columns read them)
+        let (base, models) = self.parts_with(y, modes, Some(st.ends), true)?;
         let f0 = self.terms(&base, scale).f;
         let mut jac = DMatrix::zeros(m, m);
         let mut yp = y.clone();
@@ -32,14 +33,7 @@ impl GeneralProblem<'_> {
         let mut work = base.clone();
         let mut memo = SpanMemo {
             spans: Vec::new(),
-            models: if self.layout.memory.is_none() {
-                base.spans
-                    .iter()
-                    .map(|(s, _)| self.span_models(s))
-                    .collect()
-            } else {
-                Vec::new()
-            },
+            models,
         };
         // under the terrain's memory a law follows every wheel ahead: each column evaluates
         // the laws afresh and the elements whose inputs they changed

@@ -165,20 +165,44 @@ impl<'a> GeneralProblem<'a> {
         modes: &[SpanMode],
         ends_start: Option<SuspensionState>,
     ) -> Option<Parts> {
+        self.parts_with(y, modes, ends_start, false).map(|(p, _)| p)
+    }
+
+    /// [`GeneralProblem::parts`], with each span's valley halves' models where `record`
+    /// (a Jacobian's base: its columns read them, [`Halves::Read`]); None for a span of
+    /// another regime or under a law with memory.
+    pub(super) fn parts_with(
+        &self,
+        y: &DVector<f64>,
+        modes: &[SpanMode],
+        ends_start: Option<SuspensionState>,
+        record: bool,
+    ) -> Option<(Parts, Vec<Option<[HalfModel; 2]>>)> {
         let ns = self.wheels() - 1;
         let (sink, heave, slope) = self.hull_unknowns(y)?;
         let laws = self.layout.memory.map(|m| self.laws(y, &sink, &m));
-        let spans = modes
-            .iter()
-            .take(ns)
-            .enumerate()
-            .map(|(j, &mode)| match &laws {
+        let mut models = Vec::new();
+        let mut spans = Vec::with_capacity(ns);
+        for (j, &mode) in modes.iter().take(ns).enumerate() {
+            spans.push(match &laws {
                 Some(l) if !l.spans[j].is_virgin() => {
-                    self.memory_span(j, y, &sink, mode, l.spans[j])
+                    if record {
+                        models.push(None);
+                    }
+                    self.memory_span(j, y, &sink, mode, l.spans[j])?
                 }
-                _ => self.span_element(j, y, &sink, mode),
-            })
-            .collect::<Option<Vec<_>>>()?;
+                _ if record => {
+                    let kept = std::cell::Cell::new([None, None]);
+                    let out = self.span_element_with(j, y, &sink, mode, Halves::Record(&kept))?;
+                    models.push(match kept.get() {
+                        [Some(a), Some(b)] => Some([a, b]),
+                        _ => None,
+                    });
+                    out
+                }
+                _ => self.span_element(j, y, &sink, mode)?,
+            });
+        }
         let wheels = sink
             .iter()
             .enumerate()
@@ -188,7 +212,7 @@ impl<'a> GeneralProblem<'a> {
             })
             .collect::<Option<Vec<_>>>()?;
         let ends = self.ends_element(&sink, heave, slope, &spans, &wheels, ends_start)?;
-        Some(Parts {
+        let parts = Parts {
             laws: laws.map_or_else(Vec::new, |l| l.wheels),
             spans,
             wheels,
@@ -196,7 +220,8 @@ impl<'a> GeneralProblem<'a> {
             sink,
             heave,
             slope,
-        })
+        };
+        Some((parts, models))
     }
 
     /// Span j: its shape and its three residuals (two tangencies, the extent).
@@ -213,7 +238,7 @@ impl<'a> GeneralProblem<'a> {
         memo: &mut SpanMemo,
     ) -> Option<(Span, [f64; 3])> {
         if let Some(Some(m)) = memo.models.get(j) {
-            return self.span_element_with(j, y, sink, mode, Some(m));
+            return self.span_element_with(j, y, sink, mode, Halves::Read(m));
         }
         let xs = &self.layout.stations;
         let key = SpanKey {
@@ -247,33 +272,18 @@ impl<'a> GeneralProblem<'a> {
         sink: &[f64],
         mode: SpanMode,
     ) -> Option<(Span, [f64; 3])> {
-        self.span_element_with(j, y, sink, mode, None)
+        self.span_element_with(j, y, sink, mode, Halves::Integrate)
     }
 
-    /// The models of a span's valley halves at its state (for the difference Jacobian's
-    /// columns, [`GeneralProblem::span_element_with`]); None for a span of another regime
-    /// or under a law with memory.
-    pub(super) fn span_models(&self, s: &Span) -> Option<[HalfModel; 2]> {
-        if !s.law.is_virgin() || !matches!(s.regime, Regime::Valley | Regime::Surface) {
-            return None;
-        }
-        let (k, n) = (self.terrain.k, self.terrain.n);
-        let a = ((n + 1.0) * s.h / (2.0 * k)).sqrt();
-        Some([
-            valley_half_model(n, s.c, a, s.z_l)?,
-            valley_half_model(n, s.c, a, s.z_r)?,
-        ])
-    }
-
-    /// [`GeneralProblem::span_element`], its valley halves read from `models` (the span's
-    /// at a nearby state, to first order) where given.
+    /// [`GeneralProblem::span_element`] with its valley halves integrated, read from their
+    /// models or recorded as `halves` says.
     pub(super) fn span_element_with(
         &self,
         j: usize,
         y: &DVector<f64>,
         sink: &[f64],
         mode: SpanMode,
-        models: Option<&[HalfModel; 2]>,
+        halves: Halves,
     ) -> Option<(Span, [f64; 3])> {
         let (k, n) = (self.terrain.k, self.terrain.n);
         let np1 = n + 1.0;
@@ -306,9 +316,16 @@ impl<'a> GeneralProblem<'a> {
             |t: f64, c: f64, p: f64| (a2 * t * t + c - p) / (a2 * t * t + c.abs() + p).max(1e-300);
         let mut air = 0.0;
         // the left (0) or right (1) valley half at (c, z)
-        let half = |side: usize, c: f64, z: f64| match models {
-            Some(m) => valley_half_near(&m[side], n, c, a, z),
-            None => valley_half(n, c, a, z),
+        let half = |side: usize, c: f64, z: f64| match halves {
+            Halves::Integrate => valley_half(n, c, a, z),
+            Halves::Read(m) => valley_half_near(&m[side], n, c, a, z),
+            Halves::Record(kept) => {
+                let (value, model) = valley_half_modelled(n, c, a, z)?;
+                let mut k = kept.get();
+                k[side] = model;
+                kept.set(k);
+                Some(value)
+            }
         };
         let (regime, c, flat, extent, excess, f_a, f_b) = match mode {
             SpanMode::Surface => {
@@ -853,12 +870,9 @@ impl<'a> GeneralProblem<'a> {
         modes: &[SpanMode],
         near: f64,
     ) -> Option<(DVector<f64>, Vec<SpanMode>)> {
-        let nw = self.wheels();
-        let base = 4 * (nw - 1);
-        let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
-        let smax = sink.iter().cloned().fold(0.0, f64::max);
-        let up: Vec<bool> = sink.iter().map(|&s| s < near * smax).collect();
-        self.lifted_at(y, modes, &up)
+        self.lifted_at(y, modes, |sink, smax| {
+            Some(sink.iter().map(|&s| s < near * smax).collect())
+        })
     }
 
     /// A start in which the wheels in the air at `y` and the next one inward of each lifted
@@ -869,39 +883,43 @@ impl<'a> GeneralProblem<'a> {
         y: &DVector<f64>,
         modes: &[SpanMode],
     ) -> Option<(DVector<f64>, Vec<SpanMode>)> {
-        let nw = self.wheels();
-        let base = 4 * (nw - 1);
-        let mut up: Vec<bool> = (0..nw).map(|i| self.sink_of(y[base + i]) <= 0.0).collect();
-        let first_in = up.iter().position(|&u| !u)?;
-        let last_in = up.iter().rposition(|&u| !u)?;
-        if first_in == 0 && last_in == nw - 1 {
-            return None;
-        }
-        if first_in > 0 {
-            up[first_in] = true;
-        }
-        if last_in < nw - 1 {
-            up[last_in] = true;
-        }
-        if up.iter().all(|&u| u) {
-            return None;
-        }
-        self.lifted_at(y, modes, &up)
+        self.lifted_at(y, modes, |sink, _| {
+            let mut up: Vec<bool> = sink.iter().map(|&s| s <= 0.0).collect();
+            let first_in = up.iter().position(|&u| !u)?;
+            let last_in = up.iter().rposition(|&u| !u)?;
+            if first_in == 0 && last_in == up.len() - 1 {
+                return None;
+            }
+            // (inward of a lifted end only)
+            let n = up.len();
+            if first_in > 0 {
+                up[first_in] = true;
+            }
+            if last_in < n - 1 {
+                up[last_in] = true;
+            }
+            Some(up)
+        })
     }
 
-    /// `y` with the wheels `up` just above the surface (sinkage −|s|, at least 1e-3 of the
-    /// deepest), their spans read from their lifted ends.
+    /// `y` with the wheels `pick` puts up (from the sinkages and the deepest) just above the
+    /// surface (sinkage −|s|, at least 1e-3 of the deepest), their spans read from their
+    /// lifted ends; None where it picks none, or every wheel.
     fn lifted_at(
         &self,
         y: &DVector<f64>,
         modes: &[SpanMode],
-        up: &[bool],
+        pick: impl FnOnce(&[f64], f64) -> Option<Vec<bool>>,
     ) -> Option<(DVector<f64>, Vec<SpanMode>)> {
         let nw = self.wheels();
         let base = 4 * (nw - 1);
         let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
         let smax = sink.iter().cloned().fold(0.0, f64::max);
-        if !up.iter().any(|&u| u) || smax <= 0.0 {
+        if smax <= 0.0 {
+            return None;
+        }
+        let up = pick(&sink, smax)?;
+        if !up.iter().any(|&u| u) || up.iter().all(|&u| u) {
             return None;
         }
         let mut y = y.clone();
@@ -911,7 +929,7 @@ impl<'a> GeneralProblem<'a> {
                 y[base + i] = self.unknown_of_sink(-sink[i].abs().max(1e-3 * smax));
             }
         }
-        read_from_lifted_ends(&mut y, &mut modes, up, &sink);
+        read_from_lifted_ends(&mut y, &mut modes, &up, &sink);
         Some((y, modes))
     }
 
