@@ -12,6 +12,7 @@
 //! solution, with a continuation in the layout where a direct solve fails.
 
 mod curve;
+mod foundation;
 mod memory;
 mod newton;
 pub mod outputs;

@@ -176,11 +176,25 @@ impl GeneralProblem<'_> {
         max_iter: usize,
         lu_in: Option<JacobianInverse>,
     ) -> (NewtonOutcome, Option<JacobianInverse>) {
+        self.newton_patient(y0, modes, max_iter, lu_in, newton::PATIENCE)
+    }
+
+    /// [`GeneralProblem::newton_lu`] ended where `patience` = (w, q) iterates in a row do not
+    /// bring the smallest residual below q times what it was.
+    fn newton_patient(
+        &self,
+        y0: DVector<f64>,
+        modes: &[SpanMode],
+        max_iter: usize,
+        lu_in: Option<JacobianInverse>,
+        patience: (usize, f64),
+    ) -> (NewtonOutcome, Option<JacobianInverse>) {
         let mut lu = lu_in;
         let run = GeneralRun {
             p: self,
             modes,
             caps: self.step_caps(),
+            patience,
         };
         let out = newton::solve(&run, y0, max_iter, &mut lu);
         (out, lu)
@@ -203,6 +217,19 @@ impl GeneralProblem<'_> {
         max_iter: usize,
         lu_in: Option<JacobianInverse>,
     ) -> (RunOutcome, Option<JacobianInverse>) {
+        self.run_patient(y0, modes, max_iter, lu_in, newton::PATIENCE)
+    }
+
+    /// [`GeneralProblem::run_lu`] with its Newton runs' patience given
+    /// ([`GeneralProblem::newton_patient`]).
+    fn run_patient(
+        &self,
+        y0: DVector<f64>,
+        modes: Vec<SpanMode>,
+        max_iter: usize,
+        lu_in: Option<JacobianInverse>,
+        patience: (usize, f64),
+    ) -> (RunOutcome, Option<JacobianInverse>) {
         let mut lu_in = lu_in;
         let mut y = y0;
         let mut modes = modes;
@@ -211,7 +238,8 @@ impl GeneralProblem<'_> {
         // the spans already moved off the surface once in this run
         let mut off_surface = vec![false; modes.len()];
         for _ in 0..6 {
-            let (out, lu) = self.newton_lu(y.clone(), &modes, max_iter, lu_in.take());
+            let (out, lu) =
+                self.newton_patient(y.clone(), &modes, max_iter, lu_in.take(), patience);
             match out {
                 Ok(newton::Converged {
                     y: yn,
@@ -349,15 +377,26 @@ impl GeneralProblem<'_> {
     }
 }
 
+/// The iterations a Newton run from the reduced model's start may take (as the
+/// continuation's steps), and its patience: ended where five iterates in a row do not halve
+/// the smallest residual. Over the 390 cold solves of the five paper vehicles on the library
+/// terrains with the CG at −0.3 … 0.3 L, with the runs' usual patience (ten iterates, 1 %)
+/// a failing start cost ~1–2 ms; (5, 0.5) cut the scan's time by a quarter, (4, 0.3) and
+/// (3, 0.3) alike.
+const FOUNDATION_ITERATIONS: usize = 30;
+const FOUNDATION_PATIENCE: (usize, f64) = (5, 0.5);
+
 /// A wheel whose sinkage is below this fraction of the deepest is near the surface: where
 /// the continuation stops there, [`GeneralProblem::lift_guess`] starts it past the lift-off.
 pub const LIFT_NEAR: f64 = 0.05;
 
-/// One general Newton run: the problem, the modes its spans are read in, the step caps.
+/// One general Newton run: the problem, the modes its spans are read in, the step caps, its
+/// patience.
 struct GeneralRun<'r, 'a> {
     p: &'r GeneralProblem<'a>,
     modes: &'r [SpanMode],
     caps: DVector<f64>,
+    patience: (usize, f64),
 }
 
 impl System for GeneralRun<'_, '_> {
@@ -428,7 +467,7 @@ impl System for GeneralRun<'_, '_> {
     }
 
     fn patience(&self) -> Option<(usize, f64)> {
-        Some(newton::PATIENCE)
+        Some(self.patience)
     }
 
     fn shortest_step(&self) -> f64 {
@@ -570,6 +609,26 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
         match target.run(y0.clone(), modes0.clone(), 40) {
             Ok((y, st, it, m)) => return Ok(done(st, y, m, iterations + it, 0)),
             Err(stop) => iterations += stop.iterations,
+        }
+    }
+    // then from the reduced model of the rigid hull on the terrain (foundation.rs), which
+    // predicts which wheels lift and how far the hull pitches; a wheel it puts barely in the
+    // air is tried in the terrain first. Such a run ends early where it stops making
+    // progress: a start on the wrong side of a wheel's lift-off does not converge, and the
+    // continuation is then the cheaper way
+    if let Some(e) = target.foundation_estimate(ps) {
+        let variant = e.marginal_in_contact(ps.s);
+        for est in variant.iter().chain(std::iter::once(&e)) {
+            let Some((ys, ms)) = target.foundation_start(est, ps, &y0, &modes0) else {
+                continue;
+            };
+            match target
+                .run_patient(ys, ms, FOUNDATION_ITERATIONS, None, FOUNDATION_PATIENCE)
+                .0
+            {
+                Ok((y, st, it, m)) => return Ok(done(st, y, m, iterations + it, 0)),
+                Err(stop) => iterations += stop.iterations,
+            }
         }
     }
     // continuation from the periodic layout, secant-predicted, the step halved on failure

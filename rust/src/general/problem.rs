@@ -19,9 +19,9 @@ pub struct GeneralProblem<'a> {
     pub terrain: Terrain,
     susp: Suspension<'a>,
     /// Hard-ground spring forces F_i⁰, kN per track.
-    f0: Vec<f64>,
+    pub(super) f0: Vec<f64>,
     /// x_G = L/2 − cg_offset, m.
-    x_g: f64,
+    pub(super) x_g: f64,
     /// The scale of the wheel-sinkage unknowns: s_i = s_ref sinh(y_i) (like ln s above a
     /// few s_ref, linear through 0 where a wheel rises out of the terrain), m.
     s_ref: f64,
@@ -36,6 +36,28 @@ pub fn sinkage_scale(track: &TrackSystem, terrain: Terrain) -> f64 {
     (0.05 * s_flat).clamp(1e-9 * r, 0.05 * r)
 }
 
+/// The hard-ground spring forces at the stations `xs` with the CG at `x_g` (m from the
+/// first wheel), kN per track: linear in the station, fixed by the terrain carrying the
+/// weight with its resultant under the CG; the end wheels also carry the pulls of the runs
+/// to the sprocket and idler (docs/model.md §11.2).
+pub(super) fn hard_ground_forces(track: &TrackSystem, xs: &[f64], x_g: f64) -> Vec<f64> {
+    let n = xs.len();
+    let l = track.road_wheel_span;
+    let b = track.track_width;
+    let t0 = track.initial_tension;
+    let (pa, pb) = (
+        b * t0 * track.sprocket_angle.sin(),
+        b * t0 * track.idler_angle.sin(),
+    );
+    let sum = 0.5 * track.weight + pa + pb;
+    let mom = -pa * x_g + pb * (l - x_g);
+    let mean = xs.iter().sum::<f64>() / n as f64;
+    let sxx: f64 = xs.iter().map(|x| (x - mean) * (x - mean)).sum();
+    let f0c = sum / n as f64;
+    let f1 = (mom - f0c * n as f64 * (mean - x_g)) / sxx;
+    xs.iter().map(|x| f0c + f1 * (x - mean)).collect()
+}
+
 /// Number of unknowns for N wheels: 4(N−1) + N + 2.
 pub fn unknown_count(wheels: usize) -> usize {
     5 * wheels - 2
@@ -46,26 +68,8 @@ impl<'a> GeneralProblem<'a> {
         track.validate()?;
         terrain.validate()?;
         let susp = Suspension::new(track);
-        let n = track.road_wheels as usize;
-        let l = track.road_wheel_span;
-        let x_g = 0.5 * l - layout.cg_offset;
-        // hard ground: spring forces linear in the station, fixed by the terrain carrying
-        // the weight with its resultant under the CG; the end wheels also carry the pulls
-        // of the runs to the sprocket and idler (docs/model.md §11.2)
-        let b = track.track_width;
-        let t0 = track.initial_tension;
-        let (pa, pb) = (
-            b * t0 * track.sprocket_angle.sin(),
-            b * t0 * track.idler_angle.sin(),
-        );
-        let sum = 0.5 * track.weight + pa + pb;
-        let mom = -pa * x_g + pb * (l - x_g);
-        let xs = &layout.stations;
-        let mean = xs.iter().sum::<f64>() / n as f64;
-        let sxx: f64 = xs.iter().map(|x| (x - mean) * (x - mean)).sum();
-        let f0c = sum / n as f64;
-        let f1 = (mom - f0c * n as f64 * (mean - x_g)) / sxx;
-        let f0 = xs.iter().map(|x| f0c + f1 * (x - mean)).collect();
+        let x_g = 0.5 * track.road_wheel_span - layout.cg_offset;
+        let f0 = hard_ground_forces(track, &layout.stations, x_g);
         let s_ref = sinkage_scale(track, terrain);
         Ok(GeneralProblem {
             track,
