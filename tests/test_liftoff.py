@@ -263,47 +263,105 @@ def test_a_solve_from_a_nearby_design_is_the_cold_solve_through_the_lift_offs():
         tp.solve(base, terrain, near=prev)
 
 
-def test_a_wheel_that_would_leave_the_track_is_refused_by_name_on_every_path(tmp_path) -> None:
-    """Soft springs, the CG far toward the front: the first wheel's load falls through zero.
-    Every solution returned has no negative spring force; the designs past the point where
-    it would be negative are refused as outside the model (the wheel would leave the track),
-    alone and in every sweep path, and the boundary is where the load reaches zero."""
+def soft_springs() -> tuple[tp.TrackSystem, tp.Terrain]:
+    """Vehicle II at a fifth of its spring stiffness on lean clay: with the CG far toward the
+    idler the first wheel's spring force falls through zero near 0.29 L."""
+    base = tp.paper_vehicle("II")
+    return base.replace(suspension_stiffness=0.2 * base.suspension_stiffness), tp.terrain("lean-clay")
+
+
+def off_track_checks(res: tp.GeneralResult) -> None:
+    """A wheel off the track, from the public outputs: it carries nothing, its spring is at
+    zero force, it clears the track (the profile's nearest point to its centre is r plus its
+    clearance away), and the track runs on beneath it without a kink (at the first wheel: in
+    line with the run to the sprocket)."""
+    t = res.track
+    r = t.road_wheel_radius
+    pr = res.profile(points_per_span=400)
+    # the profile as a polyline, its end segments extended along the runs to the sprocket
+    # and the tensioning wheel
+    x, z = pr.x, pr.z
+    ends = [
+        (x[0], z[0], -1.0, math.radians(res.sprocket_angle_deg)),
+        (x[-1], z[-1], 1.0, math.radians(res.idler_angle_deg)),
+    ]
+    for i in np.flatnonzero(~res.wheel_on_track):
+        assert res.wheel_load[i] == 0.0
+        assert res.wheel_clearance[i] >= 0.0
+        cx, cz = res.wheel_positions[i], res.wheel_sinkage[i] - r
+        keep = np.hypot(np.diff(x), np.diff(z)) > 0
+        ax, az, bx, bz = x[:-1][keep], z[:-1][keep], x[1:][keep], z[1:][keep]
+        u = np.clip(((cx - ax) * (bx - ax) + (cz - az) * (bz - az)) / ((bx - ax) ** 2 + (bz - az) ** 2), 0.0, 1.0)
+        nearest = np.min(np.hypot(ax + u * (bx - ax) - cx, az + u * (bz - az) - cz))
+        for x0, z0, side, angle in ends:
+            # the run rises from the profile's end at its angle: the distance to its line
+            dx, dz = side * math.cos(angle), -math.sin(angle)
+            along = max((cx - x0) * dx + (cz - z0) * dz, 0.0)
+            nearest = min(nearest, math.hypot(x0 + along * dx - cx, z0 + along * dz - cz))
+        assert nearest == pytest.approx(r + res.wheel_clearance[i], rel=1e-9, abs=1e-9), (i, nearest)
+        if i == 0:
+            assert res.sprocket_angle_deg == pytest.approx(-res.span_left_angle_deg[0], rel=1e-9)
+        elif i == t.road_wheels - 1:
+            assert res.idler_angle_deg == pytest.approx(-res.span_right_angle_deg[-1], rel=1e-9)
+        else:
+            assert res.span_left_angle_deg[i] == pytest.approx(-res.span_right_angle_deg[i - 1], rel=1e-9)
+    on = res.wheel_on_track
+    assert np.all(res.wheel_clearance[on] == 0.0) and np.all(res.wheel_load[on] >= 0.0)
+
+
+def test_a_wheel_leaves_the_track_and_the_solution_goes_on_on_every_path(tmp_path) -> None:
+    """Soft springs, the CG far toward the idler: the first wheel's spring force falls to zero
+    and the wheel leaves the track (it hangs at zero force, the track straight beneath it in
+    line with the run to the sprocket). Every design solves, alone and in every sweep path,
+    the same numbers; the wheel leaves where its force reaches zero; past it the balance of
+    forces and moments holds from the profile, and each span is a solution of its equation."""
     import trackpressure.dask as tpd
 
-    base = tp.paper_vehicle("II")
-    t = base.replace(suspension_stiffness=0.2 * base.suspension_stiffness)
-    terrain = tp.terrain("lean-clay")
+    t, terrain = soft_springs()
     k = terrain.k_for(t.track_width)
     cgs = np.linspace(-0.2, -0.3, 41) * t.road_wheel_span
     sw = tp.sweep(t, k=k, n=terrain.n, cg_offset=cgs, model="general", threads=1)
-    ok = sw.status == tp.CONVERGED
-    assert np.all(sw.wheel_load[ok] >= 0.0)
-    refused = np.flatnonzero(~ok)
-    assert refused.size > 0 and np.all(sw.status[refused] == tp.OUTSIDE_MODEL)
-    first = refused[0]
-    assert np.all(ok[:first]) and first >= 3
-    # the first wheel's load, extrapolated linearly from the last two solutions, is < 0 at
-    # the first refused design and was > 0 at the last solved one
+    assert np.all(sw.status == tp.CONVERGED)
+    on = sw.wheel_on_track[:, 0].astype(bool)
+    assert on[0] and not on[-1] and np.all(sw.wheel_on_track[:, 1:] == 1)
+    first = int(np.argmin(on))
+    assert np.all(on[:first]) and not np.any(on[first:])
+    # its force, extrapolated linearly from the last two designs on the track, is < 0 at the
+    # first one off it
     w = sw.wheel_load[:, 0]
-    assert w[first - 1] > 0.0
-    assert w[first - 1] + (w[first - 1] - w[first - 2]) < 0.0
-    with pytest.raises(tp.OutsideModelError) as info:
-        tp.solve(t.replace(cg_offset=float(cgs[first])), terrain, model="general")
-    assert info.value.reason == "wheel_leaves_track" and info.value.wheel == 1
-    assert "road wheel 1" in str(info.value) and "leave the track" in str(info.value)
-    # the solved designs are the cold solves
-    cold = tp.solve(t.replace(cg_offset=float(cgs[first - 1])), terrain, model="general")
-    np.testing.assert_allclose(sw.wheel_load[first - 1], cold.wheel_load, rtol=1e-9, atol=1e-12)
+    assert w[first - 1] > 0.0 and w[first - 1] + (w[first - 1] - w[first - 2]) < 0.0
+    assert np.all(w[first:] == 0.0)
+    for i in (first - 1, first, len(cgs) - 1):
+        cold = tp.solve(t.replace(cg_offset=float(cgs[i])), terrain, model="general")
+        np.testing.assert_array_equal(cold.wheel_on_track, sw.wheel_on_track[i] == 1)
+        np.testing.assert_allclose(sw.wheel_load[i], cold.wheel_load, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(sw.wheel_sinkage[i], cold.wheel_sinkage, rtol=1e-9, atol=1e-12)
+        assert sw.mmp[i] == pytest.approx(cold.mmp, rel=1e-9)
+        off_track_checks(cold)
+    res = tp.solve(t.replace(cg_offset=float(cgs[-1])), terrain, model="general")
+    assert res.wheels_off_the_track == (1,) and "wheels off the track" in res.summary()
+    pr = res.profile(points_per_span=200000)
+    load = 2 * t.track_width * np.trapezoid(pr.p, pr.x)
+    assert abs(load / t.weight - 1) < 1e-6
+    x_g = t.road_wheel_span / 2 - t.cg_offset - float(cgs[-1])
+    moment = 2 * t.track_width * np.trapezoid(pr.p * (pr.x - x_g), pr.x)
+    assert abs(moment) < 1e-6 * t.weight * t.road_wheel_span
     streamed = tp.sweep(t, k=k, n=terrain.n, cg_offset=cgs, model="general", out=tmp_path / "w.zarr")
-    np.testing.assert_array_equal(np.asarray(streamed["status"]), sw.status)
+    for name in ("status", "wheel_on_track", "wheel_load", "mmp"):
+        np.testing.assert_array_equal(np.asarray(streamed[name]), getattr(sw, name))
+    # back the other way the wheel rejoins the track where it left it
+    back = tp.sweep(t, k=k, n=terrain.n, cg_offset=cgs[::-1], model="general", threads=1)
+    np.testing.assert_array_equal(back.wheel_on_track[::-1], sw.wheel_on_track)
+    np.testing.assert_allclose(back.wheel_load[::-1], sw.wheel_load, rtol=1e-9, atol=1e-9)
     distributed = pytest.importorskip("distributed")
     with (
         distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
         distributed.Client(cluster) as client,
     ):
         on_dask = tpd.sweep(t, k, terrain.n, client=client, cg_offset=cgs, model="general")
-        np.testing.assert_array_equal(on_dask.status, sw.status)
-    # and the static solve under the terrain's memory refuses it alike
+        for name in ("status", "wheel_on_track", "wheel_load", "mmp"):
+            np.testing.assert_array_equal(getattr(on_dask, name), getattr(sw, name))
+    # the static solve under the terrain's memory does not include a wheel off the track
     with pytest.raises(tp.OutsideModelError, match="wheel_leaves_track"):
         tp.solve(
             t.replace(cg_offset=float(cgs[-1])),
@@ -311,3 +369,43 @@ def test_a_wheel_that_would_leave_the_track_is_refused_by_name_on_every_path(tmp
             model="general",
             travel="sprocket-first",
         )
+
+
+def test_continuous_where_a_wheel_leaves_the_track() -> None:
+    """Every output passes the point where the first wheel leaves the track without a jump:
+    halving the step around it eight times shrinks every change like the step (a kink, not a
+    jump) — the off-track formulation (the run from the sprocket through a point beneath the
+    wheel, its length and the pitch's chord read there) meets the on-track one exactly."""
+    t, terrain = soft_springs()
+    big_l = t.road_wheel_span
+
+    def at(f: float) -> np.ndarray:
+        r = tp.solve(t.replace(cg_offset=f * big_l), terrain, model="general")
+        scalars = [
+            r.mmp,
+            r.pitch_deg,
+            r.heave,
+            r.sprocket_tension,
+            r.idler_tension,
+            r.length_gain,
+            r.tensioner_compression,
+            r.sprocket_angle_deg,
+            r.contact_length,
+        ]
+        return np.concatenate([scalars, r.wheel_load, r.wheel_sinkage, r.spring_compression, r.wheel_max_pressure])
+
+    def on(f: float) -> bool:
+        return bool(tp.solve(t.replace(cg_offset=f * big_l), terrain, model="general").wheel_on_track[0])
+
+    lo, hi = -0.28, -0.30
+    assert on(lo) and not on(hi)
+    v_lo, v_hi = at(lo), at(hi)
+    d0 = np.abs(v_hi - v_lo)
+    for _ in range(8):
+        mid = 0.5 * (lo + hi)
+        if on(mid):
+            lo = mid
+        else:
+            hi = mid
+    d = np.abs(at(hi) - at(lo))
+    assert np.all(d <= 0.02 * d0 + 1e-12), np.max(d / np.maximum(d0, 1e-300))

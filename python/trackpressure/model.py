@@ -853,6 +853,7 @@ class GeneralResult(_ResultBase):
     wheel_sinkage: np.ndarray
     wheel_in_contact: np.ndarray
     wheel_on_track: np.ndarray
+    wheel_clearance: np.ndarray
     wheel_load: np.ndarray
     wheel_max_pressure: np.ndarray
     spring_compression: np.ndarray
@@ -1020,7 +1021,21 @@ class GeneralResult(_ResultBase):
                 3,
                 ("wheels in the air", f"{which} (from the sprocket end: above the surface)", ""),
             )
+        off = self.wheels_off_the_track
+        if off:
+            which = ", ".join(map(str, off))
+            rows.insert(
+                4 if air else 3,
+                ("wheels off the track", f"{which} (hanging at zero spring force above it)", ""),
+            )
         return _table(rows, self.warnings)
+
+    @property
+    def wheels_off_the_track(self) -> tuple[int, ...]:
+        """The road wheels that have left the track (their spring force would be negative:
+        each hangs at zero force above the straight track), counted from 1 at the sprocket
+        end."""
+        return tuple(i + 1 for i, on in enumerate(self.wheel_on_track) if not on)
 
     @property
     def wheels_in_the_air(self) -> tuple[int, ...]:

@@ -9,8 +9,8 @@ use rayon::prelude::*;
 use crate::batch::{BatchInput, PointResult, LINE};
 use crate::error::Result;
 use crate::general::{
-    on_track, sinkage_scale, solve_general, GeneralOutputs, GeneralProblem, GeneralSolution,
-    Layout, Memory, Regime, SpanMode,
+    settle, sinkage_scale, solve_general, GeneralOutputs, GeneralProblem, GeneralSolution, Layout,
+    Memory, Regime, SpanMode,
 };
 use crate::general_sensitivity::{parameter_names, point_sensitivity, GENERAL_SENS_OUTPUTS};
 use crate::linalg::JacobianInverse;
@@ -50,6 +50,8 @@ struct Warm {
     /// The line's solutions before `y` (most recent first), in the same modes.
     prev: Vec<DVector<f64>>,
     modes: Vec<SpanMode>,
+    /// The wheels off the track in `y` (its unknowns' meaning at those wheels).
+    off: Vec<bool>,
     lu: Option<JacobianInverse>,
     wheels: u32,
     /// The sinkage scale `y` and `prev` are read in ([`GeneralProblem::sinkage_scale`]).
@@ -103,6 +105,7 @@ impl Warm {
             prev: Vec::new(),
             y: sol.unknowns.clone(),
             modes: sol.modes.clone(),
+            off: sol.state.on_track.iter().map(|&o| !o).collect(),
             lu: None,
             wheels,
             s_ref,
@@ -174,7 +177,21 @@ fn solve_warm(
     warm: Option<Warm>,
 ) -> Result<(GeneralSolution, Warm)> {
     let (sol, next) = solve_warm_any(t, layout, terrain, warm)?;
-    Ok((on_track(t, sol)?, next))
+    let off_before = next.off.clone();
+    let sol = settle(t, layout, terrain, sol)?;
+    // a wheel switched on or off the track: its unknown means another thing now
+    let next = if sol
+        .state
+        .on_track
+        .iter()
+        .zip(&off_before)
+        .any(|(&on, &off)| on == off)
+    {
+        Warm::fresh(&sol, next.wheels, next.s_ref, next.design)
+    } else {
+        next
+    };
+    Ok((sol, next))
 }
 
 fn solve_warm_any(
@@ -187,7 +204,7 @@ fn solve_warm_any(
     let design = design_of(t, terrain);
     let near = |w: &Warm| w.wheels == wheels && distance(&w.design, &design) <= FAR;
     if let Some(mut w) = warm.filter(near) {
-        let p = GeneralProblem::new(t, layout.clone(), terrain)?;
+        let p = GeneralProblem::new(t, layout.clone(), terrain)?.with_off(&w.off);
         // the line's solutions re-read in this point's sinkage scale
         for y in std::iter::once(&mut w.y).chain(w.prev.iter_mut()) {
             p.rescale_sinkage(y, w.s_ref);
@@ -208,6 +225,7 @@ fn solve_warm_any(
                 prev,
                 y: sol.unknowns.clone(),
                 modes: sol.modes.clone(),
+                off: w.off,
                 lu,
                 wheels,
                 s_ref,

@@ -102,7 +102,8 @@ impl GeneralCurve {
                 if memory && a < x && x < b {
                     pieces.push((a, x, Piece::Wrap { i: j + 1 }));
                     pieces.push((x, b, Piece::Wrap { i: j + 1 }));
-                } else {
+                } else if a < b {
+                    // (none at a wheel off the track: its spans meet in a point)
                     pieces.push((a, b, Piece::Wrap { i: j + 1 }));
                 }
             } else {

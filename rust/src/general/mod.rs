@@ -20,7 +20,7 @@ mod problem;
 
 pub use curve::GeneralCurve;
 pub use memory::{solve_memory, Front, Law, Memory};
-pub(crate) use newton::on_track;
+pub(crate) use newton::settle;
 pub use newton::{solve_general, GeneralSolution, NewtonOutcome, RunOutcome, Stop, LIFT_NEAR};
 pub use outputs::GeneralOutputs;
 
@@ -428,11 +428,23 @@ impl Span {
 #[derive(Debug, Clone)]
 pub struct GeneralState {
     pub spans: Vec<Span>,
-    /// Wheel sinkages s_i, m.
+    /// Wheel sinkages s_i, m (at a wheel off the track, its virtual wheel's: tangent to the
+    /// track from above at its station, §11.7).
     pub sinkage: Vec<f64>,
+    /// Whether each wheel presses on the track (false: off the track, §11.7).
+    pub on_track: Vec<bool>,
+    /// Each wheel's lowest point's sinkage, m (s_i, or an off wheel's at its spring's
+    /// length at zero force).
+    pub wheel_sinkage: Vec<f64>,
+    /// Each spring's compression from hard ground, m (Δa_i; −F_i⁰/k_i off the track).
+    pub spring_compression: Vec<f64>,
+    /// How far each wheel off the track clears the straight track beneath it (the distance
+    /// from its centre to the track's tangent at its station, less r), m; 0 on the track.
+    pub clearance: Vec<f64>,
     /// Vertical force the track transmits to each wheel (= its spring force), kN per track.
     pub load: Vec<f64>,
-    /// Additional spring compression from hard ground Δa_i, m.
+    /// Additional spring compression from hard ground Δa_i, m (at a wheel off the track,
+    /// its virtual wheel's: what the ends' geometry and the pitch's chord read there).
     pub compression: Vec<f64>,
     /// Largest sinkage on each wheel's wrap, m (s_i where the wheel's lowest point is on the
     /// track).
@@ -493,7 +505,7 @@ impl GeneralState {
         };
         for (i, &x_i) in stations.iter().enumerate() {
             let s_i = self.sinkage[i];
-            if s_i > 0.0 {
+            if s_i > 0.0 && self.on_track[i] {
                 // φ_s, from the wheel's lowest point to where its rim meets the surface
                 let ps = crate::section::Wheel::new(r, s_i).phi_s;
                 // the wrap from −lo to hi, its part below the surface

@@ -542,12 +542,112 @@ pub fn solve_general(
     layout: &Layout,
     terrain: Terrain,
 ) -> Result<GeneralSolution> {
-    solve_any(track, layout, terrain).and_then(|sol| on_track(track, sol))
+    solve_any(track, layout, terrain).and_then(|sol| settle(track, layout, terrain, sol))
+}
+
+/// The solution with each wheel on the track or off it as its spring force and its
+/// clearance say (docs/model.md §11.7): the lightest wheel on the track whose spring force
+/// is negative leaves it (it hangs at zero force, the track straight beneath it), a wheel off
+/// it that the track would cut rejoins it; solved again from the solution so switched, until
+/// none switches. Under the terrain's memory a wheel off the track is not modelled: refused
+/// by name ([`on_track`]).
+pub(crate) fn settle(
+    track: &TrackSystem,
+    layout: &Layout,
+    terrain: Terrain,
+    sol: GeneralSolution,
+) -> Result<GeneralSolution> {
+    let nw = track.road_wheels as usize;
+    let least_load = -1e-9 * 0.5 * track.weight;
+    let least_clearance = -1e-9 * track.road_wheel_radius;
+    let mut sol = sol;
+    for _ in 0..2 * nw {
+        let st = &sol.state;
+        let mut off: Vec<bool> = st.on_track.iter().map(|&o| !o).collect();
+        let lightest = (0..nw)
+            .filter(|&i| st.on_track[i])
+            .min_by(|&a, &b| st.load[a].total_cmp(&st.load[b]))
+            .filter(|&i| st.load[i] < least_load);
+        let rejoining: Vec<usize> = (0..nw)
+            .filter(|&i| !st.on_track[i] && st.clearance[i] < least_clearance)
+            .collect();
+        if lightest.is_none() && rejoining.is_empty() {
+            return Ok(sol);
+        }
+        if layout.memory.is_some() {
+            return on_track(track, sol);
+        }
+        if let Some(i) = lightest {
+            off[i] = true;
+        }
+        for &i in &rejoining {
+            off[i] = false;
+        }
+        let p = GeneralProblem::new(track, layout.clone(), terrain)?.with_off(&off);
+        // (a wheel leaving the track is where its virtual wheel starts; one rejoining it
+        // starts at the virtual wheel tangent to the track)
+        match p.run(sol.unknowns.clone(), sol.modes.clone(), 30) {
+            Ok((y, st, it, modes)) => {
+                sol = p.finish(st, y, modes, sol.iterations + it, sol.continuation_steps);
+            }
+            Err(stop) => {
+                let which = lightest.map_or_else(
+                    || format!("road wheel {} rejoining", rejoining[0] + 1),
+                    |i| format!("road wheel {} leaving", i + 1),
+                );
+                return Err(Error::NoConvergence {
+                    iterations: sol.iterations + stop.iterations,
+                    residual: stop.residual,
+                    reason: format!("general model: {which} the track: {}", stop.reason),
+                });
+            }
+        }
+    }
+    Err(Error::NoConvergence {
+        iterations: sol.iterations,
+        residual: sol.residual,
+        reason: "general model: the wheels kept leaving and rejoining the track".to_string(),
+    })
+}
+
+/// A solution of the full layout settled on and off the track ([`settle`]), or where that
+/// fails the iterations spent (the continuation follows: it switches wheels near where their
+/// loads pass zero).
+fn settled_or_not(
+    track: &TrackSystem,
+    layout: &Layout,
+    terrain: Terrain,
+    sol: GeneralSolution,
+) -> std::result::Result<GeneralSolution, usize> {
+    if !needs_switch(track, &sol.state) || layout.memory.is_some() {
+        return Ok(sol);
+    }
+    let spent = sol.iterations;
+    settle(track, layout, terrain, sol)
+        .map_err(|e| e.progress().map_or(spent, |(it, _)| it.max(spent)))
+}
+
+/// Whether a state has a wheel on the track with a negative spring force or one off it that
+/// the track would cut ([`settle`]'s tests).
+fn needs_switch(track: &TrackSystem, st: &GeneralState) -> bool {
+    let least_load = -1e-9 * 0.5 * track.weight;
+    let least_clearance = -1e-9 * track.road_wheel_radius;
+    st.on_track
+        .iter()
+        .zip(st.load.iter().zip(&st.clearance))
+        .any(|(&on, (&q, &g))| {
+            if on {
+                q < least_load
+            } else {
+                g < least_clearance
+            }
+        })
 }
 
 /// The solution, unless a wheel in it would need a negative spring force: the track would
 /// have to pull that wheel down, so the wheel leaves the track (load 0, the track straight
-/// beneath it) — a state the model does not include, refused by name rather than returned.
+/// beneath it) — under the terrain's memory a state the model does not include, refused by
+/// name rather than returned.
 pub(crate) fn on_track(track: &TrackSystem, sol: GeneralSolution) -> Result<GeneralSolution> {
     let tolerance = 1e-9 * 0.5 * track.weight;
     let lightest = sol
@@ -565,7 +665,7 @@ pub(crate) fn on_track(track: &TrackSystem, sol: GeneralSolution) -> Result<Gene
             detail: format!(
                 "road wheel {} would need a spring force of {load:.4} kN (< 0): the track would \
                  have to pull it down, so it would leave the track and hang free; the model \
-                 does not include a wheel off the track",
+                 with the terrain's memory does not include a wheel off the track",
                 i + 1
             ),
         }),
@@ -607,7 +707,13 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
     let direct = lever <= track.road_wheel_span / 6.0;
     if direct {
         match target.run(y0.clone(), modes0.clone(), 40) {
-            Ok((y, st, it, m)) => return Ok(done(st, y, m, iterations + it, 0)),
+            Ok((y, st, it, m)) => {
+                let sol = done(st, y, m, iterations + it, 0);
+                match settled_or_not(track, layout, terrain, sol) {
+                    Ok(s) => return Ok(s),
+                    Err(spent) => iterations = spent,
+                }
+            }
             Err(stop) => iterations += stop.iterations,
         }
     }
@@ -626,7 +732,13 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
                 .run_patient(ys, ms, FOUNDATION_ITERATIONS, None, FOUNDATION_PATIENCE)
                 .0
             {
-                Ok((y, st, it, m)) => return Ok(done(st, y, m, iterations + it, 0)),
+                Ok((y, st, it, m)) => {
+                    let sol = done(st, y, m, iterations + it, 0);
+                    match settled_or_not(track, layout, terrain, sol) {
+                        Ok(s) => return Ok(s),
+                        Err(spent) => iterations = spent,
+                    }
+                }
                 Err(stop) => iterations += stop.iterations,
             }
         }
@@ -645,9 +757,11 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
     let mut reached: Option<GeneralState> = None;
     // the wheel sinkages at the last two layouts reached, for the failure's diagnosis
     let mut trail: Vec<(f64, Vec<f64>)> = vec![(0.0, vec![periodic.state.s; ns + 1])];
+    // the wheels off the track at the last layout reached (switched there: §11.7)
+    let mut off = vec![false; ns + 1];
     while lam < 1.0 {
         let next = (lam + step).min(1.0);
-        let p = GeneralProblem::new(track, layout.blend(&start, next), terrain)?;
+        let p = GeneralProblem::new(track, layout.blend(&start, next), terrain)?.with_off(&off);
         // the secant prediction, and where a wheel is in the air the same with its sinkage
         // read from the predicted hull (the secant's wheel in the air is a fallback's start)
         let (guess, hull_read) = match &prev {
@@ -739,16 +853,41 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
                     p.run(y_start.clone(), modes_start.clone(), 40)
                 }
             });
+        // a wheel leaving or rejoining the track at this layout: settled here, near where
+        // its load or clearance passes zero (from far past it the switched run may not
+        // converge)
+        let attempt = attempt.and_then(|(yn, st, it, run_modes)| {
+            if !needs_switch(track, &st) {
+                return Ok((yn, st, it, run_modes, false));
+            }
+            let sol = p.finish(st.clone(), yn.clone(), run_modes.clone(), it, 0);
+            match settle(track, &layout.blend(&start, next), terrain, sol) {
+                Ok(s) => Ok((s.unknowns, s.state, s.iterations, s.modes, true)),
+                Err(e) => {
+                    let (spent, residual) = e.progress().unwrap_or((0, f64::NAN));
+                    Err(Stop {
+                        iterations: it + spent,
+                        residual,
+                        last: None,
+                        reason: FailureReason::RegimesKeptChanging,
+                    })
+                }
+            }
+        });
         match attempt {
-            Ok((yn, st, it, run_modes)) => {
+            Ok((yn, st, it, run_modes, switched)) => {
                 iterations += it;
                 steps += 1;
                 if next >= 1.0 {
-                    return Ok(done(st, yn, run_modes, iterations, steps));
+                    // (in this step's problem: its wheels off the track)
+                    return Ok(p.finish(st, yn, run_modes, iterations, steps));
+                }
+                if switched {
+                    off = st.on_track.iter().map(|&o| !o).collect();
                 }
                 modes = run_modes;
                 let next_modes = p.modes_of_state(&st);
-                if next_modes == modes {
+                if next_modes == modes && !switched {
                     prev = Some((lam, y));
                     y = yn;
                     // the prediction's run's last inverse: the next one's first

@@ -44,9 +44,11 @@ pub struct GeneralOutputs {
     pub contact_length: f64,
     /// 1 where the wheel's lowest point is below the surface, 0 where it runs in the air.
     pub wheel_in_contact: Vec<f64>,
-    /// 1 where the wheel presses on the track: every wheel of a solution (a design where the
-    /// equations would need a negative spring force is refused, `wheel_leaves_track`).
+    /// 1 where the wheel presses on the track, 0 where it has left it (its spring force
+    /// would be negative: it hangs at zero force, the track straight beneath it).
     pub wheel_on_track: Vec<f64>,
+    /// How far each wheel off the track clears the track beneath it, m (0 on the track).
+    pub wheel_clearance: Vec<f64>,
     pub wheel_positions: Vec<f64>,
     pub wheel_sinkage: Vec<f64>,
     pub wheel_load: Vec<f64>,
@@ -96,7 +98,6 @@ impl GeneralOutputs {
         let st = &sol.state;
         let (k, n) = (terrain.k, terrain.n);
         let r = track.road_wheel_radius;
-        let nw = layout.stations.len();
         let contact = st.contact(&layout.stations, r);
         let (x0, x1) = match (contact.first(), contact.last()) {
             (Some(a), Some(b)) => (a.0, b.1),
@@ -167,11 +168,16 @@ impl GeneralOutputs {
             contact_end: x1,
             contact_length,
             wheel_in_contact: st
-                .sinkage
+                .wheel_sinkage
                 .iter()
                 .map(|&s| if s > 0.0 { 1.0 } else { 0.0 })
                 .collect(),
-            wheel_on_track: vec![1.0; nw],
+            wheel_on_track: st
+                .on_track
+                .iter()
+                .map(|&o| if o { 1.0 } else { 0.0 })
+                .collect(),
+            wheel_clearance: st.clearance.clone(),
             span_free_length: st.spans.iter().map(|s| s.air).collect(),
             belly_load: if layout.belly.is_some() {
                 st.belly_load
@@ -189,10 +195,10 @@ impl GeneralOutputs {
                 f64::NAN
             },
             wheel_positions: layout.stations.clone(),
-            wheel_sinkage: st.sinkage.clone(),
+            wheel_sinkage: st.wheel_sinkage.clone(),
             wheel_load: st.load.clone(),
             wheel_max_pressure: pmax,
-            spring_compression: st.compression.clone(),
+            spring_compression: st.spring_compression.clone(),
             wrap_tension_jump: st.wrap_tension_jump.clone(),
             span_min_sinkage: st.spans.iter().map(|s| s.min_sinkage(n)).collect(),
             span_horizontal_tension: st.spans.iter().map(|s| s.h).collect(),
@@ -253,7 +259,7 @@ const fn many(
 }
 
 /// The general model's numeric outputs (the span regimes, names, are not among them).
-pub const GENERAL_COLUMNS: [(OutputSpec, GeneralValue); 42] = {
+pub const GENERAL_COLUMNS: [(OutputSpec, GeneralValue); 43] = {
     use GeneralValue::{Many, Point};
     use Per::{Span, Wheel};
     [
@@ -483,10 +489,19 @@ pub const GENERAL_COLUMNS: [(OutputSpec, GeneralValue); 42] = {
             many(
                 "wheel_on_track",
                 "1",
-                "1 where the wheel presses on the track (every wheel of a solution: a design where one would leave it is refused, reason wheel_leaves_track)",
+                "1 where the wheel presses on the track, 0 where it has left it (hanging at zero spring force above the straight track)",
                 Wheel,
             ),
             Many(|o| &o.wheel_on_track),
+        ),
+        (
+            many(
+                "wheel_clearance",
+                "m",
+                "how far a wheel off the track clears the track beneath it (0 on the track)",
+                Wheel,
+            ),
+            Many(|o| &o.wheel_clearance),
         ),
         (
             many(

@@ -25,6 +25,11 @@ pub struct GeneralProblem<'a> {
     /// The scale of the wheel-sinkage unknowns: s_i = s_ref sinh(y_i) (like ln s above a
     /// few s_ref, linear through 0 where a wheel rises out of the terrain), m.
     s_ref: f64,
+    /// The wheels off the track (docs/model.md §11.7): each hangs at its spring's length
+    /// at zero force, the track passing straight beneath it; its unknown is then the
+    /// sinkage of a virtual wheel of its radius at its station, tangent to the track from
+    /// above, whose wrap carries nothing and transmits no force.
+    off: Vec<bool>,
 }
 
 /// The scale of a general problem's sinkage unknowns, m: a twentieth of the sinkage of the
@@ -69,6 +74,7 @@ impl<'a> GeneralProblem<'a> {
         terrain.validate()?;
         let susp = Suspension::new(track);
         let x_g = 0.5 * track.road_wheel_span - layout.cg_offset;
+        let layout_wheels = layout.stations.len();
         let f0 = hard_ground_forces(track, &layout.stations, x_g);
         let s_ref = sinkage_scale(track, terrain);
         Ok(GeneralProblem {
@@ -76,10 +82,22 @@ impl<'a> GeneralProblem<'a> {
             layout,
             terrain,
             susp,
+            off: vec![false; layout_wheels],
             f0,
             x_g,
             s_ref,
         })
+    }
+
+    /// The same problem with the wheels `off` off the track.
+    pub fn with_off(mut self, off: &[bool]) -> Self {
+        self.off = off.to_vec();
+        self
+    }
+
+    /// Which wheels are off the track.
+    pub fn off(&self) -> &[bool] {
+        &self.off
     }
 
     /// The wheel sinkage an unknown stands for, m.
@@ -441,6 +459,21 @@ impl<'a> GeneralProblem<'a> {
         let r = self.track.road_wheel_radius;
         let nw = self.wheels();
         let ns = nw - 1;
+        if self.off[i] {
+            // off the track: a virtual wheel at sinkage s, its wrap (of zero width at a
+            // solution) carrying nothing; the track's depth at the station is where its
+            // straight part passes, r (sec φ − 1) below the virtual wheel's lowest point
+            let phi = match spans.get(i) {
+                Some((sp, _)) => sp.phi_l,
+                None => -spans[i - 1].0.phi_r,
+            };
+            return Some(WheelPart {
+                kf: 0.0,
+                km: 0.0,
+                phi_s: 0.0,
+                wrap_max: s + r * (1.0 / phi.cos() - 1.0),
+            });
+        }
         // the wrap from −lo to hi (toward the sprocket, toward the idler)
         let (lo, hi) = match i {
             0 => (f64::NAN, spans[0].0.phi_l),
@@ -646,6 +679,11 @@ impl<'a> GeneralProblem<'a> {
         }
         let fw = fb + ns - 1;
         for i in 0..nw {
+            if self.off[i] {
+                // off the track: the track passes its station without a kink
+                f[fw + i] = load[i] * nw as f64 / (0.5 * t.weight);
+                continue;
+            }
             let ki = self.layout.stiffness[i];
             let spring = if ki.is_finite() {
                 (load[i] - self.f0[i]) / ki
@@ -736,10 +774,46 @@ impl<'a> GeneralProblem<'a> {
         let nw = self.wheels();
         let tm = self.terms(parts, length_scale);
         let (wheels, e) = (&parts.wheels, &parts.ends);
+        // a wheel off the track: at its spring's length at zero force above the track's
+        // straight tangent at its station
+        let xs = &self.layout.stations;
+        let half_l = 0.5 * self.track.road_wheel_span;
+        let mut wheel_sinkage = parts.sink.clone();
+        let mut spring_compression = tm.compression.clone();
+        let mut clearance = vec![0.0; nw];
+        for i in (0..nw).filter(|&i| self.off[i]) {
+            let ki = self.layout.stiffness[i];
+            let c = if ki.is_finite() {
+                -self.f0[i] / ki
+            } else {
+                0.0
+            };
+            let hull = parts.heave + parts.slope * (half_l - xs[i]);
+            let s_w = hull - c;
+            let phi = match parts.spans.get(i) {
+                Some((sp, _)) => sp.phi_l,
+                None => parts.spans[i - 1].0.phi_r,
+            };
+            wheel_sinkage[i] = s_w;
+            spring_compression[i] = c;
+            // the virtual wheel tangent to the track lies (s − s_w) below the wheel
+            clearance[i] = (parts.sink[i] - s_w) * phi.cos();
+        }
+        // (an off wheel's load is zero by its residual: reported as such)
+        let load = tm
+            .load
+            .iter()
+            .zip(&self.off)
+            .map(|(&q, &o)| if o { 0.0 } else { q })
+            .collect();
         Some(GeneralState {
             spans: parts.spans.iter().map(|(s, _)| *s).collect(),
             sinkage: parts.sink.clone(),
-            load: tm.load,
+            on_track: self.off.iter().map(|&o| !o).collect(),
+            wheel_sinkage,
+            spring_compression,
+            clearance,
+            load,
             compression: tm.compression,
             wrap_max_sinkage: wheels.iter().map(|w| w.wrap_max).collect(),
             wheel_laws: parts.laws.clone(),
