@@ -340,6 +340,9 @@ def test_a_wheel_leaves_the_track_and_the_solution_goes_on_on_every_path(tmp_pat
         off_track_checks(cold)
     res = tp.solve(t.replace(cg_offset=float(cgs[-1])), terrain, model="general")
     assert res.wheels_off_the_track == (1,) and "wheels off the track" in res.summary()
+    from trackpressure._sideview import side_view
+
+    assert "(1 off the track)" in side_view(res).title
     pr = res.profile(points_per_span=200000)
     load = 2 * t.track_width * np.trapezoid(pr.p, pr.x)
     assert abs(load / t.weight - 1) < 1e-6

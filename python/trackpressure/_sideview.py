@@ -374,6 +374,9 @@ def _general(result: Any, prof: Any, E: float, show_pressure: bool, name: str | 
     view.xlabel = "x (m) from the sprocket-end road-wheel axis"
     up = result.wheels_in_the_air
     air = f", wheel{'s' if len(up) > 1 else ''} {', '.join(map(str, up))} in the air" if up else ""
+    off = result.wheels_off_the_track
+    if off:
+        air += f" ({', '.join(map(str, off))} off the track)"
     view.title = _titled(
         name,
         f"general model, cg_offset = {t.cg_offset:g} m: MMP = {result.mmp:.1f} {PRESSURE_UNIT}, "
