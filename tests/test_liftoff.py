@@ -51,7 +51,10 @@ def junction(res: tp.GeneralResult, j: int, side: str) -> tuple[float, float, fl
         phi = math.radians(res.span_right_angle_deg[j])
         i, sign = j + 1, -1.0
     x = res.wheel_positions[i] + sign * r * math.sin(phi)
-    z = res.wheel_sinkage[i] - r * (1.0 - math.cos(phi))
+    # (a wheel off the track: the span meets the virtual wheel tangent to the track beneath
+    # it, its clearance lower)
+    s = res.wheel_sinkage[i] + res.wheel_clearance[i] / math.cos(phi)
+    z = s - r * (1.0 - math.cos(phi))
     # a positive angle: the track rises (z falls) toward the span's interior
     return x, z, -sign * math.tan(phi)
 
@@ -63,8 +66,26 @@ def junction(res: tp.GeneralResult, j: int, side: str) -> tuple[float, float, fl
 def test_each_span_is_a_solution_of_its_equation_integrated_afresh(vehicle: str, terrain: str, frac: float) -> None:
     res = lifted(vehicle, terrain, frac)
     assert not res.wheel_in_contact.all()
+    spans_solve_their_equations(res)
+
+
+def test_each_span_next_to_a_wheel_off_the_track_is_a_solution_of_its_equation() -> None:
+    # (lean clay, n = 0.2: the spans with a flat part on the surface are left out — from the
+    # surface with zero slope the ODE's solution is not unique — the span from the wheel off
+    # the track is in the air)
+    t, terrain = soft_springs()
+    res = tp.solve(t.replace(cg_offset=-0.3 * t.road_wheel_span), terrain, model="general")
+    assert not res.wheel_on_track[0] and res.span_regime[0] == "off-ground"
+    spans_solve_their_equations(res, skip=("surface",))
+
+
+def spans_solve_their_equations(res: tp.GeneralResult, skip: tuple[str, ...] = ()) -> None:
+    """Each span from its left junction integrated as H z'' = k z₊ⁿ (SciPy) reaches its
+    right junction with its slope, and the profile follows the same curve."""
     k, n = res.k, res.n
     for j, h in enumerate(res.span_horizontal_tension):
+        if res.span_regime[j] in skip:
+            continue
         x0, z0, d0 = junction(res, j, "left")
         x1, z1, d1 = junction(res, j, "right")
 
