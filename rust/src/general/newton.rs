@@ -705,16 +705,23 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
     // attempt from the level periodic start then fails, and failing is the costly part)
     let lever = layout.cg_offset.abs() + layout.pitch_moment.abs() / (0.5 * track.weight);
     let direct = lever <= track.road_wheel_span / 6.0;
+    // a run's solution settled on and off the track; None (its iterations counted) where
+    // it failed
+    let settled = |out: RunOutcome, iterations: &mut usize| match out {
+        Ok((y, st, it, m)) => {
+            let sol = done(st, y, m, *iterations + it, 0);
+            settled_or_not(track, layout, terrain, sol)
+                .map_err(|spent| *iterations = spent)
+                .ok()
+        }
+        Err(stop) => {
+            *iterations += stop.iterations;
+            None
+        }
+    };
     if direct {
-        match target.run(y0.clone(), modes0.clone(), 40) {
-            Ok((y, st, it, m)) => {
-                let sol = done(st, y, m, iterations + it, 0);
-                match settled_or_not(track, layout, terrain, sol) {
-                    Ok(s) => return Ok(s),
-                    Err(spent) => iterations = spent,
-                }
-            }
-            Err(stop) => iterations += stop.iterations,
+        if let Some(s) = settled(target.run(y0.clone(), modes0.clone(), 40), &mut iterations) {
+            return Ok(s);
         }
     }
     // then from the reduced model of the rigid hull on the terrain (foundation.rs), which
@@ -728,18 +735,9 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
             let Some((ys, ms)) = target.foundation_start(est, ps, &y0, &modes0) else {
                 continue;
             };
-            match target
-                .run_patient(ys, ms, FOUNDATION_ITERATIONS, None, FOUNDATION_PATIENCE)
-                .0
-            {
-                Ok((y, st, it, m)) => {
-                    let sol = done(st, y, m, iterations + it, 0);
-                    match settled_or_not(track, layout, terrain, sol) {
-                        Ok(s) => return Ok(s),
-                        Err(spent) => iterations = spent,
-                    }
-                }
-                Err(stop) => iterations += stop.iterations,
+            let out = target.run_patient(ys, ms, FOUNDATION_ITERATIONS, None, FOUNDATION_PATIENCE);
+            if let Some(s) = settled(out.0, &mut iterations) {
+                return Ok(s);
             }
         }
     }
