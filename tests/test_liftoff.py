@@ -433,3 +433,25 @@ def test_continuous_where_a_wheel_leaves_the_track() -> None:
             hi = mid
     d = np.abs(at(hi) - at(lo))
     assert np.all(d <= 0.02 * d0 + 1e-12), np.max(d / np.maximum(d0, 1e-300))
+
+
+def test_sensitivities_with_a_wheel_off_the_track() -> None:
+    """The derivatives of a design whose first wheel is off the track are those of its own
+    state (the perturbed solves keep the wheel off): against five-point differences of
+    cold solves."""
+    t, terrain = soft_springs()
+    cg = -0.3 * t.road_wheel_span
+    base = t.replace(cg_offset=cg)
+    s = tp.sensitivity(base, terrain, model="general")
+
+    def five_point(f, x, h):
+        return (-f(x + 2 * h) + 8 * f(x + h) - 8 * f(x - h) + f(x - 2 * h)) / (12 * h)
+
+    def out(name, c):
+        res = tp.solve(t.replace(cg_offset=c), terrain, model="general")
+        assert not res.wheel_on_track[0]
+        return getattr(res, name)
+
+    for output in ("mmp", "pitch_deg", "sinkage"):
+        d = five_point(lambda c, o=output: out(o, c), cg, 1e-3)
+        assert s.d(output, "cg_offset") == pytest.approx(d, rel=1e-5), output

@@ -156,7 +156,9 @@ pub fn general_sensitivity(
 ) -> Result<GeneralSensitivity> {
     let sol = solve_general(track, layout, terrain)?;
     let base = GeneralOutputs::new(track, layout, terrain, &sol);
-    let problem = GeneralProblem::new(track, layout.clone(), terrain)?;
+    // (in the solution's problem: its wheels off the track stay off)
+    let off: Vec<bool> = sol.state.on_track.iter().map(|&o| !o).collect();
+    let problem = GeneralProblem::new(track, layout.clone(), terrain)?.with_off(&off);
     let inverse = problem
         .jacobian(&sol.unknowns, &sol.modes, &sol.state)
         .and_then(|j| j.try_inverse());
@@ -173,7 +175,7 @@ pub fn general_sensitivity(
             default_stations,
             default_stiffness,
         )?;
-        let prob = GeneralProblem::new(&t, l.clone(), e)?;
+        let prob = GeneralProblem::new(&t, l.clone(), e)?.with_off(&off);
         let (out, _) = prob.newton_lu(sol.unknowns.clone(), &sol.modes, 30, inverse.clone());
         let s = match out {
             Ok(c) => GeneralSolution::direct(c, sol.modes.clone()),
