@@ -177,14 +177,13 @@ fn solve_warm(
     warm: Option<Warm>,
 ) -> Result<(GeneralSolution, Warm)> {
     let (sol, next) = solve_warm_any(t, layout, terrain, warm)?;
-    let off_before = next.off.clone();
     let sol = settle(t, layout, terrain, sol)?;
     // a wheel switched on or off the track: its unknown means another thing now
     let next = if sol
         .state
         .on_track
         .iter()
-        .zip(&off_before)
+        .zip(&next.off)
         .any(|(&on, &off)| on == off)
     {
         Warm::fresh(&sol, next.wheels, next.s_ref, next.design)

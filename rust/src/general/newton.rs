@@ -558,10 +558,12 @@ pub(crate) fn settle(
     sol: GeneralSolution,
 ) -> Result<GeneralSolution> {
     let nw = track.road_wheels as usize;
-    let least_load = -1e-9 * 0.5 * track.weight;
-    let least_clearance = -1e-9 * track.road_wheel_radius;
+    let (least_load, least_clearance) = switch_limits(track);
     let mut sol = sol;
     for _ in 0..2 * nw {
+        if !needs_switch(track, &sol.state) {
+            return Ok(sol);
+        }
         let st = &sol.state;
         let mut off: Vec<bool> = st.on_track.iter().map(|&o| !o).collect();
         let lightest = (0..nw)
@@ -571,9 +573,6 @@ pub(crate) fn settle(
         let rejoining: Vec<usize> = (0..nw)
             .filter(|&i| !st.on_track[i] && st.clearance[i] < least_clearance)
             .collect();
-        if lightest.is_none() && rejoining.is_empty() {
-            return Ok(sol);
-        }
         if layout.memory.is_some() {
             return on_track(track, sol);
         }
@@ -627,11 +626,16 @@ fn settled_or_not(
         .map_err(|e| e.progress().map_or(spent, |(it, _)| it.max(spent)))
 }
 
+/// The load (kN) below which a wheel on the track leaves it, and the clearance (m) below
+/// which one off it rejoins it: −10⁻⁹ W/2 and −10⁻⁹ r (round-off of the solutions).
+fn switch_limits(track: &TrackSystem) -> (f64, f64) {
+    (-1e-9 * 0.5 * track.weight, -1e-9 * track.road_wheel_radius)
+}
+
 /// Whether a state has a wheel on the track with a negative spring force or one off it that
 /// the track would cut ([`settle`]'s tests).
 fn needs_switch(track: &TrackSystem, st: &GeneralState) -> bool {
-    let least_load = -1e-9 * 0.5 * track.weight;
-    let least_clearance = -1e-9 * track.road_wheel_radius;
+    let (least_load, least_clearance) = switch_limits(track);
     st.on_track
         .iter()
         .zip(st.load.iter().zip(&st.clearance))
@@ -649,7 +653,7 @@ fn needs_switch(track: &TrackSystem, st: &GeneralState) -> bool {
 /// beneath it) — under the terrain's memory a state the model does not include, refused by
 /// name rather than returned.
 pub(crate) fn on_track(track: &TrackSystem, sol: GeneralSolution) -> Result<GeneralSolution> {
-    let tolerance = 1e-9 * 0.5 * track.weight;
+    let tolerance = -switch_limits(track).0;
     let lightest = sol
         .state
         .load
@@ -858,13 +862,14 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
             if !needs_switch(track, &st) {
                 return Ok((yn, st, it, run_modes, false));
             }
-            let sol = p.finish(st.clone(), yn.clone(), run_modes.clone(), it, 0);
+            let sol = p.finish(st, yn, run_modes, it, 0);
             match settle(track, &layout.blend(&start, next), terrain, sol) {
                 Ok(s) => Ok((s.unknowns, s.state, s.iterations, s.modes, true)),
                 Err(e) => {
-                    let (spent, residual) = e.progress().unwrap_or((0, f64::NAN));
+                    // (its iterations count this step's run's)
+                    let (spent, residual) = e.progress().unwrap_or((it, f64::NAN));
                     Err(Stop {
-                        iterations: it + spent,
+                        iterations: spent,
                         residual,
                         last: None,
                         reason: FailureReason::RegimesKeptChanging,
@@ -877,7 +882,17 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
                 iterations += it;
                 steps += 1;
                 if next >= 1.0 {
-                    // (in this step's problem: its wheels off the track)
+                    // (finished in this step's problem, or switched and settled in its own)
+                    if switched {
+                        return Ok(GeneralSolution {
+                            residual: st.residual(),
+                            state: st,
+                            unknowns: yn,
+                            modes: run_modes,
+                            iterations,
+                            continuation_steps: steps,
+                        });
+                    }
                     return Ok(p.finish(st, yn, run_modes, iterations, steps));
                 }
                 if switched {

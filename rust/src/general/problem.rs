@@ -63,6 +63,16 @@ pub(super) fn hard_ground_forces(track: &TrackSystem, xs: &[f64], x_g: f64) -> V
     xs.iter().map(|x| f0c + f1 * (x - mean)).collect()
 }
 
+/// The track's angle at wheel i off the track (rad; only its cosine is read): the junction
+/// angle of the span after it, or of the span before it at the last wheel (a virtual wheel
+/// passes the track on without a kink).
+fn track_angle_at(i: usize, spans: &[(Span, [f64; 3])]) -> f64 {
+    match spans.get(i) {
+        Some((sp, _)) => sp.phi_l,
+        None => spans[i - 1].0.phi_r,
+    }
+}
+
 /// Number of unknowns for N wheels: 4(N−1) + N + 2.
 pub fn unknown_count(wheels: usize) -> usize {
     5 * wheels - 2
@@ -93,11 +103,6 @@ impl<'a> GeneralProblem<'a> {
     pub fn with_off(mut self, off: &[bool]) -> Self {
         self.off = off.to_vec();
         self
-    }
-
-    /// Which wheels are off the track.
-    pub fn off(&self) -> &[bool] {
-        &self.off
     }
 
     /// The wheel sinkage an unknown stands for, m.
@@ -463,10 +468,7 @@ impl<'a> GeneralProblem<'a> {
             // off the track: a virtual wheel at sinkage s, its wrap (of zero width at a
             // solution) carrying nothing; the track's depth at the station is where its
             // straight part passes, r (sec φ − 1) below the virtual wheel's lowest point
-            let phi = match spans.get(i) {
-                Some((sp, _)) => sp.phi_l,
-                None => -spans[i - 1].0.phi_r,
-            };
+            let phi = track_angle_at(i, spans);
             return Some(WheelPart {
                 kf: 0.0,
                 km: 0.0,
@@ -790,10 +792,7 @@ impl<'a> GeneralProblem<'a> {
             };
             let hull = parts.heave + parts.slope * (half_l - xs[i]);
             let s_w = hull - c;
-            let phi = match parts.spans.get(i) {
-                Some((sp, _)) => sp.phi_l,
-                None => parts.spans[i - 1].0.phi_r,
-            };
+            let phi = track_angle_at(i, &parts.spans);
             wheel_sinkage[i] = s_w;
             spring_compression[i] = c;
             // the virtual wheel tangent to the track lies (s − s_w) below the wheel
