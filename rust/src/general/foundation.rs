@@ -14,10 +14,10 @@ use crate::solve;
 
 /// The reduced model's pressure on a chord is `p ∝ z₊^(n + this)`: a wheel station's load
 /// grows faster with its sinkage than the terrain's pressure, its contact growing too.
-/// Measured over the 390 cold solves of the five paper vehicles on the library terrains with
-/// the CG at −0.3 … 0.3 L: with the exponent n, 156 of the 180 estimates far from the middle
-/// put a wheel deeper than half its radius and their starts failed; n + 1 gave the fewest
-/// Newton iterations of n + 0.5, n + 0.7, n + 1, n + 1.5.
+/// With the exponent n itself the model overrates the pitch and most of its starts fail; of
+/// n + 0.5, n + 0.7, n + 1 and n + 1.5, n + 1 takes the fewest Newton iterations over the
+/// 390 cold solves of the five paper vehicles on the library terrains with the CG at
+/// −0.3 … 0.3 L.
 const FOUNDATION_EXPONENT_EXCESS: f64 = 1.0;
 
 /// A wheel the reduced model puts in the air by less than this fraction of the periodic

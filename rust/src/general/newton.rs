@@ -379,10 +379,10 @@ impl GeneralProblem<'_> {
 
 /// The iterations a Newton run from the reduced model's start may take (as the
 /// continuation's steps), and its patience: ended where five iterates in a row do not halve
-/// the smallest residual. Over the 390 cold solves of the five paper vehicles on the library
-/// terrains with the CG at −0.3 … 0.3 L, with the runs' usual patience (ten iterates, 1 %)
-/// a failing start cost ~1–2 ms; (5, 0.5) cut the scan's time by a quarter, (4, 0.3) and
-/// (3, 0.3) alike.
+/// the smallest residual. A start on the wrong side of a wheel's lift-off creeps: with the
+/// runs' usual patience (ten iterates, 1 %) such a run costs 1–2 ms, with this ~0.3 ms, and
+/// the 390 cold solves of the five paper vehicles on the library terrains with the CG at
+/// −0.3 … 0.3 L take a quarter less time ((4, 0.3) and (3, 0.3) alike).
 const FOUNDATION_ITERATIONS: usize = 30;
 const FOUNDATION_PATIENCE: (usize, f64) = (5, 0.5);
 
