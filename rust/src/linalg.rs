@@ -59,13 +59,21 @@ pub fn invert(a: DMatrix<f64>) -> Option<DMatrix<f64>> {
     if n != a.ncols() {
         return None;
     }
+    // row-major
+    let rows = a.transpose().as_slice().to_vec();
+    let inv = invert_rows(rows, n)?;
+    // (row-major inverse: its transpose read column-major)
+    Some(DMatrix::from_vec(n, n, inv).transpose())
+}
+
+/// The inverse of the n × n matrix `a` given and returned row-major, by Gauss–Jordan
+/// elimination with partial pivoting ([`invert`]). None if singular or not finite.
+fn invert_rows(a: Vec<f64>, n: usize) -> Option<Vec<f64>> {
     let w = 2 * n;
     // [A | I], row-major
     let mut m = vec![0.0; n * w];
-    for i in 0..n {
-        for j in 0..n {
-            m[i * w + j] = a[(i, j)];
-        }
+    for (i, row) in a.chunks_exact(n).enumerate() {
+        m[i * w..i * w + n].copy_from_slice(row);
         m[i * w + n + i] = 1.0;
     }
     for c in 0..n {
@@ -104,13 +112,166 @@ pub fn invert(a: DMatrix<f64>) -> Option<DMatrix<f64>> {
         before.chunks_exact_mut(w).for_each(eliminate);
         after.chunks_exact_mut(w).for_each(eliminate);
     }
-    let mut out = DMatrix::zeros(n, n);
-    for i in 0..n {
-        for j in 0..n {
-            out[(i, j)] = m[i * w + n + j];
-        }
+    let mut out = vec![0.0; n * n];
+    for (o, row) in out.chunks_exact_mut(n).zip(m.chunks_exact(w)) {
+        o.copy_from_slice(&row[n..]);
     }
     out.iter().all(|v| v.is_finite()).then_some(out)
+}
+
+/// A 3 × 3 block of a matrix: its three rows and its three columns.
+pub type Block = ([usize; 3], [usize; 3]);
+
+/// The inverse of a square matrix whose rows and columns split into 3 × 3 blocks along a
+/// block diagonal and a border: `blocks[b] = (rows, cols)` names block b's three rows and
+/// three columns; the rows of a block are zero in every other block's columns, and the
+/// remaining rows and columns (the border, as many of each) are dense. With A the block
+/// diagonal, B, C the border's columns and rows and D their crossing, A⁻¹ block by block and
+/// the Schur complement S = D − C A⁻¹ B give
+///
+/// ```text
+///     J⁻¹ = [ A⁻¹ + A⁻¹B S⁻¹ C A⁻¹    −A⁻¹B S⁻¹ ]
+///           [ −S⁻¹ C A⁻¹               S⁻¹      ]
+/// ```
+///
+/// (in the blocks' and border's order). The general model's Jacobian is so made: each
+/// span's two tangencies and extent depend on its angles and ω and on no other span's; at
+/// 5N − 2 = 33 unknowns this is ~2.5 × fewer multiply-adds than Gauss–Jordan on the whole
+/// (~1.4 × faster: its products are short). The blocks are pivoted only within themselves: the inverse
+/// is checked on one vector (J J⁻¹ 1 = 1 to 1e-9), and None where the matrix is not so
+/// structured, a block or S is singular, or the check fails (the caller then inverts the
+/// whole).
+pub fn invert_bordered(
+    a: &DMatrix<f64>,
+    blocks: &[([usize; 3], [usize; 3])],
+) -> Option<DMatrix<f64>> {
+    let n = a.nrows();
+    if n != a.ncols() {
+        return None;
+    }
+    // a(r, c), column-major
+    let av = a.as_slice();
+    let at = |r: usize, c: usize| av[c * n + r];
+    let mut in_rows = vec![false; n];
+    let mut in_cols = vec![false; n];
+    for (rows, cols) in blocks {
+        for k in 0..3 {
+            if rows[k] >= n || cols[k] >= n || in_rows[rows[k]] || in_cols[cols[k]] {
+                return None;
+            }
+            in_rows[rows[k]] = true;
+            in_cols[cols[k]] = true;
+        }
+    }
+    let gr: Vec<usize> = (0..n).filter(|&i| !in_rows[i]).collect();
+    let gc: Vec<usize> = (0..n).filter(|&i| !in_cols[i]).collect();
+    let g = gr.len();
+    if gc.len() != g {
+        return None;
+    }
+    // each block's rows zero in the other blocks' columns
+    for (b, (rows, _)) in blocks.iter().enumerate() {
+        for (o, (_, cols)) in blocks.iter().enumerate() {
+            if o != b && rows.iter().any(|&r| cols.iter().any(|&c| at(r, c) != 0.0)) {
+                return None;
+            }
+        }
+    }
+    let nb = blocks.len();
+    let nl = 3 * nb;
+    // (row-major working arrays: the inner loops run along contiguous rows)
+    // A⁻¹ by blocks; P = A⁻¹ B (nl × g)
+    let mut ai = Vec::with_capacity(nb);
+    let mut p = vec![0.0; nl * g];
+    for (b, (rows, cols)) in blocks.iter().enumerate() {
+        let inv = Matrix3::from_fn(|i, j| at(rows[i], cols[j])).try_inverse()?;
+        for (jj, &c) in gc.iter().enumerate() {
+            let v = inv * Vector3::new(at(rows[0], c), at(rows[1], c), at(rows[2], c));
+            for i in 0..3 {
+                p[(3 * b + i) * g + jj] = v[i];
+            }
+        }
+        ai.push(inv);
+    }
+    // Q = C A⁻¹ (g × nl); S = D − C P (g × g), row by row
+    let mut q = vec![0.0; g * nl];
+    let mut s = vec![0.0; g * g];
+    for (ii, &r) in gr.iter().enumerate() {
+        let s_row = &mut s[ii * g..(ii + 1) * g];
+        for (x, &c) in s_row.iter_mut().zip(&gc) {
+            *x = at(r, c);
+        }
+        for (b, (_, cols)) in blocks.iter().enumerate() {
+            let c_row = Vector3::new(at(r, cols[0]), at(r, cols[1]), at(r, cols[2]));
+            let v = ai[b].tr_mul(&c_row);
+            for k in 0..3 {
+                q[ii * nl + 3 * b + k] = v[k];
+                let f = c_row[k];
+                if f != 0.0 {
+                    let pr = &p[(3 * b + k) * g..(3 * b + k + 1) * g];
+                    for (x, &y) in s_row.iter_mut().zip(pr) {
+                        *x -= f * y;
+                    }
+                }
+            }
+        }
+    }
+    let si = invert_rows(s, g)?;
+    // rows of −(a row of X) · Y for row-major X (rows × inner) and Y (inner × cols)
+    fn mul_neg(x: &[f64], y: &[f64], inner: usize, cols: usize) -> Vec<f64> {
+        let mut out = vec![0.0; x.len() / inner * cols];
+        for (orow, xrow) in out.chunks_exact_mut(cols).zip(x.chunks_exact(inner)) {
+            for (yrow, &f) in y.chunks_exact(cols).zip(xrow) {
+                if f != 0.0 {
+                    for (o, &v) in orow.iter_mut().zip(yrow) {
+                        *o -= f * v;
+                    }
+                }
+            }
+        }
+        out
+    }
+    // the inverse's parts: −S⁻¹Q (g × nl), −P S⁻¹ (nl × g), A⁻¹ + P S⁻¹ Q = A⁻¹ − P (−S⁻¹Q)
+    let h_gl = mul_neg(&si, &q, g, nl);
+    let h_lg = mul_neg(&p, &si, g, g);
+    let mut h_ll = mul_neg(&p, &h_gl, g, nl);
+    for (b, inv) in ai.iter().enumerate() {
+        for i in 0..3 {
+            for j in 0..3 {
+                h_ll[(3 * b + i) * nl + 3 * b + j] += inv[(i, j)];
+            }
+        }
+    }
+    // back to the matrix's order: H[unknown, residual] (column-major: column = residual)
+    let lr: Vec<usize> = blocks.iter().flat_map(|(r, _)| *r).collect();
+    let lc: Vec<usize> = blocks.iter().flat_map(|(_, c)| *c).collect();
+    let mut hv = vec![0.0; n * n];
+    let mut put = |us: &[usize], rs: &[usize], part: &[f64]| {
+        for (i, &u) in us.iter().enumerate() {
+            for (j, &r) in rs.iter().enumerate() {
+                hv[r * n + u] = part[i * rs.len() + j];
+            }
+        }
+    };
+    put(&lc, &lr, &h_ll);
+    put(&lc, &gr, &h_lg);
+    put(&gc, &lr, &h_gl);
+    put(&gc, &gr, &si);
+    // pivoting within the blocks only: checked on one vector, J (H 1) = 1
+    let mut w = vec![0.0; n];
+    for col in hv.chunks_exact(n) {
+        for (wi, &v) in w.iter_mut().zip(col) {
+            *wi += v;
+        }
+    }
+    let mut back = vec![-1.0; n];
+    for (col, &wc) in av.chunks_exact(n).zip(&w) {
+        for (bi, &v) in back.iter_mut().zip(col) {
+            *bi += v * wc;
+        }
+    }
+    let err = back.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    (err <= 1e-9 && hv.iter().all(|v| v.is_finite())).then(|| DMatrix::from_vec(n, n, hv))
 }
 
 #[cfg(test)]
@@ -137,6 +298,72 @@ mod tests {
         }
         let singular = Matrix3::new(1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 1.0, 1.0);
         assert!(solve3(&singular, &Vector3::new(1.0, 1.0, 1.0)).is_none());
+    }
+
+    /// A matrix of the general model's structure: N − 1 span blocks of three rows that
+    /// depend on their span's four unknowns and two neighbouring sinkages, a dense border.
+    fn bordered(wheels: usize, seed: u64) -> (DMatrix<f64>, Vec<Block>) {
+        let ns = wheels - 1;
+        let m = 5 * wheels - 2;
+        let mut u = crate::testing::uniform(seed);
+        let mut a = DMatrix::zeros(m, m);
+        let blocks: Vec<_> = (0..ns)
+            .map(|j| {
+                (
+                    [3 * j, 3 * j + 1, 3 * j + 2],
+                    [4 * j + 1, 4 * j + 2, 4 * j + 3],
+                )
+            })
+            .collect();
+        for j in 0..ns {
+            for r in 3 * j..3 * j + 3 {
+                for c in [
+                    4 * j,
+                    4 * j + 1,
+                    4 * j + 2,
+                    4 * j + 3,
+                    4 * ns + j,
+                    4 * ns + j + 1,
+                ] {
+                    a[(r, c)] = u() - 0.5
+                        + if c == 4 * j + 1 + (r - 3 * j) {
+                            2.0
+                        } else {
+                            0.0
+                        };
+                }
+            }
+        }
+        for r in 3 * ns..m {
+            for c in 0..m {
+                a[(r, c)] = u() - 0.5 + if c == 4 * ns + (r - 3 * ns) { 3.0 } else { 0.0 };
+            }
+        }
+        (a, blocks)
+    }
+
+    #[test]
+    fn bordered_inverse_matches_gauss_jordan() {
+        for (wheels, seed) in [(2usize, 1u64), (4, 2), (5, 3), (7, 4), (9, 5)] {
+            let (a, blocks) = bordered(wheels, seed);
+            let want = invert(a.clone()).unwrap();
+            let got = invert_bordered(&a, &blocks).unwrap();
+            let err = (&got - &want).abs().max();
+            assert!(err <= 1e-11 * want.abs().max(), "N = {wheels}: {err:e}");
+            let id = &a * &got - DMatrix::identity(a.nrows(), a.nrows());
+            assert!(id.abs().max() <= 1e-11, "N = {wheels}");
+        }
+        // not so structured (a block's row in another block's column), a singular block:
+        // refused (the caller inverts the whole)
+        let (mut a, blocks) = bordered(5, 6);
+        a[(0, 5)] = 0.1;
+        assert!(invert_bordered(&a, &blocks).is_none());
+        assert!(invert(a.clone()).is_some());
+        let (mut a, blocks) = bordered(5, 7);
+        for c in [1, 2, 3] {
+            a[(1, c)] = 2.0 * a[(0, c)];
+        }
+        assert!(invert_bordered(&a, &blocks).is_none());
     }
 
     #[test]

@@ -1022,4 +1022,72 @@ mod tests {
             }
         }
     }
+
+    /// The model's Jacobians have the structure the bordered inverse reads (each span's
+    /// residuals against its angles and ω, zero in every other span's), on a tilted hull
+    /// over valleys, over spans on the surface, with wheels in the air and a wheel off the
+    /// track: inverted that way they equal Gauss–Jordan's inverse. Under the terrain's
+    /// memory a law reads the wraps ahead (their angles where a wrap lies on one side of its
+    /// lowest point): whichever way it is inverted, the inverse is Gauss–Jordan's.
+    #[test]
+    fn jacobians_invert_by_their_blocks() {
+        use crate::linalg::{invert, invert_bordered, Block};
+        let blocks = |ns: usize| -> Vec<Block> {
+            (0..ns)
+                .map(|j| {
+                    (
+                        [3 * j, 3 * j + 1, 3 * j + 2],
+                        [4 * j + 1, 4 * j + 2, 4 * j + 3],
+                    )
+                })
+                .collect()
+        };
+        let check =
+            |t: &TrackSystem, layout: Layout, terrain: Terrain, structured: Option<bool>| {
+                let sol = solve_general(t, &layout, terrain).unwrap();
+                let off: Vec<bool> = sol.state.on_track.iter().map(|&o| !o).collect();
+                let p = GeneralProblem::new(t, layout, terrain)
+                    .unwrap()
+                    .with_off(&off);
+                let st = p.evaluate(&sol.unknowns, &sol.modes, None).unwrap();
+                let jac = p.jacobian(&sol.unknowns, &sol.modes, &st).unwrap();
+                let ns = t.road_wheels as usize - 1;
+                if let Some(want) = structured {
+                    assert_eq!(invert_bordered(&jac, &blocks(ns)).is_some(), want);
+                }
+                let want = invert(jac.clone()).unwrap();
+                let got = p.inverse(jac).unwrap();
+                let err = (&got - &want).amax();
+                assert!(err <= 1e-9 * want.amax(), "{err:e} of {:e}", want.amax());
+                off.iter().any(|&o| o)
+            };
+        for &(v, k, n, cg) in &[
+            ("I", 2000.0, 1.0, 0.3),
+            ("II", 1578.0, 0.13, -0.4),
+            ("I", 1523.0, 0.7, 1.35),
+            ("IV", 700.0, 1.3, 0.5),
+        ] {
+            let t = crate::presets::paper_vehicle(v).unwrap();
+            let layout = Layout::new(&t, cg, None, None).unwrap();
+            check(&t, layout, Terrain { k, n }, Some(true));
+        }
+        // a wheel off the track: vehicle II on soft springs on lean clay, its CG far toward
+        // the idler
+        let mut t = crate::presets::paper_vehicle("II").unwrap();
+        t.suspension_stiffness *= 0.2;
+        let layout = Layout::new(&t, -0.3 * t.road_wheel_span, None, None).unwrap();
+        let terrain = Terrain {
+            k: 16.43 / t.track_width + 1724.69,
+            n: 0.2,
+        };
+        assert!(
+            check(&t, layout, terrain, Some(true)),
+            "no wheel off the track"
+        );
+        // the terrain's memory
+        let t = crate::presets::paper_vehicle("I").unwrap();
+        let mut layout = Layout::new(&t, 0.3, None, None).unwrap();
+        layout.memory = Some(memory::Memory::new(0.0, 5e5, memory::Front::Sprocket, 0.0).unwrap());
+        check(&t, layout, Terrain { k: 1523.0, n: 0.7 }, None);
+    }
 }

@@ -5,7 +5,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::*;
 use crate::error::{Error, OutsideReason, Result};
-use crate::linalg::{invert, JacobianInverse};
+use crate::linalg::{invert, invert_bordered, JacobianInverse};
 use crate::newton::{self, FailureReason, Purpose, System, Unknowns};
 use crate::numerics::step_scale;
 use crate::params::{Geometry, Terrain, TrackSystem};
@@ -71,6 +71,22 @@ impl GeneralProblem<'_> {
             jac.set_column(c, &column?);
         }
         Some(jac)
+    }
+
+    /// The inverse of a Jacobian: by its block structure ([`invert_bordered`]: each span's
+    /// two tangencies and extent against its angles and ω, the rest a border), the whole by
+    /// Gauss–Jordan where that fails (under the terrain's memory a span's law also depends on
+    /// the wraps ahead, so on other spans' angles).
+    pub(crate) fn inverse(&self, jac: DMatrix<f64>) -> Option<JacobianInverse> {
+        let blocks: Vec<_> = (0..self.wheels() - 1)
+            .map(|j| {
+                (
+                    [3 * j, 3 * j + 1, 3 * j + 2],
+                    [4 * j + 1, 4 * j + 2, 4 * j + 3],
+                )
+            })
+            .collect();
+        invert_bordered(&jac, &blocks).or_else(|| invert(jac))
     }
 
     /// The elements of `p` (equal to the base) with unknown `c` changed to `yp[c]`,
@@ -444,7 +460,7 @@ impl System for GeneralRun<'_, '_> {
             .p
             .jacobian(y, self.modes, st)
             .ok_or(FailureReason::JacobianUnavailable)?;
-        invert(jac).ok_or(FailureReason::SingularJacobian)
+        self.p.inverse(jac).ok_or(FailureReason::SingularJacobian)
     }
 
     fn direction(&self, inv: &JacobianInverse, st: &GeneralState) -> Option<DVector<f64>> {
