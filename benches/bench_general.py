@@ -3,7 +3,8 @@
 * a cold ``tp.solve(..., model="general")`` from Python (median of repeated calls), beside
   the periodic ``tp.solve`` and their ratio;
 * a general sweep over 100 cg_offset x 1000 k on all cores,
-  points converged and Newton iterations per point reported;
+  points converged and Newton iterations per point reported, beside the periodic grid
+  (1000 k x 100 n, the same outputs) and their ratio, measured back to back;
 * an unstructured general sweep (random designs) and its ratio to the grid's rate;
 * a sweep along cg_offset compared point by point with cold solves.
 
@@ -49,15 +50,25 @@ def main() -> None:
 
     ks = np.geomspace(350.0, 8500.0, args.k)
     cgs = np.linspace(-0.5, 0.5, args.cg)
-    rates = []
+    # the periodic grid of benches/bench_unstructured.py, with the general sweep's outputs
+    pks, pns = np.geomspace(300.0, 1e4, 1000), np.linspace(0.3, 1.6, 100)[:, None]
+    rates, periodic = [], []
     for _ in range(3):
         t0 = time.perf_counter()
         res = tp.sweep(track, k=ks[None, :], n=1.0, cg_offset=cgs[:, None], model="general")
         rates.append(res.size / (time.perf_counter() - t0))
+        t0 = time.perf_counter()
+        g = tp.sweep(track, k=pks, n=pns)
+        periodic.append(g.size / (time.perf_counter() - t0))
     ok = np.mean(res.status == 0)
+    grid, per = statistics.median(rates), statistics.median(periodic)
     print(
-        f"general sweep {args.cg} cg_offset x {args.k} k (all cores): {statistics.median(rates):,.0f} solves/s "
+        f"general sweep {args.cg} cg_offset x {args.k} k (all cores): {grid:,.0f} solves/s "
         f"(median of 3), {100 * ok:.2f} % converged, {np.nanmean(res.iterations):.2f} Newton iterations a point"
+    )
+    print(
+        f"periodic grid 1000 k x 100 n (all cores, same outputs): {per:,.0f} solves/s (median of 3); "
+        f"ratio general / periodic {grid / per:.3f}"
     )
 
     # unstructured: random designs, every point different (no line for warm starts to follow)
@@ -79,7 +90,6 @@ def main() -> None:
     t0 = time.perf_counter()
     u = tp.sweep(track, k=rk, n=rn, model="general", **designs)
     free = u.size / (time.perf_counter() - t0)
-    grid = statistics.median(rates)
     print(
         f"unstructured general sweep, {m:,} random designs (weight, width, tension, springs +-30 %, "
         f"CG +-0.1 L, k 300-10,000, n 0.3-1.6): {free:,.0f} solves/s, {np.nanmean(u.iterations):.1f} Newton "
