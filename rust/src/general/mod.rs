@@ -974,17 +974,21 @@ mod tests {
         }
     }
 
+    /// Designs whose Jacobians the tests read (vehicle, k, n, CG offset in m): a tilted hull
+    /// over valleys, spans on the surface (n < 1), wheels in the air.
+    const JACOBIAN_CASES: &[(&str, f64, f64, f64)] = &[
+        ("I", 2000.0, 1.0, 0.3),
+        ("II", 1578.0, 0.13, -0.4),
+        ("I", 1523.0, 0.7, 1.35),
+        ("IV", 700.0, 1.3, 0.5),
+    ];
+
     /// The difference Jacobian whose valley columns read the halves' models agrees with
     /// central differences of whole evaluations, on a tilted hull over valleys, over
     /// spans on the surface (n < 1) and with wheels in the air (spans not modelled).
     #[test]
     fn jacobian_with_modelled_halves_matches_central_differences() {
-        for &(v, k, n, cg) in &[
-            ("I", 2000.0, 1.0, 0.3),
-            ("II", 1578.0, 0.13, -0.4),
-            ("I", 1523.0, 0.7, 1.35),
-            ("IV", 700.0, 1.3, 0.5),
-        ] {
+        for &(v, k, n, cg) in JACOBIAN_CASES {
             let t = crate::presets::paper_vehicle(v).unwrap();
             let terrain = Terrain { k, n };
             let layout = Layout::new(&t, cg, None, None).unwrap();
@@ -1061,12 +1065,7 @@ mod tests {
                 assert!(err <= 1e-9 * want.amax(), "{err:e} of {:e}", want.amax());
                 off.iter().any(|&o| o)
             };
-        for &(v, k, n, cg) in &[
-            ("I", 2000.0, 1.0, 0.3),
-            ("II", 1578.0, 0.13, -0.4),
-            ("I", 1523.0, 0.7, 1.35),
-            ("IV", 700.0, 1.3, 0.5),
-        ] {
+        for &(v, k, n, cg) in JACOBIAN_CASES {
             let t = crate::presets::paper_vehicle(v).unwrap();
             let layout = Layout::new(&t, cg, None, None).unwrap();
             check(&t, layout, Terrain { k, n }, Some(true));
