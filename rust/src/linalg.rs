@@ -141,10 +141,7 @@ pub type Block = ([usize; 3], [usize; 3]);
 /// is checked on one vector (J J⁻¹ 1 = 1 to 1e-9), and None where the matrix is not so
 /// structured, a block or S is singular, or the check fails (the caller then inverts the
 /// whole).
-pub fn invert_bordered(
-    a: &DMatrix<f64>,
-    blocks: &[([usize; 3], [usize; 3])],
-) -> Option<DMatrix<f64>> {
+pub fn invert_bordered(a: &DMatrix<f64>, blocks: &[Block]) -> Option<DMatrix<f64>> {
     let n = a.nrows();
     if n != a.ncols() {
         return None;
