@@ -13,6 +13,7 @@
 
 mod curve;
 mod foundation;
+mod jacobian;
 mod memory;
 mod newton;
 pub mod outputs;

@@ -27,6 +27,12 @@ impl GeneralProblem<'_> {
         // (each valley span's halves modelled on the way: its columns read them)
         let (base, models) = self.parts_with(y, modes, Some(st.ends), true)?;
         let f0 = self.terms(&base, scale).f;
+        // in closed form where every element allows it (jacobian.rs)
+        if let Some(jac) =
+            self.jacobian_closed(y, modes, &base, &models, &f0, st.ends, st.length_scale)
+        {
+            return Some(jac);
+        }
         let mut jac = DMatrix::zeros(m, m);
         let mut yp = y.clone();
         // one working copy, perturbed in place and restored from `base` after each column

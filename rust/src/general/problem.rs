@@ -29,7 +29,7 @@ pub struct GeneralProblem<'a> {
     /// at zero force, the track passing straight beneath it; its unknown is then the
     /// sinkage of a virtual wheel of its radius at its station, tangent to the track from
     /// above, whose wrap carries nothing and transmits no force.
-    off: Vec<bool>,
+    pub(super) off: Vec<bool>,
 }
 
 /// The scale of a general problem's sinkage unknowns, m: a twentieth of the sinkage of the
@@ -575,6 +575,19 @@ impl<'a> GeneralProblem<'a> {
         }
         let c0 = heave + slope * (0.5 * l - xs[0]) - sink[0];
         let cn = heave + slope * (0.5 * l - xs[nw - 1]) - sink[nw - 1];
+        self.ends_at(c0, cn, t_idl, slope, ends_start)
+    }
+
+    /// The suspension ends at the end wheels' spring compressions `c0`, `cn` (m), the
+    /// upper-run tension `t_idl` (kN/m) and the hull's slope.
+    pub(super) fn ends_at(
+        &self,
+        c0: f64,
+        cn: f64,
+        t_idl: f64,
+        slope: f64,
+        ends_start: Option<SuspensionState>,
+    ) -> Option<EndsPart> {
         let (ends, trig) = self.susp.solve_ends(c0, cn, t_idl, ends_start).ok()?;
         let (sa, ca) = trig.alpha_sin_cos();
         let (sb, cb) = trig.beta_sin_cos();
