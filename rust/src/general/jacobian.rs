@@ -449,6 +449,7 @@ impl GeneralProblem<'_> {
 mod tests {
     use super::*;
     use crate::general::solve_general;
+    use crate::general::tests::assert_central_differences;
     use crate::params::Terrain;
     use crate::presets::paper_vehicle;
 
@@ -482,26 +483,8 @@ mod tests {
                         else {
                             continue;
                         };
-                        let at = |yp: &DVector<f64>| {
-                            p.terms(&p.parts(yp, modes, Some(st.ends)).unwrap(), Some(scale))
-                                .f
-                        };
-                        for c in 0..y.len() {
-                            let h = 1e-6 * (1.0 + y[c].abs());
-                            let (mut yp, mut ym) = (y.clone(), y.clone());
-                            yp[c] += h;
-                            ym[c] -= h;
-                            let col = (at(&yp) - at(&ym)) / (2.0 * h);
-                            for r in 0..y.len() {
-                                let tol = 1e-5 * (1.0 + col[r].abs());
-                                assert!(
-                                    (jac[(r, c)] - col[r]).abs() <= tol,
-                                    "{v} k {k} n {n} cg {f} shift {shift}: row {r} column {c}: {} {}",
-                                    jac[(r, c)],
-                                    col[r]
-                                );
-                            }
-                        }
+                        let what = format!("{v} k {k} n {n} cg {f} shift {shift}");
+                        assert_central_differences(&p, &y, modes, &st, &jac, 1e-6, 1e-5, &what);
                         checked += 1;
                     }
                 }

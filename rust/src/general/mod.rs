@@ -1005,25 +1005,51 @@ mod tests {
             let modelled = models.iter().filter(|m| m.is_some()).count();
             assert!(modelled > 0, "{v}");
             let jac = p.jacobian(y, modes, &st).unwrap();
-            let at = |yp: &DVector<f64>| {
-                p.terms(&p.parts(yp, modes, Some(st.ends)).unwrap(), scale)
-                    .f
-            };
-            for c in 0..y.len() {
-                let h = 1e-5 * (1.0 + y[c].abs());
-                let (mut yp, mut ym) = (y.clone(), y.clone());
-                yp[c] += h;
-                ym[c] -= h;
-                let col = (at(&yp) - at(&ym)) / (2.0 * h);
-                for r in 0..y.len() {
-                    let tol = 2e-5 * (1.0 + col[r].abs());
-                    assert!(
-                        (jac[(r, c)] - col[r]).abs() <= tol,
-                        "{v} cg {cg}: row {r} column {c}: {} {}",
-                        jac[(r, c)],
-                        col[r]
-                    );
-                }
+            assert_central_differences(
+                &p,
+                y,
+                modes,
+                &st,
+                &jac,
+                1e-5,
+                2e-5,
+                &format!("{v} cg {cg}"),
+            );
+        }
+    }
+
+    /// The Jacobian `jac` of `p` at y (in `modes`, the ends and the length scale of `st`)
+    /// against central differences of whole evaluations of relative step `h`: every entry
+    /// within `tol` (1 + |difference|).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn assert_central_differences(
+        p: &GeneralProblem,
+        y: &DVector<f64>,
+        modes: &[SpanMode],
+        st: &GeneralState,
+        jac: &nalgebra::DMatrix<f64>,
+        h: f64,
+        tol: f64,
+        what: &str,
+    ) {
+        let scale = Some(st.length_scale);
+        let at = |yp: &DVector<f64>| {
+            p.terms(&p.parts(yp, modes, Some(st.ends)).unwrap(), scale)
+                .f
+        };
+        for c in 0..y.len() {
+            let step = h * (1.0 + y[c].abs());
+            let (mut yp, mut ym) = (y.clone(), y.clone());
+            yp[c] += step;
+            ym[c] -= step;
+            let col = (at(&yp) - at(&ym)) / (2.0 * step);
+            for r in 0..y.len() {
+                assert!(
+                    (jac[(r, c)] - col[r]).abs() <= tol * (1.0 + col[r].abs()),
+                    "{what}: row {r} column {c}: {} {}",
+                    jac[(r, c)],
+                    col[r]
+                );
             }
         }
     }
