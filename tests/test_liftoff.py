@@ -220,7 +220,9 @@ def test_a_sweep_through_the_lift_off_keeps_its_warm_starts_on_every_path(tmp_pa
         assert sw.mmp[i] == pytest.approx(r.mmp, rel=1e-12)
         np.testing.assert_allclose(sw.wheel_sinkage[i], r.wheel_sinkage, rtol=1e-10, atol=1e-13)
         np.testing.assert_array_equal(sw.span_free_length[i] > 0, r.span_free_length > 0)
-    assert sw.iterations.sum() < sum(r.iterations for r in cold) / 2
+    # (the cold solves' iterations are Newton's own steps, each with its Jacobian, where the
+    # sweep's are mostly chord steps from its line's last inverse: fewer, dearer ones)
+    assert sw.iterations.sum() < 0.6 * sum(r.iterations for r in cold)
     streamed = tp.sweep(t, k=k, n=terrain.n, cg_offset=cgs, model="general", out=tmp_path / "l.zarr")
     for name in ("mmp", "wheel_in_contact", "span_free_length", "contact_length"):
         np.testing.assert_array_equal(streamed[name], getattr(sw, name))

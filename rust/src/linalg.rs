@@ -1,11 +1,49 @@
 //! The linear algebra of the Newton iterations: the periodic model's 3×3 solve, and the
 //! general model's inverse Jacobian (from differences, then Broyden-updated in place).
 
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 /// The inverse of an approximate Jacobian, carried along a general-model run (and from one
-/// point of a sweep's line to the next) and updated by Broyden's rank-one formula.
-pub type JacobianInverse = DMatrix<f64>;
+/// point of a sweep's line to the next): a fresh Jacobian's factorization, solved with, or
+/// an explicit inverse, updated by Broyden's rank-one formula (a factorization becomes one
+/// at its first update).
+#[derive(Clone, Debug)]
+pub enum JacobianInverse {
+    Dense(DMatrix<f64>),
+    Factored(Box<BorderedLu>),
+}
+
+impl JacobianInverse {
+    /// J⁻¹ f; None where not finite.
+    pub fn apply(&self, f: &DVector<f64>) -> Option<DVector<f64>> {
+        let x = match self {
+            JacobianInverse::Dense(h) => h * f,
+            JacobianInverse::Factored(lu) => lu.solve(f)?,
+        };
+        x.iter().all(|v| v.is_finite()).then_some(x)
+    }
+
+    /// Broyden's update of the inverse after the step `s` changed the residuals by `df`
+    /// (Sherman–Morrison): H += (s − H Δf)(sᵀ H) / (sᵀ H Δf), in place; a factorization
+    /// first made explicit (left as it is where that fails).
+    pub fn broyden_update(&mut self, s: &DVector<f64>, df: &DVector<f64>) {
+        if let JacobianInverse::Factored(lu) = self {
+            match lu.inverse() {
+                Some(h) => *self = JacobianInverse::Dense(h),
+                None => return,
+            }
+        }
+        let JacobianInverse::Dense(h) = self else {
+            return;
+        };
+        let h_df = &*h * df;
+        let denom = s.dot(&h_df);
+        if denom.abs() > 1e-300 && denom.is_finite() {
+            let row = h.tr_mul(s);
+            h.ger(1.0 / denom, &(s - &h_df), &row, 1.0);
+        }
+    }
+}
 
 /// x with J x = f for a 3×3 J: Gaussian elimination with partial pivoting, written out
 /// (nalgebra's general LU costs ~4× as much here, where it runs once a Newton step); None
@@ -271,6 +309,169 @@ pub fn invert_bordered(a: &DMatrix<f64>, blocks: &[Block]) -> Option<DMatrix<f64
     (err <= 1e-9 && hv.iter().all(|v| v.is_finite())).then(|| DMatrix::from_vec(n, n, hv))
 }
 
+/// A factorization of a matrix of [`invert_bordered`]'s structure, for solving with it:
+/// the blocks' inverses, P = A⁻¹ B, the border's rows C and the LU factors of the Schur
+/// complement S = D − C A⁻¹ B; J x = f by x_G = S⁻¹ (f_G − C A⁻¹ f_L), x_L = A⁻¹ f_L − P x_G
+/// (~5 × fewer operations than the explicit inverse, ~2 n² a solve). The matrix is kept:
+/// [`BorderedLu::inverse`] gives the explicit inverse where one is needed (Broyden's update).
+#[derive(Clone, Debug)]
+pub struct BorderedLu {
+    jac: DMatrix<f64>,
+    blocks: Vec<Block>,
+    gr: Vec<usize>,
+    gc: Vec<usize>,
+    ai: Vec<Matrix3<f64>>,
+    /// P = A⁻¹ B, row-major (3 · blocks × border)
+    p: Vec<f64>,
+    /// C, row-major (border × 3 · blocks)
+    c: Vec<f64>,
+    s: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+}
+
+impl BorderedLu {
+    /// The factorization of `a` with `blocks` ([`invert_bordered`]'s structure); `a` back
+    /// where it is not so structured, a block or S is singular, or a solve checked on one
+    /// vector (J x = 1) misses by more than 1e-9.
+    pub fn new(a: DMatrix<f64>, blocks: &[Block]) -> Result<Self, DMatrix<f64>> {
+        match Self::factor(&a, blocks) {
+            Some(parts) => {
+                let lu = Self { jac: a, ..parts };
+                let ones = DVector::from_element(lu.jac.nrows(), 1.0);
+                match lu.solve(&ones) {
+                    Some(x) if (&lu.jac * &x - ones).amax() <= 1e-9 => Ok(lu),
+                    _ => Err(lu.jac),
+                }
+            }
+            None => Err(a),
+        }
+    }
+
+    /// [`BorderedLu::new`]'s factors (the matrix itself left empty).
+    fn factor(a: &DMatrix<f64>, blocks: &[Block]) -> Option<Self> {
+        let n = a.nrows();
+        if n != a.ncols() {
+            return None;
+        }
+        let mut in_rows = vec![false; n];
+        let mut in_cols = vec![false; n];
+        for (rows, cols) in blocks {
+            for k in 0..3 {
+                if rows[k] >= n || cols[k] >= n || in_rows[rows[k]] || in_cols[cols[k]] {
+                    return None;
+                }
+                in_rows[rows[k]] = true;
+                in_cols[cols[k]] = true;
+            }
+        }
+        let gr: Vec<usize> = (0..n).filter(|&i| !in_rows[i]).collect();
+        let gc: Vec<usize> = (0..n).filter(|&i| !in_cols[i]).collect();
+        let g = gr.len();
+        if gc.len() != g {
+            return None;
+        }
+        let av = a.as_slice();
+        let at = |r: usize, c: usize| av[c * n + r];
+        for (b, (rows, _)) in blocks.iter().enumerate() {
+            for (o, (_, cols)) in blocks.iter().enumerate() {
+                if o != b && rows.iter().any(|&r| cols.iter().any(|&c| at(r, c) != 0.0)) {
+                    return None;
+                }
+            }
+        }
+        let nl = 3 * blocks.len();
+        let mut ai = Vec::with_capacity(blocks.len());
+        let mut p = vec![0.0; nl * g];
+        for (b, (rows, cols)) in blocks.iter().enumerate() {
+            let inv = Matrix3::from_fn(|i, j| at(rows[i], cols[j])).try_inverse()?;
+            for (jj, &c) in gc.iter().enumerate() {
+                let v = inv * Vector3::new(at(rows[0], c), at(rows[1], c), at(rows[2], c));
+                for i in 0..3 {
+                    p[(3 * b + i) * g + jj] = v[i];
+                }
+            }
+            ai.push(inv);
+        }
+        let mut c = vec![0.0; g * nl];
+        let mut s = DMatrix::zeros(g, g);
+        let mut s_row = vec![0.0; g];
+        for (ii, &r) in gr.iter().enumerate() {
+            for (x, &col) in s_row.iter_mut().zip(&gc) {
+                *x = at(r, col);
+            }
+            for (b, (_, cols)) in blocks.iter().enumerate() {
+                for k in 0..3 {
+                    let f = at(r, cols[k]);
+                    c[ii * nl + 3 * b + k] = f;
+                    if f != 0.0 {
+                        let pr = &p[(3 * b + k) * g..(3 * b + k + 1) * g];
+                        for (x, &y) in s_row.iter_mut().zip(pr) {
+                            *x -= f * y;
+                        }
+                    }
+                }
+            }
+            for jj in 0..g {
+                s[(ii, jj)] = s_row[jj];
+            }
+        }
+        Some(Self {
+            jac: DMatrix::zeros(0, 0),
+            blocks: blocks.to_vec(),
+            gr,
+            gc,
+            ai,
+            p,
+            c,
+            s: s.lu(),
+        })
+    }
+
+    /// x with J x = f; None where not finite.
+    pub fn solve(&self, f: &DVector<f64>) -> Option<DVector<f64>> {
+        let g = self.gr.len();
+        let nl = 3 * self.blocks.len();
+        let fv = f.as_slice();
+        // w = A⁻¹ f_L
+        let mut w = vec![0.0; nl];
+        for ((b, (rows, _)), wb) in self.blocks.iter().enumerate().zip(w.chunks_exact_mut(3)) {
+            let v = self.ai[b] * Vector3::new(fv[rows[0]], fv[rows[1]], fv[rows[2]]);
+            wb.copy_from_slice(v.as_slice());
+        }
+        // S x_G = f_G − C w
+        let mut xg = DVector::zeros(g);
+        for ((x, row), &r) in xg.iter_mut().zip(self.c.chunks_exact(nl)).zip(&self.gr) {
+            let cw: f64 = row.iter().zip(&w).map(|(a, b)| a * b).sum();
+            *x = fv[r] - cw;
+        }
+        if !self.s.solve_mut(&mut xg) {
+            return None;
+        }
+        let mut x = vec![0.0; f.len()];
+        for ((_, cols), (wb, pb)) in self
+            .blocks
+            .iter()
+            .zip(w.chunks_exact(3).zip(self.p.chunks_exact(3 * g)))
+        {
+            for k in 0..3 {
+                let row = &pb[k * g..(k + 1) * g];
+                let pl: f64 = row.iter().zip(xg.iter()).map(|(a, b)| a * b).sum();
+                x[cols[k]] = wb[k] - pl;
+            }
+        }
+        for (&c, &v) in self.gc.iter().zip(xg.iter()) {
+            x[c] = v;
+        }
+        x.iter()
+            .all(|v| v.is_finite())
+            .then(|| DVector::from_vec(x))
+    }
+
+    /// The explicit inverse ([`invert_bordered`], Gauss–Jordan where that fails).
+    pub fn inverse(&self) -> Option<DMatrix<f64>> {
+        invert_bordered(&self.jac, &self.blocks).or_else(|| invert(self.jac.clone()))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -337,6 +538,25 @@ mod tests {
             }
         }
         (a, blocks)
+    }
+
+    #[test]
+    fn bordered_factorization_solves_like_the_inverse() {
+        for (wheels, seed) in [(2usize, 1u64), (5, 3), (7, 4), (9, 5)] {
+            let (a, blocks) = bordered(wheels, seed);
+            let inv = invert(a.clone()).unwrap();
+            let lu = BorderedLu::new(a.clone(), &blocks).unwrap();
+            let mut u = crate::testing::uniform(seed + 10);
+            let f = DVector::from_fn(a.nrows(), |_, _| u() - 0.5);
+            let x = lu.solve(&f).unwrap();
+            assert!((&x - &inv * &f).amax() <= 1e-11 * x.amax(), "N = {wheels}");
+            assert!((&a * &x - &f).amax() <= 1e-11, "N = {wheels}");
+            let back = lu.inverse().unwrap();
+            assert!((&back - &inv).amax() <= 1e-11 * inv.amax());
+        }
+        let (mut a, blocks) = bordered(5, 6);
+        a[(0, 5)] = 0.1;
+        assert!(BorderedLu::new(a, &blocks).is_err());
     }
 
     #[test]

@@ -179,6 +179,19 @@ impl GeneralProblem<'_> {
         d
     }
 
+    /// Whether the closed form may apply in `modes` (every span read from ω, no memory, no
+    /// belly, the continuous tension, every wheel on the track); the elements at a point
+    /// decide the rest.
+    pub(super) fn closed_form_may_apply(&self, modes: &[SpanMode]) -> bool {
+        let ns = self.wheels() - 1;
+        self.layout.memory.is_none()
+            && self.layout.belly.is_none()
+            && !self.layout.exact_wraps
+            && !self.off.iter().any(|&o| o)
+            && modes.len() >= ns
+            && modes[..ns].iter().all(|&m| m == SpanMode::Omega)
+    }
+
     /// The Jacobian in closed form at the base `parts` (their halves' `models`; `f` their
     /// residuals at the length scale `scale`); None where an element does not allow it.
     #[allow(clippy::too_many_arguments)]
@@ -195,13 +208,7 @@ impl GeneralProblem<'_> {
         let t = self.track;
         let nw = self.wheels();
         let ns = nw - 1;
-        if self.layout.memory.is_some()
-            || self.layout.belly.is_some()
-            || self.layout.exact_wraps
-            || self.off.iter().any(|&o| o)
-            || modes.len() < ns
-            || models.len() < ns
-        {
+        if !self.closed_form_may_apply(modes) || models.len() < ns {
             return None;
         }
         let mut spans = Vec::with_capacity(ns);

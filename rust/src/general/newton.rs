@@ -5,8 +5,8 @@ use nalgebra::{DMatrix, DVector};
 
 use super::*;
 use crate::error::{Error, OutsideReason, Result};
-use crate::linalg::{invert, invert_bordered, JacobianInverse};
-use crate::newton::{self, FailureReason, Purpose, System, Unknowns};
+use crate::linalg::{invert, invert_bordered, Block, BorderedLu, JacobianInverse};
+use crate::newton::{self, FailureReason, Purpose, System};
 use crate::numerics::step_scale;
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::solve::{self, TOLERANCE};
@@ -79,20 +79,62 @@ impl GeneralProblem<'_> {
         Some(jac)
     }
 
-    /// The inverse of a Jacobian: by its block structure ([`invert_bordered`]: each span's
-    /// two tangencies and extent against its angles and ω, the rest a border), the whole by
-    /// Gauss–Jordan where that fails (under the terrain's memory a span's law also depends on
-    /// the wraps ahead, so on other spans' angles).
+    /// The inverse of a Jacobian, explicit (to be Broyden-updated): by its block structure
+    /// ([`invert_bordered`]: each span's two tangencies and extent against its angles and
+    /// ω, the rest a border), by Gauss–Jordan on the whole where that fails (under the
+    /// terrain's memory a span's law may also depend on the wraps ahead, so on other spans'
+    /// angles).
     pub(crate) fn inverse(&self, jac: DMatrix<f64>) -> Option<JacobianInverse> {
-        let blocks: Vec<_> = (0..self.wheels() - 1)
+        invert_bordered(&jac, &self.span_blocks())
+            .or_else(|| invert(jac))
+            .map(JacobianInverse::Dense)
+    }
+
+    /// A Jacobian factorized by its block structure ([`BorderedLu`]) for Newton's own
+    /// steps, inverted ([`GeneralProblem::inverse`]) where that fails.
+    pub(super) fn factorized(&self, jac: DMatrix<f64>) -> Option<JacobianInverse> {
+        match BorderedLu::new(jac, &self.span_blocks()) {
+            Ok(lu) => Some(JacobianInverse::Factored(Box::new(lu))),
+            Err(jac) => self.inverse(jac),
+        }
+    }
+
+    /// Each span's residual rows and its angles' and ω's columns ([`invert_bordered`]).
+    pub(crate) fn span_blocks(&self) -> Vec<Block> {
+        (0..self.wheels() - 1)
             .map(|j| {
                 (
                     [3 * j, 3 * j + 1, 3 * j + 2],
                     [4 * j + 1, 4 * j + 2, 4 * j + 3],
                 )
             })
-            .collect();
-        invert_bordered(&jac, &blocks).or_else(|| invert(jac))
+            .collect()
+    }
+
+    /// An evaluation at y with the Jacobian there in closed form, factorized, where every
+    /// element allows it and the state is not polished yet (None for it otherwise).
+    fn evaluate_linearized(
+        &self,
+        y: &DVector<f64>,
+        modes: &[SpanMode],
+        ends_start: Option<SuspensionState>,
+        length_scale: Option<f64>,
+    ) -> Option<(GeneralState, Option<JacobianInverse>)> {
+        if !self.closed_form_may_apply(modes) {
+            return self
+                .evaluate_with(y, modes, ends_start, length_scale)
+                .map(|s| (s, None));
+        }
+        let (parts, models) = self.parts_with(y, modes, ends_start, true)?;
+        let st = self.assemble(&parts, length_scale)?;
+        // (none needed at a polished state: the run ends there)
+        if st.residual() < newton::POLISHED {
+            return Some((st, None));
+        }
+        let lin = self
+            .jacobian_closed(y, modes, &parts, &models, &st.f, st.ends, st.length_scale)
+            .and_then(|j| self.factorized(j));
+        Some((st, lin))
     }
 
     /// The elements of `p` (equal to the base) with unknown `c` changed to `yp[c]`,
@@ -211,12 +253,14 @@ impl GeneralProblem<'_> {
         lu_in: Option<JacobianInverse>,
         patience: (usize, f64),
     ) -> (NewtonOutcome, Option<JacobianInverse>) {
+        let exact = lu_in.is_none();
         let mut lu = lu_in;
         let run = GeneralRun {
             p: self,
             modes,
             caps: self.step_caps(),
             patience,
+            exact,
         };
         let out = newton::solve(&run, y0, max_iter, &mut lu);
         (out, lu)
@@ -419,6 +463,10 @@ struct GeneralRun<'r, 'a> {
     modes: &'r [SpanMode],
     caps: DVector<f64>,
     patience: (usize, f64),
+    /// Newton's own steps: each step's evaluation brings the Jacobian there in closed form,
+    /// factorized, where every element allows it (a run without a carried inverse);
+    /// otherwise chord and Broyden steps from the last one.
+    exact: bool,
 }
 
 impl System for GeneralRun<'_, '_> {
@@ -430,6 +478,12 @@ impl System for GeneralRun<'_, '_> {
         &self,
         y: &DVector<f64>,
     ) -> std::result::Result<(GeneralState, Option<JacobianInverse>), String> {
+        if self.exact {
+            return self
+                .p
+                .evaluate_linearized(y, self.modes, None, None)
+                .ok_or_else(String::new);
+        }
         self.p
             .evaluate(y, self.modes, None)
             .map(|s| (s, None))
@@ -444,8 +498,12 @@ impl System for GeneralRun<'_, '_> {
     ) -> Option<(GeneralState, Option<JacobianInverse>)> {
         // the length balance's scale kept from the run's start: the zero set is the same,
         // and it saves a geometry solve per evaluation
+        let (ends, scale) = (Some(near.ends), Some(near.length_scale));
+        if self.exact {
+            return self.p.evaluate_linearized(y, self.modes, ends, scale);
+        }
         self.p
-            .evaluate_with(y, self.modes, Some(near.ends), Some(near.length_scale))
+            .evaluate_with(y, self.modes, ends, scale)
             .map(|s| (s, None))
     }
 
@@ -470,8 +528,7 @@ impl System for GeneralRun<'_, '_> {
     }
 
     fn direction(&self, inv: &JacobianInverse, st: &GeneralState) -> Option<DVector<f64>> {
-        let dy = -(inv * &st.f);
-        dy.finite().then_some(dy)
+        inv.apply(&st.f).map(|x| -x)
     }
 
     fn step_scale(&self, dy: &DVector<f64>) -> f64 {
@@ -506,16 +563,12 @@ impl System for GeneralRun<'_, '_> {
         st0: &GeneralState,
         st1: &GeneralState,
     ) {
-        // Broyden's update of the inverse (Sherman–Morrison):
-        // H += (s − H Δf) (sᵀ H) / (sᵀ H Δf), as one rank-one update in place
-        let step = y1 - y0;
-        let df = &st1.f - &st0.f;
-        let h_df = &*inv * &df;
-        let denom = step.dot(&h_df);
-        if denom.abs() > 1e-300 && denom.is_finite() {
-            let row = inv.tr_mul(&step);
-            inv.ger(1.0 / denom, &(&step - &h_df), &row, 1.0);
+        // (a run of Newton's own steps ends at a polished state: the exact Jacobian of the
+        // step before it is handed on as it is, not made explicit to be updated)
+        if self.exact && st1.residual() < newton::POLISHED {
+            return;
         }
+        inv.broyden_update(&(y1 - y0), &(&st1.f - &st0.f));
     }
 }
 
