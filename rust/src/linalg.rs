@@ -180,78 +180,25 @@ pub type Block = ([usize; 3], [usize; 3]);
 /// structured, a block or S is singular, or the check fails (the caller then inverts the
 /// whole).
 pub fn invert_bordered(a: &DMatrix<f64>, blocks: &[Block]) -> Option<DMatrix<f64>> {
+    let f = BorderedLu::factor(a, blocks)?;
     let n = a.nrows();
-    if n != a.ncols() {
-        return None;
-    }
-    // a(r, c), column-major
-    let av = a.as_slice();
-    let at = |r: usize, c: usize| av[c * n + r];
-    let mut in_rows = vec![false; n];
-    let mut in_cols = vec![false; n];
-    for (rows, cols) in blocks {
-        for k in 0..3 {
-            if rows[k] >= n || cols[k] >= n || in_rows[rows[k]] || in_cols[cols[k]] {
-                return None;
-            }
-            in_rows[rows[k]] = true;
-            in_cols[cols[k]] = true;
-        }
-    }
-    let gr: Vec<usize> = (0..n).filter(|&i| !in_rows[i]).collect();
-    let gc: Vec<usize> = (0..n).filter(|&i| !in_cols[i]).collect();
-    let g = gr.len();
-    if gc.len() != g {
-        return None;
-    }
-    // each block's rows zero in the other blocks' columns
-    for (b, (rows, _)) in blocks.iter().enumerate() {
-        for (o, (_, cols)) in blocks.iter().enumerate() {
-            if o != b && rows.iter().any(|&r| cols.iter().any(|&c| at(r, c) != 0.0)) {
-                return None;
-            }
-        }
-    }
-    let nb = blocks.len();
-    let nl = 3 * nb;
-    // (row-major working arrays: the inner loops run along contiguous rows)
-    // A⁻¹ by blocks; P = A⁻¹ B (nl × g)
-    let mut ai = Vec::with_capacity(nb);
-    let mut p = vec![0.0; nl * g];
-    for (b, (rows, cols)) in blocks.iter().enumerate() {
-        let inv = Matrix3::from_fn(|i, j| at(rows[i], cols[j])).try_inverse()?;
-        for (jj, &c) in gc.iter().enumerate() {
-            let v = inv * Vector3::new(at(rows[0], c), at(rows[1], c), at(rows[2], c));
-            for i in 0..3 {
-                p[(3 * b + i) * g + jj] = v[i];
-            }
-        }
-        ai.push(inv);
-    }
-    // Q = C A⁻¹ (g × nl); S = D − C P (g × g), row by row
-    let mut q = vec![0.0; g * nl];
+    let g = f.gr.len();
+    let nl = 3 * f.blocks.len();
+    // S⁻¹ (g × g) and Q = C A⁻¹ (g × nl), row-major
     let mut s = vec![0.0; g * g];
-    for (ii, &r) in gr.iter().enumerate() {
-        let s_row = &mut s[ii * g..(ii + 1) * g];
-        for (x, &c) in s_row.iter_mut().zip(&gc) {
-            *x = at(r, c);
-        }
-        for (b, (_, cols)) in blocks.iter().enumerate() {
-            let c_row = Vector3::new(at(r, cols[0]), at(r, cols[1]), at(r, cols[2]));
-            let v = ai[b].tr_mul(&c_row);
-            for k in 0..3 {
-                q[ii * nl + 3 * b + k] = v[k];
-                let f = c_row[k];
-                if f != 0.0 {
-                    let pr = &p[(3 * b + k) * g..(3 * b + k + 1) * g];
-                    for (x, &y) in s_row.iter_mut().zip(pr) {
-                        *x -= f * y;
-                    }
-                }
-            }
+    for i in 0..g {
+        for j in 0..g {
+            s[i * g + j] = f.s_matrix[(i, j)];
         }
     }
     let si = invert_rows(s, g)?;
+    let mut q = vec![0.0; g * nl];
+    for (qrow, crow) in q.chunks_exact_mut(nl).zip(f.c.chunks_exact(nl)) {
+        for (b, inv) in f.ai.iter().enumerate() {
+            let v = inv.tr_mul(&Vector3::new(crow[3 * b], crow[3 * b + 1], crow[3 * b + 2]));
+            qrow[3 * b..3 * b + 3].copy_from_slice(v.as_slice());
+        }
+    }
     // rows of −(a row of X) · Y for row-major X (rows × inner) and Y (inner × cols)
     fn mul_neg(x: &[f64], y: &[f64], inner: usize, cols: usize) -> Vec<f64> {
         let mut out = vec![0.0; x.len() / inner * cols];
@@ -268,9 +215,9 @@ pub fn invert_bordered(a: &DMatrix<f64>, blocks: &[Block]) -> Option<DMatrix<f64
     }
     // the inverse's parts: −S⁻¹Q (g × nl), −P S⁻¹ (nl × g), A⁻¹ + P S⁻¹ Q = A⁻¹ − P (−S⁻¹Q)
     let h_gl = mul_neg(&si, &q, g, nl);
-    let h_lg = mul_neg(&p, &si, g, g);
-    let mut h_ll = mul_neg(&p, &h_gl, g, nl);
-    for (b, inv) in ai.iter().enumerate() {
+    let h_lg = mul_neg(&f.p, &si, g, g);
+    let mut h_ll = mul_neg(&f.p, &h_gl, g, nl);
+    for (b, inv) in f.ai.iter().enumerate() {
         for i in 0..3 {
             for j in 0..3 {
                 h_ll[(3 * b + i) * nl + 3 * b + j] += inv[(i, j)];
@@ -278,8 +225,8 @@ pub fn invert_bordered(a: &DMatrix<f64>, blocks: &[Block]) -> Option<DMatrix<f64
         }
     }
     // back to the matrix's order: H[unknown, residual] (column-major: column = residual)
-    let lr: Vec<usize> = blocks.iter().flat_map(|(r, _)| *r).collect();
-    let lc: Vec<usize> = blocks.iter().flat_map(|(_, c)| *c).collect();
+    let lr: Vec<usize> = f.blocks.iter().flat_map(|(r, _)| *r).collect();
+    let lc: Vec<usize> = f.blocks.iter().flat_map(|(_, c)| *c).collect();
     let mut hv = vec![0.0; n * n];
     let mut put = |us: &[usize], rs: &[usize], part: &[f64]| {
         for (i, &u) in us.iter().enumerate() {
@@ -289,9 +236,9 @@ pub fn invert_bordered(a: &DMatrix<f64>, blocks: &[Block]) -> Option<DMatrix<f64
         }
     };
     put(&lc, &lr, &h_ll);
-    put(&lc, &gr, &h_lg);
-    put(&gc, &lr, &h_gl);
-    put(&gc, &gr, &si);
+    put(&lc, &f.gr, &h_lg);
+    put(&f.gc, &lr, &h_gl);
+    put(&f.gc, &f.gr, &si);
     // pivoting within the blocks only: checked on one vector, J (H 1) = 1
     let mut w = vec![0.0; n];
     for col in hv.chunks_exact(n) {
@@ -300,7 +247,7 @@ pub fn invert_bordered(a: &DMatrix<f64>, blocks: &[Block]) -> Option<DMatrix<f64
         }
     }
     let mut back = vec![-1.0; n];
-    for (col, &wc) in av.chunks_exact(n).zip(&w) {
+    for (col, &wc) in a.as_slice().chunks_exact(n).zip(&w) {
         for (bi, &v) in back.iter_mut().zip(col) {
             *bi += v * wc;
         }
@@ -325,6 +272,8 @@ pub struct BorderedLu {
     p: Vec<f64>,
     /// C, row-major (border × 3 · blocks)
     c: Vec<f64>,
+    /// S and its LU factors
+    s_matrix: DMatrix<f64>,
     s: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
 }
 
@@ -346,7 +295,8 @@ impl BorderedLu {
         }
     }
 
-    /// [`BorderedLu::new`]'s factors (the matrix itself left empty).
+    /// [`BorderedLu::new`]'s factors (the matrix itself left empty); None where `a` is not
+    /// so structured or a block or S is singular.
     fn factor(a: &DMatrix<f64>, blocks: &[Block]) -> Option<Self> {
         let n = a.nrows();
         if n != a.ncols() {
@@ -422,7 +372,8 @@ impl BorderedLu {
             ai,
             p,
             c,
-            s: s.lu(),
+            s: s.clone().lu(),
+            s_matrix: s,
         })
     }
 
