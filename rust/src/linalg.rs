@@ -180,80 +180,7 @@ pub type Block = ([usize; 3], [usize; 3]);
 /// structured, a block or S is singular, or the check fails (the caller then inverts the
 /// whole).
 pub fn invert_bordered(a: &DMatrix<f64>, blocks: &[Block]) -> Option<DMatrix<f64>> {
-    let f = BorderedLu::factor(a, blocks)?;
-    let n = a.nrows();
-    let g = f.gr.len();
-    let nl = 3 * f.blocks.len();
-    // S⁻¹ (g × g) and Q = C A⁻¹ (g × nl), row-major
-    let mut s = vec![0.0; g * g];
-    for i in 0..g {
-        for j in 0..g {
-            s[i * g + j] = f.s_matrix[(i, j)];
-        }
-    }
-    let si = invert_rows(s, g)?;
-    let mut q = vec![0.0; g * nl];
-    for (qrow, crow) in q.chunks_exact_mut(nl).zip(f.c.chunks_exact(nl)) {
-        for (b, inv) in f.ai.iter().enumerate() {
-            let v = inv.tr_mul(&Vector3::new(crow[3 * b], crow[3 * b + 1], crow[3 * b + 2]));
-            qrow[3 * b..3 * b + 3].copy_from_slice(v.as_slice());
-        }
-    }
-    // rows of −(a row of X) · Y for row-major X (rows × inner) and Y (inner × cols)
-    fn mul_neg(x: &[f64], y: &[f64], inner: usize, cols: usize) -> Vec<f64> {
-        let mut out = vec![0.0; x.len() / inner * cols];
-        for (orow, xrow) in out.chunks_exact_mut(cols).zip(x.chunks_exact(inner)) {
-            for (yrow, &f) in y.chunks_exact(cols).zip(xrow) {
-                if f != 0.0 {
-                    for (o, &v) in orow.iter_mut().zip(yrow) {
-                        *o -= f * v;
-                    }
-                }
-            }
-        }
-        out
-    }
-    // the inverse's parts: −S⁻¹Q (g × nl), −P S⁻¹ (nl × g), A⁻¹ + P S⁻¹ Q = A⁻¹ − P (−S⁻¹Q)
-    let h_gl = mul_neg(&si, &q, g, nl);
-    let h_lg = mul_neg(&f.p, &si, g, g);
-    let mut h_ll = mul_neg(&f.p, &h_gl, g, nl);
-    for (b, inv) in f.ai.iter().enumerate() {
-        for i in 0..3 {
-            for j in 0..3 {
-                h_ll[(3 * b + i) * nl + 3 * b + j] += inv[(i, j)];
-            }
-        }
-    }
-    // back to the matrix's order: H[unknown, residual] (column-major: column = residual)
-    let lr: Vec<usize> = f.blocks.iter().flat_map(|(r, _)| *r).collect();
-    let lc: Vec<usize> = f.blocks.iter().flat_map(|(_, c)| *c).collect();
-    let mut hv = vec![0.0; n * n];
-    let mut put = |us: &[usize], rs: &[usize], part: &[f64]| {
-        for (i, &u) in us.iter().enumerate() {
-            for (j, &r) in rs.iter().enumerate() {
-                hv[r * n + u] = part[i * rs.len() + j];
-            }
-        }
-    };
-    put(&lc, &lr, &h_ll);
-    put(&lc, &f.gr, &h_lg);
-    put(&f.gc, &lr, &h_gl);
-    put(&f.gc, &f.gr, &si);
-    // pivoting within the blocks only: checked on one vector, J (H 1) = 1
-    let mut w = vec![0.0; n];
-    for col in hv.chunks_exact(n) {
-        for (wi, &v) in w.iter_mut().zip(col) {
-            *wi += v;
-        }
-    }
-    let mut back = vec![-1.0; n];
-    for (col, &wc) in a.as_slice().chunks_exact(n).zip(&w) {
-        for (bi, &v) in back.iter_mut().zip(col) {
-            *bi += v * wc;
-        }
-    }
-    let err = back.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    (err <= 1e-9 && hv.iter().all(|v| v.is_finite())).then(|| DMatrix::from_vec(n, n, hv))
+    BorderedLu::factor(a, blocks)?.explicit(a)
 }
 
 /// A factorization of a matrix of [`invert_bordered`]'s structure, for solving with it:
@@ -272,8 +199,7 @@ pub struct BorderedLu {
     p: Vec<f64>,
     /// C, row-major (border × 3 · blocks)
     c: Vec<f64>,
-    /// S and its LU factors
-    s_matrix: DMatrix<f64>,
+    /// the LU factors of S
     s: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
 }
 
@@ -372,8 +298,7 @@ impl BorderedLu {
             ai,
             p,
             c,
-            s: s.clone().lu(),
-            s_matrix: s,
+            s: s.lu(),
         })
     }
 
@@ -417,9 +342,72 @@ impl BorderedLu {
             .then(|| DVector::from_vec(x))
     }
 
-    /// The explicit inverse ([`invert_bordered`], Gauss–Jordan where that fails).
+    /// The explicit inverse, from the factors ([`invert_bordered`]), by Gauss–Jordan where
+    /// that fails its check.
     pub fn inverse(&self) -> Option<DMatrix<f64>> {
-        invert_bordered(&self.jac, &self.blocks).or_else(|| invert(self.jac.clone()))
+        self.explicit(&self.jac)
+            .or_else(|| invert(self.jac.clone()))
+    }
+
+    /// The explicit inverse of `a` (the matrix these are the factors of) from the factors,
+    /// checked on one vector (J (J⁻¹ 1) = 1 to 1e-9).
+    fn explicit(&self, a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+        let n = a.nrows();
+        let g = self.gr.len();
+        let nl = 3 * self.blocks.len();
+        // S⁻¹ (g × g) and Q = C A⁻¹ (g × nl), row-major
+        let si = self.s.try_inverse()?.transpose().as_slice().to_vec();
+        let mut q = vec![0.0; g * nl];
+        for (qrow, crow) in q.chunks_exact_mut(nl).zip(self.c.chunks_exact(nl)) {
+            for (b, inv) in self.ai.iter().enumerate() {
+                let c3 = Vector3::new(crow[3 * b], crow[3 * b + 1], crow[3 * b + 2]);
+                qrow[3 * b..3 * b + 3].copy_from_slice(inv.tr_mul(&c3).as_slice());
+            }
+        }
+        // rows of −(a row of X) · Y for row-major X (rows × inner) and Y (inner × cols)
+        fn mul_neg(x: &[f64], y: &[f64], inner: usize, cols: usize) -> Vec<f64> {
+            let mut out = vec![0.0; x.len() / inner * cols];
+            for (orow, xrow) in out.chunks_exact_mut(cols).zip(x.chunks_exact(inner)) {
+                for (yrow, &f) in y.chunks_exact(cols).zip(xrow) {
+                    if f != 0.0 {
+                        for (o, &v) in orow.iter_mut().zip(yrow) {
+                            *o -= f * v;
+                        }
+                    }
+                }
+            }
+            out
+        }
+        // −S⁻¹Q (g × nl), −P S⁻¹ (nl × g), A⁻¹ + P S⁻¹ Q = A⁻¹ − P (−S⁻¹Q)
+        let h_gl = mul_neg(&si, &q, g, nl);
+        let h_lg = mul_neg(&self.p, &si, g, g);
+        let mut h_ll = mul_neg(&self.p, &h_gl, g, nl);
+        for (b, inv) in self.ai.iter().enumerate() {
+            for i in 0..3 {
+                for j in 0..3 {
+                    h_ll[(3 * b + i) * nl + 3 * b + j] += inv[(i, j)];
+                }
+            }
+        }
+        // back to the matrix's order: H[unknown, residual]
+        let lr: Vec<usize> = self.blocks.iter().flat_map(|(r, _)| *r).collect();
+        let lc: Vec<usize> = self.blocks.iter().flat_map(|(_, c)| *c).collect();
+        let mut h = DMatrix::zeros(n, n);
+        let mut put = |us: &[usize], rs: &[usize], part: &[f64]| {
+            for (i, &u) in us.iter().enumerate() {
+                for (j, &r) in rs.iter().enumerate() {
+                    h[(u, r)] = part[i * rs.len() + j];
+                }
+            }
+        };
+        put(&lc, &lr, &h_ll);
+        put(&lc, &self.gr, &h_lg);
+        put(&self.gc, &lr, &h_gl);
+        put(&self.gc, &self.gr, &si);
+        // pivoting within the blocks only: checked on one vector
+        let ones = DVector::from_element(n, 1.0);
+        let err = (a * (&h * &ones) - ones).amax();
+        (err <= 1e-9 && h.iter().all(|v| v.is_finite())).then_some(h)
     }
 }
 

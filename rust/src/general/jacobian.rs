@@ -41,6 +41,11 @@ fn lin(a: f64, x: &[f64; 6], b: f64, y: &[f64; 6]) -> [f64; 6] {
     std::array::from_fn(|i| a * x[i] + b * y[i])
 }
 
+/// v times the unit vector of a span's input i (0 ln H, 1 φL, 2 φR, 3 ω, 4 s_L, 5 s_R).
+fn unit(i: usize, v: f64) -> [f64; 6] {
+    std::array::from_fn(|q| if q == i { v } else { 0.0 })
+}
+
 /// ∂/∂s at fixed z and ∂/∂z of [`wrap_moment`].
 fn wrap_moment_d(r: f64, s: f64, z: f64, n: f64) -> (f64, f64) {
     let zc = z.max(0.0);
@@ -64,17 +69,16 @@ impl GeneralProblem<'_> {
         let (tl, tr) = (sp.tan_l, sp.tan_r);
         let a = (np1 * h / (2.0 * k)).sqrt();
         let a2 = a * a;
-        // inputs: 0 ln H, 1 φL, 2 φR, 3 ω, 4 s_L, 5 s_R
-        let e = |i: usize| -> [f64; 6] { std::array::from_fn(|q| if q == i { 1.0 } else { 0.0 }) };
-        let dzl = lin(-r * sl, &e(1), 1.0, &e(4));
-        let dzr = lin(-r * sr, &e(2), 1.0, &e(5));
-        let da = lin(0.5 * a, &e(0), 0.0, &e(0));
-        let da2 = lin(a2, &e(0), 0.0, &e(0));
+        let dzl = lin(1.0, &unit(1, -r * sl), 1.0, &unit(4, 1.0));
+        let dzr = lin(1.0, &unit(2, -r * sr), 1.0, &unit(5, 1.0));
+        let da = unit(0, 0.5 * a);
+        let da2 = unit(0, a2);
         // C = e^ω (z_L z_R)^((n+1)/2)
-        let dc: [f64; 6] =
-            std::array::from_fn(|q| c * (e(3)[q] + 0.5 * np1 * (dzl[q] / zl + dzr[q] / zr)));
-        let dtl = lin(1.0 + tl * tl, &e(1), 0.0, &e(1));
-        let dtr = lin(1.0 + tr * tr, &e(2), 0.0, &e(2));
+        let dc: [f64; 6] = std::array::from_fn(|q| {
+            c * (unit(3, 1.0)[q] + 0.5 * np1 * (dzl[q] / zl + dzr[q] / zr))
+        });
+        let dtl = unit(1, 1.0 + tl * tl);
+        let dtr = unit(2, 1.0 + tr * tr);
         let tangency = |t: f64, dt: &[f64; 6], z: f64, dz: &[f64; 6]| -> [f64; 6] {
             let p = pw(z, np1);
             let num = a2 * t * t + c;
@@ -103,21 +107,21 @@ impl GeneralProblem<'_> {
         };
         let (gl, dgl, del) = half(&m[0], zl, &dzl);
         let (gr, dgr, der) = half(&m[1], zr, &dzr);
-        let dx_l = lin(r * cl, &e(1), 0.0, &e(1));
-        let dx_r = lin(-r * cr, &e(2), 0.0, &e(2));
+        let dx_l = unit(1, r * cl);
+        let dx_r = unit(2, -r * cr);
         let f_ext = std::array::from_fn(|q| {
             (da[q] * (gl + gr) + a * (dgl[q] + dgr[q]) - dx_r[q] + dx_l[q]) / gap
         });
         let growth = std::array::from_fn(|q| {
-            del[q] + der[q] + r * ((1.0 - cl) * e(1)[q] + (1.0 - cr) * e(2)[q])
+            del[q] + der[q] + unit(1, r * (1.0 - cl))[q] + unit(2, r * (1.0 - cr))[q]
         });
         SpanD {
             f: [f_a, f_b, f_ext],
-            h: lin(h, &e(0), 0.0, &e(0)),
+            h: unit(0, h),
             tan_l: dtl,
             tan_r: dtr,
-            ln_t_l: lin(1.0, &e(0), tl, &e(1)),
-            ln_t_r: lin(1.0, &e(0), tr, &e(2)),
+            ln_t_l: lin(1.0, &unit(0, 1.0), 1.0, &unit(1, tl)),
+            ln_t_r: lin(1.0, &unit(0, 1.0), 1.0, &unit(2, tr)),
             x_l: dx_l,
             x_r: dx_r,
             z_l: dzl,
