@@ -354,6 +354,31 @@ pub(super) fn branch(
     Some((dx, exc, air))
 }
 
+/// ∫ q cos φ dφ and ∫ q sin φ cos φ dφ over [a, b] for the rim's pressure on an unloading
+/// line, q = c (d − 2r sin²(φ/2)) = c (d − r + r cos φ) (c = k_u/k, d the wheel's depth below
+/// the rebounded surface; q ≥ 0 on [a, b]), in closed form:
+/// c [(d − r) sin φ + r (φ/2 + sin 2φ/4)] and c [(d − r) sin²φ/2 − r cos³φ/3], each difference
+/// written through products of sines of (b − a)/2 and (b + a)/2 (no cancellation where the
+/// interval is short or near φ = 0).
+fn line_wrap(c: f64, d: f64, r: f64, a: f64, b: f64) -> [f64; 2] {
+    let (sh, ch) = (0.5 * (b + a)).sin_cos();
+    let (sd, cd) = (0.5 * (b - a)).sin_cos();
+    let (ca, cb) = (a.cos(), b.cos());
+    let e = d - r;
+    // Δ sin φ, Δ(φ/2 + sin 2φ/4) = Δφ/2 + cos(a + b) sin(b − a)/2, Δ sin²φ = sin(a + b) sin(b − a),
+    // Δ cos³φ = Δ cos φ (cos² b + cos b cos a + cos² a), Δ cos φ = −2 sin((a + b)/2) sin((b − a)/2)
+    let d_sin = 2.0 * ch * sd;
+    let (s_sum, c_sum) = (2.0 * sh * ch, (ch - sh) * (ch + sh));
+    let s_diff = 2.0 * sd * cd;
+    let d_half = 0.5 * (b - a) + 0.5 * c_sum * s_diff;
+    let d_sin2 = s_sum * s_diff;
+    let d_cos3 = -2.0 * sh * sd * (cb * cb + cb * ca + ca * ca);
+    [
+        c * (e * d_sin + r * d_half),
+        c * (0.5 * e * d_sin2 - r * d_cos3 / 3.0),
+    ]
+}
+
 /// The laws of one evaluation: per span, and per wheel its sides (toward the sprocket,
 /// toward the idler).
 #[derive(Debug, Clone)]
@@ -613,16 +638,9 @@ impl GeneralProblem<'_> {
             if !law.is_virgin() {
                 let (la, lb) = (a.max(pu), b.min(angle_at(law.zb)));
                 if lb > la {
-                    let c = law.ku / k;
-                    let v = gl16().integrate_n(la, lb, |phi| {
-                        let (sp, cp) = phi.sin_cos();
-                        let q = (0.5 * phi).sin();
-                        let dz = (s - law.zb) - 2.0 * r * q * q;
-                        let p = c * dz.max(0.0);
-                        [p * cp, p * sp * cp]
-                    });
-                    f += v[0];
-                    m += v[1];
+                    let [lf, lm] = line_wrap(law.ku / k, s - law.zb, r, la, lb);
+                    f += lf;
+                    m += lm;
                 }
             }
             if f.is_finite() && m.is_finite() {
@@ -1197,6 +1215,36 @@ mod tests {
             (exc - reference).abs() <= 1e-9 * reference,
             "{exc} {reference}"
         );
+    }
+
+    /// The unloading line's wrap integrals in closed form against a fine rule, over short
+    /// and long intervals, near φ = 0 and far from it.
+    #[test]
+    fn line_wrap_against_a_fine_rule() {
+        let (c, r) = (25.0, 0.3);
+        for &(a, b) in &[
+            (0.0, 0.4),
+            (0.1, 0.1 + 1e-7),
+            (-0.2, 0.05),
+            (0.3, 1.2),
+            (1e-9, 2e-9),
+        ] {
+            let (a, b): (f64, f64) = (a, b);
+            // the depth at which the line's pressure ends at b
+            let d = 2.0 * r * (0.5 * b).sin().powi(2) + 0.01;
+            let q = |p: f64| c * (d - 2.0 * r * (0.5 * p).sin().powi(2));
+            let f = simpson(a, b, 20_000, |p| q(p) * p.cos());
+            let m = simpson(a, b, 20_000, |p| q(p) * p.sin() * p.cos());
+            let [lf, lm] = line_wrap(c, d, r, a, b);
+            assert!(
+                (lf - f).abs() <= 1e-12 * f.abs().max(1e-300),
+                "{a} {b}: {lf} {f}"
+            );
+            assert!(
+                (lm - m).abs() <= 1e-11 * m.abs() + 1e-14 * f.abs(),
+                "{a} {b}: {lm} {m}"
+            );
+        }
     }
 
     /// The Jacobian's columns that recompute only the elements a perturbation reaches
