@@ -631,7 +631,8 @@ fn monotone_integrals(n: f64, c: f64, a: f64, z_lo: f64, z_hi: f64) -> Option<(f
         let a0 = w0 + h * i as f64;
         let v = g.integrate_n(a0, a0 + h, |w| {
             let u = w.exp();
-            let p = pw(u, np1) - c;
+            // (u^{n+1} from w: an exponential, not a power of u)
+            let p = if np1 == 2.0 { u * u } else { (np1 * w).exp() } - c;
             let sp = p.sqrt();
             [u / sp, u * sp / ((p + a * a).sqrt() + a)]
         });
@@ -687,7 +688,8 @@ fn from_surface(n: f64, c: f64, a: f64, z: f64) -> (f64, f64) {
     let mut add = |w0: f64, w1: f64| {
         let v = g.integrate_n(w0, w1, |w| {
             let u = w.exp();
-            let p = pw(u, np1) - c;
+            // (u^{n+1} from w: an exponential, not a power of u)
+            let p = if np1 == 2.0 { u * u } else { (np1 * w).exp() } - c;
             let sp = p.sqrt();
             [u / sp, u * sp / ((p + a2).sqrt() + a)]
         });
