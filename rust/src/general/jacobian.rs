@@ -64,6 +64,9 @@ impl GeneralProblem<'_> {
         let r = self.track.road_wheel_radius;
         let gap = self.layout.stations[j + 1] - self.layout.stations[j];
         let (h, c, zl, zr) = (sp.h, sp.c, sp.z_l, sp.z_r);
+        // on the surface (n < 1): C = 0 and ln q = −∞ throughout, ω the flat part's share
+        // of the gap
+        let surface = sp.regime == Regime::Surface;
         let (sl, cl) = sp.phi_l.sin_cos();
         let (sr, cr) = sp.phi_r.sin_cos();
         let (tl, tr) = (sp.tan_l, sp.tan_r);
@@ -73,9 +76,13 @@ impl GeneralProblem<'_> {
         let dzr = lin(1.0, &unit(2, -r * sr), 1.0, &unit(5, 1.0));
         let da = unit(0, 0.5 * a);
         let da2 = unit(0, a2);
-        // C = e^ω (z_L z_R)^((n+1)/2)
+        // C = e^ω (z_L z_R)^((n+1)/2) (0 on the surface)
         let dc: [f64; 6] = std::array::from_fn(|q| {
-            c * (unit(3, 1.0)[q] + 0.5 * np1 * (dzl[q] / zl + dzr[q] / zr))
+            if surface {
+                0.0
+            } else {
+                c * (unit(3, 1.0)[q] + 0.5 * np1 * (dzl[q] / zl + dzr[q] / zr))
+            }
         });
         let dtl = unit(1, 1.0 + tl * tl);
         let dtr = unit(2, 1.0 + tr * tr);
@@ -98,7 +105,11 @@ impl GeneralProblem<'_> {
             let mut dg = [0.0; 6];
             let mut de = [0.0; 6];
             for q in 0..6 {
-                let dlq = dc[q] / (c * np1) - dz[q] / z;
+                let dlq = if surface {
+                    0.0
+                } else {
+                    dc[q] / (c * np1) - dz[q] / z
+                };
                 let dcc = hm.cc * (da[q] / a - 0.5 * np1 * dz[q] / z);
                 dg[q] = g * 0.5 * (1.0 - n) * dz[q] / z + zf * hm.i_lq * dlq;
                 de[q] = hm.e * dz[q] + z * (hm.e_lq * dlq + hm.e_cc * dcc);
@@ -109,8 +120,11 @@ impl GeneralProblem<'_> {
         let (gr, dgr, der) = half(&m[1], zr, &dzr);
         let dx_l = unit(1, r * cl);
         let dx_r = unit(2, -r * cr);
+        // (on the surface the flat part ω·gap adds to the extent)
+        let d_flat = if surface { gap } else { 0.0 };
         let f_ext = std::array::from_fn(|q| {
-            (da[q] * (gl + gr) + a * (dgl[q] + dgr[q]) - dx_r[q] + dx_l[q]) / gap
+            (da[q] * (gl + gr) + a * (dgl[q] + dgr[q]) - dx_r[q] + dx_l[q] + unit(3, d_flat)[q])
+                / gap
         });
         let growth = std::array::from_fn(|q| {
             del[q] + der[q] + unit(1, r * (1.0 - cl))[q] + unit(2, r * (1.0 - cr))[q]
@@ -193,7 +207,9 @@ impl GeneralProblem<'_> {
             && !self.layout.exact_wraps
             && !self.off.iter().any(|&o| o)
             && modes.len() >= ns
-            && modes[..ns].iter().all(|&m| m == SpanMode::Omega)
+            && modes[..ns]
+                .iter()
+                .all(|&m| m == SpanMode::Omega || m == SpanMode::Surface)
     }
 
     /// The Jacobian in closed form at the base `parts` (their halves' `models`; `f` their
@@ -218,7 +234,11 @@ impl GeneralProblem<'_> {
         let mut spans = Vec::with_capacity(ns);
         for j in 0..ns {
             let (sp, _) = &parts.spans[j];
-            let ok = modes[j] == SpanMode::Omega && sp.regime == Regime::Valley;
+            let ok = match modes[j] {
+                SpanMode::Omega => sp.regime == Regime::Valley,
+                SpanMode::Surface => sp.regime == Regime::Surface,
+                _ => false,
+            };
             let m = models[j].as_ref().filter(|_| ok)?;
             spans.push(self.span_d(j, sp, m));
         }
@@ -469,10 +489,17 @@ mod tests {
     /// counts), over the five vehicles, terrains with n from 0.5 to 1.6 and CG offsets.
     #[test]
     fn closed_form_jacobian_matches_central_differences() {
-        let mut checked = 0;
+        let (mut checked, mut on_surface) = (0, 0);
         for v in ["I", "II", "III", "IV", "V"] {
             let t = paper_vehicle(v).unwrap();
-            for &(k, n) in &[(2000.0, 1.0), (1525.0, 0.7), (700.0, 0.5), (250.0, 1.6)] {
+            for &(k, n) in &[
+                (2000.0, 1.0),
+                (1525.0, 0.7),
+                (700.0, 0.5),
+                (250.0, 1.6),
+                (1575.0, 0.13),
+                (1750.0, 0.2),
+            ] {
                 for &f in &[-0.1, 0.0, 0.05, 0.12] {
                     let terrain = Terrain { k, n };
                     let layout = Layout::new(&t, f * t.road_wheel_span, None, None).unwrap();
@@ -497,10 +524,17 @@ mod tests {
                         let what = format!("{v} k {k} n {n} cg {f} shift {shift}");
                         assert_central_differences(&p, &y, modes, &st, &jac, 1e-6, 1e-5, &what);
                         checked += 1;
+                        if modes.contains(&SpanMode::Surface) {
+                            on_surface += 1;
+                        }
                     }
                 }
             }
         }
         assert!(checked >= 40, "only {checked} states in closed form");
+        assert!(
+            on_surface >= 20,
+            "only {on_surface} states with spans on the surface"
+        );
     }
 }
