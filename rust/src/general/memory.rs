@@ -968,7 +968,18 @@ impl GeneralProblem<'_> {
                 return None;
             }
         }
-        let laws = self.laws(yp, &p.sink, m);
+        // the laws follow the wraps' largest sinkages, which only the sinkages and the
+        // junction angles move: a tension's, an ω's, the heave's or the slope's column keeps
+        // the base's
+        let moves_wraps = wheel.is_some() || (c < hull && matches!(c % 4, 1 | 2));
+        let laws = if moves_wraps {
+            self.laws(yp, &p.sink, m)
+        } else {
+            Laws {
+                spans: base.spans.iter().map(|(s, _)| s.law).collect(),
+                wheels: base.laws.clone(),
+            }
+        };
         let mut span_changed = vec![false; ns];
         for j in 0..ns {
             let own = (c < hull && c / 4 == j) || wheel.is_some_and(|i| i == j || i == j + 1);
