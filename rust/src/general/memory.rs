@@ -241,23 +241,42 @@ fn panels<const N: usize>(
     acc
 }
 
-/// Below this slope the line part's length excess is taken by its series.
-const SMALL_SLOPE: f64 = 1e-3;
+/// Up to this slope the line part's length excess is taken by its series (the terms fall
+/// by ~w² each: ~25 to 1e-17 at 0.5), beyond it by Gauss–Legendre panels.
+const SERIES_SLOPE: f64 = 0.5;
 
-/// ∫ (w²/2 − w⁴/8) du at u for w = a sinh u (`hyp`) or a cosh u, written through w and
-/// its companion c = a cosh u (a sinh u) so that nothing overflows where a is tiny and u
-/// large: ∫ w² du = (w c ∓ a² u)/2, ∫ w⁴ du = (4 w c (c² + w²) ∓ 16 a² w c + 12 a⁴ u)/32.
-fn small_slope_excess(a: f64, hyp: bool, u: f64) -> f64 {
+/// The series' terms at most (reached only for slopes near 1).
+const SERIES_MAX_TERMS: usize = 200;
+
+/// ∫ (sqrt(1 + w²) − 1) du = Σ_{k≥1} (1/2 choose k) J_k, J_k = ∫ w^{2k} du, at u for
+/// w = a sinh u (`hyp`) or a cosh u, |w| < 1, from u = 0 (the cosh form: from its lowest
+/// point) — written through w and its companion c = a cosh u (a sinh u), so that nothing
+/// overflows where a is tiny and u large: d(w^{2k−1} c)/du = (2k − 1) w^{2k−2} c² + w^{2k}
+/// with c² = w² ± a² gives J_k = (w^{2k−1} c ∓ (2k − 1) a² J_{k−1}) / (2k), J_0 = u (both
+/// J_k vanish at u = 0). Summed until a term is below 1e-17 of the sum.
+fn series_excess(a: f64, hyp: bool, u: f64) -> f64 {
     let (w, c) = if hyp {
         (a * u.sinh(), a * u.cosh())
     } else {
         (a * u.cosh(), a * u.sinh())
     };
     let sign = if hyp { -1.0 } else { 1.0 };
-    let a2 = a * a;
-    let i2 = 0.5 * (w * c + sign * a2 * u);
-    let i4 = (4.0 * w * c * (c * c + w * w) + sign * 16.0 * a2 * w * c + 12.0 * a2 * a2 * u) / 32.0;
-    0.5 * i2 - 0.125 * i4
+    let (a2, w2) = (a * a, w * w);
+    let (mut j, mut wp, mut b) = (u, w, 0.5);
+    let mut sum = 0.0;
+    for k in 1..=SERIES_MAX_TERMS {
+        let kf = k as f64;
+        j = (wp * c + sign * (2.0 * kf - 1.0) * a2 * j) / (2.0 * kf);
+        let term = b * j;
+        sum += term;
+        if k > 1 && term.abs() <= 1e-17 * sum.abs() {
+            break;
+        }
+        wp *= w2;
+        // (1/2 choose k + 1) = (1/2 choose k) (1/2 − k) / (k + 1)
+        b *= (0.5 - kf) / (kf + 1.0);
+    }
+    sum
 }
 
 /// One monotone branch of a span under `law` (not virgin) at tension h and energy e
@@ -312,18 +331,18 @@ pub(super) fn branch(
         // w = z' = ω amp sinh u (cosh u); the integrand's nearest singularity (w = ±i) lies
         // ~asinh(1/(ω amp)) off u = 0 for E < 0, π/2 off the real axis otherwise
         let wa = om * amp;
-        // where the slope is below SMALL_SLOPE (most of a deep valley) the integrand's
-        // series w²/2 − w⁴/8 (+ O(w⁶) < 1e-19) integrates in closed form
+        // where the slope is below SERIES_SLOPE (a valley's part but near steep junctions)
+        // the integrand's series in w² integrates term by term in closed form
         let u_small = if hyp {
-            (SMALL_SLOPE / wa).asinh()
-        } else if wa < SMALL_SLOPE {
-            (SMALL_SLOPE / wa).acosh()
+            (SERIES_SLOPE / wa).asinh()
+        } else if wa < SERIES_SLOPE {
+            (SERIES_SLOPE / wa).acosh()
         } else {
             f64::NEG_INFINITY
         };
         let ub = u2.min(u_small);
         if ub > u1 {
-            exc += (small_slope_excess(wa, hyp, ub) - small_slope_excess(wa, hyp, u1)) / om;
+            exc += (series_excess(wa, hyp, ub) - series_excess(wa, hyp, u1)) / om;
         }
         let d0 = if hyp { (1.0 / wa).asinh() } else { 1.5 };
         let [v] = panels(
@@ -1186,46 +1205,51 @@ mod tests {
     fn line_branches_against_a_fine_rule() {
         let m = Memory::new(0.0, 5e5, Front::Sprocket, 0.0).unwrap();
         let law = Law::of(2000.0, 1.0, 0.08, &m);
-        let h = 30.0;
-        let om = (law.ku / h).sqrt();
-        let z2 = law.zb + 0.8 * (law.zu - law.zb);
-        let s2 = z2 - law.zb;
-        for &q in &[1e-40, 1e-12, 1e-4, 0.3] {
-            // a valley of lowest point z_b + q s2: z = z_b + m cosh(ω x)
-            let mm = q * s2;
-            let e = -0.5 * law.ku * mm * mm;
-            let (dx, exc, air) = branch(&law, h, e, law.zb + mm, z2, true).unwrap();
-            let x2 = (s2 / mm).acosh() / om;
-            assert!((dx - x2).abs() <= 1e-12 * x2, "{q}: {dx} {x2}");
-            assert_eq!(air, 0.0);
-            let slope = |x: f64| mm * om * (om * x).sinh();
-            let reference = simpson(0.0, x2, 200_000, |x| {
-                let w = slope(x);
-                w * w / ((1.0 + w * w).sqrt() + 1.0)
-            });
-            assert!(
-                (exc - reference).abs() <= 1e-9 * reference,
-                "{q}: {exc} {reference}"
-            );
+        // (tensions giving end slopes ~0.12, all by the series, and ~1.2, the series to 0.5
+        // and panels beyond)
+        for h in [30.0, 0.3] {
+            let om = (law.ku / h).sqrt();
+            let z2 = law.zb + 0.8 * (law.zu - law.zb);
+            let s2 = z2 - law.zb;
+            for &q in &[1e-40, 1e-12, 1e-4, 0.3] {
+                // a valley of lowest point z_b + q s2: z = z_b + m cosh(ω x)
+                let mm = q * s2;
+                let e = -0.5 * law.ku * mm * mm;
+                let (dx, exc, air) = branch(&law, h, e, law.zb + mm, z2, true).unwrap();
+                let x2 = (s2 / mm).acosh() / om;
+                assert!((dx - x2).abs() <= 1e-12 * x2, "{h} {q}: {dx} {x2}");
+                assert_eq!(air, 0.0);
+                let slope = |x: f64| mm * om * (om * x).sinh();
+                let reference = simpson(0.0, x2, 200_000, |x| {
+                    let w = slope(x);
+                    w * w / ((1.0 + w * w).sqrt() + 1.0)
+                });
+                assert!(
+                    (exc - reference).abs() <= 1e-12 * reference,
+                    "{h} {q}: {exc} {reference}"
+                );
+            }
+            // leaving the rut: straight above z_b from z1, then z = z_b + q sinh(ω x)
+            for &f in &[1e-3, 0.5] {
+                let qq = f * s2;
+                let e = 0.5 * law.ku * qq * qq;
+                let z1 = law.zb - 0.002;
+                let (dx, exc, air) = branch(&law, h, e, z1, z2, false).unwrap();
+                let sig = (2.0 * e / h).sqrt();
+                let x_line = (s2 / qq).asinh() / om;
+                assert!((air - 0.002 / sig).abs() <= 1e-12 * air);
+                assert!((dx - air - x_line).abs() <= 1e-12 * x_line);
+                let reference = air * sig * sig / ((1.0 + sig * sig).sqrt() + 1.0)
+                    + simpson(0.0, x_line, 200_000, |x| {
+                        let w = qq * om * (om * x).cosh();
+                        w * w / ((1.0 + w * w).sqrt() + 1.0)
+                    });
+                assert!(
+                    (exc - reference).abs() <= 1e-12 * reference,
+                    "{h} {f}: {exc} {reference}"
+                );
+            }
         }
-        // leaving the rut: straight above z_b from z1, then z = z_b + q sinh(ω x)
-        let qq = 1e-3 * s2;
-        let e = 0.5 * law.ku * qq * qq;
-        let z1 = law.zb - 0.002;
-        let (dx, exc, air) = branch(&law, h, e, z1, z2, false).unwrap();
-        let sig = (2.0 * e / h).sqrt();
-        let x_line = (s2 / qq).asinh() / om;
-        assert!((air - 0.002 / sig).abs() <= 1e-12 * air);
-        assert!((dx - air - x_line).abs() <= 1e-12 * x_line);
-        let reference = air * ((1.0 + sig * sig).sqrt() - 1.0)
-            + simpson(0.0, x_line, 200_000, |x| {
-                let w = qq * om * (om * x).cosh();
-                w * w / ((1.0 + w * w).sqrt() + 1.0)
-            });
-        assert!(
-            (exc - reference).abs() <= 1e-9 * reference,
-            "{exc} {reference}"
-        );
     }
 
     /// The unloading line's wrap integrals in closed form against a fine rule, over short
