@@ -1014,8 +1014,10 @@ impl GeneralProblem<'_> {
         }
         let mut wheel_changed = vec![false; nw];
         for i in 0..nw {
-            let adjacent = (i > 0 && span_changed[i - 1]) || (i < ns && span_changed[i]);
-            if wheel == Some(i) || adjacent || laws.wheels[i] != base.laws[i] {
+            // (a wrap reads its sinkage, its laws and the two angles at it: the φR of the
+            // span before, the φL of the span after)
+            let angle = c < hull && ((i > 0 && c == 4 * (i - 1) + 2) || (i < ns && c == 4 * i + 1));
+            if wheel == Some(i) || angle || laws.wheels[i] != base.laws[i] {
                 p.wheels[i] = self.memory_wheel(i, p.sink[i], &p.spans, laws.wheels[i])?;
                 wheel_changed[i] = true;
             }
