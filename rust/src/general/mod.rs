@@ -606,8 +606,8 @@ fn monotone_integrals(n: f64, c: f64, a: f64, z_lo: f64, z_hi: f64) -> Option<(f
     if z_lo <= 0.0 {
         return lifted_integrals(n, c, a, z_lo, z_hi).map(|v| (v.0, v.1));
     }
-    let lo_p = pw(z_lo, np1);
-    if c.is_nan() || c >= lo_p || c >= pw(z_hi, np1) {
+    let (lo_p, hi_p) = (pw(z_lo, np1), pw(z_hi, np1));
+    if c.is_nan() || c >= lo_p || c >= hi_p {
         return None;
     }
     if c < 0.0 && z_lo < SURFACE_TAIL * (-c).powf(1.0 / np1) {
@@ -618,6 +618,10 @@ fn monotone_integrals(n: f64, c: f64, a: f64, z_lo: f64, z_hi: f64) -> Option<(f
     }
     let theta = (-0.5 * np1).exp();
     if c > theta * lo_p {
+        let um = (c.ln() / np1).exp();
+        if near_minimum_applies(um, a, z_hi, hi_p - c) {
+            return near_minimum_integrals(n, um, a, z_lo, z_hi);
+        }
         let (g_hi, e_hi) = valley_half(n, c, a, z_hi)?;
         let (g_lo, e_lo) = valley_half(n, c, a, z_lo)?;
         return Some((g_hi - g_lo, e_hi - e_lo));
@@ -640,6 +644,52 @@ fn monotone_integrals(n: f64, c: f64, a: f64, z_lo: f64, z_hi: f64) -> Option<(f
         acc[1] += v[1];
     }
     Some((acc[0], acc[1]))
+}
+
+/// Up to this multiple of the virtual minimum's depth u_m = C^{1/(n+1)} a monotone part
+/// near it may be integrated by [`near_minimum_integrals`].
+const NEAR_MINIMUM_REACH: f64 = 3.0;
+
+/// Whether [`near_minimum_integrals`] applies to a part reaching z_hi, where P = p_hi: its
+/// integrands' singularities in v lie at v = ±i sqrt(u_m) (D(y) at y = −1) and, for the
+/// excess, where P = −A² (v ≈ ±i A / sqrt((n+1) u_m^n)); z_hi ≤ 3 u_m keeps the first and
+/// P(z_hi) ≤ A²/4 (the track's slope there at most 1/2) the second at least twice the
+/// rule's interval away, where 16 nodes reach round-off.
+fn near_minimum_applies(um: f64, a: f64, z_hi: f64, p_hi: f64) -> bool {
+    z_hi <= NEAR_MINIMUM_REACH * um && p_hi <= 0.25 * a * a
+}
+
+/// [`monotone_integrals`] from z_lo to z_hi of a part just above its virtual minimum u_m
+/// (C = u_m^{n+1}, u_m < z_lo ≤ z_hi ≤ [`NEAR_MINIMUM_REACH`] u_m): with u = u_m + v² the
+/// square-root singularity at u_m is removed, P = u^{n+1} − C = v² u_m^n D(v²/u_m),
+/// D(y) = ((1 + y)^{n+1} − 1)/y, and the integrands 2/sqrt(u_m^n D) and
+/// 2 v sqrt(P)/(sqrt(P + A²) + A) are analytic in v: one 16-node Gauss–Legendre rule over
+/// [sqrt(z_lo − u_m), sqrt(z_hi − u_m)] (where the difference of two valley halves, each
+/// integrated from u_m, costs ~6 times as much).
+fn near_minimum_integrals(n: f64, um: f64, a: f64, z_lo: f64, z_hi: f64) -> Option<(f64, f64)> {
+    let np1 = n + 1.0;
+    let (d_lo, d_hi) = (z_lo - um, z_hi - um);
+    if !(d_lo >= 0.0 && d_hi >= d_lo && um > 0.0) {
+        return None;
+    }
+    let un = pw(um, n);
+    // the interval in v from z_hi − z_lo, not as a difference of square roots (a short part
+    // would lose digits)
+    let (v_lo, v_hi) = (d_lo.sqrt(), d_hi.sqrt());
+    let h = (z_hi - z_lo) / (v_hi + v_lo);
+    let rule = gl16();
+    let (mut g, mut e) = (0.0, 0.0);
+    for (x, w) in rule.x.iter().zip(&rule.w) {
+        let v = v_lo + h * x;
+        let v2 = v * v;
+        let q = un * crate::section::d_ratio(np1, v2 / um);
+        let p = v2 * q;
+        let sq = q.sqrt();
+        g += w * 2.0 / sq;
+        e += w * 2.0 * v * v * sq / ((p + a * a).sqrt() + a);
+    }
+    let (g, e) = (g * h, e * h);
+    (g.is_finite() && e.is_finite()).then_some((g, e))
 }
 
 /// Below this fraction of (−C)^{1/(n+1)} the integrands of a span with C < 0 are nearly
@@ -935,6 +985,63 @@ mod tests {
         }
         // every span alike: computed once
         assert_eq!(memo.spans.len(), 1);
+    }
+
+    /// A monotone part just above its virtual minimum (by one rule in v = sqrt(u − u_m)
+    /// where that applies) against the difference of the two valley halves from u_m, and
+    /// against a fine Simpson rule of the integrands in u away from the minimum
+    /// (u − u_m ≥ 0.2 u_m), over n, the part's place and length and the tension's A.
+    #[test]
+    fn near_minimum_part_against_valley_halves_and_a_fine_rule() {
+        let (mut checked, mut near) = (0, 0);
+        for &n in &[0.13, 0.5, 1.0, 1.6, 3.0] {
+            let np1 = n + 1.0;
+            let um: f64 = 0.07;
+            let c = um.powf(np1);
+            for &a in &[0.02, 0.5, 5.0] {
+                for &lo in &[1.0 + 1e-9, 1.001, 1.05, 1.2, 1.6] {
+                    for &hi in &[lo * (1.0 + 1e-6), lo + 0.01, 1.25, 2.0, 3.0] {
+                        if hi < lo {
+                            continue;
+                        }
+                        let (z_lo, z_hi) = (lo * um, hi * um);
+                        checked += 1;
+                        let (g, e) = monotone_integrals(n, c, a, z_lo, z_hi).unwrap();
+                        // (elsewhere the halves' difference itself)
+                        if !near_minimum_applies(um, a, z_hi, z_hi.powf(np1) - c) {
+                            continue;
+                        }
+                        near += 1;
+                        let (g1, e1) = valley_half(n, c, a, z_hi).unwrap();
+                        let (g0, e0) = valley_half(n, c, a, z_lo).unwrap();
+                        // (the halves carry their own round-off, relative to them, and that
+                        // of reading z − u_m through ln z: ~1e-16 u_m times the integrand at
+                        // each end, large next to the minimum)
+                        let what = format!("n {n} a {a} lo {lo} hi {hi}");
+                        let at = |z: f64| 1.0 / (z.powf(np1) - c).sqrt();
+                        let tol_g = 1e-13 * g1 + 4e-16 * um * (at(z_lo) + at(z_hi));
+                        assert!((g - (g1 - g0)).abs() <= tol_g, "{what}: {g} {}", g1 - g0);
+                        // (a half's excess is z Ê: Ê's round-off is absolute, ~1e-18)
+                        let tol_e = 1e-13 * e1 + 1e-18 * z_hi;
+                        assert!((e - (e1 - e0)).abs() <= tol_e, "{what}: {e} {}", e1 - e0);
+                        if lo >= 1.2 {
+                            let pp = |u: f64| u.powf(np1) - c;
+                            let gs = simpson(z_lo, z_hi, 20_000, |u| 1.0 / pp(u).sqrt());
+                            let es = simpson(z_lo, z_hi, 20_000, |u| {
+                                let p = pp(u);
+                                p.sqrt() / ((p + a * a).sqrt() + a)
+                            });
+                            assert!((g - gs).abs() <= 1e-12 * gs, "{what}: {g} {gs}");
+                            assert!((e - es).abs() <= 1e-12 * es, "{what}: {e} {es}");
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            checked > 300 && near > 100,
+            "{checked} parts, {near} by the rule in v"
+        );
     }
 
     /// A valley half read from its model at a nearby point is the quadrature's value to

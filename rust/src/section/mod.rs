@@ -97,7 +97,7 @@ const H_COEFFS: [f64; SERIES_TERMS] = {
 
 /// (v^{n+1} − 1)/(v − 1) at v = 1 + y, without cancellation.
 #[inline]
-fn d_ratio(np1: f64, y: f64) -> f64 {
+pub(crate) fn d_ratio(np1: f64, y: f64) -> f64 {
     if y > 0.5 {
         ((1.0 + y).powf(np1) - 1.0) / y
     } else {
