@@ -441,25 +441,31 @@ impl GeneralProblem<'_> {
         let (k, n) = (self.terrain.k, self.terrain.n);
         let wmax = self.wrap_maxima(y, sink);
         let law = |z: f64| Law::of(k, n, m.scale * z, m);
-        let (mut before, mut after) = (vec![0.0; nw], vec![0.0; nw]);
+        // each wheel's law before and after it (in the travel's order), each distinct
+        // running maximum's law made once: the law after a wheel is the one before the next
         let mut zu = m.prior;
+        let mut current = law(zu);
+        let (mut before, mut after) = (vec![current; nw], vec![current; nw]);
         let order: Vec<usize> = match m.front {
             Front::Sprocket => (0..nw).collect(),
             Front::Idler => (0..nw).rev().collect(),
         };
         for i in order {
-            before[i] = zu;
-            zu = zu.max(wmax[i]);
-            after[i] = zu;
+            before[i] = current;
+            if wmax[i] > zu {
+                zu = wmax[i];
+                current = law(zu);
+            }
+            after[i] = current;
         }
         match m.front {
             Front::Sprocket => Laws {
-                spans: (0..nw - 1).map(|j| law(after[j])).collect(),
-                wheels: (0..nw).map(|i| (law(before[i]), law(after[i]))).collect(),
+                spans: after[..nw - 1].to_vec(),
+                wheels: (0..nw).map(|i| (before[i], after[i])).collect(),
             },
             Front::Idler => Laws {
-                spans: (0..nw - 1).map(|j| law(after[j + 1])).collect(),
-                wheels: (0..nw).map(|i| (law(after[i]), law(before[i]))).collect(),
+                spans: after[1..].to_vec(),
+                wheels: (0..nw).map(|i| (after[i], before[i])).collect(),
             },
         }
     }
