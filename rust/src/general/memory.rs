@@ -411,27 +411,26 @@ impl GeneralProblem<'_> {
     /// angles: the lowest point where the wrap holds it, else the junction nearer to it).
     fn wrap_maxima(&self, y: &DVector<f64>, sink: &[f64]) -> Vec<f64> {
         let nw = self.wheels();
-        let r = self.track.road_wheel_radius;
-        let z_at = |s: f64, phi: f64| s - 2.0 * r * (0.5 * phi).sin().powi(2);
         (0..nw)
             .map(|i| {
-                let lo = if i == 0 {
-                    f64::NEG_INFINITY
-                } else {
-                    -y[4 * (i - 1) + 2]
-                };
-                let hi = if i == nw - 1 {
-                    f64::INFINITY
-                } else {
-                    y[4 * i + 1]
-                };
-                if lo <= 0.0 && hi >= 0.0 {
-                    sink[i]
-                } else {
-                    z_at(sink[i], lo.abs().min(hi.abs()))
-                }
+                let before = (i > 0).then(|| y[4 * (i - 1) + 2]);
+                let after = (i < nw - 1).then(|| y[4 * i + 1]);
+                self.wrap_max(sink[i], before, after)
             })
             .collect()
+    }
+
+    /// The largest sinkage on a wheel's wrap at sinkage s, from the angle φR of the span
+    /// before it and φL of the span after it (none at an end wheel's outer side).
+    fn wrap_max(&self, s: f64, before: Option<f64>, after: Option<f64>) -> f64 {
+        let r = self.track.road_wheel_radius;
+        let lo = before.map_or(f64::NEG_INFINITY, |phi| -phi);
+        let hi = after.unwrap_or(f64::INFINITY);
+        if lo <= 0.0 && hi >= 0.0 {
+            s
+        } else {
+            s - 2.0 * r * (0.5 * lo.abs().min(hi.abs())).sin().powi(2)
+        }
     }
 
     /// Every element's law at the unknowns y: z_u the running maximum of the wraps'
@@ -995,8 +994,22 @@ impl GeneralProblem<'_> {
         }
         // the laws follow the wraps' largest sinkages, which only the sinkages and the
         // junction angles move: a tension's, an ω's, the heave's or the slope's column keeps
-        // the base's
-        let moves_wraps = wheel.is_some() || (c < hull && matches!(c % 4, 1 | 2));
+        // the base's, and so does an angle's that leaves its wheel's largest sinkage as it
+        // was (the wrap holding the wheel's lowest point before and after)
+        let moves_wraps = wheel.is_some()
+            || (c < hull && matches!(c % 4, 1 | 2) && {
+                let j = c / 4;
+                let i = if c % 4 == 1 { j } else { j + 1 };
+                let angles = |phi_r: &dyn Fn(usize) -> f64, phi_l: &dyn Fn(usize) -> f64| {
+                    (
+                        (i > 0).then(|| phi_r(i - 1)),
+                        (i < nw - 1).then(|| phi_l(i)),
+                    )
+                };
+                let (b0, a0) = angles(&|q| base.spans[q].0.phi_r, &|q| base.spans[q].0.phi_l);
+                let (b1, a1) = angles(&|q| yp[4 * q + 2], &|q| yp[4 * q + 1]);
+                self.wrap_max(base.sink[i], b0, a0) != self.wrap_max(base.sink[i], b1, a1)
+            });
         let laws = if moves_wraps {
             self.laws(yp, &p.sink, m)
         } else {
