@@ -1031,21 +1031,21 @@ impl GeneralProblem<'_> {
                 span_changed[j] = true;
             }
         }
-        let mut wheel_changed = vec![false; nw];
+        let mut last_wheel_changed = false;
         for i in 0..nw {
             // (a wrap reads its sinkage, its laws and the two angles at it: the φR of the
             // span before, the φL of the span after)
             let angle = c < hull && ((i > 0 && c == 4 * (i - 1) + 2) || (i < ns && c == 4 * i + 1));
             if wheel == Some(i) || angle || laws.wheels[i] != base.laws[i] {
                 p.wheels[i] = self.memory_wheel(i, p.sink[i], &p.spans, laws.wheels[i])?;
-                wheel_changed[i] = true;
+                last_wheel_changed |= i == nw - 1;
             }
         }
         p.laws = laws.wheels;
         let ends = c >= hull + nw
             || wheel.is_some_and(|i| i == 0 || i == nw - 1)
             || span_changed[ns - 1]
-            || wheel_changed[nw - 1];
+            || last_wheel_changed;
         if ends {
             p.ends = self.ends_element(
                 &p.sink,
