@@ -245,7 +245,7 @@ fn panels<const N: usize>(
 /// by ~w² each: ~25 to 1e-17 at 0.5), beyond it by Gauss–Legendre panels.
 const SERIES_SLOPE: f64 = 0.5;
 
-/// The series' terms at most (reached only for slopes near 1).
+/// The series' terms at most: a guard (at the slope 1/2 the sum settles in ~25).
 const SERIES_MAX_TERMS: usize = 200;
 
 /// ∫ (sqrt(1 + w²) − 1) du = Σ_{k≥1} (1/2 choose k) J_k, J_k = ∫ w^{2k} du, at u for
