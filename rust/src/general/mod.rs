@@ -653,8 +653,9 @@ const NEAR_MINIMUM_REACH: f64 = 3.0;
 /// Whether [`near_minimum_integrals`] applies to a part reaching z_hi, where P = p_hi: its
 /// integrands' singularities in v lie at v = ±i sqrt(u_m) (D(y) at y = −1) and, for the
 /// excess, where P = −A² (v ≈ ±i A / sqrt((n+1) u_m^n)); z_hi ≤ 3 u_m keeps the first and
-/// P(z_hi) ≤ A²/4 (the track's slope there at most 1/2) the second at least twice the
-/// rule's interval away, where 16 nodes reach round-off.
+/// P(z_hi) ≤ A²/4 (the track's slope there at most 1/2) the second far enough from the
+/// rule's interval (v in [0, sqrt(2 u_m)] at most: its Bernstein ellipse through them has
+/// ρ ≥ 3.5, so 16 nodes reach round-off).
 fn near_minimum_applies(um: f64, a: f64, z_hi: f64, p_hi: f64) -> bool {
     z_hi <= NEAR_MINIMUM_REACH * um && p_hi <= 0.25 * a * a
 }
