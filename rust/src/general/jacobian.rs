@@ -1,6 +1,6 @@
 //! The general model's Jacobian in closed form (docs/model.md §11.6) where every element
 //! allows it — each span a valley read from ω under the static law with its halves
-//! modelled, each wheel on the track and in the terrain, no belly, the paper's continuous
+//! modelled, or on the surface (n < 1), each wheel on the track and in the terrain, no belly, the paper's continuous
 //! tension — from each element's derivatives in its own inputs and the chain rule through
 //! the residuals' assembly; the suspension ends' four inputs by differences. Elsewhere the
 //! caller takes the difference Jacobian.
@@ -486,7 +486,8 @@ mod tests {
 
     /// The closed-form Jacobian against central differences of whole evaluations, at
     /// solutions and at points off them (where the spring rows' divisor's derivative
-    /// counts), over the five vehicles, terrains with n from 0.5 to 1.6 and CG offsets.
+    /// counts), over the five vehicles, terrains with n from 0.13 to 1.6 (below 1 with spans
+    /// on the surface) and CG offsets.
     #[test]
     fn closed_form_jacobian_matches_central_differences() {
         let (mut checked, mut on_surface) = (0, 0);
