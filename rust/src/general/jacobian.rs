@@ -1,9 +1,9 @@
 //! The general model's Jacobian in closed form (docs/model.md §11.6) where every element
 //! allows it — each span a valley read from ω under the static law with its halves
-//! modelled, or on the surface (n < 1), each wheel on the track and in the terrain, no belly, the paper's continuous
-//! tension — from each element's derivatives in its own inputs and the chain rule through
-//! the residuals' assembly; the suspension ends' four inputs by differences. Elsewhere the
-//! caller takes the difference Jacobian.
+//! modelled, or on the surface (n < 1), each wheel on the track and in the terrain, no
+//! belly, the paper's continuous tension — from each element's derivatives in its own
+//! inputs and the chain rule through the residuals' assembly; the suspension ends' four
+//! inputs by differences. Elsewhere the caller takes the difference Jacobian.
 
 use nalgebra::DMatrix;
 
