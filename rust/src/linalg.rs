@@ -16,11 +16,14 @@ pub enum JacobianInverse {
 impl JacobianInverse {
     /// J⁻¹ f; None where not finite.
     pub fn apply(&self, f: &DVector<f64>) -> Option<DVector<f64>> {
-        let x = match self {
-            JacobianInverse::Dense(h) => h * f,
-            JacobianInverse::Factored(lu) => lu.solve(f)?,
-        };
-        x.iter().all(|v| v.is_finite()).then_some(x)
+        match self {
+            JacobianInverse::Dense(h) => {
+                let x = h * f;
+                x.iter().all(|v| v.is_finite()).then_some(x)
+            }
+            // (its solve checks)
+            JacobianInverse::Factored(lu) => lu.solve(f),
+        }
     }
 
     /// Broyden's update of the inverse after the step `s` changed the residuals by `df`

@@ -619,11 +619,7 @@ impl GeneralProblem<'_> {
             return None;
         }
         let z_at = |phi: f64| s - 2.0 * r * (0.5 * phi).sin().powi(2);
-        let wrap_max = if lo <= 0.0 && hi >= 0.0 {
-            s
-        } else {
-            z_at(lo.abs().min(hi.abs()))
-        };
+        let wrap_max = self.wrap_max(s, Some(-lo), Some(hi));
         let wh = if s > 0.0 {
             Some(Wheel::new(r, s))
         } else {
@@ -998,17 +994,17 @@ impl GeneralProblem<'_> {
         // was (the wrap holding the wheel's lowest point before and after)
         let moves_wraps = wheel.is_some()
             || (c < hull && matches!(c % 4, 1 | 2) && {
-                let j = c / 4;
-                let i = if c % 4 == 1 { j } else { j + 1 };
-                let angles = |phi_r: &dyn Fn(usize) -> f64, phi_l: &dyn Fn(usize) -> f64| {
-                    (
-                        (i > 0).then(|| phi_r(i - 1)),
-                        (i < nw - 1).then(|| phi_l(i)),
-                    )
-                };
-                let (b0, a0) = angles(&|q| base.spans[q].0.phi_r, &|q| base.spans[q].0.phi_l);
-                let (b1, a1) = angles(&|q| yp[4 * q + 2], &|q| yp[4 * q + 1]);
-                self.wrap_max(base.sink[i], b0, a0) != self.wrap_max(base.sink[i], b1, a1)
+                // the wheel at the angle's end: its angles at the base and here
+                let i = c / 4 + usize::from(c % 4 == 2);
+                let s = base.sink[i];
+                let before = (i > 0).then(|| base.spans[i - 1].0.phi_r);
+                let after = (i < ns).then(|| base.spans[i].0.phi_l);
+                let here = self.wrap_max(
+                    s,
+                    (i > 0).then(|| yp[4 * i - 2]),
+                    (i < ns).then(|| yp[4 * i + 1]),
+                );
+                self.wrap_max(s, before, after) != here
             });
         let laws = if moves_wraps {
             self.laws(yp, &p.sink, m)

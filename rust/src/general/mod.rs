@@ -635,8 +635,7 @@ fn monotone_integrals(n: f64, c: f64, a: f64, z_lo: f64, z_hi: f64) -> Option<(f
         let a0 = w0 + h * i as f64;
         let v = g.integrate_n(a0, a0 + h, |w| {
             let u = w.exp();
-            // (u^{n+1} from w: an exponential, not a power of u)
-            let p = if np1 == 2.0 { u * u } else { (np1 * w).exp() } - c;
+            let p = power_at_log(u, w, np1) - c;
             let sp = p.sqrt();
             [u / sp, u * sp / ((p + a * a).sqrt() + a)]
         });
@@ -644,6 +643,17 @@ fn monotone_integrals(n: f64, c: f64, a: f64, z_lo: f64, z_hi: f64) -> Option<(f
         acc[1] += v[1];
     }
     Some((acc[0], acc[1]))
+}
+
+/// u^e at u = e^w given both: u² by a product, otherwise exp(e w) (an exponential, where a
+/// power of u would cost a logarithm more).
+#[inline]
+fn power_at_log(u: f64, w: f64, e: f64) -> f64 {
+    if e == 2.0 {
+        u * u
+    } else {
+        (e * w).exp()
+    }
 }
 
 /// Up to this multiple of the virtual minimum's depth u_m = C^{1/(n+1)} a monotone part
@@ -739,8 +749,7 @@ fn from_surface(n: f64, c: f64, a: f64, z: f64) -> (f64, f64) {
     let mut add = |w0: f64, w1: f64| {
         let v = g.integrate_n(w0, w1, |w| {
             let u = w.exp();
-            // (u^{n+1} from w: an exponential, not a power of u)
-            let p = if np1 == 2.0 { u * u } else { (np1 * w).exp() } - c;
+            let p = power_at_log(u, w, np1) - c;
             let sp = p.sqrt();
             [u / sp, u * sp / ((p + a2).sqrt() + a)]
         });
