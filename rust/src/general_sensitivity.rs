@@ -161,7 +161,7 @@ pub fn general_sensitivity(
     let problem = GeneralProblem::new(track, layout.clone(), terrain)?.with_off(&off);
     let inverse = problem
         .jacobian(&sol.unknowns, &sol.modes, &sol.state)
-        .and_then(|j| problem.inverse(j));
+        .and_then(|j| problem.factorized(j));
     let params = parameters(track, layout, terrain, default_stations, default_stiffness);
     let nout = GENERAL_SENS_OUTPUTS.len();
     let mut derivative = vec![f64::NAN; nout * params.len()];

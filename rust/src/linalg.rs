@@ -4,16 +4,61 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 /// The inverse of an approximate Jacobian, carried along a general-model run (and from one
-/// point of a sweep's line to the next): a fresh Jacobian's factorization, solved with, or
-/// an explicit inverse, updated by Broyden's rank-one formula (a factorization becomes one
-/// at its first update).
+/// point of a sweep's line to the next): a fresh Jacobian's factorization and the Broyden
+/// updates since, in product form ([`Factored`]), or an explicit inverse, updated in place
+/// (a factorization becomes one after [`PRODUCT_UPDATES`] updates).
 #[derive(Clone, Debug)]
 pub enum JacobianInverse {
     Dense(DMatrix<f64>),
-    Factored(Box<BorderedLu>),
+    Factored(Box<Factored>),
+}
+
+/// The most Broyden updates a factorization carries in product form before it is made
+/// explicit (each adds two vector operations to every solve with it; the explicit inverse
+/// costs about as much as ten solves).
+pub const PRODUCT_UPDATES: usize = 16;
+
+/// A factorized Jacobian J₀ and the Broyden updates since, in product form:
+/// H = (I + u_k s_kᵀ) ⋯ (I + u_1 s_1ᵀ) J₀⁻¹, each factor one update
+/// H₊ = H + (s − H Δf)(sᵀ H) / (sᵀ H Δf) = (I + u sᵀ) H with u = (s − H Δf) / (sᵀ H Δf).
+/// An update costs one solve, not the explicit inverse and its rank-one updates.
+#[derive(Clone, Debug)]
+pub struct Factored {
+    lu: BorderedLu,
+    /// (u_i, s_i), oldest first
+    updates: Vec<(DVector<f64>, DVector<f64>)>,
+}
+
+impl Factored {
+    /// H f; None where not finite.
+    fn solve(&self, f: &DVector<f64>) -> Option<DVector<f64>> {
+        let mut x = self.lu.solve(f)?;
+        for (u, s) in &self.updates {
+            x.axpy(s.dot(&x), u, 1.0);
+        }
+        x.iter().all(|v| v.is_finite()).then_some(x)
+    }
+
+    /// H explicit: J₀⁻¹ from the factors, each update applied as its rank-one change.
+    fn explicit(&self) -> Option<DMatrix<f64>> {
+        let mut h = self.lu.inverse()?;
+        for (u, s) in &self.updates {
+            let row = h.tr_mul(s);
+            h.ger(1.0, u, &row, 1.0);
+        }
+        h.iter().all(|v| v.is_finite()).then_some(h)
+    }
 }
 
 impl JacobianInverse {
+    /// A fresh factorization, no updates.
+    pub fn factored(lu: BorderedLu) -> Self {
+        JacobianInverse::Factored(Box::new(Factored {
+            lu,
+            updates: Vec::new(),
+        }))
+    }
+
     /// J⁻¹ f; None where not finite.
     pub fn apply(&self, f: &DVector<f64>) -> Option<DVector<f64>> {
         match self {
@@ -21,17 +66,27 @@ impl JacobianInverse {
                 let x = h * f;
                 x.iter().all(|v| v.is_finite()).then_some(x)
             }
-            // (its solve checks)
-            JacobianInverse::Factored(lu) => lu.solve(f),
+            JacobianInverse::Factored(fa) => fa.solve(f),
         }
     }
 
     /// Broyden's update of the inverse after the step `s` changed the residuals by `df`
-    /// (Sherman–Morrison): H += (s − H Δf)(sᵀ H) / (sᵀ H Δf), in place; a factorization
-    /// first made explicit (left as it is where that fails).
+    /// (Sherman–Morrison): H += (s − H Δf)(sᵀ H) / (sᵀ H Δf) — one more factor of a
+    /// factorization's product form, or in place on an explicit inverse (a factorization
+    /// with [`PRODUCT_UPDATES`] made explicit first; left as it is where that fails).
     pub fn broyden_update(&mut self, s: &DVector<f64>, df: &DVector<f64>) {
-        if let JacobianInverse::Factored(lu) = self {
-            match lu.inverse() {
+        if let JacobianInverse::Factored(fa) = self {
+            if fa.updates.len() < PRODUCT_UPDATES {
+                let Some(h_df) = fa.solve(df) else {
+                    return;
+                };
+                let denom = s.dot(&h_df);
+                if denom.abs() > 1e-300 && denom.is_finite() {
+                    fa.updates.push(((s - h_df) / denom, s.clone()));
+                }
+                return;
+            }
+            match fa.explicit() {
                 Some(h) => *self = JacobianInverse::Dense(h),
                 None => return,
             }
@@ -45,6 +100,37 @@ impl JacobianInverse {
             let row = h.tr_mul(s);
             h.ger(1.0 / denom, &(s - &h_df), &row, 1.0);
         }
+    }
+}
+
+/// A row-major matrix's nonzero entries, row by row: (column, value), each column named
+/// by a given index.
+#[derive(Clone, Debug)]
+struct Sparse {
+    entries: Vec<(usize, f64)>,
+    /// where each row's entries start (one more than the rows)
+    start: Vec<usize>,
+}
+
+impl Sparse {
+    /// The nonzero entries of `dense` (rows of `width`), column c named `names[c]`.
+    fn of(dense: &[f64], width: usize, names: &[usize]) -> Self {
+        let mut entries = Vec::with_capacity(dense.len());
+        let mut start = Vec::with_capacity(dense.len() / width.max(1) + 1);
+        start.push(0);
+        for row in dense.chunks_exact(width) {
+            for (c, &v) in row.iter().enumerate() {
+                if v != 0.0 {
+                    entries.push((names[c], v));
+                }
+            }
+            start.push(entries.len());
+        }
+        Sparse { entries, start }
+    }
+
+    fn row(&self, i: usize) -> &[(usize, f64)] {
+        &self.entries[self.start[i]..self.start[i + 1]]
     }
 }
 
@@ -202,6 +288,10 @@ pub struct BorderedLu {
     p: Vec<f64>,
     /// C, row-major (border × 3 · blocks)
     c: Vec<f64>,
+    /// C's nonzero entries by border row ([`Sparse`]), each column as the unknown it is
+    c_nz: Sparse,
+    /// P's nonzero entries by block row (3 · blocks), each column as the border's index
+    p_nz: Sparse,
     /// the LU factors of S
     s: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
 }
@@ -293,6 +383,9 @@ impl BorderedLu {
                 s[(ii, jj)] = s_row[jj];
             }
         }
+        let lc: Vec<usize> = blocks.iter().flat_map(|(_, c)| *c).collect();
+        let c_nz = Sparse::of(&c, nl, &lc);
+        let p_nz = Sparse::of(&p, g, &(0..g).collect::<Vec<_>>());
         Some(Self {
             jac: DMatrix::zeros(0, 0),
             blocks: blocks.to_vec(),
@@ -301,48 +394,49 @@ impl BorderedLu {
             ai,
             p,
             c,
+            c_nz,
+            p_nz,
             s: s.lu(),
         })
     }
 
-    /// x with J x = f; None where not finite.
+    /// x with J x = f; None where not finite (C and P by their nonzero entries: a span's
+    /// rows see few of the border's unknowns, ~5 × fewer operations than dense products).
     pub fn solve(&self, f: &DVector<f64>) -> Option<DVector<f64>> {
         let g = self.gr.len();
-        let nl = 3 * self.blocks.len();
         let fv = f.as_slice();
-        // w = A⁻¹ f_L
-        let mut w = vec![0.0; nl];
-        for ((b, (rows, _)), wb) in self.blocks.iter().enumerate().zip(w.chunks_exact_mut(3)) {
-            let v = self.ai[b] * Vector3::new(fv[rows[0]], fv[rows[1]], fv[rows[2]]);
-            wb.copy_from_slice(v.as_slice());
+        let mut x = DVector::zeros(f.len());
+        // x_L = w = A⁻¹ f_L first
+        for ((rows, cols), ai) in self.blocks.iter().zip(&self.ai) {
+            let v = ai * Vector3::new(fv[rows[0]], fv[rows[1]], fv[rows[2]]);
+            for k in 0..3 {
+                x[cols[k]] = v[k];
+            }
         }
         // S x_G = f_G − C w
-        let mut xg = DVector::zeros(g);
-        for ((x, row), &r) in xg.iter_mut().zip(self.c.chunks_exact(nl)).zip(&self.gr) {
-            let cw: f64 = row.iter().zip(&w).map(|(a, b)| a * b).sum();
-            *x = fv[r] - cw;
-        }
+        let mut xg = DVector::from_fn(g, |i, _| {
+            let cw: f64 = self.c_nz.row(i).iter().map(|&(u, v)| v * x[u]).sum();
+            fv[self.gr[i]] - cw
+        });
         if !self.s.solve_mut(&mut xg) {
             return None;
         }
-        let mut x = vec![0.0; f.len()];
-        for ((_, cols), (wb, pb)) in self
-            .blocks
-            .iter()
-            .zip(w.chunks_exact(3).zip(self.p.chunks_exact(3 * g)))
-        {
+        // x_L = w − P x_G
+        for (b, (_, cols)) in self.blocks.iter().enumerate() {
             for k in 0..3 {
-                let row = &pb[k * g..(k + 1) * g];
-                let pl: f64 = row.iter().zip(xg.iter()).map(|(a, b)| a * b).sum();
-                x[cols[k]] = wb[k] - pl;
+                let pl: f64 = self
+                    .p_nz
+                    .row(3 * b + k)
+                    .iter()
+                    .map(|&(jj, v)| v * xg[jj])
+                    .sum();
+                x[cols[k]] -= pl;
             }
         }
         for (&c, &v) in self.gc.iter().zip(xg.iter()) {
             x[c] = v;
         }
-        x.iter()
-            .all(|v| v.is_finite())
-            .then(|| DVector::from_vec(x))
+        x.iter().all(|v| v.is_finite()).then_some(x)
     }
 
     /// The explicit inverse, from the factors ([`invert_bordered`]), by Gauss–Jordan where
@@ -499,6 +593,40 @@ mod tests {
         let (mut a, blocks) = bordered(5, 6);
         a[(0, 5)] = 0.1;
         assert!(BorderedLu::new(a, &blocks).is_err());
+    }
+
+    /// Broyden's updates in product form on a factorization give the inverse the same
+    /// updates give an explicit one, before and after the product is made explicit.
+    #[test]
+    fn product_form_updates_match_explicit_ones() {
+        let (a, blocks) = bordered(7, 8);
+        let n = a.nrows();
+        let mut product = JacobianInverse::factored(BorderedLu::new(a.clone(), &blocks).unwrap());
+        let mut dense = JacobianInverse::Dense(invert(a).unwrap());
+        let mut u = crate::testing::uniform(21);
+        let f = DVector::from_fn(n, |_, _| u() - 0.5);
+        for k in 0..PRODUCT_UPDATES + 4 {
+            let s = DVector::from_fn(n, |_, _| u() - 0.5);
+            let df = DVector::from_fn(n, |_, _| u() - 0.5);
+            product.broyden_update(&s, &df);
+            dense.broyden_update(&s, &df);
+            let (x, want) = (product.apply(&f).unwrap(), dense.apply(&f).unwrap());
+            assert!(
+                (&x - &want).amax() <= 1e-10 * want.amax(),
+                "after {} updates: {:e}",
+                k + 1,
+                (&x - &want).amax()
+            );
+            // the secant condition of the last update: H Δf = s
+            let h_df = product.apply(&df).unwrap();
+            assert!(
+                (h_df - &s).amax() <= 1e-10 * s.amax(),
+                "after {} updates",
+                k + 1
+            );
+            let explicit = matches!(product, JacobianInverse::Dense(_));
+            assert_eq!(explicit, k >= PRODUCT_UPDATES, "after {} updates", k + 1);
+        }
     }
 
     #[test]

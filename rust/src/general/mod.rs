@@ -1206,12 +1206,11 @@ mod tests {
                     assert_eq!(invert_bordered(&jac, &blocks(ns)).is_some(), want);
                 }
                 let want = invert(jac.clone()).unwrap();
-                // the explicit inverse and the factorization solve as Gauss–Jordan's does
+                // the factorization solves as Gauss–Jordan's inverse does
                 let f = DVector::from_fn(want.nrows(), |i, _| 1.0 + (i % 5) as f64);
-                for got in [p.inverse(jac.clone()), p.factorized(jac.clone())] {
-                    let err = (got.unwrap().apply(&f).unwrap() - &want * &f).amax();
-                    assert!(err <= 1e-9 * (&want * &f).amax(), "{err:e}");
-                }
+                let got = p.factorized(jac.clone()).unwrap().apply(&f).unwrap();
+                let err = (got - &want * &f).amax();
+                assert!(err <= 1e-9 * (&want * &f).amax(), "{err:e}");
                 off.iter().any(|&o| o)
             };
         for &(v, k, n, cg) in JACOBIAN_CASES {

@@ -5,7 +5,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::*;
 use crate::error::{Error, OutsideReason, Result};
-use crate::linalg::{invert, invert_bordered, Block, BorderedLu, JacobianInverse};
+use crate::linalg::{invert, Block, BorderedLu, JacobianInverse};
 use crate::newton::{self, FailureReason, Purpose, System};
 use crate::numerics::step_scale;
 use crate::params::{Geometry, Terrain, TrackSystem};
@@ -79,27 +79,19 @@ impl GeneralProblem<'_> {
         Some(jac)
     }
 
-    /// The inverse of a Jacobian, explicit (to be Broyden-updated): by its block structure
-    /// ([`invert_bordered`]: each span's two tangencies and extent against its angles and
-    /// ω, the rest a border), by Gauss–Jordan on the whole where that fails (under the
-    /// terrain's memory a span's law may also depend on the wraps ahead, so on other spans'
-    /// angles).
-    pub(crate) fn inverse(&self, jac: DMatrix<f64>) -> Option<JacobianInverse> {
-        invert_bordered(&jac, &self.span_blocks())
-            .or_else(|| invert(jac))
-            .map(JacobianInverse::Dense)
-    }
-
-    /// A Jacobian factorized by its block structure ([`BorderedLu`]) for Newton's own
-    /// steps, inverted ([`GeneralProblem::inverse`]) where that fails.
-    pub(super) fn factorized(&self, jac: DMatrix<f64>) -> Option<JacobianInverse> {
+    /// A Jacobian factorized by its block structure ([`BorderedLu`]: each span's two
+    /// tangencies and extent against its angles and ω, the rest a border), for Newton's own
+    /// steps and Broyden's updates in product form; inverted by Gauss–Jordan on the whole
+    /// where that fails (under the terrain's memory a span's law may also depend on the
+    /// wraps ahead, so on other spans' angles).
+    pub(crate) fn factorized(&self, jac: DMatrix<f64>) -> Option<JacobianInverse> {
         match BorderedLu::new(jac, &self.span_blocks()) {
-            Ok(lu) => Some(JacobianInverse::Factored(Box::new(lu))),
-            Err(jac) => self.inverse(jac),
+            Ok(lu) => Some(JacobianInverse::factored(lu)),
+            Err(jac) => invert(jac).map(JacobianInverse::Dense),
         }
     }
 
-    /// Each span's residual rows and its angles' and ω's columns ([`invert_bordered`]).
+    /// Each span's residual rows and its angles' and ω's columns ([`BorderedLu`]).
     pub(crate) fn span_blocks(&self) -> Vec<Block> {
         (0..self.wheels() - 1)
             .map(|j| {
@@ -524,7 +516,9 @@ impl System for GeneralRun<'_, '_> {
             .p
             .jacobian(y, self.modes, st)
             .ok_or(FailureReason::JacobianUnavailable)?;
-        self.p.inverse(jac).ok_or(FailureReason::SingularJacobian)
+        self.p
+            .factorized(jac)
+            .ok_or(FailureReason::SingularJacobian)
     }
 
     fn direction(&self, inv: &JacobianInverse, st: &GeneralState) -> Option<DVector<f64>> {
