@@ -36,7 +36,7 @@ impl Factored {
         for (u, s) in &self.updates {
             x.axpy(s.dot(&x), u, 1.0);
         }
-        x.iter().all(|v| v.is_finite()).then_some(x)
+        x.as_slice().iter().all(|v| v.is_finite()).then_some(x)
     }
 
     /// H explicit: J₀⁻¹ from the factors, each update applied as its rank-one change.
@@ -46,7 +46,7 @@ impl Factored {
             let row = h.tr_mul(s);
             h.ger(1.0, u, &row, 1.0);
         }
-        h.iter().all(|v| v.is_finite()).then_some(h)
+        h.as_slice().iter().all(|v| v.is_finite()).then_some(h)
     }
 }
 
@@ -64,7 +64,7 @@ impl JacobianInverse {
         match self {
             JacobianInverse::Dense(h) => {
                 let x = h * f;
-                x.iter().all(|v| v.is_finite()).then_some(x)
+                x.as_slice().iter().all(|v| v.is_finite()).then_some(x)
             }
             JacobianInverse::Factored(fa) => fa.solve(f),
         }
@@ -436,7 +436,7 @@ impl BorderedLu {
         for (&c, &v) in self.gc.iter().zip(xg.iter()) {
             x[c] = v;
         }
-        x.iter().all(|v| v.is_finite()).then_some(x)
+        x.as_slice().iter().all(|v| v.is_finite()).then_some(x)
     }
 
     /// The explicit inverse, from the factors ([`invert_bordered`]), by Gauss–Jordan where
@@ -504,7 +504,7 @@ impl BorderedLu {
         // pivoting within the blocks only: checked on one vector
         let ones = DVector::from_element(n, 1.0);
         let err = (a * (&h * &ones) - ones).amax();
-        (err <= 1e-9 && h.iter().all(|v| v.is_finite())).then_some(h)
+        (err <= 1e-9 && h.as_slice().iter().all(|v| v.is_finite())).then_some(h)
     }
 }
 

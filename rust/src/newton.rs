@@ -84,12 +84,13 @@ impl Unknowns for DVector<f64> {
         self * factor
     }
     fn distance(&self, other: &Self) -> f64 {
-        self.iter()
-            .zip(other.iter())
+        self.as_slice()
+            .iter()
+            .zip(other.as_slice())
             .fold(0.0, |m, (a, b)| m.max((a - b).abs()))
     }
     fn finite(&self) -> bool {
-        self.iter().all(|v| v.is_finite())
+        self.as_slice().iter().all(|v| v.is_finite())
     }
 }
 

@@ -17,6 +17,12 @@ pub fn exprel(x: f64) -> f64 {
 /// x − sin x without cancellation for small x.
 #[inline]
 pub fn x_minus_sin(x: f64) -> f64 {
+    x_minus_given_sin(x, || x.sin())
+}
+
+/// x − sin x as [`x_minus_sin`], sin x (called only beyond the series' reach) given.
+#[inline]
+pub fn x_minus_given_sin(x: f64, sin_x: impl FnOnce() -> f64) -> f64 {
     if x.abs() < 0.25 {
         // x^3/6 - x^5/120 + x^7/5040 - x^9/362880 + x^11/39916800
         let x2 = x * x;
@@ -25,7 +31,7 @@ pub fn x_minus_sin(x: f64) -> f64 {
                 - x2 * (1.0 / 120.0
                     - x2 * (1.0 / 5040.0 - x2 * (1.0 / 362_880.0 - x2 / 39_916_800.0))))
     } else {
-        x - x.sin()
+        x - sin_x()
     }
 }
 

@@ -472,7 +472,7 @@ impl GeneralProblem<'_> {
         jac[(row_len, col_s(nw - 1))] -= gd * ds_dy[nw - 1];
         jac[(row_len, col_s(0))] += gd * ds_dy[0];
         add_ends(&mut jac, row_len, &d_ends[2], -1.0 / scale);
-        jac.iter().all(|v| v.is_finite()).then_some(jac)
+        jac.as_slice().iter().all(|v| v.is_finite()).then_some(jac)
     }
 }
 

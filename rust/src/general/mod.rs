@@ -536,7 +536,7 @@ impl GeneralState {
 
     /// Largest relative residual.
     pub fn residual(&self) -> f64 {
-        self.f.iter().fold(0.0, |m, v| m.max(v.abs()))
+        self.f.as_slice().iter().fold(0.0, |m, v| m.max(v.abs()))
     }
 }
 

@@ -526,7 +526,7 @@ impl System for GeneralRun<'_, '_> {
     }
 
     fn step_scale(&self, dy: &DVector<f64>) -> f64 {
-        step_scale(dy.iter(), self.caps.as_slice())
+        step_scale(dy.as_slice().iter(), self.caps.as_slice())
     }
 
     fn finish(&self, _y: &DVector<f64>, st: &mut GeneralState) -> bool {
@@ -557,9 +557,11 @@ impl System for GeneralRun<'_, '_> {
         st0: &GeneralState,
         st1: &GeneralState,
     ) {
-        // (a run of Newton's own steps ends at a polished state: the exact Jacobian of the
-        // step before it is handed on as it is, not made explicit to be updated)
-        if self.exact && st1.residual() < newton::POLISHED {
+        // (a run ends at a polished state: its last linearization is handed on as it is —
+        // the next point of a sweep's line, the next run — without the update of the last
+        // step; measured on 4 cg_offset × 1000 k, vehicle I: 4 % more evaluations, 3.4 %
+        // fewer instructions a point)
+        if st1.residual() < newton::POLISHED {
             return;
         }
         inv.broyden_update(&(y1 - y0), &(&st1.f - &st0.f));

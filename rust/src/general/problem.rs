@@ -172,7 +172,7 @@ impl<'a> GeneralProblem<'a> {
     pub(super) fn hull_unknowns(&self, y: &DVector<f64>) -> Option<(Vec<f64>, f64, f64)> {
         let nw = self.wheels();
         let base = 4 * (nw - 1);
-        if y.iter().any(|v| !v.is_finite()) {
+        if y.as_slice().iter().any(|v| !v.is_finite()) {
             return None;
         }
         let slope = y[base + nw + 1];

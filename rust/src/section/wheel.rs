@@ -2,7 +2,7 @@
 //! integrals of eqs 40–42, written in σ = sin(φ/2).
 
 use super::*;
-use crate::numerics::{pow_pos, pw, x_minus_sin};
+use crate::numerics::{pow_pos, pw, x_minus_given_sin};
 use crate::quadrature::{gl12, tanh_sinh, GaussLegendre, TanhSinh};
 
 /// Road-wheel geometry at sinkage s: φ_s (eq. 43), and the wheel integrals of eqs 40–42
@@ -130,10 +130,14 @@ impl Wheel {
 
     /// n = 1 in closed form: ∫_0^φ z cos φ dφ = r(φ/2 + sin 2φ / 4) + (s − r) sin φ, written
     /// r (4 (φ − sin φ) − (2φ − sin 2φ)) / 4 + s sin φ so that small angles lose nothing;
-    /// ∂/∂s = sin φ.
+    /// ∂/∂s = sin φ (sin 2φ as 2 sin φ cos φ: one sin_cos in all).
     pub(super) fn linear(&self, phi: f64) -> (f64, f64) {
-        let sp = phi.sin();
-        let k = 0.25 * self.r * (4.0 * x_minus_sin(phi) - x_minus_sin(2.0 * phi)) + self.s * sp;
+        let (sp, cp) = phi.sin_cos();
+        let k = 0.25
+            * self.r
+            * (4.0 * x_minus_given_sin(phi, || sp)
+                - x_minus_given_sin(2.0 * phi, || 2.0 * sp * cp))
+            + self.s * sp;
         (k, sp)
     }
 
