@@ -16,21 +16,34 @@ use crate::general_sensitivity::{parameter_names, point_sensitivity, GENERAL_SEN
 use crate::linalg::JacobianInverse;
 use crate::params::{Field, Terrain, TrackSystem};
 
-/// The degree of the extrapolation along a line: exact through the last d + 1 solutions.
-/// Measured on 100 cg_offset × 1000 k (vehicle I): degree 2 4.2 Newton iterations a point,
-/// 3 2.5, 4 1.5, 5 1.45; on a coarse line (128 k over 300 … 10⁴) 8.4, 7.2, 6.2, 5.3.
+/// The degree of the extrapolation along a line while its history is short: exact through
+/// the last d + 1 solutions. Measured on 100 cg_offset × 1000 k (vehicle I): degree 2 4.2
+/// Newton iterations a point, 3 2.5, 4 1.5, 5 1.45; on a coarse line (128 k over 300 … 10⁴)
+/// 8.4, 7.2, 6.2, 5.3.
 const EXTRAPOLATION_DEGREE: usize = 5;
 
-/// The next point of a line by exact polynomial extrapolation through `y` and the
-/// solutions before it (`prev`, most recent first), of the highest degree they allow up to
-/// [`EXTRAPOLATION_DEGREE`], with the periodic sweeps' weights
-/// ([`crate::predictor::exact_extrapolation`]).
+/// The rule a line's start takes once its history allows: the least-squares polynomial of
+/// degree 5 through the last 12 solutions, which amplifies the solutions' round-off less
+/// (Σ|weights| 11.7 against 63 for the exact rule of degree 5) and so starts nearer the
+/// polished solution. Measured on 4 cg_offset × 1000 k (vehicle I, `examples/general_grid`):
+/// 7 % fewer instructions than the exact rule of degree 5; the fits of degree 5 through 10,
+/// 6 through 14 and 7 through 16 within 1 % / 1 % / 3 % of it, degree 4 through 10 +7 %.
+const FIT: (usize, usize) = (5, 12);
+
+/// The next point of a line by polynomial extrapolation through `y` and the solutions
+/// before it (`prev`, most recent first), with the periodic sweeps' weights: the fit of
+/// [`FIT`] where the history is long enough, else the exact rule of the highest degree it
+/// allows up to [`EXTRAPOLATION_DEGREE`] ([`crate::predictor::exact_extrapolation`]).
 fn extrapolate(y: &DVector<f64>, prev: &[DVector<f64>]) -> DVector<f64> {
-    let d = prev.len().min(EXTRAPOLATION_DEGREE);
-    let Some(w) = crate::predictor::exact_extrapolation(d) else {
+    let fit =
+        crate::predictor::fit_extrapolation(FIT.0, FIT.1).filter(|w| w.len() <= prev.len() + 1);
+    let Some(w) =
+        fit.or_else(|| crate::predictor::exact_extrapolation(prev.len().min(EXTRAPOLATION_DEGREE)))
+    else {
         return y.clone();
     };
     // weights oldest first: prev[d − 1], …, prev[0], y
+    let d = w.len() - 1;
     let mut out = y * w[d];
     for (i, p) in prev[..d].iter().enumerate() {
         out.axpy(w[d - 1 - i], p, 1.0);
@@ -209,8 +222,7 @@ fn solve_warm_any(
             p.rescale_sinkage(y, w.s_ref);
         }
         let s_ref = p.sinkage_scale();
-        // polynomial extrapolation in the point index through the last solutions (degree
-        // up to EXTRAPOLATION_DEGREE): y_next = Σ_i (−1)^i C(d+1, i+1) y_{−i}
+        // polynomial extrapolation in the point index through the last solutions
         let guess = extrapolate(&w.y, &w.prev);
         let (out, lu) = p.newton_lu(guess.clone(), &w.modes, 20, w.lu);
         let sol = out
@@ -219,7 +231,7 @@ fn solve_warm_any(
         if let Some(sol) = sol.filter(|s| consistent(s, terrain.n)) {
             let mut prev = w.prev;
             prev.insert(0, w.y);
-            prev.truncate(EXTRAPOLATION_DEGREE);
+            prev.truncate(FIT.1 - 1);
             let next = Warm {
                 prev,
                 y: sol.unknowns.clone(),
@@ -375,5 +387,19 @@ mod tests {
                 );
             }
         }
+        // with the fit's history: polynomials of the fit's degree exactly, not one above,
+        // and noisy data with the fit's smaller amplification of the noise
+        let (d, w) = FIT;
+        let line = |x: f64, p: i32| DVector::from_vec(vec![x.powi(p) / 10f64.powi(p)]);
+        let prev = |p: i32| (1..w).map(|i| line(-(i as f64), p)).collect::<Vec<_>>();
+        let got = extrapolate(&line(0.0, d as i32), &prev(d as i32));
+        assert!((got - line(1.0, d as i32)).amax() < 1e-9);
+        let got = extrapolate(&line(0.0, d as i32 + 1), &prev(d as i32 + 1));
+        assert!((got - line(1.0, d as i32 + 1)).amax() > 1e-9);
+        let noise = |i: usize| DVector::from_vec(vec![if i % 2 == 0 { 1.0 } else { -1.0 }]);
+        let prev: Vec<_> = (1..w).map(noise).collect();
+        let amplified = extrapolate(&noise(0), &prev).amax();
+        assert!(amplified < 12.0, "{amplified}");
+        assert!(extrapolate(&noise(0), &prev[..EXTRAPOLATION_DEGREE]).amax() > 30.0);
     }
 }

@@ -29,6 +29,16 @@ pub fn exact_extrapolation(d: usize) -> Option<&'static [f64]> {
         .then(|| rules()[d - 1].as_slice())
 }
 
+/// The weights (oldest first) of the least-squares rule of degree `d` through the last `w`
+/// equally spaced solutions, for the next one, where it is one of the periodic sweeps'
+/// fits ([`Predictor`]); None otherwise. Shared with the general model's sweeps.
+pub fn fit_extrapolation(d: usize, w: usize) -> Option<&'static [f64]> {
+    Predictor::FITS
+        .iter()
+        .position(|&f| f == (d, w))
+        .map(|i| rules()[Predictor::MAX_DEGREE + i].as_slice())
+}
+
 /// Extrapolation rules: weights on the last m solutions (oldest first) for the next one.
 fn rules() -> &'static [Vec<f64>] {
     static RULES: std::sync::OnceLock<Vec<Vec<f64>>> = std::sync::OnceLock::new();
