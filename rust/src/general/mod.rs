@@ -727,24 +727,21 @@ fn lifted_integrals(n: f64, c: f64, a: f64, z_lo: f64, z_hi: f64) -> Option<(f64
 }
 
 /// ∫_0^z (u^{n+1} − C)^{−1/2} du and ∫_0^z sqrt(P)/(sqrt(P + A²) + A) du, P = u^{n+1} − C,
-/// for C < 0 (the curve from where it meets the surface at slope sqrt(−C)/A). In w = ln u the
-/// integrands are analytic but near the two points w where P or P + A² would vanish for a
-/// complex u (Re w = ln(−C)/(n+1) and ln(A² − C)/(n+1), Im w = π/(n+1)); panels of 0.5 near
-/// them, wider away (the distance to the nearer one grows), wide ones deep below, and the
-/// rest below e^{−36} of the knee as the integrands' constant values.
+/// for C < 0 (the curve from where it meets the surface at slope sqrt(−C)/A). Up to
+/// u^{n+1} = [`SERIES_TAU`] (−C) by their series ([`from_surface_series`]); above
+/// it in w = ln u, where the integrands are analytic but near the two points w where P or
+/// P + A² would vanish for a complex u (Re w = ln(−C)/(n+1) and ln(A² − C)/(n+1), Im w =
+/// π/(n+1)): Gauss–Legendre panels of 0.5 near them, wider away (the distance to the nearer
+/// one grows).
 fn from_surface(n: f64, c: f64, a: f64, z: f64) -> (f64, f64) {
     let np1 = n + 1.0;
-    let (sc, a2) = ((-c).sqrt(), a * a);
+    let a2 = a * a;
     let knee = (-c).ln() / np1;
     let knee_a = (a2 - c).ln() / np1;
     let w_end = z.ln();
-    let e0 = sc / ((a2 - c).sqrt() + a);
-    let w_low = knee - 36.0;
-    if w_end <= w_low {
-        return (z / sc, z * e0);
-    }
-    let u_low = w_low.exp();
-    let mut acc = [u_low / sc, u_low * e0];
+    let w_mid = (knee + SERIES_TAU.ln() / np1).min(w_end);
+    let (g0, e0) = from_surface_series(n, c, a, w_mid.exp());
+    let mut acc = [g0, e0];
     let g = gl16();
     let mut add = |w0: f64, w1: f64| {
         let v = g.integrate_n(w0, w1, |w| {
@@ -756,13 +753,6 @@ fn from_surface(n: f64, c: f64, a: f64, z: f64) -> (f64, f64) {
         acc[0] += v[0];
         acc[1] += v[1];
     };
-    // deep below the knee the integrands are e^w times nearly constants: four wide panels
-    let w_mid = (knee - 3.0).min(w_end);
-    let wide = ((w_mid - w_low) / 8.0).ceil().max(1.0) as usize;
-    let hw = (w_mid - w_low) / wide as f64;
-    for i in 0..wide {
-        add(w_low + hw * i as f64, w_low + hw * (i + 1) as f64);
-    }
     let mut w = w_mid;
     while w < w_end {
         let d = (w - knee).abs().min((w - knee_a).abs());
@@ -771,6 +761,54 @@ fn from_surface(n: f64, c: f64, a: f64, z: f64) -> (f64, f64) {
         w = next;
     }
     (acc[0], acc[1])
+}
+
+/// The largest t = u^{n+1}/(−C) up to which [`from_surface`] takes its integrals by their
+/// series ([`from_surface_series`]): ~24 terms there. Measured over the 390 cold solves of
+/// five vehicles × six terrains × 13 CG offsets: 0.05 and 0.35 within 0.3 % of it, the
+/// Gauss–Legendre panels in ln u below t = e^{−3(n+1)} (in place of the series) 6 % more.
+const SERIES_TAU: f64 = 0.2;
+
+/// [`from_surface`]'s integrals from the surface up to u₁ with τ = u₁^{n+1}/(−C) ≤
+/// [`SERIES_TAU`], term by term: with t = u^{n+1}/(−C) ≤ τ, (u^{n+1} − C)^{−1/2} =
+/// (−C)^{−1/2} Σ b_k t^k (b_k of (1 + t)^{−1/2}) and sqrt(P)/(sqrt(P + A²) + A) = Σ e_k t^k
+/// (the quotient of sqrt(−C) sqrt(1 + t) by sqrt(A² − C) sqrt(1 + r t) + A, r = −C/(A² − C)
+/// ≤ 1: radius 1 in t), and ∫_0^{u₁} t^k du = u₁ τ^k / ((n + 1) k + 1). Terms to 1e-17 of
+/// the sums.
+fn from_surface_series(n: f64, c: f64, a: f64, u1: f64) -> (f64, f64) {
+    const TERMS: usize = 40;
+    let np1 = n + 1.0;
+    let sc2 = -c;
+    let sc = sc2.sqrt();
+    let q = (a * a + sc2).sqrt();
+    let r = sc2 / (a * a + sc2);
+    let tau = pw(u1, np1) / sc2;
+    // b: (1 + t)^{−1/2}; s: sqrt(1 + t); d: the denominator's series; e: the quotient's
+    let (mut b, mut s, mut rk) = (1.0, 1.0, 1.0);
+    let mut d = [0.0; TERMS];
+    let mut e = [0.0; TERMS];
+    d[0] = q + a;
+    e[0] = sc / d[0];
+    let (mut sum_g, mut sum_e) = (1.0, e[0]);
+    let mut tk = 1.0;
+    for k in 1..TERMS {
+        let kf = k as f64;
+        b *= (0.5 - kf) / kf;
+        s *= (1.5 - kf) / kf;
+        rk *= r;
+        d[k] = q * s * rk;
+        let conv: f64 = (1..=k).map(|j| d[j] * e[k - j]).sum();
+        e[k] = (sc * s - conv) / d[0];
+        tk *= tau;
+        let w = tk / (np1 * kf + 1.0);
+        let (tg, te) = (b * w, e[k] * w);
+        sum_g += tg;
+        sum_e += te;
+        if tg.abs() <= 1e-17 * sum_g.abs() && te.abs() <= 1e-17 * sum_e.abs() {
+            break;
+        }
+    }
+    (u1 * sum_g / sc, u1 * sum_e)
 }
 
 /// ∫_{z_m}^{z} (u^{n+1} − C)^{−1/2} du and the length excess over the same part, for
@@ -908,6 +946,16 @@ mod tests {
             (0.3, -1e-9, 0.01, 0.2),
             (1.6, -1e-6, 0.3, 0.004),
             (0.5, -0.5, 0.1, 0.05),
+            // below the series' reach (t ≤ 0.2): the series alone, the last two near its top
+            (0.7, -1e-4, 0.05, 1e-4),
+            (1.0, -2e-3, 0.2, 0.019),
+            (0.3, -1e-2, 0.05, 0.008),
+            (1.0, -2e-3, 0.2, 1e-3),
+            (0.3, -1e-9, 0.01, 1e-8),
+            (9.0, -1e-3, 0.02, 0.3),
+            // just above it, and a steep end (A small: the quotient's series at its widest)
+            (1.0, -2e-3, 0.2, 0.021),
+            (0.2, -1e-2, 1e-4, 0.05),
         ] {
             let (g, e) = from_surface(n, c, a, z);
             let np1 = n + 1.0;
@@ -919,8 +967,8 @@ mod tests {
             // u = z v²: du = 2 z v dv, smooth in v
             let rg = simpson(0.0, 1.0, 400_000, |v| shape(z * v * v) * 2.0 * z * v);
             let re = simpson(0.0, 1.0, 400_000, |v| excess(z * v * v) * 2.0 * z * v);
-            assert!((g - rg).abs() <= 1e-10 * rg, "{n} {c}: {g} {rg}");
-            assert!((e - re).abs() <= 1e-10 * re, "{n} {c}: {e} {re}");
+            assert!((g - rg).abs() <= 1e-12 * rg, "{n} {c} {z}: {g} {rg}");
+            assert!((e - re).abs() <= 1e-12 * re, "{n} {c} {z}: {e} {re}");
         }
     }
 
