@@ -103,34 +103,45 @@ impl JacobianInverse {
     }
 }
 
-/// A row-major matrix's nonzero entries, row by row: (column, value), each column named
-/// by a given index.
+/// A row-major matrix's nonzero entries, row by row: (column, value).
 #[derive(Clone, Debug)]
 struct Sparse {
     entries: Vec<(usize, f64)>,
-    /// where each row's entries start (one more than the rows)
+    /// where each row's entries start (one more than the rows so far)
     start: Vec<usize>,
 }
 
 impl Sparse {
-    /// The nonzero entries of `dense` (rows of `width`), column c named `names[c]`.
-    fn of(dense: &[f64], width: usize, names: &[usize]) -> Self {
-        let mut entries = Vec::with_capacity(dense.len());
-        let mut start = Vec::with_capacity(dense.len() / width.max(1) + 1);
+    /// No rows yet, room for `rows` rows of `entries` entries in all.
+    fn with_capacity(rows: usize, entries: usize) -> Self {
+        let mut start = Vec::with_capacity(rows + 1);
         start.push(0);
-        for row in dense.chunks_exact(width) {
-            for (c, &v) in row.iter().enumerate() {
-                if v != 0.0 {
-                    entries.push((names[c], v));
-                }
-            }
-            start.push(entries.len());
+        Sparse {
+            entries: Vec::with_capacity(entries),
+            start,
         }
-        Sparse { entries, start }
+    }
+
+    /// A next row: its entries, the zeros left out.
+    fn push_row(&mut self, row: impl Iterator<Item = (usize, f64)>) {
+        self.entries.extend(row.filter(|&(_, v)| v != 0.0));
+        self.start.push(self.entries.len());
     }
 
     fn row(&self, i: usize) -> &[(usize, f64)] {
         &self.entries[self.start[i]..self.start[i + 1]]
+    }
+
+    /// The matrix, row-major, `width` columns.
+    fn dense(&self, width: usize) -> Vec<f64> {
+        let rows = self.start.len() - 1;
+        let mut out = vec![0.0; rows * width];
+        for (i, orow) in out.chunks_exact_mut(width).enumerate() {
+            for &(c, v) in self.row(i) {
+                orow[c] = v;
+            }
+        }
+        out
     }
 }
 
@@ -274,9 +285,12 @@ pub fn invert_bordered(a: &DMatrix<f64>, blocks: &[Block]) -> Option<DMatrix<f64
 
 /// A factorization of a matrix of [`invert_bordered`]'s structure, for solving with it:
 /// the blocks' inverses, P = A⁻¹ B, the border's rows C and the LU factors of the Schur
-/// complement S = D − C A⁻¹ B; J x = f by x_G = S⁻¹ (f_G − C A⁻¹ f_L), x_L = A⁻¹ f_L − P x_G
-/// (~5 × fewer operations than the explicit inverse, ~2 n² a solve). The matrix is kept:
-/// [`BorderedLu::inverse`] gives the explicit inverse where one is needed (Broyden's update).
+/// complement S = D − C A⁻¹ B; J x = f by x_G = S⁻¹ (f_G − C A⁻¹ f_L), x_L = A⁻¹ f_L − P x_G.
+/// P and C are kept by their nonzero entries (a span's rows see only its own sinkages and
+/// one more border unknown): a solve costs a few hundred products at 33 unknowns, fewer
+/// than one product with the explicit inverse. The matrix is kept:
+/// [`BorderedLu::inverse`] gives the explicit inverse where one is needed (Broyden's update
+/// after [`PRODUCT_UPDATES`]).
 #[derive(Clone, Debug)]
 pub struct BorderedLu {
     jac: DMatrix<f64>,
@@ -284,14 +298,10 @@ pub struct BorderedLu {
     gr: Vec<usize>,
     gc: Vec<usize>,
     ai: Vec<Matrix3<f64>>,
-    /// P = A⁻¹ B, row-major (3 · blocks × border)
-    p: Vec<f64>,
-    /// C, row-major (border × 3 · blocks)
-    c: Vec<f64>,
-    /// C's nonzero entries by border row ([`Sparse`]), each column as the unknown it is
-    c_nz: Sparse,
-    /// P's nonzero entries by block row (3 · blocks), each column as the border's index
-    p_nz: Sparse,
+    /// P = A⁻¹ B by its nonzero entries, row by row (3 · blocks rows, the border's columns)
+    p: Sparse,
+    /// C by its nonzero entries, row by row (border rows, 3 · blocks columns)
+    c: Sparse,
     /// the LU factors of S
     s: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
 }
@@ -348,44 +358,47 @@ impl BorderedLu {
             }
         }
         let nl = 3 * blocks.len();
+        let lc: Vec<usize> = blocks.iter().flat_map(|(_, c)| *c).collect();
+        // P = A⁻¹ B row by row: a block's rows see the border columns its B has nonzeros in
         let mut ai = Vec::with_capacity(blocks.len());
-        let mut p = vec![0.0; nl * g];
-        for (b, (rows, cols)) in blocks.iter().enumerate() {
+        let mut p = Sparse::with_capacity(nl, 4 * nl);
+        let mut b_cols: Vec<(usize, Vector3<f64>)> = Vec::with_capacity(g);
+        for (rows, cols) in blocks {
             let inv = Matrix3::from_fn(|i, j| at(rows[i], cols[j])).try_inverse()?;
+            b_cols.clear();
             for (jj, &c) in gc.iter().enumerate() {
-                let v = inv * Vector3::new(at(rows[0], c), at(rows[1], c), at(rows[2], c));
-                for i in 0..3 {
-                    p[(3 * b + i) * g + jj] = v[i];
+                let col = Vector3::new(at(rows[0], c), at(rows[1], c), at(rows[2], c));
+                if col != Vector3::zeros() {
+                    b_cols.push((jj, inv * col));
                 }
+            }
+            for i in 0..3 {
+                p.push_row(b_cols.iter().map(|&(jj, v)| (jj, v[i])));
             }
             ai.push(inv);
         }
-        let mut c = vec![0.0; g * nl];
+        // C row by row, and S = D − C P
+        let mut c = Sparse::with_capacity(g, 4 * g);
         let mut s = DMatrix::zeros(g, g);
         let mut s_row = vec![0.0; g];
         for (ii, &r) in gr.iter().enumerate() {
             for (x, &col) in s_row.iter_mut().zip(&gc) {
                 *x = at(r, col);
             }
-            for (b, (_, cols)) in blocks.iter().enumerate() {
-                for k in 0..3 {
-                    let f = at(r, cols[k]);
-                    c[ii * nl + 3 * b + k] = f;
-                    if f != 0.0 {
-                        let pr = &p[(3 * b + k) * g..(3 * b + k + 1) * g];
-                        for (x, &y) in s_row.iter_mut().zip(pr) {
-                            *x -= f * y;
-                        }
+            for (k, &col) in lc.iter().enumerate() {
+                let f = at(r, col);
+                if f != 0.0 {
+                    c.entries.push((k, f));
+                    for &(jj, v) in p.row(k) {
+                        s_row[jj] -= f * v;
                     }
                 }
             }
-            for jj in 0..g {
-                s[(ii, jj)] = s_row[jj];
+            c.start.push(c.entries.len());
+            for (jj, &v) in s_row.iter().enumerate() {
+                s[(ii, jj)] = v;
             }
         }
-        let lc: Vec<usize> = blocks.iter().flat_map(|(_, c)| *c).collect();
-        let c_nz = Sparse::of(&c, nl, &lc);
-        let p_nz = Sparse::of(&p, g, &(0..g).collect::<Vec<_>>());
         Some(Self {
             jac: DMatrix::zeros(0, 0),
             blocks: blocks.to_vec(),
@@ -394,8 +407,6 @@ impl BorderedLu {
             ai,
             p,
             c,
-            c_nz,
-            p_nz,
             s: s.lu(),
         })
     }
@@ -404,33 +415,33 @@ impl BorderedLu {
     /// rows see few of the border's unknowns, ~5 × fewer operations than dense products).
     pub fn solve(&self, f: &DVector<f64>) -> Option<DVector<f64>> {
         let g = self.gr.len();
+        let nl = 3 * self.blocks.len();
         let fv = f.as_slice();
-        let mut x = DVector::zeros(f.len());
-        // x_L = w = A⁻¹ f_L first
-        for ((rows, cols), ai) in self.blocks.iter().zip(&self.ai) {
+        // w = A⁻¹ f_L
+        let mut w = vec![0.0; nl];
+        for ((rows, _), (ai, wb)) in self
+            .blocks
+            .iter()
+            .zip(self.ai.iter().zip(w.chunks_exact_mut(3)))
+        {
             let v = ai * Vector3::new(fv[rows[0]], fv[rows[1]], fv[rows[2]]);
-            for k in 0..3 {
-                x[cols[k]] = v[k];
-            }
+            wb.copy_from_slice(v.as_slice());
         }
         // S x_G = f_G − C w
         let mut xg = DVector::from_fn(g, |i, _| {
-            let cw: f64 = self.c_nz.row(i).iter().map(|&(u, v)| v * x[u]).sum();
+            let cw: f64 = self.c.row(i).iter().map(|&(k, v)| v * w[k]).sum();
             fv[self.gr[i]] - cw
         });
         if !self.s.solve_mut(&mut xg) {
             return None;
         }
         // x_L = w − P x_G
+        let mut x = DVector::zeros(f.len());
         for (b, (_, cols)) in self.blocks.iter().enumerate() {
             for k in 0..3 {
-                let pl: f64 = self
-                    .p_nz
-                    .row(3 * b + k)
-                    .iter()
-                    .map(|&(jj, v)| v * xg[jj])
-                    .sum();
-                x[cols[k]] -= pl;
+                let l = 3 * b + k;
+                let pl: f64 = self.p.row(l).iter().map(|&(jj, v)| v * xg[jj]).sum();
+                x[cols[k]] = w[l] - pl;
             }
         }
         for (&c, &v) in self.gc.iter().zip(xg.iter()) {
@@ -454,8 +465,9 @@ impl BorderedLu {
         let nl = 3 * self.blocks.len();
         // S⁻¹ (g × g) and Q = C A⁻¹ (g × nl), row-major
         let si = self.s.try_inverse()?.transpose().as_slice().to_vec();
+        let (p, c) = (self.p.dense(g), self.c.dense(nl));
         let mut q = vec![0.0; g * nl];
-        for (qrow, crow) in q.chunks_exact_mut(nl).zip(self.c.chunks_exact(nl)) {
+        for (qrow, crow) in q.chunks_exact_mut(nl).zip(c.chunks_exact(nl)) {
             for (b, inv) in self.ai.iter().enumerate() {
                 let c3 = Vector3::new(crow[3 * b], crow[3 * b + 1], crow[3 * b + 2]);
                 qrow[3 * b..3 * b + 3].copy_from_slice(inv.tr_mul(&c3).as_slice());
@@ -477,8 +489,8 @@ impl BorderedLu {
         }
         // −S⁻¹Q (g × nl), −P S⁻¹ (nl × g), A⁻¹ + P S⁻¹ Q = A⁻¹ − P (−S⁻¹Q)
         let h_gl = mul_neg(&si, &q, g, nl);
-        let h_lg = mul_neg(&self.p, &si, g, g);
-        let mut h_ll = mul_neg(&self.p, &h_gl, g, nl);
+        let h_lg = mul_neg(&p, &si, g, g);
+        let mut h_ll = mul_neg(&p, &h_gl, g, nl);
         for (b, inv) in self.ai.iter().enumerate() {
             for i in 0..3 {
                 for j in 0..3 {
