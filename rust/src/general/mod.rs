@@ -474,7 +474,7 @@ pub struct GeneralState {
     pub outer_angle: [f64; 2],
     pub length_gain: f64,
     pub length_take_up: f64,
-    /// What the length balance's residual is relative to, m ([`solve::length_scale`]).
+    /// What the length balance's residual is relative to, m ([`length_scale`](crate::solve::length_scale)).
     pub length_scale: f64,
     /// Total terrain reaction per track (the belly's half included), kN, and its moment
     /// about the CG, kN m.

@@ -55,7 +55,7 @@ pub struct GeneralOutputs {
     pub wheel_max_pressure: Vec<f64>,
     pub spring_compression: Vec<f64>,
     /// The neglected tension change across each wheel's wrap, kN/m (see
-    /// [`GeneralState::wrap_tension_jump`]).
+    /// [`GeneralState::wrap_tension_jump`](crate::general::GeneralState::wrap_tension_jump)).
     pub wrap_tension_jump: Vec<f64>,
     pub span_min_sinkage: Vec<f64>,
     pub span_horizontal_tension: Vec<f64>,
