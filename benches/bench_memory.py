@@ -25,7 +25,7 @@ def main() -> None:
         res = tp.solve(t, terrain, model="general", travel=travel)
         print(
             f"cold solve, {travel}: {mem * 1e3:.2f} ms against {static * 1e3:.2f} ms static "
-            f"({mem / static:.0f} x; {res.iterations} Newton iterations, {res.continuation_steps} continuation steps)"
+            f"({mem / static:.1f} x; {res.iterations} Newton iterations, {res.continuation_steps} continuation steps)"
         )
     k = terrain.k_for(t.track_width) * np.linspace(0.8, 1.2, 40)
     plain = median_time(lambda: tp.sweep(t, k=k, n=terrain.n, model="general", threads=1), 3)
@@ -34,7 +34,7 @@ def main() -> None:
     sw = tp.sweep(t, k=k, n=terrain.n, **mem_kw)
     print(
         f"sweep over 40 k (one thread): {mem / 40 * 1e3:.2f} ms a point with memory, "
-        f"{plain / 40 * 1e3:.3f} ms without ({mem / plain:.0f} x; {sw.iterations.mean():.1f} Newton iterations a point)"
+        f"{plain / 40 * 1e3:.3f} ms without ({mem / plain:.1f} x; {sw.iterations.mean():.1f} Newton iterations a point)"
     )
 
 
