@@ -1300,7 +1300,8 @@ mod tests {
     }
 
     /// The Jacobian's columns that recompute only the elements a perturbation reaches
-    /// equal columns that evaluate everything afresh, bit for bit.
+    /// equal columns that evaluate everything afresh, bit for bit; from the evaluation's own
+    /// parts, to the round-off of the suspension ends.
     #[test]
     fn selective_jacobian_equals_whole_evaluations() {
         let t = crate::presets::paper_vehicle("II").unwrap();
@@ -1312,25 +1313,42 @@ mod tests {
             let p = GeneralProblem::new(&t, layout, terrain).unwrap();
             let (y, modes) = (&sol.unknowns, &sol.modes);
             let st = p.evaluate(y, modes, None).unwrap();
-            let jac = p.jacobian(y, modes, &st).unwrap();
             let scale = Some(st.length_scale);
-            let f0 = p.terms(&p.parts(y, modes, Some(st.ends)).unwrap(), scale).f;
-            for c in 0..y.len() {
-                let h = 1e-7 * (1.0 + y[c].abs());
-                let mut yp = y.clone();
-                yp[c] += h;
-                let col = match p.parts(&yp, modes, Some(st.ends)) {
-                    Some(parts) => (p.terms(&parts, scale).f - &f0) / h,
-                    None => {
-                        yp[c] = y[c] - h;
-                        (p.terms(&p.parts(&yp, modes, Some(st.ends)).unwrap(), scale)
-                            .f
-                            - &f0)
-                            / -h
+            // from parts evaluated afresh, and from the evaluation's own (a memory run's
+            // Jacobian at its last evaluation)
+            let fresh = p.parts(y, modes, Some(st.ends)).unwrap();
+            let own = p.parts(y, modes, None).unwrap();
+            // (the own parts' suspension ends are solved from no start, the columns' from
+            // theirs: the same to round-off, which a difference of 1e-7 makes ~1e-9)
+            let at_own = p.jacobian_at(y, modes, &st, Some(own.clone())).unwrap();
+            for (base, jac, tol) in [
+                (&fresh, p.jacobian(y, modes, &st).unwrap(), 0.0),
+                (&own, at_own, 1e-7),
+            ] {
+                let f0 = p.terms(base, scale).f;
+                for c in 0..y.len() {
+                    let h = 1e-7 * (1.0 + y[c].abs());
+                    let mut yp = y.clone();
+                    yp[c] += h;
+                    let col = match p.parts(&yp, modes, Some(st.ends)) {
+                        Some(parts) => (p.terms(&parts, scale).f - &f0) / h,
+                        None => {
+                            yp[c] = y[c] - h;
+                            (p.terms(&p.parts(&yp, modes, Some(st.ends)).unwrap(), scale)
+                                .f
+                                - &f0)
+                                / -h
+                        }
+                    };
+                    for r in 0..y.len() {
+                        let err = (jac[(r, c)] - col[r]).abs();
+                        assert!(
+                            err <= tol * (1.0 + col[r].abs()),
+                            "{front:?}: row {r} column {c}: {} against {}",
+                            jac[(r, c)],
+                            col[r]
+                        );
                     }
-                };
-                for r in 0..y.len() {
-                    assert_eq!(jac[(r, c)], col[r], "{front:?}: row {r} column {c}");
                 }
             }
         }

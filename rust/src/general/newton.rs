@@ -22,10 +22,25 @@ impl GeneralProblem<'_> {
         modes: &[SpanMode],
         st: &GeneralState,
     ) -> Option<DMatrix<f64>> {
+        self.jacobian_at(y, modes, st, None)
+    }
+
+    /// [`GeneralProblem::jacobian`], under the terrain's memory from the parts `at` of the
+    /// evaluation that made `st` where they are given (its columns read no halves' models).
+    pub(super) fn jacobian_at(
+        &self,
+        y: &DVector<f64>,
+        modes: &[SpanMode],
+        st: &GeneralState,
+        at: Option<Parts>,
+    ) -> Option<DMatrix<f64>> {
         let m = y.len();
         let scale = Some(st.length_scale);
         // (each valley span's halves modelled on the way: its columns read them)
-        let (base, models) = self.parts_with(y, modes, Some(st.ends), true)?;
+        let (base, models) = match at.filter(|_| self.layout.memory.is_some()) {
+            Some(parts) => (parts, Vec::new()),
+            None => self.parts_with(y, modes, Some(st.ends), true)?,
+        };
         let f0 = self.terms(&base, scale).f;
         // in closed form where every element allows it (jacobian.rs)
         if let Some(jac) =
@@ -253,6 +268,7 @@ impl GeneralProblem<'_> {
             caps: self.step_caps(),
             patience,
             exact,
+            last_parts: std::cell::RefCell::new(None),
         };
         let out = newton::solve(&run, y0, max_iter, &mut lu);
         (out, lu)
@@ -459,6 +475,33 @@ struct GeneralRun<'r, 'a> {
     /// factorized, where every element allows it (a run without a carried inverse);
     /// otherwise chord and Broyden steps from the last one.
     exact: bool,
+    /// Under the terrain's memory, the parts of the last evaluation and its unknowns: the
+    /// difference Jacobian at that state starts from them instead of evaluating them again.
+    last_parts: std::cell::RefCell<Option<(DVector<f64>, Parts)>>,
+}
+
+impl GeneralRun<'_, '_> {
+    /// Whether each evaluation brings its Jacobian in closed form (Newton's own steps where
+    /// every element allows it).
+    fn linearized(&self) -> bool {
+        self.exact && self.p.closed_form_may_apply(self.modes)
+    }
+
+    /// An evaluation at y (no Jacobian), its parts kept under the terrain's memory.
+    fn evaluate_plain(
+        &self,
+        y: &DVector<f64>,
+        ends: Option<SuspensionState>,
+        scale: Option<f64>,
+    ) -> Option<GeneralState> {
+        if self.p.layout.memory.is_none() {
+            return self.p.evaluate_with(y, self.modes, ends, scale);
+        }
+        let parts = self.p.parts(y, self.modes, ends)?;
+        let st = self.p.assemble(&parts, scale);
+        *self.last_parts.borrow_mut() = st.as_ref().map(|_| (y.clone(), parts));
+        st
+    }
 }
 
 impl System for GeneralRun<'_, '_> {
@@ -470,14 +513,13 @@ impl System for GeneralRun<'_, '_> {
         &self,
         y: &DVector<f64>,
     ) -> std::result::Result<(GeneralState, Option<JacobianInverse>), String> {
-        if self.exact {
+        if self.linearized() {
             return self
                 .p
                 .evaluate_linearized(y, self.modes, None, None)
                 .ok_or_else(String::new);
         }
-        self.p
-            .evaluate(y, self.modes, None)
+        self.evaluate_plain(y, None, None)
             .map(|s| (s, None))
             .ok_or_else(String::new)
     }
@@ -491,12 +533,10 @@ impl System for GeneralRun<'_, '_> {
         // the length balance's scale kept from the run's start: the zero set is the same,
         // and it saves a geometry solve per evaluation
         let (ends, scale) = (Some(near.ends), Some(near.length_scale));
-        if self.exact {
+        if self.linearized() {
             return self.p.evaluate_linearized(y, self.modes, ends, scale);
         }
-        self.p
-            .evaluate_with(y, self.modes, ends, scale)
-            .map(|s| (s, None))
+        self.evaluate_plain(y, ends, scale).map(|s| (s, None))
     }
 
     fn residual(&self, st: &GeneralState) -> f64 {
@@ -512,9 +552,14 @@ impl System for GeneralRun<'_, '_> {
         y: &DVector<f64>,
         st: &GeneralState,
     ) -> std::result::Result<JacobianInverse, FailureReason> {
+        let at = self
+            .last_parts
+            .borrow_mut()
+            .take()
+            .and_then(|(yl, parts)| (yl == *y).then_some(parts));
         let jac = self
             .p
-            .jacobian(y, self.modes, st)
+            .jacobian_at(y, self.modes, st, at)
             .ok_or(FailureReason::JacobianUnavailable)?;
         self.p
             .factorized(jac)
