@@ -964,6 +964,8 @@ impl GeneralProblem<'_> {
     /// whose inputs changed recomputed — a span whose own unknowns, end sinkages or law
     /// changed, a wheel whose sinkage, spans or laws did, the suspension ends where theirs
     /// did (a wheel's sinkage moves the laws behind it only where it is the deepest so far).
+    /// Written into `p` (a working copy whose storage is reused); None outside the domain.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn memory_perturbed(
         &self,
         base: &Parts,
@@ -972,11 +974,12 @@ impl GeneralProblem<'_> {
         modes: &[SpanMode],
         st: &GeneralState,
         m: &Memory,
-    ) -> Option<Parts> {
+        p: &mut Parts,
+    ) -> Option<()> {
         let nw = self.wheels();
         let ns = nw - 1;
         let hull = 4 * ns;
-        let mut p = base.clone();
+        p.clone_from(base);
         let wheel = (c >= hull && c < hull + nw).then(|| c - hull);
         if let Some(i) = wheel {
             p.sink[i] = self.sink_of(yp[c]);
@@ -1052,7 +1055,7 @@ impl GeneralProblem<'_> {
                 Some(st.ends),
             )?;
         }
-        Some(p)
+        Some(())
     }
 }
 

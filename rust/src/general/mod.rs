@@ -576,7 +576,7 @@ struct Terms {
 
 /// Every element of one evaluation, so that a difference Jacobian recomputes only the
 /// elements an unknown enters.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 struct Parts {
     spans: Vec<(Span, [f64; 3])>,
     /// Each wheel's sides' laws (toward the sprocket, toward the idler) under the terrain's
@@ -587,6 +587,31 @@ struct Parts {
     sink: Vec<f64>,
     heave: f64,
     slope: f64,
+}
+
+impl Clone for Parts {
+    fn clone(&self) -> Self {
+        Parts {
+            spans: self.spans.clone(),
+            laws: self.laws.clone(),
+            wheels: self.wheels.clone(),
+            ends: self.ends,
+            sink: self.sink.clone(),
+            heave: self.heave,
+            slope: self.slope,
+        }
+    }
+
+    /// (in place: a difference Jacobian's working copy keeps its vectors' storage)
+    fn clone_from(&mut self, source: &Self) {
+        self.spans.clone_from(&source.spans);
+        self.laws.clone_from(&source.laws);
+        self.wheels.clone_from(&source.wheels);
+        self.ends = source.ends;
+        self.sink.clone_from(&source.sink);
+        self.heave = source.heave;
+        self.slope = source.slope;
+    }
 }
 
 /// ∫_0^φ z^n sin φ cos φ dφ for z = s − r(1 − cos φ) (the moment arm r sin φ of the wrap

@@ -66,13 +66,8 @@ impl GeneralProblem<'_> {
             for step in [h, -h] {
                 yp[c] = y0 + step;
                 let ok = if let Some(m) = &memory {
-                    match self.memory_perturbed(&base, &yp, c, modes, st, m) {
-                        Some(p) => {
-                            work = p;
-                            true
-                        }
-                        None => false,
-                    }
+                    self.memory_perturbed(&base, &yp, c, modes, st, m, &mut work)
+                        .is_some()
                 } else {
                     self.perturb(&mut work, &yp, c, modes, st, &mut memo)
                         .is_some()
