@@ -9,8 +9,8 @@ use rayon::prelude::*;
 use crate::batch::{BatchInput, PointResult, LINE};
 use crate::error::Result;
 use crate::general::{
-    settle, sinkage_scale, solve_general, GeneralOutputs, GeneralProblem, GeneralSolution, Layout,
-    Memory, Regime, SpanMode,
+    rescale_sinkages, settle, sinkage_scale, solve_general, GeneralOutputs, GeneralProblem,
+    GeneralSolution, Layout, Memory, Regime, SpanMode,
 };
 use crate::general_sensitivity::{parameter_names, point_sensitivity, GENERAL_SENS_OUTPUTS};
 use crate::linalg::JacobianInverse;
@@ -67,7 +67,8 @@ struct Warm {
     off: Vec<bool>,
     lu: Option<JacobianInverse>,
     wheels: u32,
-    /// The sinkage scale `y` and `prev` are read in ([`GeneralProblem::sinkage_scale`]).
+    /// The sinkage scale `y` and `prev` are read in ([`GeneralProblem::sinkage_scale`]): the
+    /// line start's, so that the history is not re-read at every point.
     s_ref: f64,
     /// The design `y` solves ([`design_of`]).
     design: Vec<f64>,
@@ -215,15 +216,13 @@ fn solve_warm_any(
     let wheels = t.road_wheels;
     let design = design_of(t, terrain);
     let near = |w: &Warm| w.wheels == wheels && distance(&w.design, &design) <= FAR;
-    if let Some(mut w) = warm.filter(near) {
+    if let Some(w) = warm.filter(near) {
         let p = GeneralProblem::new(t, layout.clone(), terrain)?.with_off(&w.off);
-        // the line's solutions re-read in this point's sinkage scale
-        for y in std::iter::once(&mut w.y).chain(w.prev.iter_mut()) {
-            p.rescale_sinkage(y, w.s_ref);
-        }
         let s_ref = p.sinkage_scale();
-        // polynomial extrapolation in the point index through the last solutions
-        let guess = extrapolate(&w.y, &w.prev);
+        // polynomial extrapolation in the point index through the last solutions (kept in
+        // the sinkage scale of the line's start), read in this point's scale
+        let mut guess = extrapolate(&w.y, &w.prev);
+        p.rescale_sinkage(&mut guess, w.s_ref);
         let (out, lu) = p.newton_lu(guess.clone(), &w.modes, 20, w.lu);
         let sol = out
             .ok()
@@ -232,21 +231,25 @@ fn solve_warm_any(
             let mut prev = w.prev;
             prev.insert(0, w.y);
             prev.truncate(FIT.1 - 1);
+            let mut y = sol.unknowns.clone();
+            rescale_sinkages(&mut y, wheels as usize, s_ref, w.s_ref);
             let next = Warm {
                 prev,
-                y: sol.unknowns.clone(),
+                y,
                 modes: sol.modes.clone(),
                 off: w.off,
                 lu,
                 wheels,
-                s_ref,
+                s_ref: w.s_ref,
                 design,
             };
             return Ok((sol, next));
         }
         // from the previous solution; past a wheel's lift-off (n < 1: a corner Newton cannot
         // cross), from the start just past it
-        let again = p.run(w.y.clone(), w.modes.clone(), 30).or_else(|e| {
+        let mut last = w.y.clone();
+        p.rescale_sinkage(&mut last, w.s_ref);
+        let again = p.run(last, w.modes.clone(), 30).or_else(|e| {
             match p.lift_guess(&guess, &w.modes, crate::general::LIFT_NEAR) {
                 Some((yl, ml)) => p.run(yl, ml, 30),
                 None => Err(e),

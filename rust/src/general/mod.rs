@@ -25,7 +25,7 @@ pub(crate) use newton::settle;
 pub use newton::{solve_general, GeneralSolution, NewtonOutcome, RunOutcome, Stop, LIFT_NEAR};
 pub use outputs::GeneralOutputs;
 
-pub use problem::{sinkage_scale, unknown_count, GeneralProblem};
+pub use problem::{rescale_sinkages, sinkage_scale, unknown_count, GeneralProblem};
 
 use nalgebra::DVector;
 

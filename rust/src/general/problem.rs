@@ -32,6 +32,18 @@ pub struct GeneralProblem<'a> {
     pub(super) off: Vec<bool>,
 }
 
+/// The unknowns of a layout of `wheels` road wheels read in the sinkage scale `from` (m)
+/// re-read in the scale `to`: the same sinkages.
+pub fn rescale_sinkages(y: &mut DVector<f64>, wheels: usize, from: f64, to: f64) {
+    if from == to {
+        return;
+    }
+    let base = 4 * (wheels - 1);
+    for i in 0..wheels {
+        y[base + i] = (from * y[base + i].sinh() / to).asinh();
+    }
+}
+
 /// The scale of a general problem's sinkage unknowns, m: a twentieth of the sinkage of the
 /// weight spread evenly over b × L (within 1e-9 r … 0.05 r).
 pub fn sinkage_scale(track: &TrackSystem, terrain: Terrain) -> f64 {
@@ -119,13 +131,7 @@ impl<'a> GeneralProblem<'a> {
     /// Unknowns of a problem whose sinkage scale was `from` (m) re-read in this one's: the
     /// same sinkages (a sweep's neighbours have other k, so other scales).
     pub fn rescale_sinkage(&self, y: &mut DVector<f64>, from: f64) {
-        if from == self.s_ref {
-            return;
-        }
-        let base = 4 * (self.wheels() - 1);
-        for i in 0..self.wheels() {
-            y[base + i] = self.unknown_of_sink(from * y[base + i].sinh());
-        }
+        rescale_sinkages(y, self.wheels(), from, self.s_ref);
     }
 
     /// The unknown of a wheel sinkage s (m).
