@@ -262,8 +262,8 @@ fn invert_rows(a: Vec<f64>, n: usize) -> Option<Vec<f64>> {
 /// A 3 × 3 block of a matrix: its three rows and its three columns.
 pub type Block = ([usize; 3], [usize; 3]);
 
-/// The inverse of a square matrix whose rows and columns split into 3 × 3 blocks along a
-/// block diagonal and a border: `blocks[b] = (rows, cols)` names block b's three rows and
+/// A factorization of a square matrix whose rows and columns split into 3 × 3 blocks along
+/// a block diagonal and a border: `blocks[b] = (rows, cols)` names block b's three rows and
 /// three columns; the rows of a block are zero in every other block's columns, and the
 /// remaining rows and columns (the border, as many of each) are dense. With A the block
 /// diagonal, B, C the border's columns and rows and D their crossing, A⁻¹ block by block and
@@ -275,19 +275,10 @@ pub type Block = ([usize; 3], [usize; 3]);
 /// ```
 ///
 /// (in the blocks' and border's order). The general model's Jacobian is so made: each
-/// span's two tangencies and extent depend on its angles and ω and on no other span's; at
-/// 5N − 2 = 33 unknowns this is ~2.5 × fewer multiply-adds than Gauss–Jordan on the whole
-/// (~1.4 × faster: its products are short). The blocks are pivoted only within themselves: the inverse
-/// is checked on one vector (J J⁻¹ 1 = 1 to 1e-9), and None where the matrix is not so
-/// structured, a block or S is singular, or the check fails (the caller then inverts the
-/// whole).
-pub fn invert_bordered(a: &DMatrix<f64>, blocks: &[Block]) -> Option<DMatrix<f64>> {
-    BorderedLu::factor(a, blocks)?.explicit(a)
-}
-
-/// A factorization of a matrix of [`invert_bordered`]'s structure, for solving with it:
-/// the blocks' inverses, P = A⁻¹ B, the border's rows C and the LU factors of the Schur
-/// complement S = D − C A⁻¹ B; J x = f by x_G = S⁻¹ (f_G − C A⁻¹ f_L), x_L = A⁻¹ f_L − P x_G.
+/// span's two tangencies and extent depend on its angles and ω and on no other span's. The
+/// blocks are pivoted only within themselves: a factorization is checked on one vector.
+/// It keeps the blocks' inverses, P = A⁻¹ B, the border's rows C and the LU factors of S;
+/// J x = f by x_G = S⁻¹ (f_G − C A⁻¹ f_L), x_L = A⁻¹ f_L − P x_G.
 /// P and C are kept by their nonzero entries (a span's rows see only its own sinkages and
 /// one more border unknown): a solve costs a few hundred products at 33 unknowns, fewer
 /// than one product with the explicit inverse. The matrix is kept:
@@ -309,7 +300,7 @@ pub struct BorderedLu {
 }
 
 impl BorderedLu {
-    /// The factorization of `a` with `blocks` ([`invert_bordered`]'s structure); `a` back
+    /// The factorization of `a` with `blocks` (the structure above); `a` back
     /// where it is not so structured, a block or S is singular, or a solve checked on one
     /// vector (J x = 1) misses by more than 1e-9.
     pub fn new(a: DMatrix<f64>, blocks: &[Block]) -> Result<Self, DMatrix<f64>> {
@@ -452,7 +443,7 @@ impl BorderedLu {
         x.as_slice().iter().all(|v| v.is_finite()).then_some(x)
     }
 
-    /// The explicit inverse, from the factors ([`invert_bordered`]), by Gauss–Jordan where
+    /// The explicit inverse, from the factors (J⁻¹ above), by Gauss–Jordan where
     /// that fails its check.
     pub fn inverse(&self) -> Option<DMatrix<f64>> {
         self.explicit(&self.jac)
@@ -525,6 +516,11 @@ impl BorderedLu {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The explicit inverse from the block factorization alone (no Gauss–Jordan fallback).
+    fn invert_bordered(a: &DMatrix<f64>, blocks: &[Block]) -> Option<DMatrix<f64>> {
+        BorderedLu::factor(a, blocks)?.explicit(a)
+    }
 
     /// The 3×3 solve against nalgebra's LU on random and badly scaled systems, and None
     /// for a singular one.

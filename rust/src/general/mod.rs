@@ -25,7 +25,8 @@ pub(crate) use newton::settle;
 pub use newton::{solve_general, GeneralSolution, NewtonOutcome, RunOutcome, Stop, LIFT_NEAR};
 pub use outputs::GeneralOutputs;
 
-pub use problem::{rescale_sinkages, sinkage_scale, unknown_count, GeneralProblem};
+pub(crate) use problem::rescale_sinkages;
+pub use problem::{sinkage_scale, unknown_count, GeneralProblem};
 
 use nalgebra::DVector;
 
@@ -1254,7 +1255,7 @@ mod tests {
     /// lowest point): whichever way it is inverted, the inverse is Gauss–Jordan's.
     #[test]
     fn jacobians_invert_by_their_blocks() {
-        use crate::linalg::{invert, invert_bordered, Block};
+        use crate::linalg::{invert, Block, BorderedLu};
         let blocks = |ns: usize| -> Vec<Block> {
             (0..ns)
                 .map(|j| {
@@ -1276,7 +1277,7 @@ mod tests {
                 let jac = p.jacobian(&sol.unknowns, &sol.modes, &st).unwrap();
                 let ns = t.road_wheels as usize - 1;
                 if let Some(want) = structured {
-                    assert_eq!(invert_bordered(&jac, &blocks(ns)).is_some(), want);
+                    assert_eq!(BorderedLu::new(jac.clone(), &blocks(ns)).is_ok(), want);
                 }
                 let want = invert(jac.clone()).unwrap();
                 // the factorization solves as Gauss–Jordan's inverse does
