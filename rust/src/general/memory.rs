@@ -972,7 +972,7 @@ impl GeneralProblem<'_> {
         yp: &DVector<f64>,
         c: usize,
         modes: &[SpanMode],
-        st: &GeneralState,
+        ends_start: SuspensionState,
         m: &Memory,
         p: &mut Parts,
     ) -> Option<()> {
@@ -1052,7 +1052,7 @@ impl GeneralProblem<'_> {
                 p.slope,
                 &p.spans,
                 &p.wheels,
-                Some(st.ends),
+                Some(ends_start),
             )?;
         }
         Some(())
@@ -1323,7 +1323,9 @@ mod tests {
             let own = p.parts(y, modes, None).unwrap();
             // (the own parts' suspension ends are solved from no start, the columns' from
             // theirs: the same to round-off, which a difference of 1e-7 makes ~1e-9)
-            let at_own = p.jacobian_at(y, modes, &st, Some(own.clone())).unwrap();
+            let at_own = p
+                .jacobian_at(y, modes, st.ends, st.length_scale, Some(&own))
+                .unwrap();
             for (base, jac, tol) in [
                 (&fresh, p.jacobian(y, modes, &st).unwrap(), 0.0),
                 (&own, at_own, 1e-7),

@@ -575,6 +575,26 @@ struct Terms {
     scale: f64,
 }
 
+/// One evaluation: its elements and the residuals they make. A Newton run's state: the
+/// full [`GeneralState`] is assembled from it once, where the run ends (an evaluation
+/// allocates its elements' and residuals' vectors only), and a difference Jacobian at it
+/// starts from its elements.
+struct Evaluation {
+    parts: Parts,
+    terms: Terms,
+}
+
+impl Evaluation {
+    /// Largest relative residual.
+    fn residual(&self) -> f64 {
+        self.terms
+            .f
+            .as_slice()
+            .iter()
+            .fold(0.0, |m, v| m.max(v.abs()))
+    }
+}
+
 /// Every element of one evaluation, so that a difference Jacobian recomputes only the
 /// elements an unknown enters.
 #[derive(Debug)]

@@ -22,30 +22,35 @@ impl GeneralProblem<'_> {
         modes: &[SpanMode],
         st: &GeneralState,
     ) -> Option<DMatrix<f64>> {
-        self.jacobian_at(y, modes, st, None)
+        self.jacobian_at(y, modes, st.ends, st.length_scale, None)
     }
 
-    /// [`GeneralProblem::jacobian`], under the terrain's memory from the parts `at` of the
-    /// evaluation that made `st` where they are given (its columns read no halves' models).
+    /// [`GeneralProblem::jacobian`] at the suspension ends' state `ends` and the length
+    /// scale of an evaluation at y; under the terrain's memory from that evaluation's parts
+    /// `at` where they are given (its columns read no halves' models).
     pub(super) fn jacobian_at(
         &self,
         y: &DVector<f64>,
         modes: &[SpanMode],
-        st: &GeneralState,
-        at: Option<Parts>,
+        ends: SuspensionState,
+        length_scale: f64,
+        at: Option<&Parts>,
     ) -> Option<DMatrix<f64>> {
         let m = y.len();
-        let scale = Some(st.length_scale);
+        let scale = Some(length_scale);
         // (each valley span's halves modelled on the way: its columns read them)
+        let evaluated;
         let (base, models) = match at.filter(|_| self.layout.memory.is_some()) {
             Some(parts) => (parts, Vec::new()),
-            None => self.parts_with(y, modes, Some(st.ends), true)?,
+            None => {
+                let (parts, models) = self.parts_with(y, modes, Some(ends), true)?;
+                evaluated = parts;
+                (&evaluated, models)
+            }
         };
-        let f0 = self.terms(&base, scale).f;
+        let f0 = self.terms(base, scale).f;
         // in closed form where every element allows it (jacobian.rs)
-        if let Some(jac) =
-            self.jacobian_closed(y, modes, &base, &models, &f0, st.ends, st.length_scale)
-        {
+        if let Some(jac) = self.jacobian_closed(y, modes, base, &models, &f0, ends, length_scale) {
             return Some(jac);
         }
         let mut jac = DMatrix::zeros(m, m);
@@ -66,10 +71,10 @@ impl GeneralProblem<'_> {
             for step in [h, -h] {
                 yp[c] = y0 + step;
                 let ok = if let Some(m) = &memory {
-                    self.memory_perturbed(&base, &yp, c, modes, st, m, &mut work)
+                    self.memory_perturbed(base, &yp, c, modes, ends, m, &mut work)
                         .is_some()
                 } else {
-                    self.perturb(&mut work, &yp, c, modes, st, &mut memo)
+                    self.perturb(&mut work, &yp, c, modes, ends, &mut memo)
                         .is_some()
                 };
                 if ok {
@@ -77,7 +82,7 @@ impl GeneralProblem<'_> {
                 }
                 // (under memory each column's elements are built from `base` afresh)
                 if memory.is_none() {
-                    self.restore(&mut work, &base, c);
+                    self.restore(&mut work, base, c);
                 }
                 if ok {
                     break;
@@ -121,22 +126,22 @@ impl GeneralProblem<'_> {
         modes: &[SpanMode],
         ends_start: Option<SuspensionState>,
         length_scale: Option<f64>,
-    ) -> Option<(GeneralState, Option<JacobianInverse>)> {
+    ) -> Option<(Evaluation, Option<JacobianInverse>)> {
         if !self.closed_form_may_apply(modes) {
-            return self
-                .evaluate_with(y, modes, ends_start, length_scale)
-                .map(|s| (s, None));
+            let parts = self.parts(y, modes, ends_start)?;
+            return Some((self.evaluation(parts, length_scale), None));
         }
         let (parts, models) = self.parts_with(y, modes, ends_start, true)?;
-        let st = self.assemble(&parts, length_scale)?;
+        let ev = self.evaluation(parts, length_scale);
         // (none needed at a polished state: the run ends there)
-        if st.residual() < newton::POLISHED {
-            return Some((st, None));
+        if ev.residual() < newton::POLISHED {
+            return Some((ev, None));
         }
+        let (ends, scale) = (ev.parts.ends.ends, ev.terms.scale);
         let lin = self
-            .jacobian_closed(y, modes, &parts, &models, &st.f, st.ends, st.length_scale)
+            .jacobian_closed(y, modes, &ev.parts, &models, &ev.terms.f, ends, scale)
             .and_then(|j| self.factorized(j));
-        Some((st, lin))
+        Some((ev, lin))
     }
 
     /// The elements of `p` (equal to the base) with unknown `c` changed to `yp[c]`,
@@ -148,7 +153,7 @@ impl GeneralProblem<'_> {
         yp: &DVector<f64>,
         c: usize,
         modes: &[SpanMode],
-        st: &GeneralState,
+        ends_start: SuspensionState,
         memo: &mut SpanMemo,
     ) -> Option<()> {
         let nw = self.wheels();
@@ -191,7 +196,7 @@ impl GeneralProblem<'_> {
                 p.slope,
                 &p.spans,
                 &p.wheels,
-                Some(st.ends),
+                Some(ends_start),
             )?;
         }
         Some(())
@@ -263,9 +268,24 @@ impl GeneralProblem<'_> {
             caps: self.step_caps(),
             patience,
             exact,
-            last_parts: std::cell::RefCell::new(None),
         };
-        let out = newton::solve(&run, y0, max_iter, &mut lu);
+        // the run's states are evaluations; the state of the one it ends at is assembled
+        let out = match newton::solve(&run, y0, max_iter, &mut lu) {
+            Ok(c) => Ok(newton::Converged {
+                y: c.y,
+                state: self.state_of(c.state),
+                iterations: c.iterations,
+            }),
+            Err(f) => Err(newton::Failure {
+                iterations: f.iterations,
+                residual: f.residual,
+                reason: f.reason,
+                last: f.last.map(|b| {
+                    let (y, ev) = *b;
+                    Box::new((y, self.state_of(ev)))
+                }),
+            }),
+        };
         (out, lu)
     }
 
@@ -470,9 +490,6 @@ struct GeneralRun<'r, 'a> {
     /// factorized, where every element allows it (a run without a carried inverse);
     /// otherwise chord and Broyden steps from the last one.
     exact: bool,
-    /// Under the terrain's memory, the parts of the last evaluation and its unknowns: the
-    /// difference Jacobian at that state starts from them instead of evaluating them again.
-    last_parts: std::cell::RefCell<Option<(DVector<f64>, Parts)>>,
 }
 
 impl GeneralRun<'_, '_> {
@@ -482,32 +499,27 @@ impl GeneralRun<'_, '_> {
         self.exact && self.p.closed_form_may_apply(self.modes)
     }
 
-    /// An evaluation at y (no Jacobian), its parts kept under the terrain's memory.
+    /// An evaluation at y (no Jacobian).
     fn evaluate_plain(
         &self,
         y: &DVector<f64>,
         ends: Option<SuspensionState>,
         scale: Option<f64>,
-    ) -> Option<GeneralState> {
-        if self.p.layout.memory.is_none() {
-            return self.p.evaluate_with(y, self.modes, ends, scale);
-        }
+    ) -> Option<Evaluation> {
         let parts = self.p.parts(y, self.modes, ends)?;
-        let st = self.p.assemble(&parts, scale);
-        *self.last_parts.borrow_mut() = st.as_ref().map(|_| (y.clone(), parts));
-        st
+        Some(self.p.evaluation(parts, scale))
     }
 }
 
 impl System for GeneralRun<'_, '_> {
     type Y = DVector<f64>;
-    type State = GeneralState;
+    type State = Evaluation;
     type Lin = JacobianInverse;
 
     fn start(
         &self,
         y: &DVector<f64>,
-    ) -> std::result::Result<(GeneralState, Option<JacobianInverse>), String> {
+    ) -> std::result::Result<(Evaluation, Option<JacobianInverse>), String> {
         if self.linearized() {
             return self
                 .p
@@ -522,54 +534,57 @@ impl System for GeneralRun<'_, '_> {
     fn evaluate(
         &self,
         y: &DVector<f64>,
-        near: &GeneralState,
+        near: &Evaluation,
         _purpose: Purpose,
-    ) -> Option<(GeneralState, Option<JacobianInverse>)> {
+    ) -> Option<(Evaluation, Option<JacobianInverse>)> {
         // the length balance's scale kept from the run's start: the zero set is the same,
         // and it saves a geometry solve per evaluation
-        let (ends, scale) = (Some(near.ends), Some(near.length_scale));
+        let (ends, scale) = (Some(near.parts.ends.ends), Some(near.terms.scale));
         if self.linearized() {
             return self.p.evaluate_linearized(y, self.modes, ends, scale);
         }
         self.evaluate_plain(y, ends, scale).map(|s| (s, None))
     }
 
-    fn residual(&self, st: &GeneralState) -> f64 {
+    fn residual(&self, st: &Evaluation) -> f64 {
         st.residual()
     }
 
-    fn merit(&self, st: &GeneralState) -> f64 {
-        st.f.norm_squared()
+    fn merit(&self, st: &Evaluation) -> f64 {
+        st.terms.f.norm_squared()
     }
 
     fn linearize(
         &self,
         y: &DVector<f64>,
-        st: &GeneralState,
+        st: &Evaluation,
     ) -> std::result::Result<JacobianInverse, FailureReason> {
-        let at = self
-            .last_parts
-            .borrow_mut()
-            .take()
-            .and_then(|(yl, parts)| (yl == *y).then_some(parts));
+        // (under the terrain's memory the difference Jacobian starts from the evaluation's
+        // own parts instead of evaluating them again)
         let jac = self
             .p
-            .jacobian_at(y, self.modes, st, at)
+            .jacobian_at(
+                y,
+                self.modes,
+                st.parts.ends.ends,
+                st.terms.scale,
+                Some(&st.parts),
+            )
             .ok_or(FailureReason::JacobianUnavailable)?;
         self.p
             .factorized(jac)
             .ok_or(FailureReason::SingularJacobian)
     }
 
-    fn direction(&self, inv: &JacobianInverse, st: &GeneralState) -> Option<DVector<f64>> {
-        inv.apply(&st.f).map(|x| -x)
+    fn direction(&self, inv: &JacobianInverse, st: &Evaluation) -> Option<DVector<f64>> {
+        inv.apply(&st.terms.f).map(|x| -x)
     }
 
     fn step_scale(&self, dy: &DVector<f64>) -> f64 {
         step_scale(dy.as_slice().iter(), self.caps.as_slice())
     }
 
-    fn finish(&self, _y: &DVector<f64>, st: &mut GeneralState) -> bool {
+    fn finish(&self, _y: &DVector<f64>, st: &mut Evaluation) -> bool {
         // the state returned is the evaluation at y with its own length scale
         self.p.own_scale(st);
         true
@@ -594,8 +609,8 @@ impl System for GeneralRun<'_, '_> {
         inv: &mut JacobianInverse,
         y0: &DVector<f64>,
         y1: &DVector<f64>,
-        st0: &GeneralState,
-        st1: &GeneralState,
+        st0: &Evaluation,
+        st1: &Evaluation,
     ) {
         // (a run ends at a polished state: its last linearization is handed on as it is —
         // the next point of a sweep's line, the next run — without the update of the last
@@ -604,7 +619,7 @@ impl System for GeneralRun<'_, '_> {
         if st1.residual() < newton::POLISHED {
             return;
         }
-        inv.broyden_update(&(y1 - y0), &(&st1.f - &st0.f));
+        inv.broyden_update(&(y1 - y0), &(&st1.terms.f - &st0.terms.f));
     }
 }
 

@@ -767,21 +767,28 @@ impl<'a> GeneralProblem<'a> {
         solve::length_scale(gain, t_idl, slope_u).max(1e-15 * self.track.road_wheel_span)
     }
 
-    /// The state with its own length scale (a state evaluated at a fixed scale, as Newton
+    /// The evaluation with its own length scale (one evaluated at a fixed scale, as Newton
     /// does, differs from the fresh evaluation only in the length residual's divisor).
-    pub(super) fn own_scale(&self, st: &mut GeneralState) {
+    pub(super) fn own_scale(&self, ev: &mut Evaluation) {
         let nw = self.wheels();
+        let (tm, e) = (&mut ev.terms, &ev.parts.ends);
         let scale = self.length_scale_at(
-            st.compression[0],
-            st.compression[nw - 1],
-            st.tension_idler,
-            &st.ends,
-            st.length_take_up,
-            st.length_gain,
+            tm.compression[0],
+            tm.compression[nw - 1],
+            e.t_idl,
+            &e.ends,
+            e.take_up,
+            tm.gain,
         );
-        let last = st.f.len() - 1;
-        st.f[last] = (st.length_gain - st.length_take_up) / scale;
-        st.length_scale = scale;
+        let last = tm.f.len() - 1;
+        tm.f[last] = (tm.gain - e.take_up) / scale;
+        tm.scale = scale;
+    }
+
+    /// The evaluation of the elements (`length_scale` None: computed).
+    pub(super) fn evaluation(&self, parts: Parts, length_scale: Option<f64>) -> Evaluation {
+        let terms = self.terms(&parts, length_scale);
+        Evaluation { parts, terms }
     }
 
     /// The state from the elements (`length_scale` None: computed).
@@ -790,10 +797,19 @@ impl<'a> GeneralProblem<'a> {
         parts: &Parts,
         length_scale: Option<f64>,
     ) -> Option<GeneralState> {
+        Some(self.state_from(parts, self.terms(parts, length_scale)))
+    }
+
+    /// The state of an evaluation.
+    pub(super) fn state_of(&self, ev: Evaluation) -> GeneralState {
+        self.state_from(&ev.parts, ev.terms)
+    }
+
+    /// The state from the elements and their residuals.
+    fn state_from(&self, parts: &Parts, tm: Terms) -> GeneralState {
         let k = self.terrain.k;
         let r = self.track.road_wheel_radius;
         let nw = self.wheels();
-        let tm = self.terms(parts, length_scale);
         let (wheels, e) = (&parts.wheels, &parts.ends);
         // a wheel off the track: at its spring's length at zero force above the track's
         // straight tangent at its station
@@ -824,7 +840,7 @@ impl<'a> GeneralProblem<'a> {
             .zip(&self.off)
             .map(|(&q, &o)| if o { 0.0 } else { q })
             .collect();
-        Some(GeneralState {
+        GeneralState {
             spans: parts.spans.iter().map(|(s, _)| *s).collect(),
             sinkage: parts.sink.clone(),
             on_track: self.off.iter().map(|&o| !o).collect(),
@@ -853,7 +869,7 @@ impl<'a> GeneralProblem<'a> {
             belly_contact_length: tm.belly.1,
             belly_max_sinkage: tm.belly.2,
             f: tm.f,
-        })
+        }
     }
 
     /// The unknowns of the periodic solution `st` (for the same track on the same terrain)
