@@ -105,45 +105,155 @@ impl JacobianInverse {
     }
 }
 
-/// A row-major matrix's nonzero entries, row by row: (column, value).
+/// A matrix's nonzero triples, group by group: (index, three values). P = A⁻¹B is kept by
+/// blocks (block b's entries (j, v): column j of the border, v = P[3b .. 3b + 3, j]), C by
+/// border rows (row i's entries (b, c): c = C[i, 3b .. 3b + 3]); a span's rows see three of
+/// the border's columns, a border row the blocks of the spans it touches.
 #[derive(Clone, Debug)]
-struct Sparse {
-    entries: Vec<(usize, f64)>,
-    /// where each row's entries start (one more than the rows so far)
+struct Triples {
+    entries: Vec<(usize, [f64; 3])>,
+    /// where each group's entries start (one more than the groups so far)
     start: Vec<usize>,
 }
 
-impl Sparse {
-    /// No rows yet, room for `rows` rows of `entries` entries in all.
-    fn with_capacity(rows: usize, entries: usize) -> Self {
-        let mut start = Vec::with_capacity(rows + 1);
+impl Triples {
+    /// No groups yet, room for `groups` groups of `entries` entries in all.
+    fn with_capacity(groups: usize, entries: usize) -> Self {
+        let mut start = Vec::with_capacity(groups + 1);
         start.push(0);
-        Sparse {
+        Triples {
             entries: Vec::with_capacity(entries),
             start,
         }
     }
 
-    /// A next row: its entries, the zeros left out.
-    fn push_row(&mut self, row: impl Iterator<Item = (usize, f64)>) {
-        self.entries.extend(row.filter(|&(_, v)| v != 0.0));
+    /// Closes the group of the entries pushed since the last.
+    fn close(&mut self) {
         self.start.push(self.entries.len());
     }
 
-    fn row(&self, i: usize) -> &[(usize, f64)] {
+    fn group(&self, i: usize) -> &[(usize, [f64; 3])] {
         &self.entries[self.start[i]..self.start[i + 1]]
     }
 
-    /// The matrix, row-major, `width` columns.
-    fn dense(&self, width: usize) -> Vec<f64> {
-        let rows = self.start.len() - 1;
-        let mut out = vec![0.0; rows * width];
-        for (i, orow) in out.chunks_exact_mut(width).enumerate() {
-            for &(c, v) in self.row(i) {
-                orow[c] = v;
+    /// P dense, row-major: 3 rows a group, `width` columns.
+    fn dense_by_blocks(&self, width: usize) -> Vec<f64> {
+        let groups = self.start.len() - 1;
+        let mut out = vec![0.0; 3 * groups * width];
+        for b in 0..groups {
+            for &(j, v) in self.group(b) {
+                for (k, &x) in v.iter().enumerate() {
+                    out[(3 * b + k) * width + j] = x;
+                }
             }
         }
         out
+    }
+
+    /// C dense, row-major: a row a group, `width` columns.
+    fn dense_by_rows(&self, width: usize) -> Vec<f64> {
+        let groups = self.start.len() - 1;
+        let mut out = vec![0.0; groups * width];
+        for (i, orow) in out.chunks_exact_mut(width).enumerate() {
+            for &(b, c) in self.group(i) {
+                orow[3 * b..3 * b + 3].copy_from_slice(&c);
+            }
+        }
+        out
+    }
+}
+
+/// The LU factors of a small dense matrix (the bordered factorization's Schur complement,
+/// of order ~15), row-major, by Gaussian elimination with partial pivoting: PA = LU with L
+/// unit lower triangular, both kept in one array. Written out over slices (nalgebra's
+/// general LU costs ~3 × as much at this size, where it runs once a Newton step).
+#[derive(Clone, Debug)]
+struct SmallLu {
+    n: usize,
+    lu: Vec<f64>,
+    /// row i of PA is row `perm[i]` of A
+    perm: Vec<usize>,
+}
+
+impl SmallLu {
+    /// The factors of the n × n matrix `a` (row-major); None where a pivot is zero or any
+    /// factor is not finite.
+    fn new(mut a: Vec<f64>, n: usize) -> Option<Self> {
+        if a.len() != n * n {
+            return None;
+        }
+        let mut perm: Vec<usize> = (0..n).collect();
+        for c in 0..n {
+            // the largest |entry| of column c at or below the diagonal (NaN: not finite)
+            let (mut p, mut piv) = (c, a[c * n + c]);
+            for r in c + 1..n {
+                let v = a[r * n + c];
+                if v.abs() > piv.abs() || v.is_nan() {
+                    (p, piv) = (r, v);
+                }
+            }
+            if piv == 0.0 || !piv.is_finite() {
+                return None;
+            }
+            if p != c {
+                perm.swap(p, c);
+                let (top, bottom) = a.split_at_mut(p * n);
+                top[c * n..(c + 1) * n].swap_with_slice(&mut bottom[..n]);
+            }
+            let (upper, lower) = a.split_at_mut((c + 1) * n);
+            let pivot_row = &upper[c * n + c + 1..(c + 1) * n];
+            for row in lower.chunks_exact_mut(n) {
+                let f = row[c] / piv;
+                row[c] = f;
+                if f != 0.0 {
+                    for (x, &y) in row[c + 1..].iter_mut().zip(pivot_row) {
+                        *x -= f * y;
+                    }
+                }
+            }
+        }
+        a.iter()
+            .all(|v| v.is_finite())
+            .then_some(SmallLu { n, lu: a, perm })
+    }
+
+    /// b ← A⁻¹ b (b of length n).
+    fn solve_mut(&self, b: &mut [f64]) {
+        let n = self.n;
+        let pb: Vec<f64> = self.perm.iter().map(|&i| b[i]).collect();
+        b.copy_from_slice(&pb);
+        for i in 1..n {
+            let row = &self.lu[i * n..i * n + i];
+            let s: f64 = row.iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
+            b[i] -= s;
+        }
+        for i in (0..n).rev() {
+            let row = &self.lu[i * n..(i + 1) * n];
+            let s: f64 = row[i + 1..]
+                .iter()
+                .zip(&b[i + 1..])
+                .map(|(u, x)| u * x)
+                .sum();
+            b[i] = (b[i] - s) / row[i];
+        }
+    }
+
+    /// A⁻¹, row-major; None where not finite.
+    fn inverse(&self) -> Option<Vec<f64>> {
+        let n = self.n;
+        // column j of A⁻¹ solves A x = e_j; written into row j of the transpose
+        let mut t = vec![0.0; n * n];
+        for (j, col) in t.chunks_exact_mut(n).enumerate() {
+            col[j] = 1.0;
+            self.solve_mut(col);
+        }
+        let mut out = vec![0.0; n * n];
+        for (j, col) in t.chunks_exact(n).enumerate() {
+            for (i, &v) in col.iter().enumerate() {
+                out[i * n + j] = v;
+            }
+        }
+        out.iter().all(|v| v.is_finite()).then_some(out)
     }
 }
 
@@ -259,6 +369,22 @@ fn invert_rows(a: Vec<f64>, n: usize) -> Option<Vec<f64>> {
     out.iter().all(|v| v.is_finite()).then_some(out)
 }
 
+/// max |(A x)_i − 1| for a column-major square A (a factorization's check on one vector),
+/// by columns over slices.
+fn residual_of_ones(a: &DMatrix<f64>, x: &DVector<f64>) -> f64 {
+    let n = a.nrows();
+    let mut ax = vec![-1.0; n];
+    for (col, &xc) in a.as_slice().chunks_exact(n).zip(x.as_slice()) {
+        for (o, &v) in ax.iter_mut().zip(col) {
+            *o += v * xc;
+        }
+    }
+    // (NaN where any is: a check that cannot pass)
+    ax.iter()
+        .map(|v| v.abs())
+        .fold(0.0, |m, v| if v > m || v.is_nan() { v } else { m })
+}
+
 /// A 3 × 3 block of a matrix: its three rows and its three columns.
 pub type Block = ([usize; 3], [usize; 3]);
 
@@ -291,12 +417,13 @@ pub struct BorderedLu {
     gr: Vec<usize>,
     gc: Vec<usize>,
     ai: Vec<Matrix3<f64>>,
-    /// P = A⁻¹ B by its nonzero entries, row by row (3 · blocks rows, the border's columns)
-    p: Sparse,
-    /// C by its nonzero entries, row by row (border rows, 3 · blocks columns)
-    c: Sparse,
+    /// P = A⁻¹ B by its nonzero columns, block by block (3 · blocks rows, the border's
+    /// columns)
+    p: Triples,
+    /// C by its nonzero blocks, row by row (border rows, 3 · blocks columns)
+    c: Triples,
     /// the LU factors of S
-    s: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    s: SmallLu,
 }
 
 impl BorderedLu {
@@ -307,9 +434,10 @@ impl BorderedLu {
         match Self::factor(&a, blocks) {
             Some(parts) => {
                 let lu = Self { jac: a, ..parts };
-                let ones = DVector::from_element(lu.jac.nrows(), 1.0);
+                let n = lu.jac.nrows();
+                let ones = DVector::from_element(n, 1.0);
                 match lu.solve(&ones) {
-                    Some(x) if (&lu.jac * &x - ones).amax() <= 1e-9 => Ok(lu),
+                    Some(x) if residual_of_ones(&lu.jac, &x) <= 1e-9 => Ok(lu),
                     _ => Err(lu.jac),
                 }
             }
@@ -319,78 +447,90 @@ impl BorderedLu {
 
     /// [`BorderedLu::new`]'s factors (the matrix itself left empty); None where `a` is not
     /// so structured or a block or S is singular.
+    #[inline(never)]
     fn factor(a: &DMatrix<f64>, blocks: &[Block]) -> Option<Self> {
         let n = a.nrows();
         if n != a.ncols() {
             return None;
         }
-        let mut in_rows = vec![false; n];
-        let mut in_cols = vec![false; n];
-        for (rows, cols) in blocks {
+        // which block each row and column belongs to (NONE: the border's)
+        const NONE: usize = usize::MAX;
+        let mut row_block = vec![NONE; n];
+        let mut col_block = vec![NONE; n];
+        for (b, (rows, cols)) in blocks.iter().enumerate() {
             for k in 0..3 {
-                if rows[k] >= n || cols[k] >= n || in_rows[rows[k]] || in_cols[cols[k]] {
+                if rows[k] >= n || cols[k] >= n || row_block[rows[k]] != NONE {
                     return None;
                 }
-                in_rows[rows[k]] = true;
-                in_cols[cols[k]] = true;
+                if col_block[cols[k]] != NONE {
+                    return None;
+                }
+                row_block[rows[k]] = b;
+                col_block[cols[k]] = b;
             }
         }
-        let gr: Vec<usize> = (0..n).filter(|&i| !in_rows[i]).collect();
-        let gc: Vec<usize> = (0..n).filter(|&i| !in_cols[i]).collect();
+        let border = |of: &[usize]| {
+            let mut v = Vec::with_capacity(n);
+            v.extend((0..n).filter(|&i| of[i] == NONE));
+            v
+        };
+        let (gr, gc) = (border(&row_block), border(&col_block));
         let g = gr.len();
         if gc.len() != g {
             return None;
         }
+        // (column-major: column c is av[c n .. (c + 1) n])
         let av = a.as_slice();
-        let at = |r: usize, c: usize| av[c * n + r];
-        for (b, (rows, _)) in blocks.iter().enumerate() {
-            for (o, (_, cols)) in blocks.iter().enumerate() {
-                if o != b && rows.iter().any(|&r| cols.iter().any(|&c| at(r, c) != 0.0)) {
-                    return None;
-                }
-            }
-        }
-        let nl = 3 * blocks.len();
-        let lc: Vec<usize> = blocks.iter().flat_map(|(_, c)| *c).collect();
-        // P = A⁻¹ B row by row: a block's rows see the border columns its B has nonzeros in
-        let mut ai = Vec::with_capacity(blocks.len());
-        let mut p = Sparse::with_capacity(nl, 4 * nl);
-        let mut b_cols: Vec<(usize, Vector3<f64>)> = Vec::with_capacity(g);
-        for (rows, cols) in blocks {
-            let inv = Matrix3::from_fn(|i, j| at(rows[i], cols[j])).try_inverse()?;
-            b_cols.clear();
-            for (jj, &c) in gc.iter().enumerate() {
-                let col = Vector3::new(at(rows[0], c), at(rows[1], c), at(rows[2], c));
-                if col != Vector3::zeros() {
-                    b_cols.push((jj, inv * col));
-                }
-            }
-            for i in 0..3 {
-                p.push_row(b_cols.iter().map(|&(jj, v)| (jj, v[i])));
-            }
-            ai.push(inv);
-        }
-        // C row by row, and S = D − C P
-        let mut c = Sparse::with_capacity(g, 4 * g);
-        let mut s = DMatrix::zeros(g, g);
-        let mut s_row = vec![0.0; g];
-        for (ii, &r) in gr.iter().enumerate() {
-            for (x, &col) in s_row.iter_mut().zip(&gc) {
-                *x = at(r, col);
-            }
-            for (k, &col) in lc.iter().enumerate() {
-                let f = at(r, col);
-                if f != 0.0 {
-                    c.entries.push((k, f));
-                    for &(jj, v) in p.row(k) {
-                        s_row[jj] -= f * v;
+        // a block's rows are zero in every other block's columns
+        for (o, (_, cols)) in blocks.iter().enumerate() {
+            for &c in cols {
+                let col = &av[c * n..(c + 1) * n];
+                for (b, (rows, _)) in blocks.iter().enumerate() {
+                    if b != o && (col[rows[0]] != 0.0 || col[rows[1]] != 0.0 || col[rows[2]] != 0.0)
+                    {
+                        return None;
                     }
                 }
             }
-            c.start.push(c.entries.len());
-            for (jj, &v) in s_row.iter().enumerate() {
-                s[(ii, jj)] = v;
+        }
+        // P = A⁻¹ B block by block: a block's rows see the border columns its B has
+        // nonzeros in
+        let mut ai = Vec::with_capacity(blocks.len());
+        let mut p = Triples::with_capacity(blocks.len(), 4 * blocks.len());
+        for (rows, cols) in blocks {
+            let inv = Matrix3::from_fn(|i, j| av[cols[j] * n + rows[i]]).try_inverse()?;
+            for (jj, &c) in gc.iter().enumerate() {
+                let col = &av[c * n..(c + 1) * n];
+                let v = Vector3::new(col[rows[0]], col[rows[1]], col[rows[2]]);
+                if v != Vector3::zeros() {
+                    let w = inv * v;
+                    p.entries.push((jj, [w[0], w[1], w[2]]));
+                }
             }
+            p.close();
+            ai.push(inv);
+        }
+        // C row by row, and S = D − C P (row-major)
+        let mut c = Triples::with_capacity(g, 4 * g);
+        let mut s = vec![0.0; g * g];
+        for (&r, s_row) in gr.iter().zip(s.chunks_exact_mut(g)) {
+            for (x, &col) in s_row.iter_mut().zip(&gc) {
+                *x = av[col * n + r];
+            }
+            for (b, (_, cols)) in blocks.iter().enumerate() {
+                let cb = [
+                    av[cols[0] * n + r],
+                    av[cols[1] * n + r],
+                    av[cols[2] * n + r],
+                ];
+                if cb != [0.0; 3] {
+                    c.entries.push((b, cb));
+                    for &(jj, v) in p.group(b) {
+                        s_row[jj] -= cb[0] * v[0] + cb[1] * v[1] + cb[2] * v[2];
+                    }
+                }
+            }
+            c.close();
         }
         Some(Self {
             jac: DMatrix::zeros(0, 0),
@@ -400,7 +540,7 @@ impl BorderedLu {
             ai,
             p,
             c,
-            s: s.lu(),
+            s: SmallLu::new(s, g)?,
         })
     }
 
@@ -421,20 +561,29 @@ impl BorderedLu {
             wb.copy_from_slice(v.as_slice());
         }
         // S x_G = f_G − C w
-        let mut xg = DVector::from_fn(g, |i, _| {
-            let cw: f64 = self.c.row(i).iter().map(|&(k, v)| v * w[k]).sum();
-            fv[self.gr[i]] - cw
-        });
-        if !self.s.solve_mut(&mut xg) {
-            return None;
-        }
+        let mut xg: Vec<f64> = (0..g)
+            .map(|i| {
+                let cw: f64 = self
+                    .c
+                    .group(i)
+                    .iter()
+                    .map(|&(b, c)| c[0] * w[3 * b] + c[1] * w[3 * b + 1] + c[2] * w[3 * b + 2])
+                    .sum();
+                fv[self.gr[i]] - cw
+            })
+            .collect();
+        self.s.solve_mut(&mut xg);
         // x_L = w − P x_G
         let mut x = DVector::zeros(f.len());
         for (b, (_, cols)) in self.blocks.iter().enumerate() {
-            for k in 0..3 {
-                let l = 3 * b + k;
-                let pl: f64 = self.p.row(l).iter().map(|&(jj, v)| v * xg[jj]).sum();
-                x[cols[k]] = w[l] - pl;
+            let mut xl = [w[3 * b], w[3 * b + 1], w[3 * b + 2]];
+            for &(jj, v) in self.p.group(b) {
+                for (x, v) in xl.iter_mut().zip(v) {
+                    *x -= v * xg[jj];
+                }
+            }
+            for (&c, &v) in cols.iter().zip(&xl) {
+                x[c] = v;
             }
         }
         for (&c, &v) in self.gc.iter().zip(xg.iter()) {
@@ -457,8 +606,8 @@ impl BorderedLu {
         let g = self.gr.len();
         let nl = 3 * self.blocks.len();
         // S⁻¹ (g × g) and Q = C A⁻¹ (g × nl), row-major
-        let si = self.s.try_inverse()?.transpose().as_slice().to_vec();
-        let (p, c) = (self.p.dense(g), self.c.dense(nl));
+        let si = self.s.inverse()?;
+        let (p, c) = (self.p.dense_by_blocks(g), self.c.dense_by_rows(nl));
         let mut q = vec![0.0; g * nl];
         for (qrow, crow) in q.chunks_exact_mut(nl).zip(c.chunks_exact(nl)) {
             for (b, inv) in self.ai.iter().enumerate() {
@@ -542,6 +691,51 @@ mod tests {
         }
         let singular = Matrix3::new(1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 1.0, 1.0);
         assert!(solve3(&singular, &Vector3::new(1.0, 1.0, 1.0)).is_none());
+    }
+
+    /// The small dense LU against nalgebra's on random, badly scaled and pivot-needing
+    /// matrices (solve and inverse), and None for a singular one.
+    #[test]
+    fn small_lu_matches_nalgebra() {
+        let mut u = crate::testing::uniform(11);
+        for (i, n) in [1usize, 2, 5, 15, 23]
+            .into_iter()
+            .cycle()
+            .take(40)
+            .enumerate()
+        {
+            let scale = 10f64.powi(i as i32 % 9 - 4);
+            // a zero leading entry: the first column must pivot
+            let a = DMatrix::from_fn(n, n, |r, c| {
+                if r == 0 && c == 0 && n > 1 {
+                    0.0
+                } else {
+                    (u() - 0.5) * if c % 3 == 1 { scale } else { 1.0 }
+                }
+            });
+            let b = DVector::from_fn(n, |_, _| u() - 0.5);
+            let want = a.clone().lu().solve(&b).unwrap();
+            let lu = SmallLu::new(a.transpose().as_slice().to_vec(), n).unwrap();
+            let mut got = b.as_slice().to_vec();
+            lu.solve_mut(&mut got);
+            let got = DVector::from_vec(got);
+            assert!(
+                (&got - &want).amax() <= 1e-9 * want.amax(),
+                "n {n}: {got} vs {want}"
+            );
+            assert!(
+                (&a * &got - &b).amax() <= 1e-12 * (1.0 + scale.recip()),
+                "n {n}"
+            );
+            let inv = DMatrix::from_row_slice(n, n, &lu.inverse().unwrap());
+            assert!(
+                (&a * inv - DMatrix::identity(n, n)).amax() <= 1e-10,
+                "n {n}"
+            );
+        }
+        let singular = vec![1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 1.0, 1.0];
+        assert!(SmallLu::new(singular, 3).is_none());
+        assert!(SmallLu::new(vec![1.0, f64::NAN, 0.0, 1.0], 2).is_none());
     }
 
     /// A matrix of the general model's structure: N − 1 span blocks of three rows that
