@@ -271,7 +271,15 @@ pub fn shape_integral_dlq(n: f64, lq: f64, i_shape: f64) -> f64 {
 /// P = u^{n+1} − q^{n+1}; the track arc length of portion 1 exceeds its chord x_c by
 /// z_c Ê (the integrand is sqrt(1 + y²) − y of eq. 38, y = sqrt((n+1)H/2k) F).
 pub fn length_excess(n: f64, lq: f64, c: f64) -> f64 {
-    length_excess_d(n, lq, c)[0]
+    if !in_domain(n, lq, c) {
+        return f64::NAN;
+    }
+    // (the value of [`length_excess_d`] to the bit, without its derivatives' integrands)
+    if let Some([e, _]) = length_excess_on_surface(n, lq, c, Accuracy::FULL) {
+        return e;
+    }
+    let (g, ratio, floor) = span_rule(n, lq, c, Accuracy::FULL);
+    length_excess_value_with(n, lq, c, g, ratio, floor)
 }
 
 /// [Ê, ∂Ê/∂ln q, ∂Ê/∂c] of [`length_excess`], on the same nodes.
@@ -360,6 +368,12 @@ fn length_excess_on_surface(n: f64, lq: f64, c: f64, acc: Accuracy) -> Option<[f
 
 /// [Ê, ∂Ê/∂ln q, ∂Ê/∂c, I on the same nodes (valid for q ≥ [`Q_SHARED_NODES`] only)].
 fn span_quadrature(n: f64, lq: f64, c: f64, acc: Accuracy) -> [f64; 4] {
+    let (g, ratio, floor) = span_rule(n, lq, c, acc);
+    length_excess_with(n, lq, c, g, ratio, floor)
+}
+
+/// The rule, panel ratio and smallest panel of [`span_quadrature`] at (n, ln q, c).
+fn span_rule(n: f64, lq: f64, c: f64, acc: Accuracy) -> (&'static GaussLegendre, f64, f64) {
     // a coarse accuracy takes each rule's coarse partner (error below 1e-7, as tested), a
     // rough one (the first evaluation of a rough start) its rough one (~2e-6 at most)
     let (coarse, rough) = (acc.coarse(), acc.rough());
@@ -387,11 +401,11 @@ fn span_quadrature(n: f64, lq: f64, c: f64, acc: Accuracy) -> [f64; 4] {
                 (-0.430_782_916_092_454_2, pick(gl12(), gl6(), gl5())),
             ];
             if let Some(&(_, g)) = single.iter().find(|(lq0, _)| lq >= *lq0) {
-                return length_excess_with(n, lq, c, g, 2.0, 1.0);
+                return (g, 2.0, 1.0);
             }
         }
         if lq >= Q_SHARED_NODES.ln() && c >= 2.0 {
-            return length_excess_with(n, lq, c, pick(gl16(), gl8(), gl6()), 2.0, 1.0);
+            return (pick(gl16(), gl8(), gl6()), 2.0, 1.0);
         }
     }
     // Geometric panels from the boundary layer up (below t = 10^(-16/(n+3)) the integrand,
@@ -421,7 +435,7 @@ fn span_quadrature(n: f64, lq: f64, c: f64, acc: Accuracy) -> [f64; 4] {
     };
     let floor = (std::f64::consts::LN_10 * digits / (n + 3.0)).exp();
     if n <= 1.0 {
-        return length_excess_with(n, lq, c, pick(gl10(), gl6(), gl5()), base, floor);
+        return (pick(gl10(), gl6(), gl5()), base, floor);
     }
     let (k, g) = if n <= 4.0 {
         ([0.8, 1.5], pick(gl10(), gl6(), gl5()))
@@ -430,7 +444,7 @@ fn span_quadrature(n: f64, lq: f64, c: f64, acc: Accuracy) -> [f64; 4] {
     };
     let k = if c < 2.0 { k[0] } else { k[1] };
     let ratio = base.min(1.0 + k * (std::f64::consts::FRAC_PI_2 / (n + 1.0)).sin());
-    length_excess_with(n, lq, c, g, ratio, floor)
+    (g, ratio, floor)
 }
 
 /// [`span_quadrature`] with a given rule, panel ratio and smallest panel.
@@ -442,6 +456,49 @@ pub fn length_excess_with(
     ratio: f64,
     floor: f64,
 ) -> [f64; 4] {
+    let np1 = n + 1.0;
+    let qn1 = (np1 * lq).exp();
+    let total = excess_panels(n, lq, c, g, ratio, floor, |dt, sp, big_s, w| {
+        let inv_sp = 1.0 / sp;
+        [
+            w * sp,
+            w * 0.5 * c * inv_sp / big_s,
+            -w * sp / big_s,
+            dt * inv_sp,
+        ]
+    });
+    let d_lq = if qn1 > 0.0 {
+        -np1 * qn1 * total[1]
+    } else {
+        0.0
+    };
+    [total[0], d_lq, total[2], total[3]]
+}
+
+/// Ê alone by [`length_excess_with`]'s rule: its first entry to the bit (the same
+/// operations on the same nodes, in the same order), without the derivatives' integrands.
+fn length_excess_value_with(
+    n: f64,
+    lq: f64,
+    c: f64,
+    g: &GaussLegendre,
+    ratio: f64,
+    floor: f64,
+) -> f64 {
+    excess_panels(n, lq, c, g, ratio, floor, |_, sp, _, w| [w * sp])[0]
+}
+
+/// The panels of [`length_excess_with`] in t (u = q + (1 − q) t²) with the integrands
+/// `out(du/dt, sqrt(P), sqrt(P + c²), (du/dt) / (sqrt(P + c²) + c))` at each node.
+fn excess_panels<const N: usize>(
+    n: f64,
+    lq: f64,
+    c: f64,
+    g: &GaussLegendre,
+    ratio: f64,
+    floor: f64,
+    out: impl Fn(f64, f64, f64, f64) -> [f64; N],
+) -> [f64; N] {
     let np1 = n + 1.0;
     let q = lq.exp();
     let qn1 = (np1 * lq).exp();
@@ -459,13 +516,7 @@ pub fn length_excess_with(
         let big_s = (p + c * c).sqrt();
         let dt = 2.0 * omq * t; // du/dt
         let w = dt / (big_s + c);
-        let inv_sp = 1.0 / sp;
-        [
-            w * sp,
-            w * 0.5 * c * inv_sp / big_s,
-            -w * sp / big_s,
-            dt * inv_sp,
-        ]
+        out(dt, sp, big_s, w)
     };
     // geometric panels in t from the boundary-layer width sqrt(q / (1 − q)) up, or from
     // where P ~ c² (the integrand's near singularity at P = −c²) if that is lower
@@ -475,8 +526,8 @@ pub fn length_excess_with(
     } else {
         1.0 // one panel
     };
-    let mut total = [0.0; 4];
-    let mut add = |v: [f64; 4]| {
+    let mut total = [0.0; N];
+    let mut add = |v: [f64; N]| {
         for (t, x) in total.iter_mut().zip(v) {
             *t += x;
         }
@@ -487,10 +538,5 @@ pub fn length_excess_with(
         tau *= ratio;
     }
     add(g.integrate_n(a, 1.0, f));
-    let d_lq = if qn1 > 0.0 {
-        -np1 * qn1 * total[1]
-    } else {
-        0.0
-    };
-    [total[0], d_lq, total[2], total[3]]
+    total
 }

@@ -345,3 +345,26 @@ fn wheel_integrals_closed_form_n1() {
         );
     }
 }
+
+/// Ê alone ([`length_excess`], the plain evaluation's) equals the value of Ê with its
+/// derivatives ([`length_excess_d`], a Jacobian's base) to the bit: the general model's
+/// halves read from either must agree exactly.
+#[test]
+fn length_excess_alone_is_the_value_with_derivatives() {
+    let mut checked = 0;
+    for n in [0.2, 0.7, 1.0, 1.3, 2.5, 4.0, 6.0] {
+        for lq in [0.0, -1e-9, -0.05, -0.2, -0.5, -1.5, -4.0, -12.0, -40.0, f64::NEG_INFINITY] {
+            for c in [0.3, 1.0, 1.7, 2.5, 9.0, 60.0] {
+                let alone = length_excess(n, lq, c);
+                let with = length_excess_d(n, lq, c)[0];
+                if with.is_nan() {
+                    assert!(alone.is_nan(), "n {n} ln q {lq} c {c}");
+                    continue;
+                }
+                assert_eq!(alone.to_bits(), with.to_bits(), "n {n} ln q {lq} c {c}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 300, "{checked}");
+}
