@@ -219,9 +219,15 @@ impl SmallLu {
 
     /// b ← A⁻¹ b (b of length n).
     fn solve_mut(&self, b: &mut [f64]) {
-        let n = self.n;
         let pb: Vec<f64> = self.perm.iter().map(|&i| b[i]).collect();
         b.copy_from_slice(&pb);
+        self.solve_permuted_mut(b);
+    }
+
+    /// b ← A⁻¹ b for b given in the pivots' order (entry i of b is entry `perm[i]` of the
+    /// right-hand side): no copy.
+    fn solve_permuted_mut(&self, b: &mut [f64]) {
+        let n = self.n;
         for i in 1..n {
             let row = &self.lu[i * n..i * n + i];
             let s: f64 = row.iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
@@ -547,7 +553,6 @@ impl BorderedLu {
     /// x with J x = f; None where not finite (C and P by their nonzero entries: a span's
     /// rows see few of the border's unknowns, ~5 × fewer operations than dense products).
     pub fn solve(&self, f: &DVector<f64>) -> Option<DVector<f64>> {
-        let g = self.gr.len();
         let nl = 3 * self.blocks.len();
         let fv = f.as_slice();
         // w = A⁻¹ f_L
@@ -561,8 +566,12 @@ impl BorderedLu {
             wb.copy_from_slice(v.as_slice());
         }
         // S x_G = f_G − C w
-        let mut xg: Vec<f64> = (0..g)
-            .map(|i| {
+        // (in the order of S's pivots)
+        let mut xg: Vec<f64> = self
+            .s
+            .perm
+            .iter()
+            .map(|&i| {
                 let cw: f64 = self
                     .c
                     .group(i)
@@ -572,7 +581,7 @@ impl BorderedLu {
                 fv[self.gr[i]] - cw
             })
             .collect();
-        self.s.solve_mut(&mut xg);
+        self.s.solve_permuted_mut(&mut xg);
         // x_L = w − P x_G
         let mut x = DVector::zeros(f.len());
         for (b, (_, cols)) in self.blocks.iter().enumerate() {

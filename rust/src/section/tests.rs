@@ -353,7 +353,18 @@ fn wheel_integrals_closed_form_n1() {
 fn length_excess_alone_is_the_value_with_derivatives() {
     let mut checked = 0;
     for n in [0.2, 0.7, 1.0, 1.3, 2.5, 4.0, 6.0] {
-        for lq in [0.0, -1e-9, -0.05, -0.2, -0.5, -1.5, -4.0, -12.0, -40.0, f64::NEG_INFINITY] {
+        for lq in [
+            0.0,
+            -1e-9,
+            -0.05,
+            -0.2,
+            -0.5,
+            -1.5,
+            -4.0,
+            -12.0,
+            -40.0,
+            f64::NEG_INFINITY,
+        ] {
             for c in [0.3, 1.0, 1.7, 2.5, 9.0, 60.0] {
                 let alone = length_excess(n, lq, c);
                 let with = length_excess_d(n, lq, c)[0];
