@@ -420,7 +420,7 @@ impl Span {
         }
         match self.regime {
             Regime::Surface => 0.0,
-            Regime::Valley => self.c.powf(1.0 / (n + 1.0)),
+            Regime::Valley => pw(self.c, 1.0 / (n + 1.0)),
             _ => self.z_l.min(self.z_r),
         }
     }

@@ -2,6 +2,7 @@
 //! shape) that the Python layer and the docs take their names and units from.
 
 use super::{GeneralSolution, Law, Layout};
+use crate::numerics::pw;
 use crate::outputs::{warning_flags, warnings};
 use crate::params::{Terrain, TrackSystem};
 use crate::schema::{point, OutputSpec, Per};
@@ -108,7 +109,7 @@ impl GeneralOutputs {
         let pmax: Vec<f64> = st
             .wrap_max_sinkage
             .iter()
-            .map(|z| k * z.max(0.0).powf(n))
+            .map(|z| k * pw(z.max(0.0), n))
             .collect();
         let smax = st.sinkage.iter().cloned().fold(0.0, f64::max);
         let deepest = st.wrap_max_sinkage.iter().cloned().fold(0.0, f64::max);
@@ -130,8 +131,9 @@ impl GeneralOutputs {
                 let after = Law::of(k, n, zu, &m);
                 (zu, after.zb, before.work_to(&after))
             }
-            None => (deepest, f64::NAN, k * deepest.powf(n + 1.0) / (n + 1.0)),
+            None => (deepest, f64::NAN, k * pw(deepest, n + 1.0) / (n + 1.0)),
         };
+        let span_min: Vec<f64> = st.spans.iter().map(|s| s.min_sinkage(n)).collect();
         let mut out = GeneralOutputs {
             max_terrain_sinkage,
             rut_depth,
@@ -142,16 +144,12 @@ impl GeneralOutputs {
                 f64::NAN
             },
             sinkage: smax,
-            min_sinkage: st
-                .spans
-                .iter()
-                .map(|s| s.min_sinkage(n))
-                .fold(f64::INFINITY, f64::min),
+            min_sinkage: span_min.iter().cloned().fold(f64::INFINITY, f64::min),
             mmp: pmax.iter().sum::<f64>() / pmax.len() as f64,
             peak_pressure: if layout.memory.is_some() {
                 pmax.iter().cloned().fold(0.0, f64::max)
             } else {
-                k * smax.powf(n)
+                k * pw(smax, n)
             },
             mgp: track.weight / (2.0 * b * contact_length),
             ngp: track.nominal_pressure(),
@@ -200,7 +198,7 @@ impl GeneralOutputs {
             wheel_max_pressure: pmax,
             spring_compression: st.spring_compression.clone(),
             wrap_tension_jump: st.wrap_tension_jump.clone(),
-            span_min_sinkage: st.spans.iter().map(|s| s.min_sinkage(n)).collect(),
+            span_min_sinkage: span_min,
             span_horizontal_tension: st.spans.iter().map(|s| s.h).collect(),
             span_left_angle_deg: st.spans.iter().map(|s| s.phi_l.to_degrees()).collect(),
             span_right_angle_deg: st.spans.iter().map(|s| s.phi_r.to_degrees()).collect(),
