@@ -130,11 +130,28 @@ impl Warm {
 
 /// Point i of a general sweep: its track system (validated), its layout and its terrain.
 fn point(inp: &BatchInput, i: usize, exact_wraps: bool) -> Result<(TrackSystem, Layout, Terrain)> {
+    point_after(inp, i, exact_wraps, &mut None)
+}
+
+/// [`point`] after a point whose track system and layout `known` holds: where the track
+/// system is the same (a line along k or n), validated and laid out once (validating one
+/// solves its hard-ground geometry).
+fn point_after(
+    inp: &BatchInput,
+    i: usize,
+    exact_wraps: bool,
+    known: &mut Option<(TrackSystem, Layout)>,
+) -> Result<(TrackSystem, Layout, Terrain)> {
     let t = inp.track(i)?;
-    t.validate()?;
     let terrain = inp.terrain(i);
     terrain.validate()?;
+    if let Some((_, layout)) = known.as_ref().filter(|(kt, _)| *kt == t) {
+        return Ok((t, layout.clone(), terrain));
+    }
+    *known = None;
+    t.validate()?;
     let layout = Layout::of(&t)?.with_exact_wraps(exact_wraps);
+    *known = Some((t.clone(), layout.clone()));
     Ok((t, layout, terrain))
 }
 
@@ -180,10 +197,11 @@ pub fn solve_general_near(
     terrain: Terrain,
     near: &NearStart,
 ) -> Result<GeneralSolution> {
+    t.validate()?;
     solve_warm(t, layout, terrain, Some(near.0.clone())).map(|(sol, _)| sol)
 }
 
-/// One point from its line's previous solution; cold where that fails.
+/// One point from its line's previous solution; cold where that fails (`t` validated).
 fn solve_warm(
     t: &TrackSystem,
     layout: &Layout,
@@ -217,7 +235,7 @@ fn solve_warm_any(
     let design = design_of(t, terrain);
     let near = |w: &Warm| w.wheels == wheels && distance(&w.design, &design) <= FAR;
     if let Some(w) = warm.filter(near) {
-        let p = GeneralProblem::new(t, layout.clone(), terrain)?.with_off(&w.off);
+        let p = GeneralProblem::of_valid(t, layout.clone(), terrain)?.with_off(&w.off);
         let s_ref = p.sinkage_scale();
         // polynomial extrapolation in the point index through the last solutions (kept in
         // the sinkage scale of the line's start), read in this point's scale
@@ -328,9 +346,11 @@ pub fn solve_general_batch_with(
         .map(|&lo| {
             let hi = (lo + LINE).min(len);
             let mut warm: Vec<Option<Warm>> = vec![None; passes];
+            let mut known = None;
             (lo..hi)
                 .map(|i| {
-                    let solved = point(inp, i, exact_wraps).and_then(|(t, mut layout, terrain)| {
+                    let at = point_after(inp, i, exact_wraps, &mut known);
+                    let solved = at.and_then(|(t, mut layout, terrain)| {
                         let mut prior = 0.0;
                         let mut first = f64::NAN;
                         let mut out = None;
@@ -371,6 +391,49 @@ pub fn solve_general_batch_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A line whose track system changes mid-way (an invalid one among valid ones, then
+    /// the first again) answers each point as a cold solve of its own design would: the
+    /// validated track system and layout a line keeps are reused only for the same design.
+    #[test]
+    fn a_line_reuses_a_validated_design_only_for_the_same_design() {
+        let base = crate::presets::paper_vehicle("I").unwrap();
+        // (the CG offset enters the layout: a layout kept past a change would misplace it)
+        let cg = [0.0, 0.0, 5.0, 0.0, 0.3];
+        let k = [2000.0, 2100.0, 2200.0, 2300.0, 2400.0];
+        let input = BatchInput {
+            base: &base,
+            overrides: vec![(Field::CgOffset, &cg[..])],
+            k: &k,
+            n: &[1.0],
+            geometry: crate::params::Geometry::Exact,
+            sensitivities: false,
+            neighbours: false,
+            index: None,
+        };
+        let out = solve_general_batch(&input, false).unwrap();
+        for (i, res) in out.iter().enumerate() {
+            let t = TrackSystem {
+                cg_offset: cg[i],
+                ..base.clone()
+            };
+            let terrain = Terrain { k: k[i], n: 1.0 };
+            match (res, i) {
+                (PointResult::Failed(e), 2) => assert!(e.to_string().contains("cg_offset"), "{e}"),
+                (PointResult::Ok(o, _), _) => {
+                    let layout = Layout::of(&t).unwrap();
+                    let cold = solve_general(&t, &layout, terrain).unwrap();
+                    let want = GeneralOutputs::new(&t, &layout, terrain, &cold);
+                    assert!((o.mmp - want.mmp).abs() <= 1e-12 * want.mmp, "point {i}");
+                    assert!(
+                        (o.sinkage - want.sinkage).abs() <= 1e-12 * want.sinkage,
+                        "point {i}"
+                    );
+                }
+                _ => panic!("point {i}: {res:?}"),
+            }
+        }
+    }
 
     /// The extrapolation reproduces polynomials up to its degree exactly (and only those).
     #[test]

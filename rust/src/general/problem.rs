@@ -93,6 +93,18 @@ pub fn unknown_count(wheels: usize) -> usize {
 impl<'a> GeneralProblem<'a> {
     pub fn new(track: &'a TrackSystem, layout: Layout, terrain: Terrain) -> Result<Self> {
         track.validate()?;
+        Self::of_valid(track, layout, terrain)
+    }
+
+    /// [`GeneralProblem::new`] for a track system its caller has validated (a sweep's
+    /// points along k or n share one: validating it again solves its hard-ground geometry
+    /// again).
+    pub(crate) fn of_valid(
+        track: &'a TrackSystem,
+        layout: Layout,
+        terrain: Terrain,
+    ) -> Result<Self> {
+        debug_assert!(track.validate().is_ok());
         terrain.validate()?;
         let susp = Suspension::new(track);
         let x_g = 0.5 * track.road_wheel_span - layout.cg_offset;
