@@ -113,6 +113,20 @@ pub fn sinh_fast(x: f64) -> f64 {
     }
 }
 
+/// asinh x from one logarithm, sign(x) ln(|x| + sqrt(x² + 1)), for |x| ≥ 1/2 (the
+/// logarithm's argument is then ≥ 1.6, where it is well conditioned: within a few ulps);
+/// libm's below. The inverse of [`sinh_fast`] as accurately (a sweep re-reads its
+/// sinkages' unknowns in each point's scale by the two: libm's pair costs ~3 × as much).
+#[inline]
+pub fn asinh_fast(x: f64) -> f64 {
+    let a = x.abs();
+    if a < 0.5 || a > 1e150 {
+        x.asinh()
+    } else {
+        (a + (a * a + 1.0).sqrt()).ln().copysign(x)
+    }
+}
+
 /// cosh x from one exponential, (e^x + e^−x)/2 (no cancellation anywhere).
 #[inline]
 pub fn cosh_fast(x: f64) -> f64 {
@@ -248,6 +262,26 @@ pub fn richardson<E>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The one-logarithm asinh agrees with libm's to a few ulp over the sinkage unknowns'
+    /// range (and both ways with the one-exponential sinh), odd, and libm's below 1/2.
+    #[test]
+    fn asinh_from_one_logarithm_matches_libm() {
+        let mut worst: f64 = 0.0;
+        for i in -40_000..=40_000 {
+            let x = 1e6 * (i as f64 / 40_000.0).powi(5);
+            if x != 0.0 {
+                worst = worst.max((asinh_fast(x) / x.asinh() - 1.0).abs());
+                assert_eq!(asinh_fast(-x), -asinh_fast(x));
+            }
+            let y = 12.0 * i as f64 / 40_000.0;
+            if y != 0.0 {
+                worst = worst.max((asinh_fast(sinh_fast(y)) / y - 1.0).abs());
+            }
+        }
+        assert!(worst < 1e-15, "{worst}");
+        assert_eq!(asinh_fast(0.3), 0.3f64.asinh());
+    }
 
     /// The one-exponential sinh and cosh agree with libm's to a few ulp over the range the
     /// memory's line branches and the sinkage unknowns use (and sinh is libm's below 1/2).

@@ -5,7 +5,7 @@ use nalgebra::DVector;
 
 use super::*;
 use crate::error::Result;
-use crate::numerics::{pw, sinh_fast, x_minus_sin};
+use crate::numerics::{asinh_fast, pw, sinh_fast, x_minus_sin};
 use crate::params::{Terrain, TrackSystem};
 use crate::section::Wheel;
 use crate::solve::{self};
@@ -40,7 +40,7 @@ pub fn rescale_sinkages(y: &mut DVector<f64>, wheels: usize, from: f64, to: f64)
     }
     let base = 4 * (wheels - 1);
     for i in 0..wheels {
-        y[base + i] = (from * y[base + i].sinh() / to).asinh();
+        y[base + i] = asinh_fast(from * sinh_fast(y[base + i]) / to);
     }
 }
 
@@ -149,7 +149,7 @@ impl<'a> GeneralProblem<'a> {
     /// The unknown of a wheel sinkage s (m).
     #[inline]
     pub(super) fn unknown_of_sink(&self, s: f64) -> f64 {
-        (s / self.s_ref).asinh()
+        asinh_fast(s / self.s_ref)
     }
 
     /// ds/dy at a wheel sinkage s: what the spring balance's residual is relative to.
