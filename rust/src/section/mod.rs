@@ -278,8 +278,10 @@ pub fn length_excess(n: f64, lq: f64, c: f64) -> f64 {
     if let Some([e, _]) = length_excess_on_surface(n, lq, c, Accuracy::FULL) {
         return e;
     }
+    // (the first entry of [`length_excess_with`] by the same operations on the same nodes,
+    // in the same order: equal to the bit)
     let (g, ratio, floor) = span_rule(n, lq, c, Accuracy::FULL);
-    length_excess_value_with(n, lq, c, g, ratio, floor)
+    excess_panels(n, lq, c, g, ratio, floor, |_, sp, _, w| [w * sp])[0]
 }
 
 /// [Ê, ∂Ê/∂ln q, ∂Ê/∂c] of [`length_excess`], on the same nodes.
@@ -473,19 +475,6 @@ pub fn length_excess_with(
         0.0
     };
     [total[0], d_lq, total[2], total[3]]
-}
-
-/// Ê alone by [`length_excess_with`]'s rule: its first entry to the bit (the same
-/// operations on the same nodes, in the same order), without the derivatives' integrands.
-fn length_excess_value_with(
-    n: f64,
-    lq: f64,
-    c: f64,
-    g: &GaussLegendre,
-    ratio: f64,
-    floor: f64,
-) -> f64 {
-    excess_panels(n, lq, c, g, ratio, floor, |_, sp, _, w| [w * sp])[0]
 }
 
 /// The panels of [`length_excess_with`] in t (u = q + (1 − q) t²) with the integrands
