@@ -120,7 +120,7 @@ pub fn sinh_fast(x: f64) -> f64 {
 #[inline]
 pub fn asinh_fast(x: f64) -> f64 {
     let a = x.abs();
-    if a < 0.5 || a > 1e150 {
+    if !(0.5..=1e150).contains(&a) {
         x.asinh()
     } else {
         (a + (a * a + 1.0).sqrt()).ln().copysign(x)
