@@ -144,12 +144,13 @@ fn point_after(
 ) -> Result<(TrackSystem, Layout, Terrain)> {
     let t = inp.track(i)?;
     let terrain = inp.terrain(i);
-    terrain.validate()?;
     if let Some((_, layout)) = known.as_ref().filter(|(kt, _)| *kt == t) {
+        terrain.validate()?;
         return Ok((t, layout.clone(), terrain));
     }
     *known = None;
     t.validate()?;
+    terrain.validate()?;
     let layout = Layout::of(&t)?.with_exact_wraps(exact_wraps);
     *known = Some((t.clone(), layout.clone()));
     Ok((t, layout, terrain))
