@@ -455,34 +455,29 @@ impl BorderedLu {
 
     /// [`BorderedLu::new`]'s factors (the matrix itself left empty); None where `a` is not
     /// so structured or a block or S is singular.
-    #[inline(never)]
     fn factor(a: &DMatrix<f64>, blocks: &[Block]) -> Option<Self> {
         let n = a.nrows();
         if n != a.ncols() {
             return None;
         }
-        // which block each row and column belongs to (NONE: the border's)
-        const NONE: usize = usize::MAX;
-        let mut row_block = vec![NONE; n];
-        let mut col_block = vec![NONE; n];
-        for (b, (rows, cols)) in blocks.iter().enumerate() {
+        // the rows and columns in a block (each in one at most); the rest is the border
+        let mut in_rows = vec![false; n];
+        let mut in_cols = vec![false; n];
+        for (rows, cols) in blocks {
             for k in 0..3 {
-                if rows[k] >= n || cols[k] >= n || row_block[rows[k]] != NONE {
+                if rows[k] >= n || cols[k] >= n || in_rows[rows[k]] || in_cols[cols[k]] {
                     return None;
                 }
-                if col_block[cols[k]] != NONE {
-                    return None;
-                }
-                row_block[rows[k]] = b;
-                col_block[cols[k]] = b;
+                in_rows[rows[k]] = true;
+                in_cols[cols[k]] = true;
             }
         }
-        let border = |of: &[usize]| {
+        let border = |inside: &[bool]| {
             let mut v = Vec::with_capacity(n);
-            v.extend((0..n).filter(|&i| of[i] == NONE));
+            v.extend((0..n).filter(|&i| !inside[i]));
             v
         };
-        let (gr, gc) = (border(&row_block), border(&col_block));
+        let (gr, gc) = (border(&in_rows), border(&in_cols));
         let g = gr.len();
         if gc.len() != g {
             return None;

@@ -537,7 +537,7 @@ impl GeneralState {
 
     /// Largest relative residual.
     pub fn residual(&self) -> f64 {
-        self.f.as_slice().iter().fold(0.0, |m, v| m.max(v.abs()))
+        largest(&self.f)
     }
 }
 
@@ -587,12 +587,13 @@ struct Evaluation {
 impl Evaluation {
     /// Largest relative residual.
     fn residual(&self) -> f64 {
-        self.terms
-            .f
-            .as_slice()
-            .iter()
-            .fold(0.0, |m, v| m.max(v.abs()))
+        largest(&self.terms.f)
     }
+}
+
+/// The largest |f_i| of scaled residuals (a state's, an evaluation's).
+fn largest(f: &DVector<f64>) -> f64 {
+    f.as_slice().iter().fold(0.0, |m, v| m.max(v.abs()))
 }
 
 /// Every element of one evaluation, so that a difference Jacobian recomputes only the

@@ -26,8 +26,9 @@ impl GeneralProblem<'_> {
     }
 
     /// [`GeneralProblem::jacobian`] at the suspension ends' state `ends` and the length
-    /// scale of an evaluation at y; under the terrain's memory from that evaluation's parts
-    /// `at` where they are given (its columns read no halves' models).
+    /// scale of an evaluation at y; from that evaluation's parts `at` where they are given
+    /// (its columns then read no halves' models: what a run under the terrain's memory
+    /// hands it, whose spans have none).
     pub(super) fn jacobian_at(
         &self,
         y: &DVector<f64>,
@@ -40,7 +41,7 @@ impl GeneralProblem<'_> {
         let scale = Some(length_scale);
         // (each valley span's halves modelled on the way: its columns read them)
         let evaluated;
-        let (base, models) = match at.filter(|_| self.layout.memory.is_some()) {
+        let (base, models) = match at {
             Some(parts) => (parts, Vec::new()),
             None => {
                 let (parts, models) = self.parts_with(y, modes, Some(ends), true)?;
@@ -560,16 +561,12 @@ impl System for GeneralRun<'_, '_> {
         st: &Evaluation,
     ) -> std::result::Result<JacobianInverse, FailureReason> {
         // (under the terrain's memory the difference Jacobian starts from the evaluation's
-        // own parts instead of evaluating them again)
+        // own parts instead of evaluating them again; without it, from parts evaluated
+        // again with the valley halves' models its columns read)
+        let at = self.p.layout.memory.is_some().then_some(&st.parts);
         let jac = self
             .p
-            .jacobian_at(
-                y,
-                self.modes,
-                st.parts.ends.ends,
-                st.terms.scale,
-                Some(&st.parts),
-            )
+            .jacobian_at(y, self.modes, st.parts.ends.ends, st.terms.scale, at)
             .ok_or(FailureReason::JacobianUnavailable)?;
         self.p
             .factorized(jac)

@@ -183,7 +183,7 @@ impl<'a> GeneralProblem<'a> {
         length_scale: Option<f64>,
     ) -> Option<GeneralState> {
         let parts = self.parts(y, modes, ends_start)?;
-        self.assemble(&parts, length_scale)
+        Some(self.state_of(self.evaluation(parts, length_scale)))
     }
 
     /// The wheel sinkages, hull heave and slope of the unknowns; None if not finite.
@@ -803,22 +803,9 @@ impl<'a> GeneralProblem<'a> {
         Evaluation { parts, terms }
     }
 
-    /// The state from the elements (`length_scale` None: computed).
-    pub(super) fn assemble(
-        &self,
-        parts: &Parts,
-        length_scale: Option<f64>,
-    ) -> Option<GeneralState> {
-        Some(self.state_from(parts, self.terms(parts, length_scale)))
-    }
-
     /// The state of an evaluation.
     pub(super) fn state_of(&self, ev: Evaluation) -> GeneralState {
-        self.state_from(&ev.parts, ev.terms)
-    }
-
-    /// The state from the elements and their residuals.
-    fn state_from(&self, parts: &Parts, tm: Terms) -> GeneralState {
+        let Evaluation { parts, terms: tm } = ev;
         let k = self.terrain.k;
         let r = self.track.road_wheel_radius;
         let nw = self.wheels();

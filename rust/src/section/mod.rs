@@ -280,8 +280,13 @@ pub fn length_excess(n: f64, lq: f64, c: f64) -> f64 {
     }
     // (the first entry of [`length_excess_with`] by the same operations on the same nodes,
     // in the same order: equal to the bit)
-    let (g, ratio, floor) = span_rule(n, lq, c, Accuracy::FULL);
-    excess_panels(n, lq, c, g, ratio, floor, |_, sp, _, w| [w * sp])[0]
+    excess_panels(
+        n,
+        lq,
+        c,
+        span_rule(n, lq, c, Accuracy::FULL),
+        |_, sp, _, w| [w * sp],
+    )[0]
 }
 
 /// [Ê, ∂Ê/∂ln q, ∂Ê/∂c] of [`length_excess`], on the same nodes.
@@ -374,8 +379,12 @@ fn span_quadrature(n: f64, lq: f64, c: f64, acc: Accuracy) -> [f64; 4] {
     length_excess_with(n, lq, c, g, ratio, floor)
 }
 
+/// A length-excess quadrature: its Gauss–Legendre rule, the ratio of its geometric panels
+/// and the smallest panel (≥ 1: one panel).
+type Panels<'g> = (&'g GaussLegendre, f64, f64);
+
 /// The rule, panel ratio and smallest panel of [`span_quadrature`] at (n, ln q, c).
-fn span_rule(n: f64, lq: f64, c: f64, acc: Accuracy) -> (&'static GaussLegendre, f64, f64) {
+fn span_rule(n: f64, lq: f64, c: f64, acc: Accuracy) -> Panels<'static> {
     // a coarse accuracy takes each rule's coarse partner (error below 1e-7, as tested), a
     // rough one (the first evaluation of a rough start) its rough one (~2e-6 at most)
     let (coarse, rough) = (acc.coarse(), acc.rough());
@@ -460,7 +469,7 @@ pub fn length_excess_with(
 ) -> [f64; 4] {
     let np1 = n + 1.0;
     let qn1 = (np1 * lq).exp();
-    let total = excess_panels(n, lq, c, g, ratio, floor, |dt, sp, big_s, w| {
+    let total = excess_panels(n, lq, c, (g, ratio, floor), |dt, sp, big_s, w| {
         let inv_sp = 1.0 / sp;
         [
             w * sp,
@@ -483,9 +492,7 @@ fn excess_panels<const N: usize>(
     n: f64,
     lq: f64,
     c: f64,
-    g: &GaussLegendre,
-    ratio: f64,
-    floor: f64,
+    (g, ratio, floor): Panels,
     out: impl Fn(f64, f64, f64, f64) -> [f64; N],
 ) -> [f64; N] {
     let np1 = n + 1.0;
