@@ -1,9 +1,10 @@
 //! The general model's Jacobian in closed form (docs/model.md §11.6) where every element
-//! allows it — each span a valley read from ω under the static law with its halves
-//! modelled, or on the surface (n < 1), each wheel on the track and in the terrain, no
-//! belly, the paper's continuous tension — from each element's derivatives in its own
-//! inputs and the chain rule through the residuals' assembly; the suspension ends' four
-//! inputs by differences. Elsewhere the caller takes the difference Jacobian.
+//! allows it — each span a valley under the static law with its halves modelled (C read
+//! from ω or from an end's tangency), or on the surface (n < 1), each wheel on the track
+//! and in the terrain, no belly, the paper's continuous tension — from each element's
+//! derivatives in its own inputs and the chain rule through the residuals' assembly; the
+//! suspension ends' four inputs by differences. Elsewhere the caller takes the difference
+//! Jacobian.
 
 use nalgebra::DMatrix;
 
@@ -57,8 +58,9 @@ fn wrap_moment_d(r: f64, s: f64, z: f64, n: f64) -> (f64, f64) {
 }
 
 impl GeneralProblem<'_> {
-    /// Span j's derivatives at its base element `sp` with its halves' models `m`.
-    fn span_d(&self, j: usize, sp: &Span, m: &[HalfModel; 2]) -> SpanD {
+    /// Span j's derivatives at its base element `sp` (read in `mode`) with its halves'
+    /// models `m`.
+    fn span_d(&self, j: usize, sp: &Span, mode: SpanMode, m: &[HalfModel; 2]) -> SpanD {
         let (k, n) = (self.terrain.k, self.terrain.n);
         let np1 = n + 1.0;
         let r = self.track.road_wheel_radius;
@@ -76,16 +78,22 @@ impl GeneralProblem<'_> {
         let dzr = lin(1.0, &unit(2, -r * sr), 1.0, &unit(5, 1.0));
         let da = unit(0, 0.5 * a);
         let da2 = unit(0, a2);
-        // C = e^ω (z_L z_R)^((n+1)/2) (0 on the surface)
-        let dc: [f64; 6] = std::array::from_fn(|q| {
-            if surface {
-                0.0
-            } else {
-                c * (unit(3, 1.0)[q] + 0.5 * np1 * (dzl[q] / zl + dzr[q] / zr))
-            }
-        });
         let dtl = unit(1, 1.0 + tl * tl);
         let dtr = unit(2, 1.0 + tr * tr);
+        // C from ω: e^ω (z_L z_R)^((n+1)/2); from an anchor end's tangency: z^(n+1) − A² tan²φ
+        // there; 0 on the surface
+        let from_tangency = |t: f64, dt: &[f64; 6], z: f64, dz: &[f64; 6]| -> [f64; 6] {
+            let dp = np1 * pw(z, np1) / z;
+            std::array::from_fn(|q| dp * dz[q] - da2[q] * t * t - 2.0 * a2 * t * dt[q])
+        };
+        let dc: [f64; 6] = match mode {
+            SpanMode::Surface => [0.0; 6],
+            SpanMode::Left => from_tangency(tl, &dtl, zl, &dzl),
+            SpanMode::Right => from_tangency(tr, &dtr, zr, &dzr),
+            SpanMode::Omega => std::array::from_fn(|q| {
+                c * (unit(3, 1.0)[q] + 0.5 * np1 * (dzl[q] / zl + dzr[q] / zr))
+            }),
+        };
         let tangency = |t: f64, dt: &[f64; 6], z: f64, dz: &[f64; 6]| -> [f64; 6] {
             let p = pw(z, np1);
             let num = a2 * t * t + c;
@@ -95,8 +103,23 @@ impl GeneralProblem<'_> {
                 dnum / p - num * dp / (p * p)
             })
         };
-        let f_a = tangency(tl, &dtl, zl, &dzl);
-        let f_b = tangency(tr, &dtr, zr, &dzr);
+        // the other end's tangency relative to (A² tan²φ + |C| + z^(n+1)) (the
+        // evaluation's `anchored`; C > 0 in a valley)
+        let anchored = |t: f64, dt: &[f64; 6], z: f64, dz: &[f64; 6]| -> [f64; 6] {
+            let p = pw(z, np1);
+            let (num, den) = (a2 * t * t + c - p, a2 * t * t + c + p);
+            std::array::from_fn(|q| {
+                let dp = np1 * p / z * dz[q];
+                let dt2 = da2[q] * t * t + 2.0 * a2 * t * dt[q];
+                (dt2 + dc[q] - dp) / den - num * (dt2 + dc[q] + dp) / (den * den)
+            })
+        };
+        // (read from an anchor end, the span's second residual is ω itself)
+        let (f_a, f_b) = match mode {
+            SpanMode::Left => (anchored(tr, &dtr, zr, &dzr), unit(3, 1.0)),
+            SpanMode::Right => (anchored(tl, &dtl, zl, &dzl), unit(3, 1.0)),
+            _ => (tangency(tl, &dtl, zl, &dzl), tangency(tr, &dtr, zr, &dzr)),
+        };
         // a half at z: shape g = z^((1−n)/2) I(ln q), excess e = z Ê(ln q, c),
         // ln q = ln C/(n+1) − ln z, c = A / z^((n+1)/2)
         let half = |hm: &HalfModel, z: f64, dz: &[f64; 6]| -> (f64, [f64; 6], [f64; 6]) {
@@ -171,7 +194,10 @@ impl GeneralProblem<'_> {
         };
         let nw = self.wheels();
         let mut d = WheelD::default();
-        let outer = (k3.1, wrap_moment_d(r, s, 0.0, n).0);
+        // (an end wheel's outer wrap ends at φ_s, where z = 0 — or for s ≥ r at φ_s = π/2,
+        // where z = s − r moves with s)
+        let (ws, wz) = wrap_moment_d(r, s, (s - r).max(0.0), n);
+        let outer = (k3.1, ws + wz);
         if i > 0 {
             let (ks, kp) = side(phi_before);
             let (ms, mp) = mom(phi_before);
@@ -197,19 +223,15 @@ impl GeneralProblem<'_> {
         d
     }
 
-    /// Whether the closed form may apply in `modes` (every span read from ω, no memory, no
-    /// belly, the continuous tension, every wheel on the track); the elements at a point
-    /// decide the rest.
+    /// Whether the closed form may apply in `modes` (no memory, no belly, the continuous
+    /// tension, every wheel on the track); the elements at a point decide the rest (each
+    /// span a valley, or on the surface).
     pub(super) fn closed_form_may_apply(&self, modes: &[SpanMode]) -> bool {
-        let ns = self.wheels() - 1;
         self.layout.memory.is_none()
             && self.layout.belly.is_none()
             && !self.layout.exact_wraps
             && !self.off.iter().any(|&o| o)
-            && modes.len() >= ns
-            && modes[..ns]
-                .iter()
-                .all(|&m| m == SpanMode::Omega || m == SpanMode::Surface)
+            && modes.len() >= self.wheels() - 1
     }
 
     /// The Jacobian in closed form at the base `parts` (their halves' `models`; `f` their
@@ -235,15 +257,14 @@ impl GeneralProblem<'_> {
         for j in 0..ns {
             let (sp, _) = &parts.spans[j];
             let ok = match modes[j] {
-                SpanMode::Omega => sp.regime == Regime::Valley,
                 SpanMode::Surface => sp.regime == Regime::Surface,
-                _ => false,
+                _ => sp.regime == Regime::Valley,
             };
             let m = models[j].as_ref().filter(|_| ok)?;
-            spans.push(self.span_d(j, sp, m));
+            spans.push(self.span_d(j, sp, modes[j], m));
         }
         let sink = &parts.sink;
-        if sink.iter().any(|&s| !(s > 0.0 && s < t.road_wheel_radius)) {
+        if sink.iter().any(|&s| s.is_nan() || s <= 0.0) {
             return None;
         }
         let sp = |j: usize| &parts.spans[j].0;
@@ -487,10 +508,11 @@ mod tests {
     /// The closed-form Jacobian against central differences of whole evaluations, at
     /// solutions and at points off them (where the spring rows' divisor's derivative
     /// counts), over the five vehicles, terrains with n from 0.13 to 1.6 (below 1 with spans
-    /// on the surface) and CG offsets.
+    /// on the surface; soft ones with wheels sunk deeper than their radius) and CG offsets,
+    /// spans read from ω and from an end's tangency.
     #[test]
     fn closed_form_jacobian_matches_central_differences() {
-        let (mut checked, mut on_surface) = (0, 0);
+        let (mut checked, mut on_surface, mut anchored, mut buried) = (0, 0, 0, 0);
         for v in ["I", "II", "III", "IV", "V"] {
             let t = paper_vehicle(v).unwrap();
             for &(k, n) in &[
@@ -498,19 +520,32 @@ mod tests {
                 (1525.0, 0.7),
                 (700.0, 0.5),
                 (250.0, 1.6),
+                (303.0, 1.2),
                 (1575.0, 0.13),
                 (1750.0, 0.2),
             ] {
-                for &f in &[-0.1, 0.0, 0.05, 0.12] {
+                for &frac in &[-0.1, 0.0, 0.05, 0.12] {
                     let terrain = Terrain { k, n };
-                    let layout = Layout::new(&t, f * t.road_wheel_span, None, None).unwrap();
+                    let layout = Layout::new(&t, frac * t.road_wheel_span, None, None).unwrap();
                     let Ok(sol) = solve_general(&t, &layout, terrain) else {
                         continue;
                     };
                     let p = GeneralProblem::new(&t, layout, terrain).unwrap();
                     let modes = &sol.modes;
-                    for shift in [0.0, 0.02] {
-                        let y = sol.unknowns.map(|v| v * (1.0 + shift));
+                    // the solution, scaled, and moved by ~1 % unknown by unknown (each
+                    // residual then off zero: a quotient's every term counts)
+                    for shift in [0.0, 0.02, -0.01] {
+                        let y = DVector::from_iterator(
+                            sol.unknowns.len(),
+                            sol.unknowns.iter().enumerate().map(|(i, v)| {
+                                let wobble = if shift < 0.0 {
+                                    (7.0 * i as f64).sin()
+                                } else {
+                                    1.0
+                                };
+                                v * (1.0 + shift * wobble) + 1e-3 * shift * wobble
+                            }),
+                        );
                         let Some(st) = p.evaluate(&y, modes, None) else {
                             continue;
                         };
@@ -522,11 +557,20 @@ mod tests {
                         else {
                             continue;
                         };
-                        let what = format!("{v} k {k} n {n} cg {f} shift {shift}");
-                        assert_central_differences(&p, &y, modes, &st, &jac, 1e-6, 1e-5, &what);
+                        let what = format!("{v} k {k} n {n} cg {frac} L shift {shift}");
+                        assert_central_differences(&p, &y, modes, &st, &jac, 1e-7, 1e-5, &what);
                         checked += 1;
                         if modes.contains(&SpanMode::Surface) {
                             on_surface += 1;
+                        }
+                        if modes
+                            .iter()
+                            .any(|&m| m == SpanMode::Left || m == SpanMode::Right)
+                        {
+                            anchored += 1;
+                        }
+                        if parts.sink.iter().any(|&s| s >= t.road_wheel_radius) {
+                            buried += 1;
                         }
                     }
                 }
@@ -536,6 +580,14 @@ mod tests {
         assert!(
             on_surface >= 20,
             "only {on_surface} states with spans on the surface"
+        );
+        assert!(
+            anchored >= 20,
+            "only {anchored} states with spans read from an end's tangency"
+        );
+        assert!(
+            buried >= 4,
+            "only {buried} states with a wheel deeper than its radius"
         );
     }
 }
