@@ -361,6 +361,13 @@ impl GeneralProblem<'_> {
                             // C ~ e^{-80} of it: starting at e^{-8} cycles between the modes)
                             y[4 * j + 3] = if off_surface[j] { -80.0 } else { -8.0 };
                             off_surface[j] = true;
+                            if self.layout.memory.is_none() {
+                                // (under the static law: the ω at which the valley spans
+                                // its gap at the other unknowns, where there is one)
+                                if let Some(w) = self.omega_spanning(j, &y) {
+                                    y[4 * j + 3] = w;
+                                }
+                            }
                         }
                     }
                     modes = next;
@@ -416,6 +423,22 @@ impl GeneralProblem<'_> {
             }),
             None,
         )
+    }
+}
+
+impl GeneralProblem<'_> {
+    /// Span j's ω, read in `Omega` mode under the static law, at which its extent residual
+    /// vanishes at the other unknowns of `y` ([`super::memory::fit_by_extent`]).
+    fn omega_spanning(&self, j: usize, y: &DVector<f64>) -> Option<f64> {
+        let nw = self.wheels();
+        let base = 4 * (nw - 1);
+        let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
+        let mut yw = y.clone();
+        super::memory::fit_by_extent(|w| {
+            yw[4 * j + 3] = w;
+            self.span_element(j, &yw, &sink, SpanMode::Omega)
+                .map(|(_, f)| f[2])
+        })
     }
 }
 
@@ -1104,4 +1127,45 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
             reason,
         },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets::paper_vehicle;
+
+    /// A valley's ω fitted to its gap at a solution's other unknowns is the solution's own
+    /// (the extent residual falls monotonically in ω: one root): vehicles on terrains with
+    /// n < 1 and n > 1, the span started far from it, as a span just off the surface is.
+    #[test]
+    fn omega_fitted_to_the_gap_is_the_solutions() {
+        let mut fitted = 0;
+        for (v, k, n, cg) in [
+            ("I", 1523.0, 0.7, 0.05),
+            ("II", 800.0, 1.2, -0.1),
+            ("III", 3000.0, 0.8, 0.0),
+            ("V", 6500.0, 0.72, 0.01),
+        ] {
+            let t = paper_vehicle(v).unwrap();
+            let terrain = Terrain { k, n };
+            let layout = Layout::new(&t, cg * t.road_wheel_span, None, None).unwrap();
+            let sol = solve_general(&t, &layout, terrain).unwrap();
+            let p = GeneralProblem::new(&t, layout, terrain).unwrap();
+            for (j, m) in sol.modes.iter().enumerate() {
+                if *m != SpanMode::Omega {
+                    continue;
+                }
+                let want = sol.unknowns[4 * j + 3];
+                let mut y = sol.unknowns.clone();
+                y[4 * j + 3] = -8.0;
+                let got = p.omega_spanning(j, &y).unwrap();
+                assert!(
+                    (got - want).abs() <= 1e-8 * (1.0 + want.abs()),
+                    "{v} span {j}: {got} against {want}"
+                );
+                fitted += 1;
+            }
+        }
+        assert!(fitted >= 12, "only {fitted} valleys");
+    }
 }
