@@ -10,6 +10,13 @@ use trackpressure_core::error::Error;
 use trackpressure_core::outputs::COLUMN_NAMES;
 use trackpressure_core::presets;
 
+/// The extension's allocator: mimalloc (a general sweep point allocates its elements,
+/// residuals and outputs — with the system allocator ~14 % of its instructions, ~3 % with
+/// this one). Its thread-local storage in the local-dynamic model, as a module loaded at
+/// run time needs.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 mod analysis;
 mod batch;
 mod convert;
