@@ -644,6 +644,65 @@ fn wrap_moment(r: f64, s: f64, z: f64, n: f64) -> f64 {
     ((sp * s - zp * z) / (n + 2.0) + (r - s) * (sp - zp) / (n + 1.0)) / (r * r)
 }
 
+/// The ω at which a valley's extent residual `ext(ω)` vanishes, in [−700, 0]: the residual
+/// falls as the valley deepens — too long deep (ω low), too short shallow (ω high, the
+/// valley's lowest point rising to its junctions). Regula falsi with the Illinois halving
+/// where both ends have values, bisection where the shallow end has none (outside the
+/// domain); None where the deep end has no value or the bracket does not hold a root.
+pub(super) fn fit_by_extent(mut ext: impl FnMut(f64) -> Option<f64>) -> Option<f64> {
+    let (mut lo, mut hi) = (-700.0, 0.0);
+    let (Some(f_lo), f_hi) = (ext(lo), ext(hi)) else {
+        return None;
+    };
+    if f_lo < 0.0 || f_hi.is_some_and(|f| f > 0.0) {
+        return None;
+    }
+    let (mut f_lo, mut f_hi) = (f_lo, f_hi);
+    let mut kept = 0;
+    for _ in 0..60 {
+        if hi - lo <= 1e-12 * (1.0 + lo.abs()) {
+            break;
+        }
+        let mid = match f_hi {
+            Some(fh) if fh < 0.0 => {
+                let m = (lo * fh - hi * f_lo) / (fh - f_lo);
+                if m > lo && m < hi {
+                    m
+                } else {
+                    0.5 * (lo + hi)
+                }
+            }
+            _ => 0.5 * (lo + hi),
+        };
+        match ext(mid) {
+            Some(f) if f > 0.0 => {
+                (lo, f_lo) = (mid, f);
+                if kept == 1 {
+                    f_hi = f_hi.map(|v| 0.5 * v);
+                }
+                kept = 1;
+            }
+            Some(f) if f < 0.0 => {
+                (hi, f_hi) = (mid, Some(f));
+                if kept == -1 {
+                    f_lo *= 0.5;
+                }
+                kept = -1;
+            }
+            Some(_) => {
+                (lo, hi) = (mid, mid);
+            }
+            None => {
+                (hi, f_hi, kept) = (mid, None, 0);
+            }
+        }
+    }
+    Some(match f_hi {
+        Some(fh) if fh.abs() < f_lo.abs() => hi,
+        _ => lo,
+    })
+}
+
 /// The track's growth from the curved parts: ∫ (u^{n+1} − C)^{−1/2} du and
 /// ∫ sqrt(P)/(sqrt(P + A²) + A) du, P = u^{n+1} − C, from z_lo to z_hi (a monotone span).
 /// Where C is well below z_lo^{n+1} both integrands are smooth in w = ln u and are taken by

@@ -428,13 +428,13 @@ impl GeneralProblem<'_> {
 
 impl GeneralProblem<'_> {
     /// Span j's ω, read in `Omega` mode under the static law, at which its extent residual
-    /// vanishes at the other unknowns of `y` ([`super::memory::fit_by_extent`]).
+    /// vanishes at the other unknowns of `y` ([`fit_by_extent`]).
     fn omega_spanning(&self, j: usize, y: &DVector<f64>) -> Option<f64> {
         let nw = self.wheels();
         let base = 4 * (nw - 1);
         let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
         let mut yw = y.clone();
-        super::memory::fit_by_extent(|w| {
+        fit_by_extent(|w| {
             yw[4 * j + 3] = w;
             self.span_element(j, &yw, &sink, SpanMode::Omega)
                 .map(|(_, f)| f[2])
