@@ -168,16 +168,23 @@ impl GeneralProblem<'_> {
     }
 
     /// Wheel i's derivatives at sinkage s (> 0) with the angles φR of the span before it
-    /// and φL of the span after it (NaN at the end wheels' outer sides).
-    fn wheel_d(&self, i: usize, s: f64, phi_before: f64, phi_after: f64) -> WheelD {
+    /// and φL of the span after it (NaN at the end wheels' outer sides), from its element
+    /// `w` at them: the wrap integrals' derivatives in s it carries (computed afresh where
+    /// it has none).
+    fn wheel_d(&self, i: usize, s: f64, phi_before: f64, phi_after: f64, w: &WheelPart) -> WheelD {
         let n = self.terrain.n;
         let r = self.track.road_wheel_radius;
         let wh = Wheel::new(r, s);
-        let k3 = wh.k3_d(n);
-        // ±K2 to the angle |φ| (clipped to φ_s): ∂/∂s, ∂/∂φ
-        let side = |phi: f64| -> (f64, f64) {
+        // (K3 and its derivative only where the element carries none)
+        let k3 = w.dk_ds[2].is_nan().then(|| wh.k3_d(n));
+        let dk3 = k3.map_or(w.dk_ds[2], |k| k.1);
+        // ±K2 to the angle |φ| (clipped to φ_s): ∂/∂s, ∂/∂φ (`cached`: ∂K2/∂s there)
+        let side = |phi: f64, cached: f64| -> (f64, f64) {
             let m = phi.abs().min(wh.phi_s);
-            let (_, ds) = wh.k2_d(n, m, k3);
+            let ds = match k3 {
+                Some(k3) if cached.is_nan() => wh.k2_d(n, m, k3).1,
+                _ => cached,
+            };
             let z = s - r * (1.0 - m.cos());
             let dphi = if phi.abs() < wh.phi_s {
                 pw(z.max(0.0), n) * phi.cos()
@@ -197,9 +204,9 @@ impl GeneralProblem<'_> {
         // (an end wheel's outer wrap ends at φ_s, where z = 0 — or for s ≥ r at φ_s = π/2,
         // where z = s − r moves with s)
         let (ws, wz) = wrap_moment_d(r, s, (s - r).max(0.0), n);
-        let outer = (k3.1, ws + wz);
+        let outer = (dk3, ws + wz);
         if i > 0 {
-            let (ks, kp) = side(phi_before);
+            let (ks, kp) = side(phi_before, w.dk_ds[0]);
             let (ms, mp) = mom(phi_before);
             d.kf[0] += ks;
             d.kf[1] += kp;
@@ -210,7 +217,7 @@ impl GeneralProblem<'_> {
             d.km[0] -= outer.1;
         }
         if i < nw - 1 {
-            let (ks, kp) = side(phi_after);
+            let (ks, kp) = side(phi_after, w.dk_ds[1]);
             let (ms, mp) = mom(phi_after);
             d.kf[0] += ks;
             d.kf[2] += kp;
@@ -272,7 +279,7 @@ impl GeneralProblem<'_> {
             .map(|i| {
                 let before = if i > 0 { sp(i - 1).phi_r } else { f64::NAN };
                 let after = if i < ns { sp(i).phi_l } else { f64::NAN };
-                self.wheel_d(i, sink[i], before, after)
+                self.wheel_d(i, sink[i], before, after, &parts.wheels[i])
             })
             .collect();
         // the ends by differences in (c0, cn, T_idler, slope)

@@ -682,6 +682,7 @@ impl GeneralProblem<'_> {
             km: mp - mn,
             phi_s: outer,
             wrap_max,
+            dk_ds: [f64::NAN; 3],
         })
     }
 }

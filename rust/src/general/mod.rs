@@ -549,6 +549,11 @@ struct WheelPart {
     km: f64,
     phi_s: f64,
     wrap_max: f64,
+    /// ∂/∂s of K2 to the wrap's angles on its two sides (toward the sprocket, toward the
+    /// idler; |φ| clipped to φ_s) and of K3, from the series that gave their values: what
+    /// the closed-form Jacobian reads (NaN where not computed: a wheel off the track, in the
+    /// air, under the terrain's memory, or an end wheel's outer side).
+    dk_ds: [f64; 3],
 }
 
 /// The suspension ends' part of an evaluation.

@@ -492,6 +492,7 @@ impl<'a> GeneralProblem<'a> {
                 km: 0.0,
                 phi_s: 0.0,
                 wrap_max: s + r * (1.0 / phi.cos() - 1.0),
+                dk_ds: [f64::NAN; 3],
             });
         }
         // the wrap from −lo to hi (toward the sprocket, toward the idler)
@@ -517,34 +518,51 @@ impl<'a> GeneralProblem<'a> {
                 km: 0.0,
                 phi_s: 0.0,
                 wrap_max,
+                dk_ds: [f64::NAN; 3],
             });
         }
         let wh = Wheel::new(r, s);
-        let k3 = wh.k3(n);
-        // the wrap's part in the terrain: |φ| ≤ φ_s
+        // (K3 and K2 with their derivatives in s: the series yields both at once)
+        let k3d = wh.k3_d(n);
+        let k3 = k3d.0;
+        // the wrap's part in the terrain: |φ| ≤ φ_s; ±K2 and ∂K2/∂s
         let signed = |phi: f64| {
             let m = phi.abs().min(wh.phi_s);
-            if phi >= 0.0 {
-                wh.k2(n, m, k3)
-            } else {
-                -wh.k2(n, m, k3)
-            }
+            let (v, ds) = wh.k2_d(n, m, k3d);
+            (if phi >= 0.0 { v } else { -v }, ds)
         };
         let mom_at = |phi: f64| wrap_moment(r, s, z_at(phi), n);
-        let (kf, km, lo, hi) = match i {
-            0 => (
-                k3 + signed(hi),
-                mom_at(hi) - mom_at(wh.phi_s),
-                -wh.phi_s,
-                hi,
-            ),
-            _ if i == nw - 1 => (
-                k3 + signed(-lo),
-                mom_at(wh.phi_s) - mom_at(-lo),
-                lo,
-                wh.phi_s,
-            ),
-            _ => (signed(-lo) + signed(hi), mom_at(hi) - mom_at(-lo), lo, hi),
+        let (kf, km, lo, hi, dk_ds) = match i {
+            0 => {
+                let (after, d_after) = signed(hi);
+                (
+                    k3 + after,
+                    mom_at(hi) - mom_at(wh.phi_s),
+                    -wh.phi_s,
+                    hi,
+                    [f64::NAN, d_after, k3d.1],
+                )
+            }
+            _ if i == nw - 1 => {
+                let (before, d_before) = signed(-lo);
+                (
+                    k3 + before,
+                    mom_at(wh.phi_s) - mom_at(-lo),
+                    lo,
+                    wh.phi_s,
+                    [d_before, f64::NAN, k3d.1],
+                )
+            }
+            _ => {
+                let ((before, d_before), (after, d_after)) = (signed(-lo), signed(hi));
+                (
+                    before + after,
+                    mom_at(hi) - mom_at(-lo),
+                    lo,
+                    hi,
+                    [d_before, d_after, k3d.1],
+                )
+            }
         };
         if !kf.is_finite() {
             return None;
@@ -559,6 +577,7 @@ impl<'a> GeneralProblem<'a> {
             km,
             phi_s: wh.phi_s,
             wrap_max,
+            dk_ds,
         })
     }
 
