@@ -28,7 +28,7 @@ pub const ACCEPT: f64 = 1e-9;
 
 /// The residual below which a full Newton step is expected to reach round-off (~r²/2 <
 /// 1e-14 < [`POLISHED`]): a model with value steps tries it by a value-only evaluation.
-const LAST_STEP: f64 = 1e-7;
+pub const LAST_STEP: f64 = 1e-7;
 
 /// The residual below which a run is not ended for want of progress ([`System::patience`]).
 pub const STALL_ABOVE: f64 = 1e-6;

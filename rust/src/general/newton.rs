@@ -120,7 +120,8 @@ impl GeneralProblem<'_> {
     }
 
     /// An evaluation at y with the Jacobian there in closed form, factorized, where every
-    /// element allows it and the state is not polished yet (None for it otherwise).
+    /// element allows it and the state is not yet within a last step of round-off
+    /// ([`LAST_STEP`](crate::newton::LAST_STEP); None for it otherwise).
     fn evaluate_linearized(
         &self,
         y: &DVector<f64>,
@@ -134,8 +135,15 @@ impl GeneralProblem<'_> {
         }
         let (parts, models) = self.parts_with(y, modes, ends_start, true)?;
         let ev = self.evaluation(parts, length_scale);
-        // (none needed at a polished state: the run ends there)
-        if ev.residual() < newton::POLISHED {
+        // none where a Newton step is expected to reach round-off from the last iterate's
+        // linearization as well as from one here (the step from the last iterate's to here
+        // squared its residual): the next step a chord step, Broyden-updated, as when the
+        // closed form does not apply. Measured against computing it down to the polished
+        // threshold: 5.6 % fewer instructions over the 390 cold solves of the five paper
+        // vehicles on the library terrains with the CG at −0.3 … 0.3 L, 2.0 % over 300
+        // random designs, 2.2 % for the cold solve of examples/general_cold.rs (one more
+        // iteration, no Jacobian); thresholds 1e-6 … 1e-10 within 1 % of it
+        if ev.residual() < newton::LAST_STEP {
             return Some((ev, None));
         }
         let (ends, scale) = (ev.parts.ends.ends, ev.terms.scale);
