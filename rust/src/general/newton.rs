@@ -135,10 +135,11 @@ impl GeneralProblem<'_> {
         }
         let (parts, models) = self.parts_with(y, modes, ends_start, true)?;
         let ev = self.evaluation(parts, length_scale);
-        // none where a Newton step is expected to reach round-off from the last iterate's
-        // linearization as well as from one here (the step from the last iterate's to here
-        // squared its residual): the next step a chord step, Broyden-updated, as when the
-        // closed form does not apply. Measured against computing it down to the polished
+        // none below the last-step residual: from here chord steps with the last iterate's
+        // linearization (Broyden-updated, as where the closed form does not apply) reach
+        // round-off in one or two evaluations, which cost less than a Jacobian and its
+        // factorization (renewed as usual where a step falls short). Measured against
+        // computing it down to the polished
         // threshold: 5.6 % fewer instructions over the 390 cold solves of the five paper
         // vehicles on the library terrains with the CG at −0.3 … 0.3 L, 2.0 % over 300
         // random designs, 2.2 % for the cold solve of examples/general_cold.rs (one more
