@@ -165,10 +165,9 @@ impl Triples {
 
 /// The LU factors of a small dense matrix (the bordered factorization's Schur complement,
 /// of order ~15), row-major, by Gaussian elimination with partial pivoting: PA = LU with L
-/// unit lower triangular, both kept in one array. As cheap as nalgebra's LU at this size;
-/// it factors S in the row-major array S is built in and solves a right-hand side given in
-/// its pivots' order, without the copies nalgebra's would take (measured: 1.3 % fewer
-/// instructions a cold general solve).
+/// unit lower triangular, both kept in one array. It factors S in the row-major array S is
+/// built in and solves a right-hand side given in its pivots' order, without the copies
+/// nalgebra's LU would take.
 #[derive(Clone, Debug)]
 struct SmallLu {
     n: usize,

@@ -10,10 +10,9 @@ use trackpressure_core::error::Error;
 use trackpressure_core::outputs::COLUMN_NAMES;
 use trackpressure_core::presets;
 
-/// The extension's allocator: mimalloc (a general sweep point allocates its elements,
-/// residuals and outputs — with the system allocator ~14 % of its instructions, ~3 % with
-/// this one). Its thread-local storage in the local-dynamic model, as a module loaded at
-/// run time needs.
+/// The extension's allocator: mimalloc, whose thread-local caches make the small
+/// allocations of a sweep point (its elements, residuals and outputs) cheap. Its
+/// thread-local storage in the local-dynamic model, as a module loaded at run time needs.
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

@@ -10,7 +10,6 @@ use nalgebra::DMatrix;
 
 use super::*;
 use crate::numerics::pw;
-use crate::section::Wheel;
 
 /// A span's outputs that the residuals read, each with its derivatives in the span's
 /// inputs (ln H, φL, φR, ω, s_L, s_R).
@@ -169,24 +168,16 @@ impl GeneralProblem<'_> {
 
     /// Wheel i's derivatives at sinkage s (> 0) with the angles φR of the span before it
     /// and φL of the span after it (NaN at the end wheels' outer sides), from its element
-    /// `w` at them: the wrap integrals' derivatives in s it carries (computed afresh where
-    /// it has none).
+    /// `w` at them (its φ_s, and the wrap integrals' derivatives in s it carries).
     fn wheel_d(&self, i: usize, s: f64, phi_before: f64, phi_after: f64, w: &WheelPart) -> WheelD {
         let n = self.terrain.n;
         let r = self.track.road_wheel_radius;
-        let wh = Wheel::new(r, s);
-        // (K3 and its derivative only where the element carries none)
-        let k3 = w.dk_ds[2].is_nan().then(|| wh.k3_d(n));
-        let dk3 = k3.map_or(w.dk_ds[2], |k| k.1);
-        // ±K2 to the angle |φ| (clipped to φ_s): ∂/∂s, ∂/∂φ (`cached`: ∂K2/∂s there)
-        let side = |phi: f64, cached: f64| -> (f64, f64) {
-            let m = phi.abs().min(wh.phi_s);
-            let ds = match k3 {
-                Some(k3) if cached.is_nan() => wh.k2_d(n, m, k3).1,
-                _ => cached,
-            };
+        let [dk2_before, dk2_after, dk3] = w.dk_ds;
+        // ±K2 to the angle |φ| (clipped to φ_s): ∂/∂s (`ds`, the element's), ∂/∂φ
+        let side = |phi: f64, ds: f64| -> (f64, f64) {
+            let m = phi.abs().min(w.phi_s);
             let z = s - r * (1.0 - m.cos());
-            let dphi = if phi.abs() < wh.phi_s {
+            let dphi = if phi.abs() < w.phi_s {
                 pw(z.max(0.0), n) * phi.cos()
             } else {
                 0.0
@@ -206,7 +197,7 @@ impl GeneralProblem<'_> {
         let (ws, wz) = wrap_moment_d(r, s, (s - r).max(0.0), n);
         let outer = (dk3, ws + wz);
         if i > 0 {
-            let (ks, kp) = side(phi_before, w.dk_ds[0]);
+            let (ks, kp) = side(phi_before, dk2_before);
             let (ms, mp) = mom(phi_before);
             d.kf[0] += ks;
             d.kf[1] += kp;
@@ -217,7 +208,7 @@ impl GeneralProblem<'_> {
             d.km[0] -= outer.1;
         }
         if i < nw - 1 {
-            let (ks, kp) = side(phi_after, w.dk_ds[1]);
+            let (ks, kp) = side(phi_after, dk2_after);
             let (ms, mp) = mom(phi_after);
             d.kf[0] += ks;
             d.kf[2] += kp;
@@ -271,7 +262,10 @@ impl GeneralProblem<'_> {
             spans.push(self.span_d(j, sp, modes[j], m));
         }
         let sink = &parts.sink;
-        if sink.iter().any(|&s| s.is_nan() || s <= 0.0) {
+        // (every wheel in the terrain, its element carrying its wrap's derivatives)
+        if sink.iter().any(|&s| s.is_nan() || s <= 0.0)
+            || parts.wheels.iter().any(|w| w.dk_ds[2].is_nan())
+        {
             return None;
         }
         let sp = |j: usize| &parts.spans[j].0;

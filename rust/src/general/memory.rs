@@ -702,8 +702,7 @@ impl GeneralProblem<'_> {
         pick: impl Fn(f64, Law) -> bool,
     ) -> Option<RutsPicked> {
         let nw = self.wheels();
-        let base = 4 * (nw - 1);
-        let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
+        let sink = self.sinks_of(y);
         let laws = self.laws(y, &sink, m);
         let ahead: Vec<Law> = laws
             .wheels
@@ -761,7 +760,7 @@ impl GeneralProblem<'_> {
     pub(super) fn started_in_the_rut(&self, y: &DVector<f64>, m: &Memory) -> Option<DVector<f64>> {
         let nw = self.wheels();
         let base = 4 * (nw - 1);
-        let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
+        let sink = self.sinks_of(y);
         let laws = self.laws(y, &sink, m);
         let mut out = None;
         for i in 0..nw {
@@ -785,9 +784,8 @@ impl GeneralProblem<'_> {
     /// the wheel's depth below z_b (none is moved where the wheel itself is above z_b).
     pub(super) fn admissible_start(&self, y: &DVector<f64>, m: &Memory) -> DVector<f64> {
         let nw = self.wheels();
-        let base = 4 * (nw - 1);
         let r = self.track.road_wheel_radius;
-        let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
+        let sink = self.sinks_of(y);
         let laws = self.laws(y, &sink, m);
         let mut out = y.clone();
         for j in 0..nw - 1 {
@@ -822,8 +820,7 @@ impl GeneralProblem<'_> {
         m: &Memory,
     ) -> DVector<f64> {
         let nw = self.wheels();
-        let base = 4 * (nw - 1);
-        let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
+        let sink = self.sinks_of(y);
         let laws = self.laws(y, &sink, m);
         let mut out = y.clone();
         for j in 0..nw - 1 {
@@ -871,7 +868,7 @@ impl GeneralProblem<'_> {
                 y[base + i] = self.unknown_of_sink(l.zb + 0.5 * (l.zu - l.zb));
             }
         }
-        let moved: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
+        let moved = self.sinks_of(&y);
         for j in 0..nw - 1 {
             if !(down[j] || down[j + 1]) {
                 continue;

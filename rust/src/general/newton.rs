@@ -138,12 +138,7 @@ impl GeneralProblem<'_> {
         // none below the last-step residual: from here chord steps with the last iterate's
         // linearization (Broyden-updated, as where the closed form does not apply) reach
         // round-off in one or two evaluations, which cost less than a Jacobian and its
-        // factorization (renewed as usual where a step falls short). Measured against
-        // computing it down to the polished
-        // threshold: 5.6 % fewer instructions over the 390 cold solves of the five paper
-        // vehicles on the library terrains with the CG at −0.3 … 0.3 L, 2.0 % over 300
-        // random designs, 2.2 % for the cold solve of examples/general_cold.rs (one more
-        // iteration, no Jacobian); thresholds 1e-6 … 1e-10 within 1 % of it
+        // factorization (renewed as usual where a step falls short)
         if ev.residual() < newton::LAST_STEP {
             return Some((ev, None));
         }
@@ -439,9 +434,7 @@ impl GeneralProblem<'_> {
     /// Span j's ω, read in `Omega` mode under the static law, at which its extent residual
     /// vanishes at the other unknowns of `y` ([`fit_by_extent`]).
     fn omega_spanning(&self, j: usize, y: &DVector<f64>) -> Option<f64> {
-        let nw = self.wheels();
-        let base = 4 * (nw - 1);
-        let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
+        let sink = self.sinks_of(y);
         let mut yw = y.clone();
         fit_by_extent(|w| {
             yw[4 * j + 3] = w;

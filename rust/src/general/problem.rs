@@ -186,6 +186,13 @@ impl<'a> GeneralProblem<'a> {
         Some(self.state_of(self.evaluation(parts, length_scale)))
     }
 
+    /// The wheel sinkages of the unknowns y, m.
+    pub(super) fn sinks_of(&self, y: &DVector<f64>) -> Vec<f64> {
+        let nw = self.wheels();
+        let base = 4 * (nw - 1);
+        (0..nw).map(|i| self.sink_of(y[base + i])).collect()
+    }
+
     /// The wheel sinkages, hull heave and slope of the unknowns; None if not finite.
     pub(super) fn hull_unknowns(&self, y: &DVector<f64>) -> Option<(Vec<f64>, f64, f64)> {
         let nw = self.wheels();
@@ -197,8 +204,11 @@ impl<'a> GeneralProblem<'a> {
         if slope.abs() > 0.5 {
             return None;
         }
-        let sink = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
-        Some((sink, y[base + nw] * self.track.road_wheel_radius, slope))
+        Some((
+            self.sinks_of(y),
+            y[base + nw] * self.track.road_wheel_radius,
+            slope,
+        ))
     }
 
     /// Every element of one evaluation (spans, wheels, the suspension ends) at y; under the
@@ -1043,7 +1053,7 @@ impl<'a> GeneralProblem<'a> {
     ) -> Option<(DVector<f64>, Vec<SpanMode>)> {
         let nw = self.wheels();
         let base = 4 * (nw - 1);
-        let sink: Vec<f64> = (0..nw).map(|i| self.sink_of(y[base + i])).collect();
+        let sink = self.sinks_of(y);
         let smax = sink.iter().cloned().fold(0.0, f64::max);
         if smax <= 0.0 {
             return None;
