@@ -14,32 +14,35 @@ from scipy.integrate import quad, solve_ivp
 import trackpressure as tp
 from checks import length_gain_of_profile
 
-# (vehicle, cg_offset as a fraction of L, k, n, rigid suspension)
+# (vehicle, cg_offset as a fraction of L, k, n, rigid suspension, other changes)
 CASES = [
-    ("I", 0.1, 2000.0, 1.0, False),
-    ("I", -0.15, 600.0, 0.6, True),
-    ("II", 0.12, 5000.0, 1.4, False),
-    ("III", -0.1, 1200.0, 0.8, False),
-    ("IV", 0.1, 20000.0, 0.3, False),
-    ("V", -0.12, 900.0, 1.1, True),
+    ("I", 0.1, 2000.0, 1.0, False, {}),
+    ("I", -0.15, 600.0, 0.6, True, {}),
+    ("II", 0.12, 5000.0, 1.4, False, {}),
+    ("III", -0.1, 1200.0, 0.8, False, {}),
+    ("IV", 0.1, 20000.0, 0.3, False, {}),
+    ("V", -0.12, 900.0, 1.1, True, {}),
+    # a track tension whose pulls to the sprocket and idler lift both end wheels out of
+    # the terrain (the solve continues in the tension from half of it)
+    ("V", 0.0, 18578.0, 1.118, False, {"weight": 42.27, "track_width": 0.527, "initial_tension": 31.37, "suspension_stiffness": 261.8}),
 ]
 
 
-def _track(name: str, frac: float, rigid: bool) -> tp.TrackSystem:
-    t = tp.paper_vehicle(name)
+def _track(name: str, frac: float, rigid: bool, changes: dict | None = None) -> tp.TrackSystem:
+    t = tp.paper_vehicle(name).replace(**(changes or {}))
     if rigid:
         t = t.replace(suspension_stiffness=math.inf)
     return t.replace(cg_offset=frac * t.road_wheel_span)
 
 
 def _case_id(c) -> str:
-    return f"{c[0]}-cg{c[1]}-k{c[2]:g}-n{c[3]}-{'rigid' if c[4] else 'springs'}"
+    return f"{c[0]}-cg{c[1]}-k{c[2]:g}-n{c[3]}-{'rigid' if c[4] else 'springs'}{'-changed' if c[5] else ''}"
 
 
 @pytest.fixture(scope="module", params=CASES, ids=[_case_id(c) for c in CASES])
 def solved(request):
-    name, frac, k, n, rigid = request.param
-    t = _track(name, frac, rigid)
+    name, frac, k, n, rigid, changes = request.param
+    t = _track(name, frac, rigid, changes)
     return t, tp.solve(t, tp.Terrain(k=k, n=n), model="general")
 
 
@@ -68,8 +71,12 @@ def test_weight_and_moment_from_the_profile(solved):
     x_g = t.road_wheel_span / 2 - t.cg_offset
     m = 2 * b * np.trapezoid(prof.p * (prof.x - x_g), prof.x)
     assert abs(m) < 1e-6 * t.weight * t.road_wheel_span, m
-    # the profile covers the contact from the surface to the surface
-    assert prof.x[0] == pytest.approx(res.contact_start) and prof.x[-1] == pytest.approx(res.contact_end)
+    # the profile covers the contact from the surface to the surface, and the track in the
+    # air beyond it round an end wheel clear of the terrain (no pressure there)
+    first, last = res.wheel_in_contact[0], res.wheel_in_contact[-1]
+    assert prof.x[0] == pytest.approx(res.contact_start) if first else prof.x[0] < res.contact_start
+    assert prof.x[-1] == pytest.approx(res.contact_end) if last else prof.x[-1] > res.contact_end
+    assert np.all(prof.p[(prof.x < res.contact_start) | (prof.x > res.contact_end)] == 0)
     assert np.all(np.diff(prof.x) >= 0)
 
 

@@ -690,7 +690,158 @@ pub fn solve_general(
     layout: &Layout,
     terrain: Terrain,
 ) -> Result<GeneralSolution> {
-    solve_any(track, layout, terrain).and_then(|sol| settle(track, layout, terrain, sol))
+    match solve_any(track, layout, terrain) {
+        Ok(sol) => settle(track, layout, terrain, sol),
+        // (under the terrain's memory the static solve it starts from has had this already)
+        Err(Error::NoConvergence {
+            iterations,
+            residual,
+            reason,
+        }) if layout.memory.is_none() => {
+            by_tension(track, layout, terrain, iterations).map_err(|(iterations, how)| {
+                Error::NoConvergence {
+                    iterations,
+                    residual,
+                    reason: format!("{reason}; {how}"),
+                }
+            })
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// The shares of the initial tension a continuation in it starts from ([`by_tension`]): the
+/// first at which the design solves.
+const TENSION_STARTS: [f64; 2] = [0.5, 0.25];
+
+/// The solution by a continuation in the track's initial tension, where the solve at the
+/// full tension failed (`spent` iterations): from the solution at a share of it
+/// ([`TENSION_STARTS`]) up to the whole, each step from the last two solutions
+/// secant-predicted (past a wheel's lift-off from the start just past it), halved where it
+/// fails, the wheels settled on and off the track at each. The pulls of the runs to the
+/// sprocket and idler grow with the tension and press on the end wheels' springs: a high
+/// tension lifts those wheels out of the terrain, a solution far from the periodic start
+/// (every wheel alike) that the layout's continuation does not reach — at the CG's middle it
+/// has no way to go. Err: the iterations spent and how far it came.
+fn by_tension(
+    track: &TrackSystem,
+    layout: &Layout,
+    terrain: Terrain,
+    spent: usize,
+) -> std::result::Result<GeneralSolution, (usize, String)> {
+    let mut iterations = spent;
+    let at = |share: f64| {
+        let mut t = track.clone();
+        t.initial_tension *= share;
+        t
+    };
+    let mut from = None;
+    for share in TENSION_STARTS {
+        let t = at(share);
+        let solved = t
+            .validate()
+            .and_then(|_| solve_any(&t, layout, terrain))
+            .and_then(|s| settle(&t, layout, terrain, s));
+        match solved {
+            Ok(sol) => {
+                iterations += sol.iterations;
+                from = Some((share, sol));
+                break;
+            }
+            Err(e) => iterations += e.progress().map_or(0, |(it, _)| it),
+        }
+    }
+    let Some((first, sol)) = from else {
+        return Err((
+            iterations,
+            format!(
+                "nor at {:.0} % of the initial tension, where a continuation in it would start",
+                100.0 * TENSION_STARTS[TENSION_STARTS.len() - 1]
+            ),
+        ));
+    };
+    let mut share = first;
+    let mut step = 0.25 * (1.0 - first);
+    let mut prev: Option<(f64, DVector<f64>)> = None;
+    let mut off: Vec<bool> = sol.state.on_track.iter().map(|&o| !o).collect();
+    let (mut y, mut modes) = (sol.unknowns, sol.modes);
+    let mut steps = 0;
+    while share < 1.0 {
+        let next = (share + step).min(1.0);
+        let t = at(next);
+        let stepped = GeneralProblem::new(&t, layout.clone(), terrain)
+            .ok()
+            .and_then(|p| {
+                let p = p.with_off(&off);
+                let guess = match &prev {
+                    Some((sp, yp)) => &y + (&y - yp) * ((next - share) / (share - sp)),
+                    None => y.clone(),
+                };
+                let run = p
+                    .run(guess.clone(), modes.clone(), 30)
+                    .or_else(|e| match p.lift_guess(&guess, &modes, LIFT_NEAR) {
+                        Some((yl, ml)) => p.run(yl, ml, 30),
+                        None => Err(e),
+                    })
+                    .or_else(|e| match p.next_lift_guess(&guess, &modes) {
+                        Some((yl, ml)) => p.run(yl, ml, 30),
+                        None => Err(e),
+                    })
+                    .or_else(|e| match &prev {
+                        Some(_) => p.run(y.clone(), modes.clone(), 30),
+                        None => Err(e),
+                    });
+                match run {
+                    Ok((yn, st, it, m)) => {
+                        iterations += it;
+                        let sol = p.finish(st, yn, m, iterations, steps + 1);
+                        match settle(&t, layout, terrain, sol) {
+                            Ok(sol) => Some(sol),
+                            Err(e) => {
+                                iterations = e.progress().map_or(iterations, |(it, _)| it);
+                                None
+                            }
+                        }
+                    }
+                    Err(stop) => {
+                        iterations += stop.iterations;
+                        None
+                    }
+                }
+            });
+        match stepped {
+            Some(sol) => {
+                steps += 1;
+                if next >= 1.0 {
+                    return Ok(sol);
+                }
+                let switched = sol.state.on_track.iter().zip(&off).any(|(&on, &o)| on == o);
+                if sol.modes == modes && !switched {
+                    prev = Some((share, y));
+                } else {
+                    prev = None;
+                }
+                off = sol.state.on_track.iter().map(|&o| !o).collect();
+                (y, modes) = (sol.unknowns, sol.modes);
+                share = next;
+                step = (step * 1.5).min(0.25);
+            }
+            None => {
+                step *= 0.5;
+                if step < 1e-3 {
+                    break;
+                }
+            }
+        }
+    }
+    Err((
+        iterations,
+        format!(
+            "a continuation in the initial tension from {:.0} % of it stopped at {:.1} %",
+            100.0 * first,
+            100.0 * share
+        ),
+    ))
 }
 
 /// The solution with each wheel on the track or off it as its spring force and its
@@ -904,6 +1055,8 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
     let mut carried: Option<JacobianInverse> = None;
     let mut steps = 0;
     let mut last: Option<(GeneralState, Stop)> = None;
+    // the smallest residual a failed step's run reached (the diagnosis where none succeeded)
+    let mut least = f64::INFINITY;
     let mut reached: Option<GeneralState> = None;
     // the wheel sinkages at the last two layouts reached, for the failure's diagnosis
     let mut trail: Vec<(f64, Vec<f64>)> = vec![(0.0, vec![periodic.state.s; ns + 1])];
@@ -1066,6 +1219,7 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
             }
             Err(stop) => {
                 iterations += stop.iterations;
+                least = least.min(stop.residual);
                 last = reached.clone().map(|st| (st, stop));
                 // half the step, and less where that would try the same layout again (a
                 // step cut short at the full layout)
@@ -1081,6 +1235,7 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
     }
     let (residual, why) = match &last {
         Some((_, stop)) => (stop.residual, stop.reason.to_string()),
+        None if least.is_finite() => (least, "no step taken".to_string()),
         None => (f64::NAN, "no step taken".to_string()),
     };
     let mut reason = format!(
@@ -1169,5 +1324,40 @@ mod tests {
             }
         }
         assert!(fitted >= 12, "only {fitted} valleys");
+    }
+
+    /// A track tension whose pulls to the sprocket and idler lift both end wheels of
+    /// vehicle V out of a firm terrain (its weight and width changed, the CG at the middle):
+    /// the periodic start, every wheel alike, is far from it and the layout's continuation has
+    /// no way to go, so the solve continues in the tension. Its solution is one when
+    /// evaluated afresh, has both end wheels above the surface and the inner ones in it; the
+    /// half tension it continues from has them all in it.
+    #[test]
+    fn a_tension_that_lifts_the_end_wheels_is_reached_in_the_tension() {
+        let mut t = paper_vehicle("V").unwrap();
+        t.weight = 42.27;
+        t.track_width = 0.527;
+        t.initial_tension = 31.37;
+        t.suspension_stiffness = 261.8;
+        let terrain = Terrain {
+            k: 18578.0,
+            n: 1.118,
+        };
+        let layout = Layout::new(&t, 0.0, None, None).unwrap();
+        let sol = solve_general(&t, &layout, terrain).unwrap();
+        assert!(sol.continuation_steps > 0);
+        let again = GeneralProblem::new(&t, layout.clone(), terrain)
+            .unwrap()
+            .evaluate(&sol.unknowns, &sol.modes, None)
+            .unwrap();
+        assert!(again.residual() < 1e-12, "{}", again.residual());
+        let s = &sol.state.wheel_sinkage;
+        let nw = s.len();
+        assert!(s[0] < 0.0 && s[nw - 1] < 0.0, "{s:?}");
+        assert!(s[1..nw - 1].iter().all(|&v| v > 0.0), "{s:?}");
+        let mut half = t.clone();
+        half.initial_tension *= 0.5;
+        let low = solve_general(&half, &layout, terrain).unwrap();
+        assert!(low.state.wheel_sinkage.iter().all(|&v| v > 0.0));
     }
 }
