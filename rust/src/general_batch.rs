@@ -250,7 +250,13 @@ fn solve_warm_any(
             let mut prev = w.prev;
             prev.insert(0, w.y);
             prev.truncate(FIT.1 - 1);
+            // the line's history keeps the root the chord step from this solution points to
+            // (the carried inverse on its residuals, no evaluation): a polished solution is
+            // still off by its residual, ~10⁻¹⁴, which the extrapolation amplifies ~12 ×
             let mut y = sol.unknowns.clone();
+            if let Some(d) = lu.as_ref().and_then(|inv| inv.apply(&sol.state.f)) {
+                y -= d;
+            }
             rescale_sinkages(&mut y, wheels as usize, s_ref, w.s_ref);
             let next = Warm {
                 prev,
