@@ -22,33 +22,69 @@ use crate::params::{Field, Terrain, TrackSystem};
 /// 8.4, 7.2, 6.2, 5.3.
 const EXTRAPOLATION_DEGREE: usize = 5;
 
-/// The rule a line's start takes once its history allows: the least-squares polynomial of
-/// degree 5 through the last 12 solutions, which amplifies the solutions' round-off less
-/// (Σ|weights| 11.7 against 63 for the exact rule of degree 5) and so starts nearer the
-/// polished solution. Measured on 4 cg_offset × 1000 k (vehicle I, `examples/general_grid`):
-/// 7 % fewer instructions than the exact rule of degree 5; the fits of degree 5 through 10,
-/// 6 through 14 and 7 through 16 within 1 % / 1 % / 3 % of it, degree 4 through 10 +7 %.
-const FIT: (usize, usize) = (5, 12);
+/// The least-squares rules (degree, points) a line's start chooses among once its history
+/// allows: the one that would have predicted the line's last point best (as the periodic
+/// sweeps choose theirs). A line's solutions carry little round-off once corrected by the
+/// chord step they point to, so the rules' truncation error decides: on 100 cg_offset ×
+/// 1000 k (vehicle I) the fit of degree 5 through 12 points alone starts 49 % of the
+/// points polished, of degree 6 through 20 89 %, of degree 7 through 28 85 % — and a
+/// coarser line favours the lower degrees.
+const FITS: [(usize, usize); 3] = [(5, 12), (6, 20), (7, 28)];
 
-/// The next point of a line by polynomial extrapolation through `y` and the solutions
-/// before it (`prev`, most recent first), with the periodic sweeps' weights: the fit of
-/// [`FIT`] where the history is long enough, else the exact rule of the highest degree it
-/// allows up to [`EXTRAPOLATION_DEGREE`] ([`crate::predictor::exact_extrapolation`]).
-fn extrapolate(y: &DVector<f64>, prev: &[DVector<f64>]) -> DVector<f64> {
-    let fit =
-        crate::predictor::fit_extrapolation(FIT.0, FIT.1).filter(|w| w.len() <= prev.len() + 1);
-    let Some(w) =
-        fit.or_else(|| crate::predictor::exact_extrapolation(prev.len().min(EXTRAPOLATION_DEGREE)))
-    else {
-        return y.clone();
-    };
-    // weights oldest first: prev[d − 1], …, prev[0], y
+/// How often a line compares its rules: every eighth point (the comparison costs three
+/// extrapolations; on 12 cg_offset × 1000 k, vehicle I, comparing at every point took 6.4 %
+/// more instructions and 0.8 % more Newton iterations, every 16th point 19 % more
+/// iterations: the rules are compared first only at the 16th point of a line).
+const RECHOOSE: usize = 8;
+
+/// The longest history a line keeps: what its widest rule reads.
+const HISTORY: usize = 28;
+
+/// The weights of [`FITS`] (oldest first).
+fn fit_rules() -> &'static [Vec<f64>; 3] {
+    static RULES: std::sync::OnceLock<[Vec<f64>; 3]> = std::sync::OnceLock::new();
+    RULES.get_or_init(|| FITS.map(|(d, w)| crate::predictor::least_squares_extrapolation(d, w)))
+}
+
+/// The next point of a line by the weights `w` (oldest first: prev[d − 1], …, prev[0], y).
+fn extrapolate_by(w: &[f64], y: &DVector<f64>, prev: &[DVector<f64>]) -> DVector<f64> {
     let d = w.len() - 1;
     let mut out = y * w[d];
-    for (i, p) in prev[..d].iter().enumerate() {
-        out.axpy(w[d - 1 - i], p, 1.0);
+    let o = out.as_mut_slice();
+    for (p, &c) in prev[..d].iter().zip(w[..d].iter().rev()) {
+        for (x, v) in o.iter_mut().zip(p.as_slice()) {
+            *x += c * v;
+        }
     }
     out
+}
+
+/// The predictions of the [`FITS`] the history `prev` (most recent first, before `y`)
+/// allows, by index.
+fn fit_predictions(y: &DVector<f64>, prev: &[DVector<f64>]) -> Vec<(usize, DVector<f64>)> {
+    fit_rules()
+        .iter()
+        .enumerate()
+        .filter(|(_, w)| w.len() <= prev.len() + 1)
+        .map(|(i, w)| (i, extrapolate_by(w, y, prev)))
+        .collect()
+}
+
+/// The next point of a line by polynomial extrapolation through `y` and the solutions
+/// before it (`prev`, most recent first): the fit `rule` of [`FITS`] where the history
+/// allows it, else the exact rule of the highest degree it allows up to
+/// [`EXTRAPOLATION_DEGREE`] ([`crate::predictor::exact_extrapolation`]).
+fn extrapolate(y: &DVector<f64>, prev: &[DVector<f64>], rule: usize) -> DVector<f64> {
+    let fit = fit_rules()
+        .get(rule)
+        .map(|w| w.as_slice())
+        .filter(|w| w.len() <= prev.len() + 1);
+    match fit
+        .or_else(|| crate::predictor::exact_extrapolation(prev.len().min(EXTRAPOLATION_DEGREE)))
+    {
+        Some(w) => extrapolate_by(w, y, prev),
+        None => y.clone(),
+    }
 }
 
 const _: () = assert!(
@@ -62,6 +98,10 @@ struct Warm {
     y: DVector<f64>,
     /// The line's solutions before `y` (most recent first), in the same modes.
     prev: Vec<DVector<f64>>,
+    /// The rule of [`FITS`] the next point starts by (where the history allows it), and
+    /// the points since it was chosen.
+    rule: usize,
+    since: usize,
     modes: Vec<SpanMode>,
     /// The wheels off the track in `y` (its unknowns' meaning at those wheels).
     off: Vec<bool>,
@@ -117,6 +157,8 @@ impl Warm {
     fn fresh(sol: &GeneralSolution, wheels: u32, s_ref: f64, design: Vec<f64>) -> Self {
         Warm {
             prev: Vec::new(),
+            rule: 0,
+            since: 0,
             y: sol.unknowns.clone(),
             modes: sol.modes.clone(),
             off: sol.state.on_track.iter().map(|&o| !o).collect(),
@@ -240,7 +282,16 @@ fn solve_warm_any(
         let s_ref = p.sinkage_scale();
         // polynomial extrapolation in the point index through the last solutions (kept in
         // the sinkage scale of the line's start), read in this point's scale
-        let mut guess = extrapolate(&w.y, &w.prev);
+        // (the rules compared every RECHOOSE points: between, the chosen one alone)
+        let fits = if w.since + 1 >= RECHOOSE {
+            fit_predictions(&w.y, &w.prev)
+        } else {
+            Vec::new()
+        };
+        let mut guess = match fits.iter().find(|(i, _)| *i == w.rule) {
+            Some((_, g)) => g.clone(),
+            None => extrapolate(&w.y, &w.prev, w.rule),
+        };
         p.rescale_sinkage(&mut guess, w.s_ref);
         let (out, lu) = p.newton_lu(guess.clone(), &w.modes, 20, w.lu);
         let sol = out
@@ -249,7 +300,7 @@ fn solve_warm_any(
         if let Some(sol) = sol.filter(|s| consistent(s, terrain.n)) {
             let mut prev = w.prev;
             prev.insert(0, w.y);
-            prev.truncate(FIT.1 - 1);
+            prev.truncate(HISTORY - 1);
             // the line's history keeps the root the chord step from this solution points to
             // (the carried inverse on its residuals, no evaluation): a polished solution is
             // still off by its residual, ~10⁻¹⁴, which the extrapolation amplifies ~12 ×
@@ -258,8 +309,16 @@ fn solve_warm_any(
                 y -= d;
             }
             rescale_sinkages(&mut y, wheels as usize, s_ref, w.s_ref);
+            // the fit that would have predicted this point best starts the next
+            let (rule, since) = fits
+                .iter()
+                .map(|(i, g)| (i, (g - &y).amax()))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map_or((w.rule, w.since + 1), |(&i, _)| (i, 0));
             let next = Warm {
                 prev,
+                rule,
+                since,
                 y,
                 modes: sol.modes.clone(),
                 off: w.off,
@@ -449,30 +508,35 @@ mod tests {
             let f = |x: f64, p: i32| DVector::from_vec(vec![x.powi(p), 1.0 + 2.0 * x.powi(p)]);
             // the newest is x = 0, the ones before x = -1, -2, ...; the next is x = 1
             let prev: Vec<_> = (1..=d).map(|i| f(-(i as f64), d as i32)).collect();
-            let got = extrapolate(&f(0.0, d as i32), &prev);
+            let got = extrapolate(&f(0.0, d as i32), &prev, 0);
             assert!((got - f(1.0, d as i32)).amax() < 1e-9, "degree {d}");
             if d > 0 {
                 let q = |x: f64| DVector::from_vec(vec![x.powi(d as i32 + 1)]);
                 let prev: Vec<_> = (1..=d).map(|i| q(-(i as f64))).collect();
                 assert!(
-                    (extrapolate(&q(0.0), &prev) - q(1.0)).amax() > 1e-3,
+                    (extrapolate(&q(0.0), &prev, 0) - q(1.0)).amax() > 1e-3,
                     "degree {d}"
                 );
             }
         }
-        // with the fit's history: polynomials of the fit's degree exactly, not one above,
+        // with each fit's history: polynomials of the fit's degree exactly, not one above,
         // and noisy data with the fit's smaller amplification of the noise
-        let (d, w) = FIT;
-        let line = |x: f64, p: i32| DVector::from_vec(vec![x.powi(p) / 10f64.powi(p)]);
-        let prev = |p: i32| (1..w).map(|i| line(-(i as f64), p)).collect::<Vec<_>>();
-        let got = extrapolate(&line(0.0, d as i32), &prev(d as i32));
-        assert!((got - line(1.0, d as i32)).amax() < 1e-9);
-        let got = extrapolate(&line(0.0, d as i32 + 1), &prev(d as i32 + 1));
-        assert!((got - line(1.0, d as i32 + 1)).amax() > 1e-9);
+        for (rule, &(d, w)) in FITS.iter().enumerate() {
+            let line = |x: f64, p: i32| DVector::from_vec(vec![x.powi(p) / 10f64.powi(p)]);
+            let prev = |p: i32| (1..w).map(|i| line(-(i as f64), p)).collect::<Vec<_>>();
+            let got = extrapolate(&line(0.0, d as i32), &prev(d as i32), rule);
+            assert!((got - line(1.0, d as i32)).amax() < 1e-9, "{d} {w}");
+            let got = extrapolate(&line(0.0, d as i32 + 1), &prev(d as i32 + 1), rule);
+            assert!((got - line(1.0, d as i32 + 1)).amax() > 1e-9, "{d} {w}");
+            // the fits' predictions are the rules'
+            let all = fit_predictions(&line(0.0, d as i32), &prev(d as i32));
+            let mine = all.iter().find(|(i, _)| *i == rule).unwrap();
+            assert!((&mine.1 - line(1.0, d as i32)).amax() < 1e-9);
+        }
         let noise = |i: usize| DVector::from_vec(vec![if i % 2 == 0 { 1.0 } else { -1.0 }]);
-        let prev: Vec<_> = (1..w).map(noise).collect();
-        let amplified = extrapolate(&noise(0), &prev).amax();
+        let prev: Vec<_> = (1..FITS[0].1).map(noise).collect();
+        let amplified = extrapolate(&noise(0), &prev, 0).amax();
         assert!(amplified < 12.0, "{amplified}");
-        assert!(extrapolate(&noise(0), &prev[..EXTRAPOLATION_DEGREE]).amax() > 30.0);
+        assert!(extrapolate(&noise(0), &prev[..EXTRAPOLATION_DEGREE], 0).amax() > 30.0);
     }
 }

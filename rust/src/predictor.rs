@@ -55,10 +55,10 @@ fn rules() -> &'static [Vec<f64>] {
 
 /// Weights c_i (i = 0..w, oldest first) such that Σ c_i y_i is the value at the next
 /// equally spaced point of the least-squares polynomial of degree d through w points
-/// (w = d + 1: the interpolating one). Built from the points' orthogonal polynomials by
+/// (w = d + 1: the interpolating one). Shared with the general model's sweeps. Built from the points' orthogonal polynomials by
 /// the Stieltjes recurrence, which keeps the weights accurate to round-off (the normal
 /// equations would lose ~10 digits here).
-fn least_squares_extrapolation(d: usize, w: usize) -> Vec<f64> {
+pub fn least_squares_extrapolation(d: usize, w: usize) -> Vec<f64> {
     assert!(w > d);
     let half = 0.5 * (w as f64 - 1.0);
     // abscissae scaled to [-1, 1]; the target one step beyond the newest
