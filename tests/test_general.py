@@ -12,6 +12,7 @@ import pytest
 from scipy.integrate import quad, solve_ivp
 
 import trackpressure as tp
+from trackpressure import _core
 from checks import length_gain_of_profile
 
 # (vehicle, cg_offset as a fraction of L, k, n, rigid suspension, other changes)
@@ -24,7 +25,14 @@ CASES = [
     ("V", -0.12, 900.0, 1.1, True, {}),
     # a track tension whose pulls to the sprocket and idler lift both end wheels out of
     # the terrain (the solve continues in the tension from half of it)
-    ("V", 0.0, 18578.0, 1.118, False, {"weight": 42.27, "track_width": 0.527, "initial_tension": 31.37, "suspension_stiffness": 261.8}),
+    (
+        "V",
+        0.0,
+        18578.0,
+        1.118,
+        False,
+        {"weight": 42.27, "track_width": 0.527, "initial_tension": 31.37, "suspension_stiffness": 261.8},
+    ),
 ]
 
 
@@ -299,15 +307,17 @@ def test_a_rigid_tracks_light_end_runs_in_the_air():
 
 def test_general_sweep_equals_cold_solves_and_ignores_threads():
     t = tp.paper_vehicle("I")
-    ks = np.geomspace(400.0, 8000.0, 150)  # more than one warm-start line of 128
+    # more than one warm-start line: the second starts at row 1, column 212
+    ks = np.geomspace(400.0, 8000.0, 300)
+    assert 300 < _core.BATCH_GENERAL_LINE < 600
     cgs = np.array([-0.3, 0.25])
     res = tp.sweep(t, k=ks[None, :], n=0.9, cg_offset=cgs[:, None], model="general", threads=2)
     one = tp.sweep(t, k=ks[None, :], n=0.9, cg_offset=cgs[:, None], model="general", threads=1)
-    assert res.shape == (2, 150) and np.all(res.status == 0)
+    assert res.shape == (2, 300) and np.all(res.status == 0)
     for name in ("mmp", "sinkage", "pitch_deg", "idler_tension", "wheel_sinkage", "wheel_load"):
         np.testing.assert_array_equal(getattr(res, name), getattr(one, name))
-    assert res.wheel_sinkage.shape == (2, 150, 7)
-    for i, j in [(0, 0), (0, 129), (1, 77), (1, 149)]:
+    assert res.wheel_sinkage.shape == (2, 300, 7)
+    for i, j in [(0, 0), (0, 299), (1, 0), (1, 211), (1, 212), (1, 299)]:
         cold = tp.solve(t.replace(cg_offset=float(cgs[i])), tp.Terrain(k=float(ks[j]), n=0.9), model="general")
         assert res.mmp[i, j] == pytest.approx(cold.mmp, rel=1e-12)
         np.testing.assert_allclose(res.wheel_sinkage[i, j], cold.wheel_sinkage, rtol=1e-12)

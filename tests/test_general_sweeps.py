@@ -10,6 +10,7 @@ import pytest
 import zarr  # noqa: F401  (in the test extra: a missing zarr fails, it does not skip)
 
 import trackpressure as tp
+from trackpressure import _core
 from trackpressure import dask as tpd
 
 xr = pytest.importorskip("xarray")  # the [test] extra installs it: never skipped in CI
@@ -61,22 +62,20 @@ def test_general_sweep_to_pandas_has_a_column_per_wheel(grid):
 def test_general_sweep_honours_progress_chunks_and_outputs(grid):
     calls = []
     res = _grid(progress=lambda done, total: calls.append((done, total)), chunk_size=1)
-    # chunks of one warm-start line (128 points): the 120 points in one call
+    # chunks of one warm-start line (a general sweep's: 512 points): the 120 points in one call
+    line = _core.BATCH_GENERAL_LINE
     assert calls == [(grid.size, grid.size)]
     np.testing.assert_array_equal(res.wheel_sinkage, grid.wheel_sinkage)
-    flat = tp.sweep(T, k=np.geomspace(400.0, 8000.0, 300), n=0.9, cg_offset=0.1, model="general")
-    calls.clear()
-    chunked = tp.sweep(
-        T,
-        k=np.geomspace(400.0, 8000.0, 300),
-        n=0.9,
-        cg_offset=0.1,
-        model="general",
-        chunk_size=128,
-        progress=lambda d, t: calls.append(d),
-    )
-    assert calls == [128, 256, 300]
-    np.testing.assert_array_equal(chunked.mmp, flat.mmp)  # lines do not depend on chunking
+    ks = np.geomspace(400.0, 8000.0, 2 * line + 76)
+    flat = tp.sweep(T, k=ks, n=0.9, cg_offset=0.1, model="general")
+    # (a chunk of a periodic grid's line is rounded up to a whole general line)
+    for size in (line, _core.BATCH_LINE):
+        calls.clear()
+        chunked = tp.sweep(
+            T, k=ks, n=0.9, cg_offset=0.1, model="general", chunk_size=size, progress=lambda d, t: calls.append(d)
+        )
+        assert calls == [line, 2 * line, ks.size]
+        np.testing.assert_array_equal(chunked.mmp, flat.mmp)  # lines do not depend on chunking
     some = _grid(outputs=("mmp", "wheel_load"))
     assert some.outputs == ("mmp", "wheel_load") and some.wheel_load.shape == grid.wheel_load.shape
     np.testing.assert_array_equal(some.wheel_load, grid.wheel_load)
@@ -97,7 +96,7 @@ def test_general_sweep_streams_to_zarr_and_resumes(tmp_path, grid):
     np.testing.assert_array_equal(ds.wheel_sinkage.values, grid.wheel_sinkage)
     # interrupted after the first chunk: the same call computes only the rest
     path2 = tmp_path / "h.zarr"
-    kw2 = dict(kw, out=path2, k=np.geomspace(400.0, 8000.0, 300), cg_offset=0.1)
+    kw2 = dict(kw, out=path2, k=np.geomspace(400.0, 8000.0, 2 * _core.BATCH_GENERAL_LINE + 76), cg_offset=0.1)
     full = tp.sweep(T, **kw2)
 
     class Stop(Exception):

@@ -16,6 +16,7 @@ __all__ = [
     "ACCEPT_RESIDUAL",
     "BATCH_LINE",
     "BATCH_NEIGHBOUR_LINE",
+    "BATCH_GENERAL_LINE",
     "ConvergenceError",
     "CoreTrack",
     "OUTSIDE_REASONS",
@@ -49,6 +50,7 @@ ACCEPT_RESIDUAL: float
 __version__: str
 BATCH_LINE: int
 BATCH_NEIGHBOUR_LINE: int
+BATCH_GENERAL_LINE: int
 OUTPUT_COLUMNS: list[str]
 SENS_OUTPUTS: list[str]
 OUTSIDE_REASONS: list[str]

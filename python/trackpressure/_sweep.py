@@ -375,7 +375,7 @@ def sweep(
     # a Morton order over the inputs so that warm starts follow neighbours, in the core's
     # longer lines of such points (chunks of whole lines: the results do not depend on them)
     ordered_by = unstructured_inputs(arrays, inner) if model == "periodic" else []
-    line = _core.BATCH_NEIGHBOUR_LINE if ordered_by else None
+    line = _core.BATCH_NEIGHBOUR_LINE if ordered_by else ENGINES[model].line
     # (unstructured: 64k points a call, ~0.2 s: 32 lines of 512 for the threads to share)
     chunk = whole_lines(chunk_size, 64 * 1024 if ordered_by else 16 * 1024, "chunk_size", line)
 

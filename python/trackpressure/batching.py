@@ -74,6 +74,8 @@ class Engine:
         self.sens_outputs: tuple[str, ...] = tuple(
             _core.SENS_OUTPUTS if model == "periodic" else _core.GENERAL_SENS_OUTPUTS
         )
+        #: the points of the core's warm-start lines of a grid (chunks are whole lines)
+        self.line: int = _core.BATCH_LINE if model == "periodic" else _core.BATCH_GENERAL_LINE
 
     def kept(self, outputs: Any) -> tuple[str, ...]:
         """The outputs a sweep keeps: all, or the named ones (each once, in the order given)."""
@@ -408,8 +410,8 @@ def broadcast_shape(arrays: dict[str, np.ndarray]) -> tuple[int, ...]:
 def whole_lines(value: Any, default: int, name: str, line: int | None = None) -> int:
     """Points per call into the core, rounded up to whole warm-start lines (so that the
     results do not depend on it): lines of ``line`` points (default the core's lines of a
-    grid; an unstructured sweep's are ``_core.BATCH_NEIGHBOUR_LINE``, whole lines of a
-    grid's too)."""
+    periodic grid; an unstructured sweep's are ``_core.BATCH_NEIGHBOUR_LINE``, a general
+    sweep's ``_core.BATCH_GENERAL_LINE``, each whole lines of a periodic grid's too)."""
     c = default if value is None else value
     if isinstance(c, bool) or not isinstance(c, int) or c < 1:
         raise invalid(name, value, "an integer >= 1")

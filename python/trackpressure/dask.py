@@ -28,8 +28,8 @@ DEFAULT_CHUNK_POINTS = 128 * 1024
 MAX_ROUNDS = 3
 
 
-def _chunk_points(chunk_points: int | None) -> int:
-    return whole_lines(chunk_points, DEFAULT_CHUNK_POINTS, "chunk_points")
+def _chunk_points(chunk_points: int | None, model: str) -> int:
+    return whole_lines(chunk_points, DEFAULT_CHUNK_POINTS, "chunk_points", ENGINES[model].line)
 
 
 def _solve_chunk(
@@ -105,7 +105,7 @@ def sweep(
     )
     arrays, shape, kept, wheels = p.arrays, p.shape, p.kept, p.wheels
     total = int(np.prod(shape, dtype=np.int64))
-    chunk = _chunk_points(chunk_points)
+    chunk = _chunk_points(chunk_points, model)
     base = track._core_dict()
     # one scatter per array (a scattered dict would use its keys, "k", "n", as the data keys
     # and collide with a previous call's); unique keys, as a content hash could collide too
@@ -198,7 +198,7 @@ def sweep_lazy(
     arrays, shape, kept, wheels, engine = p.arrays, p.shape, p.kept, p.wheels, p.engine
     if not shape:
         raise ValueError("the lazy sweep needs at least one array input")
-    chunk = _chunk_points(chunk_points)
+    chunk = _chunk_points(chunk_points, model)
     row = int(np.prod(shape[1:], dtype=np.int64))
     rows_per_block = max(1, chunk // max(row, 1))
     base = track._core_dict()

@@ -210,7 +210,9 @@ def stream_sweep(
     threads = check_threads(threads)
     arrays, shape, kept, engine, wheels = p.arrays, p.shape, p.kept, p.engine, p.wheels
     total = math.prod(shape)
-    chunk = whole_lines(chunk_size if chunk_size is not None else DEFAULT_CHUNK, DEFAULT_CHUNK, "chunk_size")
+    chunk = whole_lines(
+        chunk_size if chunk_size is not None else DEFAULT_CHUNK, DEFAULT_CHUNK, "chunk_size", engine.line
+    )
     base = track._core_dict()
     fingerprint = _fingerprint(base, arrays, geometry, kept, chunk, model, wrap_tension, memory)
     path = os.fspath(out)

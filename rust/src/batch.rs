@@ -21,6 +21,12 @@ pub const LINE: usize = 128;
 /// predicts (the first points of a line cost 4.3–5.5 iterations against 3.4 after).
 pub const NEIGHBOUR_LINE: usize = 4 * LINE;
 
+/// The line of a general sweep: longer, since each line's first point is a cold solve (~10
+/// Newton iterations of ~0.1·10⁶ instructions each) and its next ones extrapolate from a
+/// short history (the fits need 12–28 solutions); on 24 cg_offset × 1000 k (vehicle I) 8.7 %
+/// fewer instructions than lines of [`LINE`].
+pub const GENERAL_LINE: usize = 4 * LINE;
+
 /// Per-point status of a batch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u8)]

@@ -1,12 +1,12 @@
 //! Sweeps of the general model (docs/model.md §11.6): points in fixed lines of
-//! [`LINE`], each started from its line's previous solution (a secant prediction and the
+//! [`GENERAL_LINE`], each started from its line's previous solution (a secant prediction and the
 //! previous point's factorized Jacobian, chord steps), cold where that fails; lines in
 //! parallel. Lines do not depend on threads or chunking, so neither do the results.
 
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
-use crate::batch::{BatchInput, PointResult, LINE};
+use crate::batch::{BatchInput, PointResult, GENERAL_LINE};
 use crate::error::Result;
 use crate::general::{
     rescale_sinkages, settle, sinkage_scale, solve_general, GeneralOutputs, GeneralProblem,
@@ -406,11 +406,11 @@ pub fn solve_general_batch_with(
         }
         Box::new(m)
     };
-    let lines: Vec<usize> = (0..len).step_by(LINE).collect();
+    let lines: Vec<usize> = (0..len).step_by(GENERAL_LINE).collect();
     let per_line: Vec<Vec<PointResult<GeneralOutputs>>> = lines
         .par_iter()
         .map(|&lo| {
-            let hi = (lo + LINE).min(len);
+            let hi = (lo + GENERAL_LINE).min(len);
             let mut warm: Vec<Option<Warm>> = vec![None; passes];
             let mut known = None;
             (lo..hi)

@@ -5,7 +5,7 @@
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use rayon::prelude::*;
-use trackpressure_core::batch::{LINE, NEIGHBOUR_LINE};
+use trackpressure_core::batch::{GENERAL_LINE, LINE, NEIGHBOUR_LINE};
 use trackpressure_core::error::Error;
 use trackpressure_core::outputs::COLUMN_NAMES;
 use trackpressure_core::presets;
@@ -143,6 +143,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
     m.add("BATCH_LINE", LINE)?;
     m.add("BATCH_NEIGHBOUR_LINE", NEIGHBOUR_LINE)?;
+    m.add("BATCH_GENERAL_LINE", GENERAL_LINE)?;
     m.add("ACCEPT_RESIDUAL", trackpressure_core::solve::ACCEPT)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("OUTPUT_COLUMNS", COLUMN_NAMES.to_vec())?;
