@@ -578,6 +578,8 @@ struct Terms {
     t_spr: f64,
     gain: f64,
     scale: f64,
+    /// Whether `scale` is this state's own (computed here, not kept from a run's start).
+    own: bool,
 }
 
 /// One evaluation: its elements and the residuals they make. A Newton run's state: the

@@ -786,6 +786,7 @@ impl<'a> GeneralProblem<'a> {
             t_spr,
             gain,
             scale,
+            own: length_scale.is_none(),
         }
     }
 
@@ -811,6 +812,9 @@ impl<'a> GeneralProblem<'a> {
     /// The evaluation with its own length scale (one evaluated at a fixed scale, as Newton
     /// does, differs from the fresh evaluation only in the length residual's divisor).
     pub(super) fn own_scale(&self, ev: &mut Evaluation) {
+        if ev.terms.own {
+            return;
+        }
         let nw = self.wheels();
         let (tm, e) = (&mut ev.terms, &ev.parts.ends);
         let scale = self.length_scale_at(
@@ -824,6 +828,7 @@ impl<'a> GeneralProblem<'a> {
         let last = tm.f.len() - 1;
         tm.f[last] = (tm.gain - e.take_up) / scale;
         tm.scale = scale;
+        tm.own = true;
     }
 
     /// The evaluation of the elements (`length_scale` None: computed).
