@@ -12,8 +12,8 @@ import pytest
 from scipy.integrate import quad, solve_ivp
 
 import trackpressure as tp
-from trackpressure import _core
 from checks import length_gain_of_profile
+from trackpressure import _core
 
 # (vehicle, cg_offset as a fraction of L, k, n, rigid suspension, other changes)
 CASES = [
