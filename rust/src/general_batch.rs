@@ -31,10 +31,11 @@ const EXTRAPOLATION_DEGREE: usize = 5;
 /// coarser line favours the lower degrees.
 const FITS: [(usize, usize); 3] = [(5, 12), (6, 20), (7, 28)];
 
-/// How often a line compares its rules: every eighth point (the comparison costs three
-/// extrapolations; on 12 cg_offset × 1000 k, vehicle I, comparing at every point took 6.4 %
-/// more instructions and 0.8 % more Newton iterations, every 16th point 19 % more
-/// iterations: the rules are compared first only at the 16th point of a line).
+/// How often a line compares its rules: every eighth point, the chosen one alone in between
+/// (a comparison costs three extrapolations). On 12 cg_offset × 1000 k (vehicle I),
+/// comparing at every point took 6.4 % more instructions and 0.8 % more Newton iterations;
+/// every 16th point, 19 % more iterations (a line then keeps the first fit for its first 16
+/// points).
 const RECHOOSE: usize = 8;
 
 /// The longest history a line keeps: what its widest rule reads.

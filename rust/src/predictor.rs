@@ -29,16 +29,6 @@ pub fn exact_extrapolation(d: usize) -> Option<&'static [f64]> {
         .then(|| rules()[d - 1].as_slice())
 }
 
-/// The weights (oldest first) of the least-squares rule of degree `d` through the last `w`
-/// equally spaced solutions, for the next one, where it is one of the periodic sweeps'
-/// fits ([`Predictor`]); None otherwise. Shared with the general model's sweeps.
-pub fn fit_extrapolation(d: usize, w: usize) -> Option<&'static [f64]> {
-    Predictor::FITS
-        .iter()
-        .position(|&f| f == (d, w))
-        .map(|i| rules()[Predictor::MAX_DEGREE + i].as_slice())
-}
-
 /// Extrapolation rules: weights on the last m solutions (oldest first) for the next one.
 fn rules() -> &'static [Vec<f64>] {
     static RULES: std::sync::OnceLock<Vec<Vec<f64>>> = std::sync::OnceLock::new();
@@ -55,9 +45,9 @@ fn rules() -> &'static [Vec<f64>] {
 
 /// Weights c_i (i = 0..w, oldest first) such that Σ c_i y_i is the value at the next
 /// equally spaced point of the least-squares polynomial of degree d through w points
-/// (w = d + 1: the interpolating one). Shared with the general model's sweeps. Built from the points' orthogonal polynomials by
-/// the Stieltjes recurrence, which keeps the weights accurate to round-off (the normal
-/// equations would lose ~10 digits here).
+/// (w = d + 1: the interpolating one); the general model's sweeps take their fits' from it.
+/// Built from the points' orthogonal polynomials by the Stieltjes recurrence, which keeps
+/// the weights accurate to round-off (the normal equations would lose ~10 digits here).
 pub fn least_squares_extrapolation(d: usize, w: usize) -> Vec<f64> {
     assert!(w > d);
     let half = 0.5 * (w as f64 - 1.0);
