@@ -218,24 +218,28 @@ ENGINES = {model: Engine(model) for model in ("periodic", "general")}
 def as_array(name: str, v: Any) -> np.ndarray:
     """A sweep input as an aligned float64 array: real numbers only (no strings, booleans or
     complex numbers converted behind the user's back)."""
-    bad = ValueError(f"{name} = {v!r} is invalid: must be a real number or an array of real numbers")
+
+    def bad() -> ValueError:
+        # (made only when raised: the repr of a large array costs more than the check)
+        return ValueError(f"{name} = {v!r} is invalid: must be a real number or an array of real numbers")
+
     if isinstance(v, (str, bytes, bool)):
-        raise bad
+        raise bad()
     try:
         a = np.asarray(v)
     except (TypeError, ValueError, OverflowError):
-        raise bad from None
+        raise bad() from None
     if a.dtype.kind not in "iuf":
         if a.dtype.kind == "O":
             try:
                 return as_array(name, np.array([_real(name, x) for x in a.ravel()]).reshape(a.shape))
             except ValueError:
-                raise bad from None
-        raise bad
+                raise bad() from None
+        raise bad()
     try:
         return np.require(a.astype(np.float64, copy=False), np.float64, ["C", "A"])
     except OverflowError:
-        raise bad from None
+        raise bad() from None
 
 
 def _real(name: str, x: Any) -> float:
