@@ -33,6 +33,22 @@ CASES = [
         False,
         {"weight": 42.27, "track_width": 0.527, "initial_tension": 31.37, "suspension_stiffness": 261.8},
     ),
+    # the light end lifted so far that road wheel 5, in the air, has left the track (its
+    # spring force would pass zero near a CG of 1.421 m; here 1.45 m)
+    (
+        "I",
+        1.45 / 4.5,
+        5083.6,
+        0.449,
+        False,
+        {
+            "weight": 355.49,
+            "track_width": 0.8381,
+            "initial_tension": 55.78,
+            "suspension_stiffness": 2314.9,
+            "wheel_stiffness": [500.36, 257.95, 221.43, 205.94, 538.12, 348.82, 563.72],
+        },
+    ),
 ]
 
 
@@ -63,8 +79,12 @@ def _junctions(t: tp.TrackSystem, res: tp.GeneralResult):
         pr = math.radians(res.span_right_angle_deg[j])
         xl = res.wheel_positions[j] + r * math.sin(pl)
         xr = res.wheel_positions[j + 1] - r * math.sin(pr)
-        zl = res.wheel_sinkage[j] - r * (1 - math.cos(pl))
-        zr = res.wheel_sinkage[j + 1] - r * (1 - math.cos(pr))
+        # (a wheel off the track: the span meets the virtual wheel tangent to the track
+        # beneath it, lower by its clearance)
+        sl = res.wheel_sinkage[j] + res.wheel_clearance[j] / math.cos(pl)
+        sr = res.wheel_sinkage[j + 1] + res.wheel_clearance[j + 1] / math.cos(pr)
+        zl = sl - r * (1 - math.cos(pl))
+        zr = sr - r * (1 - math.cos(pr))
         out.append((xl, zl, -math.tan(pl), xr, zr, math.tan(pr), res.span_horizontal_tension[j]))
     return out
 
@@ -98,28 +118,23 @@ def test_every_span_satisfies_the_shape_ode(solved):
             return [y[1], k * max(y[0], 0.0) ** n / h]
 
         if res.span_regime[j] == "surface":
-            # each curved part comes down to the surface with zero slope (C = 0): shoot
-            # from either junction to where the slope vanishes; the flat part fills the gap
-            def flat_start(x_from, x_to, z0, dz0, h=h):
-                level = lambda _x, y: y[1]  # noqa: E731
-                ground = lambda _x, y: y[0]  # noqa: E731
-                level.terminal = ground.terminal = True
-                s = solve_ivp(
-                    lambda x, y: rhs(x, y, h),
-                    (x_from, x_to),
-                    [z0, dz0],
-                    rtol=1e-12,
-                    atol=1e-18,
-                    events=[level, ground],
-                )
-                assert s.status == 1, "the curve must come down to the surface before the other junction"
-                assert s.y[0, -1] < 1e-6 * z0 and abs(s.y[1, -1]) < 1e-4 * abs(dz0)
-                return s.t[-1]
+            # each curved part comes down to the surface with zero slope (n < 1): H z'' =
+            # k z^n times z', integrated from that touchdown (z = z' = 0), is the first
+            # integral H z'^2 / 2 = k z^(n+1) / (n+1), which each junction's slope must
+            # satisfy; the part's length is the integral of dz / |z'| from the surface up
+            # to its junction (by quadrature; shooting the ODE to its touchdown misplaces
+            # it by ~1e-4 of the gap for n ~ 0.45, where the curve meets the surface as
+            # (x - x0)^(2 / (1 - n)) and the right-hand side is not Lipschitz), and the
+            # flat part fills the gap between
+            a = 2 * k / (h * (n + 1))
+            for z_end, d in ((zl, dl), (zr, dr)):
+                assert abs(d) == pytest.approx(math.sqrt(a * z_end ** (n + 1)), rel=1e-9), j
 
-            x0 = flat_start(xl, xr, zl, dl)
-            x1 = flat_start(xr, xl, zr, dr)
+            def extent(z0, a=a):
+                return quad(lambda u: (a * u ** (n + 1)) ** -0.5, 0, z0, epsabs=0, epsrel=1e-12, limit=200)[0]
+
             gap = res.wheel_positions[j + 1] - res.wheel_positions[j]
-            assert x1 - x0 == pytest.approx(res.span_flat_length[j], abs=1e-5 * gap)
+            assert (xr - extent(zr)) - (xl + extent(zl)) == pytest.approx(res.span_flat_length[j], abs=1e-9 * gap)
             continue
         sol = solve_ivp(rhs, (xl, xr), [zl, dl], rtol=1e-12, atol=1e-16, method="DOP853")
         z_end, dz_end = sol.y[0, -1], sol.y[1, -1]
@@ -156,7 +171,7 @@ def test_wheel_loads_are_the_pressure_under_them_and_the_pulls(solved):
         assert push == pytest.approx(res.wrap_tension_jump[i], rel=1e-7, abs=1e-9 * res.idler_tension), i
     # the spring forces: F_i - F_i^0 = k_i da_i with the hard-ground forces linear in the
     # station, the terrain carrying the weight under the CG (docs/model.md §11.2)
-    stiff = np.full(nw, t.suspension_stiffness / nw)
+    stiff = np.full(nw, t.suspension_stiffness / nw) if t.wheel_stiffness is None else np.asarray(t.wheel_stiffness)
     if np.all(np.isfinite(stiff)):
         x = res.wheel_positions
         x_g = t.road_wheel_span / 2 - t.cg_offset
@@ -477,3 +492,20 @@ def test_spans_just_off_the_surface_are_reached():
     t = tp.paper_vehicle("II")
     offsets = np.linspace(0.03, 0.12, 7) * t.road_wheel_span
     _solved_along_cg(t, tp.Terrain(k=8000.0, n=0.8), np.concatenate([-offsets, offsets]), rel=5e-5)
+
+
+def test_a_sweep_along_the_cg_through_a_wheel_leaving_the_track_equals_cold_solves():
+    """Road wheel 5 of the last CASES design leaves the track near a CG of 1.421 m: a sweep
+    along the CG (each point from the last) gives the cold solves' answers on both sides."""
+    name, _, k, n, rigid, changes = CASES[-1]
+    t = _track(name, 0.0, rigid, changes)
+    terrain = tp.Terrain(k=k, n=n)
+    cgs = np.array([1.40, 1.41, 1.42, 1.425, 1.43, 1.45])
+    sw = tp.sweep(t, k=k, n=n, cg_offset=cgs, model="general")
+    assert np.all(sw.status == 0)
+    np.testing.assert_array_equal(sw.wheel_on_track[:, 4], cgs < 1.421)
+    for i, cg in enumerate(cgs):
+        cold = tp.solve(t.replace(cg_offset=float(cg)), terrain, model="general")
+        np.testing.assert_array_equal(sw.wheel_on_track[i] == 1, cold.wheel_on_track)
+        np.testing.assert_allclose(sw.wheel_sinkage[i], cold.wheel_sinkage, rtol=1e-9, atol=1e-12)
+        assert sw.mmp[i] == pytest.approx(cold.mmp, rel=1e-9)

@@ -9,8 +9,8 @@ use rayon::prelude::*;
 use crate::batch::{BatchInput, PointResult, GENERAL_LINE};
 use crate::error::Result;
 use crate::general::{
-    rescale_sinkages, settle, sinkage_scale, solve_general, GeneralOutputs, GeneralProblem,
-    GeneralSolution, Layout, Memory, Regime, SpanMode,
+    leave_guess, rescale_sinkages, settle, sinkage_scale, solve_general, GeneralOutputs,
+    GeneralProblem, GeneralSolution, Layout, Memory, Regime, SpanMode,
 };
 use crate::general_sensitivity::{parameter_names, point_sensitivity, GENERAL_SENS_OUTPUTS};
 use crate::linalg::JacobianInverse;
@@ -113,6 +113,9 @@ struct Warm {
     s_ref: f64,
     /// The design `y` solves ([`design_of`]).
     design: Vec<f64>,
+    /// Where a wheel on the track is nearly unloaded in `y`: the wheels off the track with
+    /// it off too ([`leave_guess`]), the start past where its load passes zero.
+    leaving: Option<Vec<bool>>,
 }
 
 /// The largest step between a line's consecutive designs ([`distance`]) that the next point
@@ -167,6 +170,7 @@ impl Warm {
             wheels,
             s_ref,
             design,
+            leaving: leave_guess(&sol.state),
         }
     }
 }
@@ -327,6 +331,7 @@ fn solve_warm_any(
                 wheels,
                 s_ref: w.s_ref,
                 design,
+                leaving: leave_guess(&sol.state),
             };
             return Ok((sol, next));
         }
@@ -334,14 +339,28 @@ fn solve_warm_any(
         // cross), from the start just past it
         let mut last = w.y.clone();
         p.rescale_sinkage(&mut last, w.s_ref);
-        let again = p.run(last, w.modes.clone(), 30).or_else(|e| {
-            match p.lift_guess(&guess, &w.modes, crate::general::LIFT_NEAR) {
-                Some((yl, ml)) => p.run(yl, ml, 30),
+        let again = p
+            .run(last.clone(), w.modes.clone(), 30)
+            .map(|out| (out, None))
+            .or_else(
+                |e| match p.lift_guess(&guess, &w.modes, crate::general::LIFT_NEAR) {
+                    Some((yl, ml)) => p.run(yl, ml, 30).map(|out| (out, None)),
+                    None => Err(e),
+                },
+            )
+            .or_else(|e| match &w.leaving {
+                // a wheel nearly unloaded at the last point: from it with the wheel off
+                Some(off) => match GeneralProblem::of_valid(t, layout.clone(), terrain) {
+                    Ok(q) => {
+                        let q = q.with_off(off);
+                        q.run(last, w.modes.clone(), 30).map(|out| (out, Some(q)))
+                    }
+                    Err(_) => Err(e),
+                },
                 None => Err(e),
-            }
-        });
-        if let Ok((y, st, it, modes)) = again {
-            let sol = p.finish(st, y, modes, it, 0);
+            });
+        if let Ok(((y, st, it, modes), q)) = again {
+            let sol = q.as_ref().unwrap_or(&p).finish(st, y, modes, it, 0);
             let next = Warm::fresh(&sol, wheels, s_ref, design);
             return Ok((sol, next));
         }

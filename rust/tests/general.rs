@@ -334,7 +334,11 @@ fn random_designs_are_solutions_evaluated_afresh() {
             continue;
         };
         solved += 1;
-        let p = GeneralProblem::new(&t, layout.clone(), terrain).unwrap();
+        // (in the problem with the solution's wheels off the track off it)
+        let off: Vec<bool> = sol.state.on_track.iter().map(|&o| !o).collect();
+        let p = GeneralProblem::new(&t, layout.clone(), terrain)
+            .unwrap()
+            .with_off(&off);
         let again = p.evaluate(&sol.unknowns, &sol.modes, None).unwrap();
         assert!(
             again.residual() <= ACCEPT,
@@ -391,7 +395,10 @@ fn solves_from_a_nearby_solution_are_solutions_evaluated_afresh() {
         let Ok(sol) = solve_general_near(&t, &layout, terrain, &near) else {
             continue;
         };
-        let p = GeneralProblem::new(&t, layout.clone(), terrain).unwrap();
+        let off: Vec<bool> = sol.state.on_track.iter().map(|&o| !o).collect();
+        let p = GeneralProblem::new(&t, layout.clone(), terrain)
+            .unwrap()
+            .with_off(&off);
         let again = p.evaluate(&sol.unknowns, &sol.modes, None).unwrap();
         assert!(again.residual() <= ACCEPT, "{name}: {}", again.residual());
         assert!(again.load.iter().all(|&f| f >= 0.0), "{:?}", again.load);
@@ -408,4 +415,91 @@ fn solves_from_a_nearby_solution_are_solutions_evaluated_afresh() {
     }
     assert!(checked >= 50, "{checked} checked");
     assert!(lifted >= 3, "{lifted} lifted");
+}
+
+/// A design whose light end lifts so far that an inner wheel in the air loses its load:
+/// vehicle I, lighter and narrower, with soft and unequal springs, on a stiff terrain of
+/// n 0.449, its CG 1.42–1.5 m forward. Near 1.421 m road wheel 5's spring force passes
+/// zero; over a wheel in the air the track's bend there vanishes, and a run with the wheel
+/// on the track cannot cross it: beyond it the wheel leaves the track (load 0, clear of
+/// it). Each cold solve, and each point of a sweep along the CG starting from the last,
+/// is a solution when its equations are evaluated afresh, carries the weight, and the
+/// branch is continuous across the switch.
+#[test]
+fn an_inner_wheel_in_the_air_unloaded_leaves_the_track() {
+    use trackpressure_core::batch::{BatchInput, Field, PointResult};
+    use trackpressure_core::general_batch::solve_general_batch;
+    let mut t = paper_vehicle("I").unwrap();
+    t.weight = 355.49;
+    t.track_width = 0.8381;
+    t.initial_tension = 55.78;
+    t.suspension_stiffness = 2314.9;
+    t.wheel_stiffness = Some(vec![500.36, 257.95, 221.43, 205.94, 538.12, 348.82, 563.72]);
+    let terrain = Terrain {
+        k: 5083.6,
+        n: 0.449,
+    };
+    let cgs: Vec<f64> = (0..17).map(|i| 1.42 + 0.005 * i as f64).collect();
+    let mut sinkages = Vec::new();
+    for &cg in &cgs {
+        let mut tc = t.clone();
+        tc.cg_offset = cg;
+        let layout = Layout::of(&tc).unwrap();
+        let sol = solve_general(&tc, &layout, terrain).unwrap_or_else(|e| panic!("cg {cg}: {e}"));
+        let st = &sol.state;
+        let off: Vec<bool> = st.on_track.iter().map(|&o| !o).collect();
+        assert_eq!(
+            off[4],
+            cg > 1.421,
+            "cg {cg}: on the track {:?}",
+            st.on_track
+        );
+        assert!(off.iter().enumerate().all(|(i, &o)| !o || i == 4));
+        let p = GeneralProblem::new(&tc, layout.clone(), terrain)
+            .unwrap()
+            .with_off(&off);
+        let again = p.evaluate(&sol.unknowns, &sol.modes, None).unwrap();
+        assert!(again.residual() <= ACCEPT, "cg {cg}: {}", again.residual());
+        assert!(rel(again.reaction, 0.5 * tc.weight) < 1e-9);
+        assert!(st.load.iter().all(|&f| f >= 0.0), "cg {cg}: {:?}", st.load);
+        if off[4] {
+            assert_eq!(st.load[4], 0.0);
+            assert!(st.clearance[4] > 0.0, "cg {cg}: {}", st.clearance[4]);
+        }
+        sinkages.push(st.wheel_sinkage.clone());
+    }
+    // continuous: no step across the switch larger than twice the largest step beside it
+    let step = |i: usize| {
+        sinkages[i]
+            .iter()
+            .zip(&sinkages[i + 1])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+    };
+    let (across, beside) = (step(0), (1..4).map(step).fold(0.0, f64::max));
+    assert!(across <= 2.0 * beside, "{across} across, {beside} beside");
+    // a sweep along the CG, each point from the last: the cold solves' answers
+    let input = BatchInput {
+        base: &t,
+        overrides: vec![(Field::CgOffset, &cgs)],
+        k: &[terrain.k],
+        n: &[terrain.n],
+        geometry: Geometry::Exact,
+        sensitivities: false,
+        neighbours: false,
+        index: None,
+    };
+    let out = solve_general_batch(&input, false).unwrap();
+    for (i, r) in out.iter().enumerate() {
+        let PointResult::Ok(o, _) = r else {
+            panic!("cg {}: failed", cgs[i]);
+        };
+        for (a, b) in o.wheel_sinkage.iter().zip(&sinkages[i]) {
+            assert!(
+                (a - b).abs() <= 1e-9 * t.road_wheel_radius,
+                "cg {}: {a} vs {b}",
+                cgs[i]
+            );
+        }
+    }
 }

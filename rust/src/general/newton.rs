@@ -764,6 +764,7 @@ fn by_tension(
     let mut step = 0.25 * (1.0 - first);
     let mut prev: Option<(f64, DVector<f64>)> = None;
     let mut off: Vec<bool> = sol.state.on_track.iter().map(|&o| !o).collect();
+    let mut leaving = leave_guess(&sol.state);
     let (mut y, mut modes) = (sol.unknowns, sol.modes);
     let mut steps = 0;
     while share < 1.0 {
@@ -790,11 +791,27 @@ fn by_tension(
                     .or_else(|e| match &prev {
                         Some(_) => p.run(y.clone(), modes.clone(), 30),
                         None => Err(e),
+                    })
+                    .map(|out| (out, None))
+                    .or_else(|e| match &leaving {
+                        // a wheel nearly unloaded at the last share: from it with the
+                        // wheel off the track (as the layout's continuation does)
+                        Some(off_next) => {
+                            let q = GeneralProblem::new(&t, layout.clone(), terrain)
+                                .map_err(|_| e)?
+                                .with_off(off_next);
+                            q.run(y.clone(), modes.clone(), 30)
+                                .map(|out| (out, Some(q)))
+                        }
+                        None => Err(e),
                     });
                 match run {
-                    Ok((yn, st, it, m)) => {
+                    Ok(((yn, st, it, m), q)) => {
                         iterations += it;
-                        let sol = p.finish(st, yn, m, iterations, steps + 1);
+                        let sol = q
+                            .as_ref()
+                            .unwrap_or(&p)
+                            .finish(st, yn, m, iterations, steps + 1);
                         match settle(&t, layout, terrain, sol) {
                             Ok(sol) => Some(sol),
                             Err(e) => {
@@ -822,6 +839,7 @@ fn by_tension(
                     prev = None;
                 }
                 off = sol.state.on_track.iter().map(|&o| !o).collect();
+                leaving = leave_guess(&sol.state);
                 (y, modes) = (sol.unknowns, sol.modes);
                 share = next;
                 step = (step * 1.5).min(0.25);
@@ -923,6 +941,27 @@ fn settled_or_not(
     let spent = sol.iterations;
     settle(track, layout, terrain, sol)
         .map_err(|e| e.progress().map_or(spent, |(it, _)| it.max(spent)))
+}
+
+/// The share of the mean wheel load below which the lightest wheel on the track is tried
+/// off it where a run on it fails ([`leave_guess`]).
+const LEAVE_NEAR: f64 = 0.05;
+
+/// The wheels off the track in `st` and its lightest wheel on the track too, where that
+/// one's load is below [`LEAVE_NEAR`] of the wheels' mean: the start of a run past where
+/// its load passes zero (over a wheel in the air the track's bend vanishes there, and a
+/// run with the wheel on the track cannot cross it). None where no wheel is that light.
+pub(crate) fn leave_guess(st: &GeneralState) -> Option<Vec<bool>> {
+    let nw = st.on_track.len();
+    let mean = st.load.iter().sum::<f64>() / nw as f64;
+    let lightest = (0..nw)
+        .filter(|&i| st.on_track[i])
+        .min_by(|&a, &b| st.load[a].total_cmp(&st.load[b]))?;
+    (st.load[lightest] < LEAVE_NEAR * mean).then(|| {
+        let mut off: Vec<bool> = st.on_track.iter().map(|&o| !o).collect();
+        off[lightest] = true;
+        off
+    })
 }
 
 /// The load (kN) below which a wheel on the track leaves it, and the clearance (m) below
@@ -1155,13 +1194,30 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
                 } else {
                     p.run(y_start.clone(), modes_start.clone(), 40)
                 }
+            })
+            .or_else(|e| {
+                // a wheel nearly unloaded at the last layout: its load may pass zero in this
+                // step, where the run on the track cannot follow (a wheel in the air, the
+                // track's bend over it vanishing): from the last solution with it off
+                let leaving = reached.as_ref().and_then(leave_guess);
+                let problem = |off: Vec<bool>| {
+                    GeneralProblem::new(track, layout.blend(&start, next), terrain)
+                        .ok()
+                        .map(|q| q.with_off(&off))
+                };
+                match leaving.and_then(problem) {
+                    Some(q) => q.run(y.clone(), modes.clone(), 30),
+                    None => Err(e),
+                }
             });
         // a wheel leaving or rejoining the track at this layout: settled here, near where
         // its load or clearance passes zero (from far past it the switched run may not
         // converge)
         let attempt = attempt.and_then(|(yn, st, it, run_modes)| {
             if !needs_switch(track, &st) {
-                return Ok((yn, st, it, run_modes, false));
+                // (switched where a wheel left the track by the run above)
+                let switched = st.on_track.iter().zip(&off).any(|(&on, &o)| on == o);
+                return Ok((yn, st, it, run_modes, switched));
             }
             let sol = p.finish(st, yn, run_modes, it, 0);
             match settle(track, &layout.blend(&start, next), terrain, sol) {
