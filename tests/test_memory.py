@@ -469,3 +469,18 @@ def test_the_solve_command_takes_the_memory(capsys):
     assert "k0, Au are missing" in capsys.readouterr().err
     assert main(["solve", "I", "--terrain", "sandy-loam", "--travel", "idler-first"]) == 2
     assert "--model general" in capsys.readouterr().err
+
+
+def test_a_design_sunk_past_the_radius_with_memory_is_an_outside_model_error():
+    # the static solution already sinks a wheel past its radius (0.40 m, r 0.35 m); with
+    # instant unloading the ruts deepen as the memory grows and the continuation stalls
+    t = tp.paper_vehicle("I").replace(weight=614.86, suspension_stiffness=1491.2, cg_offset=-0.7938)
+    terrain = tp.Terrain(k=622.26, n=1.3168, k0=0.0, Au=4.528e6)
+    assert tp.solve(t, tp.Terrain(k=terrain.k, n=terrain.n), model="general").sinkage >= t.road_wheel_radius
+    with pytest.raises(tp.OutsideModelError) as info:
+        tp.solve(t, terrain, model="general", travel="idler-first")
+    e = info.value
+    assert e.reason == "hull_meets_terrain" and 1 <= e.wheel <= t.road_wheels
+    assert "deeper than its radius" in str(e)
+    res = tp.sweep(t, k=terrain.k, n=terrain.n, k0=0.0, Au=4.528e6, travel="idler-first", model="general")
+    assert int(res.status) == tp.OUTSIDE_MODEL
