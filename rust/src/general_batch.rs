@@ -126,9 +126,8 @@ struct Warm {
 /// lift-offs, a coarse 20 k × 25 CG grid) never step this far.
 const FAR: f64 = 0.5;
 
-/// A point's design as numbers a line's steps can be measured in: the logarithm of every
-/// positive field of the track system and of k and n, the CG offset over L (lists and
-/// absent fields NaN).
+/// A point's design as numbers a line's steps can be measured in: every field of the
+/// track system, the CG offset over L, and k and n (lists and absent fields NaN).
 fn design_of(t: &TrackSystem, terrain: Terrain) -> Vec<f64> {
     let l = t.road_wheel_span;
     Field::ALL
@@ -137,21 +136,33 @@ fn design_of(t: &TrackSystem, terrain: Terrain) -> Vec<f64> {
             let v = f.get(t);
             if f == Field::CgOffset {
                 v / l
-            } else if v > 0.0 {
-                v.ln()
+            } else {
+                v
+            }
+        })
+        .chain([terrain.k, terrain.n])
+        .collect()
+}
+
+/// The largest step between two designs ([`design_of`]) in any of their numbers: in the
+/// CG offset over L itself, in the logarithm of each other (the numbers that are not both
+/// positive left out; a logarithm only where the two differ: along a line most are equal).
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    let cg = Field::ALL.iter().position(|&f| f == Field::CgOffset);
+    a.iter()
+        .zip(b)
+        .enumerate()
+        .map(|(i, (&x, &y))| {
+            if x == y {
+                0.0
+            } else if Some(i) == cg {
+                (x - y).abs()
+            } else if x > 0.0 && y > 0.0 {
+                (x / y).ln().abs()
             } else {
                 f64::NAN
             }
         })
-        .chain([terrain.k.ln(), terrain.n.ln()])
-        .collect()
-}
-
-/// The largest step between two designs ([`design_of`]) in any of their numbers.
-fn distance(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
         .filter(|d| d.is_finite())
         .fold(0.0, f64::max)
 }
