@@ -276,3 +276,24 @@ def test_an_unstructured_general_sweep_solves_each_far_point_as_its_cold_solve(t
     ):
         on_dask = tpd.sweep(t, k, n, client=client, weight=weight, cg_offset=cg, model="general")
         np.testing.assert_array_equal(on_dask.mmp, sw.mmp)
+
+
+def test_a_run_to_the_sprocket_turning_down_is_an_outside_model_error():
+    # the hull pitched ~16 deg: the track's run from road wheel 1 to the sprocket level
+    t = tp.paper_vehicle("IV").replace(
+        weight=199.39,
+        track_width=0.4466,
+        initial_tension=14.555,
+        suspension_stiffness=191.15,
+        wheel_stiffness=[21.091, 44.405, 35.642, 23.510, 31.727],
+    )
+    terrain = tp.Terrain(k=9152.6, n=1.72708)
+    near = tp.solve(t.replace(cg_offset=0.855), terrain, model="general")
+    assert 0.0 < near.sprocket_angle_deg < 0.5 and near.pitch_deg > 15.0
+    with pytest.raises(tp.OutsideModelError) as info:
+        tp.solve(t.replace(cg_offset=0.86), terrain, model="general")
+    e = info.value
+    assert e.reason == "end_run_turns_down" and e.wheel == 1 and e.reason in tp.errors.OUTSIDE_REASONS
+    assert "run to the sprocket would turn downward" in str(e)
+    res = tp.sweep(t, k=terrain.k, n=terrain.n, cg_offset=[0.855, 0.86], model="general")
+    assert res.status.tolist() == [tp.CONVERGED, tp.OUTSIDE_MODEL]

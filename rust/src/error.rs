@@ -62,14 +62,19 @@ pub enum OutsideReason {
     /// A road wheel would need a negative spring force (the track pulling it down): it
     /// would leave the track, which the general model does not include.
     WheelLeavesTrack,
+    /// The hull pitches so far that the track's run from an end road wheel to the sprocket
+    /// or the tensioning wheel would turn downward (the end wheel's tangent run level):
+    /// that wheel would press the track into the terrain, which the model does not include.
+    EndRunTurnsDown,
 }
 
 impl OutsideReason {
     /// Every reason, in the order of their codes.
-    pub const ALL: [OutsideReason; 3] = [
+    pub const ALL: [OutsideReason; 4] = [
         OutsideReason::HullMeetsTerrain,
         OutsideReason::BellyOnTerrain,
         OutsideReason::WheelLeavesTrack,
+        OutsideReason::EndRunTurnsDown,
     ];
 
     /// The reason's public name (`OutsideModelError.reason` in Python).
@@ -78,6 +83,7 @@ impl OutsideReason {
             OutsideReason::HullMeetsTerrain => "hull_meets_terrain",
             OutsideReason::BellyOnTerrain => "belly_on_terrain",
             OutsideReason::WheelLeavesTrack => "wheel_leaves_track",
+            OutsideReason::EndRunTurnsDown => "end_run_turns_down",
         }
     }
 }

@@ -503,3 +503,38 @@ fn an_inner_wheel_in_the_air_unloaded_leaves_the_track() {
         }
     }
 }
+
+/// A design whose hull pitches so far that the track's run from the first road wheel to
+/// the sprocket turns level (vehicle IV, heavier and narrower, soft unequal springs, on a
+/// firm terrain of n 1.73, the CG 0.86 m forward: the run's angle falls to 0.24° at a CG of
+/// 0.855 m, 16° of pitch): past it the ends' geometry has no solution, and the solve says
+/// so by name (the sprocket end's wheel) rather than that it did not converge.
+#[test]
+fn a_run_to_the_sprocket_turning_down_is_refused_by_name() {
+    use trackpressure_core::error::OutsideReason;
+    let mut t = paper_vehicle("IV").unwrap();
+    t.weight = 199.39;
+    t.track_width = 0.4466;
+    t.initial_tension = 14.555;
+    t.suspension_stiffness = 191.15;
+    t.wheel_stiffness = Some(vec![21.091, 44.405, 35.642, 23.510, 31.727]);
+    let terrain = Terrain {
+        k: 9152.6,
+        n: 1.72708,
+    };
+    let at = |cg: f64| {
+        let mut tc = t.clone();
+        tc.cg_offset = cg;
+        solve_general(&tc, &Layout::of(&tc).unwrap(), terrain)
+    };
+    let near = at(0.855).unwrap();
+    assert!(near.state.sprocket_angle > 0.0 && near.state.sprocket_angle < 0.01);
+    match at(0.86) {
+        Err(Error::OutsideModel {
+            reason: OutsideReason::EndRunTurnsDown,
+            wheel: Some(1),
+            ..
+        }) => {}
+        other => panic!("{other:?}"),
+    }
+}

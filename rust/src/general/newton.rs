@@ -1099,6 +1099,8 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
     let mut reached: Option<GeneralState> = None;
     // the wheel sinkages at the last two layouts reached, for the failure's diagnosis
     let mut trail: Vec<(f64, Vec<f64>)> = vec![(0.0, vec![periodic.state.s; ns + 1])];
+    // and the track's run angles to the sprocket and the tensioning wheel (world frame)
+    let mut runs: Vec<(f64, f64, f64)> = Vec::new();
     // the wheels off the track at the last layout reached (switched there: §11.7)
     let mut off = vec![false; ns + 1];
     while lam < 1.0 {
@@ -1271,6 +1273,7 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
                 lam = next;
                 step = (step * 1.5).min(0.5);
                 trail.push((lam, st.sinkage.clone()));
+                runs.push((lam, st.sprocket_angle, st.idler_angle));
                 reached = Some(st);
             }
             Err(stop) => {
@@ -1324,6 +1327,31 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
                     outside = Some((OutsideReason::HullMeetsTerrain, deepest(&at_full, m)));
                 }
             }
+        }
+    }
+    // or a run to the sprocket or the tensioning wheel turning downward: the hull pitched
+    // so far that the end wheel's tangent run is level, at the layout reached or
+    // extrapolated linearly to the full one (the ends' geometry has no solution past it)
+    if let (None, [.., (l0, a0, b0), (l1, a1, b1)]) = (&outside, runs.as_slice()) {
+        let at_full = |x0: f64, x1: f64| {
+            if l1 > l0 {
+                x1 + (x1 - x0) / (l1 - l0) * (1.0 - l1)
+            } else {
+                x1
+            }
+        };
+        let (a, b) = (at_full(*a0, *a1), at_full(*b0, *b1));
+        if a.min(b) <= 0.0 {
+            let (which, wheel) = if a <= b {
+                ("sprocket", 1)
+            } else {
+                ("tensioning wheel", ns + 1)
+            };
+            reason.push_str(&format!(
+                "; extrapolated to the full layout, the track's run to the {which} would turn \
+                 downward (the hull pitches past the end wheel's level run): outside the model"
+            ));
+            outside = Some((OutsideReason::EndRunTurnsDown, Some(wheel)));
         }
     }
     Err(match outside {
