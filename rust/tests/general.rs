@@ -27,6 +27,16 @@ fn general(
         .unwrap_or_else(|e| panic!("cg={cg} k={k} n={n}: {e}"))
 }
 
+/// A paper vehicle with its weight (kN), track width (m), initial tension (kN/m) and
+/// suspension stiffness (kN/m) replaced, and a stiffness for each wheel (kN/m).
+fn changed(name: &str, [w, b, t0, ks]: [f64; 4], wheels: &[f64]) -> TrackSystem {
+    let mut t = paper_vehicle(name).unwrap();
+    (t.weight, t.track_width, t.initial_tension) = (w, b, t0);
+    t.suspension_stiffness = ks;
+    t.wheel_stiffness = Some(wheels.to_vec());
+    t
+}
+
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
@@ -429,12 +439,11 @@ fn solves_from_a_nearby_solution_are_solutions_evaluated_afresh() {
 fn an_inner_wheel_in_the_air_unloaded_leaves_the_track() {
     use trackpressure_core::batch::{BatchInput, Field, PointResult};
     use trackpressure_core::general_batch::solve_general_batch;
-    let mut t = paper_vehicle("I").unwrap();
-    t.weight = 355.49;
-    t.track_width = 0.8381;
-    t.initial_tension = 55.78;
-    t.suspension_stiffness = 2314.9;
-    t.wheel_stiffness = Some(vec![500.36, 257.95, 221.43, 205.94, 538.12, 348.82, 563.72]);
+    let t = changed(
+        "I",
+        [355.49, 0.8381, 55.78, 2314.9],
+        &[500.36, 257.95, 221.43, 205.94, 538.12, 348.82, 563.72],
+    );
     let terrain = Terrain {
         k: 5083.6,
         n: 0.449,
@@ -512,12 +521,11 @@ fn an_inner_wheel_in_the_air_unloaded_leaves_the_track() {
 #[test]
 fn a_run_to_the_sprocket_turning_down_is_refused_by_name() {
     use trackpressure_core::error::OutsideReason;
-    let mut t = paper_vehicle("IV").unwrap();
-    t.weight = 199.39;
-    t.track_width = 0.4466;
-    t.initial_tension = 14.555;
-    t.suspension_stiffness = 191.15;
-    t.wheel_stiffness = Some(vec![21.091, 44.405, 35.642, 23.510, 31.727]);
+    let t = changed(
+        "IV",
+        [199.39, 0.4466, 14.555, 191.15],
+        &[21.091, 44.405, 35.642, 23.510, 31.727],
+    );
     let terrain = Terrain {
         k: 9152.6,
         n: 1.72708,
