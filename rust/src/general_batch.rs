@@ -9,8 +9,8 @@ use rayon::prelude::*;
 use crate::batch::{BatchInput, PointResult, GENERAL_LINE};
 use crate::error::Result;
 use crate::general::{
-    leave_guess, rescale_sinkages, settle, sinkage_scale, solve_general, GeneralOutputs,
-    GeneralProblem, GeneralSolution, Layout, Memory, Regime, SpanMode,
+    leave_guess, needs_switch, rescale_sinkages, settle, sinkage_scale, solve_general,
+    GeneralOutputs, GeneralProblem, GeneralSolution, Layout, Memory, Regime, SpanMode,
 };
 use crate::general_sensitivity::{parameter_names, point_sensitivity, GENERAL_SENS_OUTPUTS};
 use crate::linalg::JacobianInverse;
@@ -370,7 +370,12 @@ fn solve_warm_any(
                 },
                 None => Err(e),
             });
-        if let Ok(((y, st, it, modes), q)) = again {
+        // (a wheel run off the track that the track would cut there has not left it: the
+        // cold solve follows)
+        let again = again
+            .ok()
+            .filter(|((_, st, _, _), q)| q.is_none() || !needs_switch(t, st));
+        if let Some(((y, st, it, modes), q)) = again {
             let sol = q.as_ref().unwrap_or(&p).finish(st, y, modes, it, 0);
             let next = Warm::fresh(&sol, wheels, s_ref, design);
             return Ok((sol, next));

@@ -21,7 +21,7 @@ mod problem;
 
 pub use curve::GeneralCurve;
 pub use memory::{solve_memory, Front, Law, Memory};
-pub(crate) use newton::{leave_guess, settle};
+pub(crate) use newton::{leave_guess, needs_switch, settle};
 pub use newton::{solve_general, GeneralSolution, NewtonOutcome, RunOutcome, Stop, LIFT_NEAR};
 pub use outputs::GeneralOutputs;
 

@@ -972,7 +972,7 @@ fn switch_limits(track: &TrackSystem) -> (f64, f64) {
 
 /// Whether a state has a wheel on the track with a negative spring force or one off it that
 /// the track would cut ([`settle`]'s tests).
-fn needs_switch(track: &TrackSystem, st: &GeneralState) -> bool {
+pub(crate) fn needs_switch(track: &TrackSystem, st: &GeneralState) -> bool {
     let (least_load, least_clearance) = switch_limits(track);
     st.on_track
         .iter()
