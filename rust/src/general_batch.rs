@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use crate::batch::{BatchInput, PointResult, GENERAL_LINE};
 use crate::error::Result;
 use crate::general::{
-    leave_guess, needs_switch, rescale_sinkages, settle, sinkage_scale, solve_general,
+    leave_guess, needs_switch, rescale_sinkages, run_off, settle, sinkage_scale, solve_general,
     GeneralOutputs, GeneralProblem, GeneralSolution, Layout, Memory, Regime, SpanMode,
 };
 use crate::general_sensitivity::{parameter_names, point_sensitivity, GENERAL_SENS_OUTPUTS};
@@ -361,13 +361,8 @@ fn solve_warm_any(
             )
             .or_else(|e| match &w.leaving {
                 // a wheel nearly unloaded at the last point: from it with the wheel off
-                Some(off) => match GeneralProblem::of_valid(t, layout.clone(), terrain) {
-                    Ok(q) => {
-                        let q = q.with_off(off);
-                        q.run(last, w.modes.clone(), 30).map(|out| (out, Some(q)))
-                    }
-                    Err(_) => Err(e),
-                },
+                Some(off) => run_off((t, layout.clone(), terrain), off, last, w.modes.clone(), e)
+                    .map(|(out, q)| (out, Some(q))),
                 None => Err(e),
             });
         // (a wheel run off the track that the track would cut there has not left it: the

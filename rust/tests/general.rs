@@ -429,7 +429,7 @@ fn solves_from_a_nearby_solution_are_solutions_evaluated_afresh() {
 
 /// A design whose light end lifts so far that an inner wheel in the air loses its load:
 /// vehicle I, lighter and narrower, with soft and unequal springs, on a stiff terrain of
-/// n 0.449, its CG 1.42–1.5 m forward. Near 1.421 m road wheel 5's spring force passes
+/// n 0.449, its CG 1.41–1.5 m forward. Near 1.421 m road wheel 5's spring force passes
 /// zero; over a wheel in the air the track's bend there vanishes, and a run with the wheel
 /// on the track cannot cross it: beyond it the wheel leaves the track (load 0, clear of
 /// it). Each cold solve, and each point of a sweep along the CG starting from the last,
@@ -448,8 +448,10 @@ fn an_inner_wheel_in_the_air_unloaded_leaves_the_track() {
         k: 5083.6,
         n: 0.449,
     };
-    let cgs: Vec<f64> = (0..17).map(|i| 1.42 + 0.005 * i as f64).collect();
+    let cgs: Vec<f64> = (0..19).map(|i| 1.41 + 0.005 * i as f64).collect();
     let mut sinkages = Vec::new();
+    // road wheel 5's load and clearance along the CG
+    let mut wheel5 = Vec::new();
     for &cg in &cgs {
         let mut tc = t.clone();
         tc.cg_offset = cg;
@@ -476,6 +478,26 @@ fn an_inner_wheel_in_the_air_unloaded_leaves_the_track() {
             assert!(st.clearance[4] > 0.0, "cg {cg}: {}", st.clearance[4]);
         }
         sinkages.push(st.wheel_sinkage.clone());
+        wheel5.push((st.load[4], st.clearance[4]));
+    }
+    // the switch where the wheel's load reaches zero: the load extrapolated linearly from
+    // the last two CG offsets on the track, and the clearance from the first two off it,
+    // both reach zero within the step the switch falls in
+    let first_off = wheel5.iter().position(|&(f, _)| f == 0.0).unwrap();
+    assert!(first_off >= 2 && first_off + 2 <= cgs.len());
+    let zero = |i: usize, j: usize, v: fn((f64, f64)) -> f64| {
+        let (a, b) = (v(wheel5[i]), v(wheel5[j]));
+        cgs[j] - b * (cgs[j] - cgs[i]) / (b - a)
+    };
+    let by_load = zero(first_off - 2, first_off - 1, |w| w.0);
+    let by_clearance = zero(first_off + 1, first_off, |w| w.1);
+    for x in [by_load, by_clearance] {
+        assert!(
+            cgs[first_off - 1] <= x && x <= cgs[first_off],
+            "{x} outside {} … {}",
+            cgs[first_off - 1],
+            cgs[first_off]
+        );
     }
     // continuous: no step across the switch larger than twice the largest step beside it
     let step = |i: usize| {
@@ -485,7 +507,8 @@ fn an_inner_wheel_in_the_air_unloaded_leaves_the_track() {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max)
     };
-    let (across, beside) = (step(0), (1..4).map(step).fold(0.0, f64::max));
+    let across = step(first_off - 1);
+    let beside = (first_off..first_off + 3).map(step).fold(0.0, f64::max);
     assert!(across <= 2.0 * beside, "{across} across, {beside} beside");
     // a sweep along the CG, each point from the last: the cold solves' answers
     let input = BatchInput {

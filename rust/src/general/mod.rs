@@ -21,8 +21,10 @@ mod problem;
 
 pub use curve::GeneralCurve;
 pub use memory::{solve_memory, Front, Law, Memory};
-pub(crate) use newton::{leave_guess, needs_switch, settle};
-pub use newton::{solve_general, GeneralSolution, NewtonOutcome, RunOutcome, Stop, LIFT_NEAR};
+pub(crate) use newton::{leave_guess, needs_switch, run_off, settle};
+pub use newton::{
+    solve_general, GeneralSolution, NewtonOutcome, RunOk, RunOutcome, Stop, LIFT_NEAR,
+};
 pub use outputs::GeneralOutputs;
 
 pub(crate) use problem::rescale_sinkages;

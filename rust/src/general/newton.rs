@@ -652,7 +652,7 @@ pub type Stop = newton::Failure<DVector<f64>, GeneralState>;
 pub type NewtonOutcome = newton::Outcome<DVector<f64>, GeneralState>;
 
 /// [`GeneralProblem::run`]'s outcome: a Newton outcome with the modes it ended in.
-pub type RunOutcome = std::result::Result<(DVector<f64>, GeneralState, usize, Vec<SpanMode>), Stop>;
+pub type RunOutcome = std::result::Result<RunOk, Stop>;
 
 /// A solved general problem.
 #[derive(Debug, Clone)]
@@ -796,13 +796,14 @@ fn by_tension(
                     .or_else(|e| match &leaving {
                         // a wheel nearly unloaded at the last share: from it with the
                         // wheel off the track (as the layout's continuation does)
-                        Some(off_next) => {
-                            let q = GeneralProblem::new(&t, layout.clone(), terrain)
-                                .map_err(|_| e)?
-                                .with_off(off_next);
-                            q.run(y.clone(), modes.clone(), 30)
-                                .map(|out| (out, Some(q)))
-                        }
+                        Some(off_next) => run_off(
+                            (&t, layout.clone(), terrain),
+                            off_next,
+                            y.clone(),
+                            modes.clone(),
+                            e,
+                        )
+                        .map(|(out, q)| (out, Some(q))),
                         None => Err(e),
                     });
                 match run {
@@ -963,6 +964,27 @@ pub(crate) fn leave_guess(st: &GeneralState) -> Option<Vec<bool>> {
         off
     })
 }
+
+/// The run from `y` in `modes` with the wheels `off` off the track ([`leave_guess`]'s start),
+/// in a problem of its own for `track` on `layout` and `terrain` — handed back with the
+/// run's solution, which it reads; `Err(failed)` where the problem cannot be made or the
+/// run fails.
+pub(crate) fn run_off<'a>(
+    (track, layout, terrain): (&'a TrackSystem, Layout, Terrain),
+    off: &[bool],
+    y: DVector<f64>,
+    modes: Vec<SpanMode>,
+    failed: Stop,
+) -> std::result::Result<(RunOk, GeneralProblem<'a>), Stop> {
+    let Ok(q) = GeneralProblem::new(track, layout, terrain) else {
+        return Err(failed);
+    };
+    let q = q.with_off(off);
+    q.run(y, modes, 30).map(|out| (out, q))
+}
+
+/// A converged run: its unknowns, state, iterations and modes ([`RunOutcome`]).
+pub type RunOk = (DVector<f64>, GeneralState, usize, Vec<SpanMode>);
 
 /// The load (kN) below which a wheel on the track leaves it, and the clearance (m) below
 /// which one off it rejoins it: −10⁻⁹ W/2 and −10⁻⁹ r (round-off of the solutions).
@@ -1201,14 +1223,11 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
                 // a wheel nearly unloaded at the last layout: its load may pass zero in this
                 // step, where the run on the track cannot follow (a wheel in the air, the
                 // track's bend over it vanishing): from the last solution with it off
-                let leaving = reached.as_ref().and_then(leave_guess);
-                let problem = |off: Vec<bool>| {
-                    GeneralProblem::new(track, layout.blend(&start, next), terrain)
-                        .ok()
-                        .map(|q| q.with_off(&off))
-                };
-                match leaving.and_then(problem) {
-                    Some(q) => q.run(y.clone(), modes.clone(), 30),
+                match reached.as_ref().and_then(leave_guess) {
+                    Some(off_next) => {
+                        let here = (track, layout.blend(&start, next), terrain);
+                        run_off(here, &off_next, y.clone(), modes.clone(), e).map(|(out, _)| out)
+                    }
                     None => Err(e),
                 }
             });
