@@ -265,8 +265,9 @@ pub type Outcome<Y, S> = std::result::Result<Converged<Y, S>, Failure<Y, S>>;
 /// backtracking line search on the merit (Armijo, or [`System::accept_short`]); a stale
 /// linearization is dropped rather than crawled with (the search gives up below a fifth of
 /// the step, a singular or failed one is renewed once). After an accepted step the trial's
-/// own Jacobian is taken where it brought one, otherwise Broyden's update while the merit
-/// fell at least fourfold, else the linearization is dropped.
+/// own Jacobian is taken where it brought one, otherwise Broyden's update — after a step
+/// from a fresh linearization always, after one from an updated linearization while the merit
+/// fell at least fourfold — else the linearization is dropped.
 #[inline]
 pub fn solve<S: System>(
     sys: &S,
@@ -404,7 +405,11 @@ pub fn solve<S: System>(
                 fresh = true;
             }
             None => {
-                if m1 > 0.25 * m0 {
+                // a linearization taken at this step's start is carried on whatever the
+                // step gained (a short or weak step from it says more about the residuals'
+                // curvature than about it); one carried already only while the merit falls
+                // fourfold
+                if !was_fresh && m1 > 0.25 * m0 {
                     *lin = None;
                 } else if let Some(l) = lin.as_mut() {
                     sys.secant_update(l, &y, &yt, &st, &s);

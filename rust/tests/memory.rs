@@ -243,24 +243,24 @@ fn a_second_pass_over_the_first_s_rut() {
     assert!(o2.max_terrain_sinkage >= o1.max_terrain_sinkage);
 }
 
-/// A design whose static solution already sinks a wheel past its radius (vehicle I at 1.2 ×
-/// its weight on k 622, n 1.32, the CG 0.79 m toward the idler: s 0.40 m, r 0.35 m): with
-/// instant unloading the ruts deepen as the memory grows, and the continuation to the whole
-/// memory stalls near its end; it says the hull meets the terrain, by name, rather than
-/// that it did not converge.
+/// A design whose static solution already sinks a wheel past its radius (vehicle I at 1.27 ×
+/// its weight on k 560, n 1.32, the CG 0.85 m toward the idler): with instant unloading the
+/// ruts deepen as the memory grows, and the continuation to the whole memory stops short; it
+/// says the hull meets the terrain, by name, rather than that it did not converge. (Nearby
+/// designs converge, sunk more than twice the radius, and carry the warning instead.)
 #[test]
 fn a_design_sunk_past_the_radius_is_refused_by_name() {
     use trackpressure_core::error::{Error, OutsideReason};
     use trackpressure_core::general::solve_memory;
     let mut t = paper_vehicle("I").unwrap();
-    t.weight = 614.86;
+    t.weight = 650.0;
     t.suspension_stiffness = 1491.2;
     let terrain = Terrain {
-        k: 622.26,
+        k: 560.0,
         n: 1.3168,
     };
     let m = Memory::new(0.0, 4.528e6, Front::Idler, 0.0).unwrap();
-    let layout = with_memory(&t, -0.7938, m);
+    let layout = with_memory(&t, -0.85, m);
     let mut stat = layout.clone();
     stat.memory = None;
     let s = solve_general(&t, &stat, terrain).unwrap().state.sinkage;
