@@ -297,3 +297,22 @@ def test_a_run_to_the_sprocket_turning_down_is_an_outside_model_error():
     assert "run to the sprocket would turn downward" in str(e)
     res = tp.sweep(t, k=terrain.k, n=terrain.n, cg_offset=[0.855, 0.86], model="general")
     assert res.status.tolist() == [tp.CONVERGED, tp.OUTSIDE_MODEL]
+
+
+def test_an_end_wheel_pushed_up_to_the_sprocket_is_an_outside_model_error():
+    # a drawbar pull at a hitch pitches the hull with a moment the hard-ground spring forces
+    # do not carry: road wheel 1's spring is compressed up to the height between its centre
+    # and the sprocket's, past which the track would no longer run up to the sprocket
+    import re
+
+    t = tp.paper_vehicle("IV").replace(
+        weight=142.18, track_width=0.3659, initial_tension=10.71, suspension_stiffness=209.83, cg_offset=0.5
+    )
+    terrain = tp.Terrain(k=6917.1, n=0.5702, c=1.0, phi_deg=30.0, K=0.025)
+    with pytest.raises(tp.OutsideModelError) as info:
+        tp.traction(t, terrain, np.linspace(0.0, 0.8, 9), model="general", hitch_height=0.8)
+    e = info.value
+    assert e.reason == "end_wheel_overcompressed" and e.wheel == 1 and e.reason in tp.errors.OUTSIDE_REASONS
+    d0 = t.idler_height + t.idler_radius - t.sprocket_radius
+    compressed, limit = map(float, re.search(r"compressed ([\d.]+) m, past the ([\d.]+) m", str(e)).groups())
+    assert compressed > limit and limit == pytest.approx(d0, abs=1e-4)

@@ -66,15 +66,20 @@ pub enum OutsideReason {
     /// or the tensioning wheel would turn downward (the end wheel's tangent run level):
     /// that wheel would press the track into the terrain, which the model does not include.
     EndRunTurnsDown,
+    /// An end road wheel's spring is compressed so far that the wheel's centre reaches the
+    /// height of the sprocket's or the tensioning wheel's above it: the track would no
+    /// longer run up from it, which the ends' geometry does not include.
+    EndWheelOvercompressed,
 }
 
 impl OutsideReason {
     /// Every reason, in the order of their codes.
-    pub const ALL: [OutsideReason; 4] = [
+    pub const ALL: [OutsideReason; 5] = [
         OutsideReason::HullMeetsTerrain,
         OutsideReason::BellyOnTerrain,
         OutsideReason::WheelLeavesTrack,
         OutsideReason::EndRunTurnsDown,
+        OutsideReason::EndWheelOvercompressed,
     ];
 
     /// The reason's public name (`OutsideModelError.reason` in Python).
@@ -84,6 +89,7 @@ impl OutsideReason {
             OutsideReason::BellyOnTerrain => "belly_on_terrain",
             OutsideReason::WheelLeavesTrack => "wheel_leaves_track",
             OutsideReason::EndRunTurnsDown => "end_run_turns_down",
+            OutsideReason::EndWheelOvercompressed => "end_wheel_overcompressed",
         }
     }
 }

@@ -569,3 +569,54 @@ fn a_run_to_the_sprocket_turning_down_is_refused_by_name() {
         other => panic!("{other:?}"),
     }
 }
+
+/// A design whose sprocket-end road wheel is pushed up to the sprocket's height (vehicle IV,
+/// narrower, with softer springs, on k 6917, n 0.570, with a pitching moment of −14.3 kN m, as a
+/// drawbar pull at a hitch gives, the CG forward): its spring's compression grows linearly
+/// with the CG to the height between the two centres, d0 = a0 + r_t − r_s (0.16 m), where
+/// the track would no longer run up from the wheel to the sprocket. The solutions end there,
+/// and past it the solve says so by name (the sprocket end's wheel), not that it did not
+/// converge.
+#[test]
+fn an_end_wheel_pushed_up_to_the_sprocket_is_refused_by_name() {
+    use trackpressure_core::error::OutsideReason;
+    let mut t = paper_vehicle("IV").unwrap();
+    (t.weight, t.track_width, t.initial_tension) = (142.18, 0.3659, 10.71);
+    t.suspension_stiffness = 209.83;
+    let terrain = Terrain {
+        k: 6917.1,
+        n: 0.5702,
+    };
+    let d0 = t.idler_height + t.idler_radius - t.sprocket_radius;
+    let at = |cg: f64| {
+        let layout = Layout::new(&t, cg, None, None)
+            .unwrap()
+            .with_pitch_moment(-14.34)
+            .unwrap();
+        solve_general(&t, &layout, terrain)
+    };
+    // the compression of road wheel 1 along the CG, linear near the end, reaches d0 within
+    // 1e-4 m of CG past the last converged design
+    let cgs = [0.649, 0.6495, 0.65];
+    let c: Vec<f64> = cgs
+        .iter()
+        .map(|&cg| at(cg).unwrap().state.compression[0])
+        .collect();
+    assert!(c.iter().all(|&v| v < d0), "{c:?} vs {d0}");
+    let slope = (c[2] - c[0]) / (cgs[2] - cgs[0]);
+    let curvature = (c[2] - 2.0 * c[1] + c[0]) / (c[2] - c[0]);
+    assert!(curvature.abs() < 0.02, "{c:?}");
+    let reaches = cgs[2] + (d0 - c[2]) / slope;
+    assert!(reaches > 0.65 && reaches < 0.6501, "{reaches}");
+    for cg in [0.6502, 0.655] {
+        match at(cg) {
+            Err(Error::OutsideModel {
+                reason: OutsideReason::EndWheelOvercompressed,
+                wheel: Some(1),
+                detail,
+                ..
+            }) => assert!(detail.contains("road wheel 1's spring"), "{detail}"),
+            other => panic!("cg {cg}: {other:?}"),
+        }
+    }
+}

@@ -38,8 +38,8 @@ pyo3::create_exception!(
     OutsideModelError,
     ConvergenceError,
     "The design leaves what the model represents; `reason` names the limit reached \
-     (\"wheel_lifts_off\", \"hull_meets_terrain\") and `wheel` the road \
-     wheel concerned (from 1 at the sprocket end, or None)."
+     (one of `OUTSIDE_REASONS`) and `wheel` the road wheel concerned (from 1 at the \
+     sprocket end, or None)."
 );
 
 pyo3::create_exception!(

@@ -10,6 +10,7 @@ use crate::newton::{self, FailureReason, Purpose, System};
 use crate::numerics::step_scale;
 use crate::params::{Geometry, Terrain, TrackSystem};
 use crate::solve::{self, TOLERANCE};
+use crate::suspension::Suspension;
 
 impl GeneralProblem<'_> {
     /// The Jacobian of the residuals by forward differences (backward where the forward
@@ -1122,7 +1123,8 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
     // the wheel sinkages at the last two layouts reached, for the failure's diagnosis
     let mut trail: Vec<(f64, Vec<f64>)> = vec![(0.0, vec![periodic.state.s; ns + 1])];
     // and the track's run angles to the sprocket and the tensioning wheel (world frame)
-    let mut runs: Vec<(f64, f64, f64)> = Vec::new();
+    // and the end wheels' spring compressions
+    let mut runs: Vec<(f64, [f64; 4])> = Vec::new();
     // the wheels off the track at the last layout reached (switched there: §11.7)
     let mut off = vec![false; ns + 1];
     while lam < 1.0 {
@@ -1292,7 +1294,15 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
                 lam = next;
                 step = (step * 1.5).min(0.5);
                 trail.push((lam, st.sinkage.clone()));
-                runs.push((lam, st.sprocket_angle, st.idler_angle));
+                runs.push((
+                    lam,
+                    [
+                        st.sprocket_angle,
+                        st.idler_angle,
+                        st.compression[0],
+                        st.compression[ns],
+                    ],
+                ));
                 reached = Some(st);
             }
             Err(stop) => {
@@ -1348,18 +1358,19 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
             }
         }
     }
+    // the run angles and end compressions at the layout reached, extrapolated linearly to
+    // the full one
+    let ends_at_full = match runs.as_slice() {
+        [.., (l0, x0), (l1, x1)] if l1 > l0 => Some(std::array::from_fn::<f64, 4, _>(|i| {
+            x1[i] + (x1[i] - x0[i]) / (l1 - l0) * (1.0 - l1)
+        })),
+        [.., (_, x1)] => Some(*x1),
+        [] => None,
+    };
     // or a run to the sprocket or the tensioning wheel turning downward: the hull pitched
-    // so far that the end wheel's tangent run is level, at the layout reached or
-    // extrapolated linearly to the full one (the ends' geometry has no solution past it)
-    if let (None, [.., (l0, a0, b0), (l1, a1, b1)]) = (&outside, runs.as_slice()) {
-        let at_full = |x0: f64, x1: f64| {
-            if l1 > l0 {
-                x1 + (x1 - x0) / (l1 - l0) * (1.0 - l1)
-            } else {
-                x1
-            }
-        };
-        let (a, b) = (at_full(*a0, *a1), at_full(*b0, *b1));
+    // so far that the end wheel's tangent run is level (the ends' geometry has no solution
+    // past it)
+    if let (None, Some([a, b, ..])) = (&outside, ends_at_full) {
         if a.min(b) <= 0.0 {
             let (which, wheel) = if a <= b {
                 ("sprocket", 1)
@@ -1371,6 +1382,25 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
                  downward (the hull pitches past the end wheel's level run): outside the model"
             ));
             outside = Some((OutsideReason::EndRunTurnsDown, Some(wheel)));
+        }
+    }
+    // or an end road wheel pushed up to the height of the sprocket or the tensioning wheel
+    // above it (its spring compressed by the height between their centres): the track no
+    // longer runs up from it, and the ends' geometry has no solution past it
+    if let (None, Some([_, _, c0, cn])) = (&outside, ends_at_full) {
+        let (d_spr, d_idl) = (Suspension::new(track).d0, track.idler_height);
+        if c0 >= d_spr || cn >= d_idl {
+            let (which, wheel, c, d) = if c0 / d_spr >= cn / d_idl {
+                ("sprocket", 1, c0, d_spr)
+            } else {
+                ("tensioning wheel", ns + 1, cn, d_idl)
+            };
+            reason.push_str(&format!(
+                "; extrapolated to the full layout, road wheel {wheel}'s spring would be \
+                 compressed {c:.4} m, past the {d:.4} m between its centre and the {which}'s: \
+                 outside the model"
+            ));
+            outside = Some((OutsideReason::EndWheelOvercompressed, Some(wheel)));
         }
     }
     Err(match outside {
