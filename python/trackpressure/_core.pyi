@@ -130,8 +130,9 @@ class ConvergenceError(RuntimeError):
 class OutsideModelError(ConvergenceError):
     """The design leaves what the model represents; `reason` names the limit reached
     (one of `OUTSIDE_REASONS`: "hull_meets_terrain", "belly_on_terrain",
-    "wheel_leaves_track", "end_run_turns_down", "end_wheel_overcompressed") and `wheel`
-    the road wheel concerned (from 1 at the sprocket end, or None)."""
+    "wheel_leaves_track", "end_run_turns_down", "end_wheel_overcompressed",
+    "hull_pitch_too_steep") and `wheel` the road wheel concerned (from 1 at the sprocket
+    end, or None)."""
 
     reason: str
     wheel: int | None

@@ -70,16 +70,20 @@ pub enum OutsideReason {
     /// height of the sprocket's or the tensioning wheel's above it: the track would no
     /// longer run up from it, which the ends' geometry does not include.
     EndWheelOvercompressed,
+    /// The hull pitches past the slope the model evaluates (tan 0.5, 26.6°), far past where
+    /// its vertical reactions and small track slopes hold.
+    HullPitchTooSteep,
 }
 
 impl OutsideReason {
     /// Every reason, in the order of their codes.
-    pub const ALL: [OutsideReason; 5] = [
+    pub const ALL: [OutsideReason; 6] = [
         OutsideReason::HullMeetsTerrain,
         OutsideReason::BellyOnTerrain,
         OutsideReason::WheelLeavesTrack,
         OutsideReason::EndRunTurnsDown,
         OutsideReason::EndWheelOvercompressed,
+        OutsideReason::HullPitchTooSteep,
     ];
 
     /// The reason's public name (`OutsideModelError.reason` in Python).
@@ -90,6 +94,7 @@ impl OutsideReason {
             OutsideReason::WheelLeavesTrack => "wheel_leaves_track",
             OutsideReason::EndRunTurnsDown => "end_run_turns_down",
             OutsideReason::EndWheelOvercompressed => "end_wheel_overcompressed",
+            OutsideReason::HullPitchTooSteep => "hull_pitch_too_steep",
         }
     }
 }

@@ -620,3 +620,44 @@ fn an_end_wheel_pushed_up_to_the_sprocket_is_refused_by_name() {
         }
     }
 }
+
+/// A design whose hull pitches past the slope the model evaluates (vehicle I on soft ground,
+/// unequal springs, with a pitching moment of −44.6 kN m and the CG 1.55 m forward: the
+/// idler end's wheels 0.2–1.8 m in the air): the hull's slope grows to 0.5 (26.6°), where
+/// the solutions end, and past it the solve says so by name.
+#[test]
+fn a_hull_pitched_past_the_model_is_refused_by_name() {
+    use trackpressure_core::error::OutsideReason;
+    use trackpressure_core::general::SLOPE_LIMIT;
+    let t = changed(
+        "I",
+        [493.302, 0.71061, 54.011, 524.40],
+        &[111.258, 113.838, 57.930, 116.456, 138.503, 109.109, 110.873],
+    );
+    let terrain = Terrain {
+        k: 505.653,
+        n: 0.571581,
+    };
+    let at = |cg: f64| {
+        let layout = Layout::new(&t, cg, None, t.wheel_stiffness.clone())
+            .unwrap()
+            .with_pitch_moment(-44.568)
+            .unwrap();
+        solve_general(&t, &layout, terrain)
+    };
+    let cgs = [1.55, 1.552];
+    let slopes: Vec<f64> = cgs.iter().map(|&c| at(c).unwrap().state.slope).collect();
+    assert!(slopes.iter().all(|&s| s < SLOPE_LIMIT), "{slopes:?}");
+    let reaches = cgs[1] + (SLOPE_LIMIT - slopes[1]) * (cgs[1] - cgs[0]) / (slopes[1] - slopes[0]);
+    assert!(reaches > 1.552 && reaches < 1.5525, "{reaches}");
+    for cg in [1.5525, 1.56] {
+        match at(cg) {
+            Err(Error::OutsideModel {
+                reason: OutsideReason::HullPitchTooSteep,
+                detail,
+                ..
+            }) => assert!(detail.contains("the hull's pitch would be"), "{detail}"),
+            other => panic!("cg {cg}: {other:?}"),
+        }
+    }
+}

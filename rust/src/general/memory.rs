@@ -933,7 +933,7 @@ impl GeneralProblem<'_> {
             p.heave = yp[c] * self.track.road_wheel_radius;
         } else if c == hull + nw + 1 {
             p.slope = yp[c];
-            if p.slope.abs() > 0.5 {
+            if p.slope.abs() > problem::SLOPE_LIMIT {
                 return None;
             }
         }

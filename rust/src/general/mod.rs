@@ -28,7 +28,7 @@ pub use newton::{
 pub use outputs::GeneralOutputs;
 
 pub(crate) use problem::rescale_sinkages;
-pub use problem::{sinkage_scale, unknown_count, GeneralProblem};
+pub use problem::{sinkage_scale, unknown_count, GeneralProblem, SLOPE_LIMIT};
 
 use nalgebra::DVector;
 

@@ -190,7 +190,7 @@ impl GeneralProblem<'_> {
             true
         } else {
             p.slope = yp[c];
-            if p.slope.abs() > 0.5 {
+            if p.slope.abs() > problem::SLOPE_LIMIT {
                 return None;
             }
             true
@@ -1123,8 +1123,8 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
     // the wheel sinkages at the last two layouts reached, for the failure's diagnosis
     let mut trail: Vec<(f64, Vec<f64>)> = vec![(0.0, vec![periodic.state.s; ns + 1])];
     // and the track's run angles to the sprocket and the tensioning wheel (world frame)
-    // and the end wheels' spring compressions
-    let mut runs: Vec<(f64, [f64; 4])> = Vec::new();
+    // and the end wheels' spring compressions, and the hull's slope
+    let mut runs: Vec<(f64, [f64; 5])> = Vec::new();
     // the wheels off the track at the last layout reached (switched there: §11.7)
     let mut off = vec![false; ns + 1];
     while lam < 1.0 {
@@ -1301,6 +1301,7 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
                         st.idler_angle,
                         st.compression[0],
                         st.compression[ns],
+                        st.slope,
                     ],
                 ));
                 reached = Some(st);
@@ -1358,10 +1359,10 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
             }
         }
     }
-    // the run angles and end compressions at the layout reached, extrapolated linearly to
-    // the full one
+    // the run angles, end compressions and hull slope at the layout reached, extrapolated
+    // linearly to the full one
     let ends_at_full = match runs.as_slice() {
-        [.., (l0, x0), (l1, x1)] if l1 > l0 => Some(std::array::from_fn::<f64, 4, _>(|i| {
+        [.., (l0, x0), (l1, x1)] if l1 > l0 => Some(std::array::from_fn::<f64, 5, _>(|i| {
             x1[i] + (x1[i] - x0[i]) / (l1 - l0) * (1.0 - l1)
         })),
         [.., (_, x1)] => Some(*x1),
@@ -1387,7 +1388,7 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
     // or an end road wheel pushed up to the height of the sprocket or the tensioning wheel
     // above it (its spring compressed by the height between their centres): the track no
     // longer runs up from it, and the ends' geometry has no solution past it
-    if let (None, Some([_, _, c0, cn])) = (&outside, ends_at_full) {
+    if let (None, Some([_, _, c0, cn, _])) = (&outside, ends_at_full) {
         let (d_spr, d_idl) = (Suspension::new(track).d0, track.idler_height);
         if c0 >= d_spr || cn >= d_idl {
             let (which, wheel, c, d) = if c0 / d_spr >= cn / d_idl {
@@ -1401,6 +1402,18 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
                  outside the model"
             ));
             outside = Some((OutsideReason::EndWheelOvercompressed, Some(wheel)));
+        }
+    }
+    // or the hull pitched past the slope the model evaluates
+    if let (None, Some([.., slope])) = (&outside, ends_at_full) {
+        if slope.abs() >= problem::SLOPE_LIMIT {
+            reason.push_str(&format!(
+                "; extrapolated to the full layout, the hull's pitch would be {:.2}°, past the \
+                 {:.2}° the model represents",
+                slope.atan().to_degrees(),
+                problem::SLOPE_LIMIT.atan().to_degrees()
+            ));
+            outside = Some((OutsideReason::HullPitchTooSteep, None));
         }
     }
     Err(match outside {

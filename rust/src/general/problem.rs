@@ -44,6 +44,10 @@ pub fn rescale_sinkages(y: &mut DVector<f64>, wheels: usize, from: f64, to: f64)
     }
 }
 
+/// The largest hull slope (tan of its pitch, 26.6°) the model evaluates: far past where its
+/// vertical reactions and small track slopes hold (the outputs warn from a 20° track slope).
+pub const SLOPE_LIMIT: f64 = 0.5;
+
 /// The scale of a general problem's sinkage unknowns, m: a twentieth of the sinkage of the
 /// weight spread evenly over b × L (within 1e-9 r … 0.05 r).
 pub fn sinkage_scale(track: &TrackSystem, terrain: Terrain) -> f64 {
@@ -201,7 +205,7 @@ impl<'a> GeneralProblem<'a> {
             return None;
         }
         let slope = y[base + nw + 1];
-        if slope.abs() > 0.5 {
+        if slope.abs() > SLOPE_LIMIT {
             return None;
         }
         Some((
