@@ -13,8 +13,9 @@
 // the negated comparisons are NaN-aware on purpose: a NaN input fails them
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+use super::newton::{outside_at_stop, Reached};
 use super::*;
-use crate::error::{Error, OutsideReason, Result};
+use crate::error::{Error, Result};
 use crate::numerics::{cosh_fast, sinh_fast, x_minus_sin};
 use crate::params::{Terrain, TrackSystem};
 use crate::section::Wheel;
@@ -1059,8 +1060,8 @@ pub fn solve_memory(
     let mut steps = 0;
     let mut last_residual = f64::NAN;
     let mut why = String::from("no step taken");
-    // the wheel sinkages of the last share reached (the failure's diagnosis)
-    let mut reached: Option<Vec<f64>> = None;
+    // the shares reached (the failure's diagnosis), from the static solution
+    let mut trail = vec![Reached::of(0.0, &base.state)];
     while lam < 1.0 {
         let next = (lam + step).min(1.0);
         let p = at(next)?;
@@ -1127,7 +1128,7 @@ pub fn solve_memory(
                     return Ok(p.finish(st, yn, run_modes, iterations, steps));
                 }
                 let next_modes = p.modes_of_state(&st);
-                reached = Some(st.sinkage.clone());
+                trail.push(Reached::of(next, &st));
                 if next_modes == run_modes {
                     prev = Some((lam, y));
                     y = yn;
@@ -1150,28 +1151,24 @@ pub fn solve_memory(
             }
         }
     }
-    let reason = format!(
+    let mut reason = format!(
         "general model with the terrain's memory: the continuation from the static \
          solution stopped at {:.1} % of the memory ({why})",
         100.0 * lam
     );
-    // a wheel already deeper than its radius where it stopped (the memory deepens the
-    // ruts as it grows): the hull meets the terrain before the memory is whole
-    let r = track.road_wheel_radius;
-    let deepest = reached.as_ref().and_then(|s| {
-        let m = s.iter().cloned().fold(0.0, f64::max);
-        (m >= r).then(|| s.iter().position(|&v| v == m).map(|i| i + 1))
-    });
-    Err(match deepest {
-        Some(wheel) => Error::OutsideModel {
-            iterations,
-            residual: last_residual,
-            reason: OutsideReason::HullMeetsTerrain,
-            wheel,
-            detail: format!(
-                "{reason}; a wheel sinks deeper than its radius (the hull meets the terrain)"
-            ),
-        },
+    // (the memory deepens the ruts as it grows: the hull may meet the terrain, or pitch
+    // past the model, before the memory is whole)
+    Err(match outside_at_stop(track, &trail, "the whole memory") {
+        Some((why_out, wheel, words)) => {
+            reason.push_str(&words);
+            Error::OutsideModel {
+                iterations,
+                residual: last_residual,
+                reason: why_out,
+                wheel,
+                detail: reason,
+            }
+        }
         None => Error::NoConvergence {
             iterations,
             residual: last_residual,

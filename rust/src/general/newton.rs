@@ -1120,11 +1120,12 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
     // the smallest residual a failed step's run reached (the diagnosis where none succeeded)
     let mut least = f64::INFINITY;
     let mut reached: Option<GeneralState> = None;
-    // the wheel sinkages at the last two layouts reached, for the failure's diagnosis
-    let mut trail: Vec<(f64, Vec<f64>)> = vec![(0.0, vec![periodic.state.s; ns + 1])];
-    // and the track's run angles to the sprocket and the tensioning wheel (world frame)
-    // and the end wheels' spring compressions, and the hull's slope
-    let mut runs: Vec<(f64, [f64; 5])> = Vec::new();
+    // the layouts reached, for the failure's diagnosis
+    let mut trail = vec![Reached {
+        lam: 0.0,
+        sinkage: vec![periodic.state.s; ns + 1],
+        ends: None,
+    }];
     // the wheels off the track at the last layout reached (switched there: §11.7)
     let mut off = vec![false; ns + 1];
     while lam < 1.0 {
@@ -1293,17 +1294,7 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
                 }
                 lam = next;
                 step = (step * 1.5).min(0.5);
-                trail.push((lam, st.sinkage.clone()));
-                runs.push((
-                    lam,
-                    [
-                        st.sprocket_angle,
-                        st.idler_angle,
-                        st.compression[0],
-                        st.compression[ns],
-                        st.slope,
-                    ],
-                ));
+                trail.push(Reached::of(lam, &st));
                 reached = Some(st);
             }
             Err(stop) => {
@@ -1332,90 +1323,10 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
          of the way ({why})",
         100.0 * lam
     );
-    // what the design does where the continuation stopped: a wheel sinking past its
-    // radius, as reached or extrapolated to the full layout
-    let mut outside: Option<(OutsideReason, Option<usize>)> = None;
-    if let Some((st, _)) = &last {
-        let smax = st.sinkage.iter().cloned().fold(0.0, f64::max);
-        let deepest = |s: &[f64], m: f64| s.iter().position(|&v| v == m).map(|i| i + 1);
-        if smax >= track.road_wheel_radius {
-            reason.push_str("; a wheel sinks deeper than its radius (the hull meets the terrain)");
-            outside = Some((OutsideReason::HullMeetsTerrain, deepest(&st.sinkage, smax)));
-        } else if let [.., (l0, s0), (l1, s1)] = trail.as_slice() {
-            if l1 > l0 {
-                let at_full: Vec<f64> = s0
-                    .iter()
-                    .zip(s1)
-                    .map(|(a, b)| b + (b - a) / (l1 - l0) * (1.0 - l1))
-                    .collect();
-                let m = at_full.iter().cloned().fold(0.0, f64::max);
-                if m >= track.road_wheel_radius {
-                    reason.push_str(
-                        "; extrapolated to the full layout, a wheel would sink deeper than its \
-                         radius: probably outside the model",
-                    );
-                    outside = Some((OutsideReason::HullMeetsTerrain, deepest(&at_full, m)));
-                }
-            }
-        }
-    }
-    // the run angles, end compressions and hull slope at the layout reached, extrapolated
-    // linearly to the full one
-    let ends_at_full = match runs.as_slice() {
-        [.., (l0, x0), (l1, x1)] if l1 > l0 => Some(std::array::from_fn::<f64, 5, _>(|i| {
-            x1[i] + (x1[i] - x0[i]) / (l1 - l0) * (1.0 - l1)
-        })),
-        [.., (_, x1)] => Some(*x1),
-        [] => None,
-    };
-    // or a run to the sprocket or the tensioning wheel turning downward: the hull pitched
-    // so far that the end wheel's tangent run is level (the ends' geometry has no solution
-    // past it)
-    if let (None, Some([a, b, ..])) = (&outside, ends_at_full) {
-        if a.min(b) <= 0.0 {
-            let (which, wheel) = if a <= b {
-                ("sprocket", 1)
-            } else {
-                ("tensioning wheel", ns + 1)
-            };
-            reason.push_str(&format!(
-                "; extrapolated to the full layout, the track's run to the {which} would turn \
-                 downward (the hull pitches past the end wheel's level run): outside the model"
-            ));
-            outside = Some((OutsideReason::EndRunTurnsDown, Some(wheel)));
-        }
-    }
-    // or an end road wheel pushed up to the height of the sprocket or the tensioning wheel
-    // above it (its spring compressed by the height between their centres): the track no
-    // longer runs up from it, and the ends' geometry has no solution past it
-    if let (None, Some([_, _, c0, cn, _])) = (&outside, ends_at_full) {
-        let (d_spr, d_idl) = (Suspension::new(track).d0, track.idler_height);
-        if c0 >= d_spr || cn >= d_idl {
-            let (which, wheel, c, d) = if c0 / d_spr >= cn / d_idl {
-                ("sprocket", 1, c0, d_spr)
-            } else {
-                ("tensioning wheel", ns + 1, cn, d_idl)
-            };
-            reason.push_str(&format!(
-                "; extrapolated to the full layout, road wheel {wheel}'s spring would be \
-                 compressed {c:.4} m, past the {d:.4} m between its centre and the {which}'s: \
-                 outside the model"
-            ));
-            outside = Some((OutsideReason::EndWheelOvercompressed, Some(wheel)));
-        }
-    }
-    // or the hull pitched past the slope the model evaluates
-    if let (None, Some([.., slope])) = (&outside, ends_at_full) {
-        if slope.abs() >= problem::SLOPE_LIMIT {
-            reason.push_str(&format!(
-                "; extrapolated to the full layout, the hull's pitch would be {:.2}°, past the \
-                 {:.2}° the model represents",
-                slope.atan().to_degrees(),
-                problem::SLOPE_LIMIT.atan().to_degrees()
-            ));
-            outside = Some((OutsideReason::HullPitchTooSteep, None));
-        }
-    }
+    let outside = outside_at_stop(track, &trail, "the full layout").map(|(why, wheel, words)| {
+        reason.push_str(&words);
+        (why, wheel)
+    });
     Err(match outside {
         Some((why, wheel)) => Error::OutsideModel {
             iterations,
@@ -1430,6 +1341,123 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
             reason,
         },
     })
+}
+
+/// A state a continuation reached, as the diagnosis of its stop reads it: its parameter (the
+/// share of the layout or of the memory), the wheel sinkages, and the track's run angles to
+/// the sprocket and the tensioning wheel (world frame), the end wheels' spring compressions
+/// and the hull's slope (none at a start that does not have them).
+pub(super) struct Reached {
+    pub lam: f64,
+    pub sinkage: Vec<f64>,
+    pub ends: Option<[f64; 5]>,
+}
+
+impl Reached {
+    pub(super) fn of(lam: f64, st: &GeneralState) -> Self {
+        let last = st.compression.len() - 1;
+        Reached {
+            lam,
+            sinkage: st.sinkage.clone(),
+            ends: Some([
+                st.sprocket_angle,
+                st.idler_angle,
+                st.compression[0],
+                st.compression[last],
+                st.slope,
+            ]),
+        }
+    }
+}
+
+/// What a continuation toward `what` ("the full layout", "the whole memory") that stopped
+/// after the states `trail` (its start first) says of the design: the limit of the model it
+/// reaches, at the state reached or extrapolated linearly from the last two to the end — a
+/// wheel deeper than its radius; the track's run to the sprocket or the tensioning wheel
+/// turning downward (the hull pitched past the end wheel's level run); an end wheel's spring
+/// compressed to the height between its centre and the sprocket's or tensioning wheel's (the
+/// track no longer runs up from it); the hull pitched past [`problem::SLOPE_LIMIT`] (the ends'
+/// geometry or the model has no state past any of them) — with the words that say so. None
+/// where no step was reached or no limit is.
+pub(super) fn outside_at_stop(
+    track: &TrackSystem,
+    trail: &[Reached],
+    what: &str,
+) -> Option<(OutsideReason, Option<usize>, String)> {
+    let [.., before, reached] = trail else {
+        return None;
+    };
+    let r = track.road_wheel_radius;
+    let nw = reached.sinkage.len();
+    let to_end = |l0: f64, l1: f64, x0: f64, x1: f64| {
+        if l1 > l0 {
+            x1 + (x1 - x0) / (l1 - l0) * (1.0 - l1)
+        } else {
+            x1
+        }
+    };
+    let deepest = |s: &[f64]| {
+        let m = s.iter().cloned().fold(0.0, f64::max);
+        (m >= r).then(|| s.iter().position(|&v| v == m).map(|i| i + 1))
+    };
+    if let Some(wheel) = deepest(&reached.sinkage) {
+        let words = "; a wheel sinks deeper than its radius (the hull meets the terrain)";
+        return Some((OutsideReason::HullMeetsTerrain, wheel, words.to_string()));
+    }
+    let at_end: Vec<f64> = (before.sinkage.iter().zip(&reached.sinkage))
+        .map(|(&a, &b)| to_end(before.lam, reached.lam, a, b))
+        .collect();
+    if let Some(wheel) = deepest(&at_end) {
+        let words = format!(
+            "; extrapolated to {what}, a wheel would sink deeper than its radius: probably \
+             outside the model"
+        );
+        return Some((OutsideReason::HullMeetsTerrain, wheel, words));
+    }
+    let with_ends: Vec<(f64, [f64; 5])> = trail
+        .iter()
+        .filter_map(|t| t.ends.map(|e| (t.lam, e)))
+        .collect();
+    let [a, b, c0, cn, slope] = match with_ends.as_slice() {
+        [.., (l0, x0), (l1, x1)] => std::array::from_fn(|i| to_end(*l0, *l1, x0[i], x1[i])),
+        [(_, x1)] => *x1,
+        [] => return None,
+    };
+    if a.min(b) <= 0.0 {
+        let (which, wheel) = if a <= b {
+            ("sprocket", 1)
+        } else {
+            ("tensioning wheel", nw)
+        };
+        let words = format!(
+            "; extrapolated to {what}, the track's run to the {which} would turn downward (the \
+             hull pitches past the end wheel's level run): outside the model"
+        );
+        return Some((OutsideReason::EndRunTurnsDown, Some(wheel), words));
+    }
+    let (d_spr, d_idl) = (Suspension::new(track).d0, track.idler_height);
+    if c0 >= d_spr || cn >= d_idl {
+        let (which, wheel, c, d) = if c0 / d_spr >= cn / d_idl {
+            ("sprocket", 1, c0, d_spr)
+        } else {
+            ("tensioning wheel", nw, cn, d_idl)
+        };
+        let words = format!(
+            "; extrapolated to {what}, road wheel {wheel}'s spring would be compressed {c:.4} m, \
+             past the {d:.4} m between its centre and the {which}'s: outside the model"
+        );
+        return Some((OutsideReason::EndWheelOvercompressed, Some(wheel), words));
+    }
+    if slope.abs() >= problem::SLOPE_LIMIT {
+        let words = format!(
+            "; extrapolated to {what}, the hull's pitch would be {:.2}°, past the {:.2}° the \
+             model represents",
+            slope.atan().to_degrees(),
+            problem::SLOPE_LIMIT.atan().to_degrees()
+        );
+        return Some((OutsideReason::HullPitchTooSteep, None, words));
+    }
+    None
 }
 
 #[cfg(test)]
