@@ -236,10 +236,10 @@ impl GeneralProblem<'_> {
     }
 
     /// Newton from y0 in fixed modes ([`crate::newton::solve`]): a difference Jacobian,
-    /// kept (chord steps, Broyden-updated) after the first step from it and then while a step
-    /// reduces the residuals fourfold, renewed otherwise. Ok: the unknowns and the state evaluated afresh there, at most
-    /// [`ACCEPT`](crate::newton::ACCEPT) (as a rule [`POLISHED`](crate::newton::POLISHED)); Err: the last iterate
-    /// and why.
+    /// kept (chord steps, Broyden-updated) after the first step from it and then while a
+    /// step reduces the residuals fourfold, renewed otherwise. Ok: the unknowns and the state
+    /// evaluated afresh there, at most [`ACCEPT`](crate::newton::ACCEPT) (as a rule
+    /// [`POLISHED`](crate::newton::POLISHED)); Err: the last iterate and why.
     pub fn newton(&self, y0: DVector<f64>, modes: &[SpanMode], max_iter: usize) -> NewtonOutcome {
         self.newton_lu(y0, modes, max_iter, None).0
     }
