@@ -316,3 +316,26 @@ def test_an_end_wheel_pushed_up_to_the_sprocket_is_an_outside_model_error():
     d0 = t.idler_height + t.idler_radius - t.sprocket_radius
     compressed, limit = map(float, re.search(r"compressed ([\d.]+) m, past the ([\d.]+) m", str(e)).groups())
     assert compressed > limit and limit == pytest.approx(d0, abs=1e-4)
+
+
+def test_a_hull_pitched_past_the_model_is_an_outside_model_error():
+    # a high hitch's pull pitches the hull of a soft-sprung design with its CG far forward
+    # past the largest slope the model evaluates, 0.5 (26.57 deg)
+    import math
+    import re
+
+    t = tp.paper_vehicle("I").replace(
+        weight=493.302,
+        track_width=0.71061,
+        initial_tension=54.011,
+        suspension_stiffness=524.40,
+        wheel_stiffness=[111.258, 113.838, 57.930, 116.456, 138.503, 109.109, 110.873],
+        cg_offset=1.45,
+    )
+    terrain = tp.Terrain(k=505.653, n=0.571581, c=1.0, phi_deg=30.0, K=0.025)
+    with pytest.raises(tp.OutsideModelError) as info:
+        tp.traction(t, terrain, np.linspace(0.0, 0.8, 9), model="general", hitch_height=1.5)
+    e = info.value
+    assert e.reason == "hull_pitch_too_steep" and e.wheel is None and e.reason in tp.errors.OUTSIDE_REASONS
+    pitch, limit = map(float, re.search(r"pitch would be ([\d.]+)°, past the ([\d.]+)°", str(e)).groups())
+    assert pitch > limit and limit == pytest.approx(math.degrees(math.atan(0.5)), abs=0.01)
