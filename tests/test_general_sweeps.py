@@ -299,22 +299,31 @@ def test_a_run_to_the_sprocket_turning_down_is_an_outside_model_error():
     assert res.status.tolist() == [tp.CONVERGED, tp.OUTSIDE_MODEL]
 
 
+def _refused_at_a_hitch(t, terrain, hitch_height, reason, wheel, stated):
+    """The OutsideModelError of tp.traction at a hitch: its reason and wheel, and the two
+    numbers the message states by the pattern `stated` (the value reached, the limit)."""
+    import re
+
+    with pytest.raises(tp.OutsideModelError) as info:
+        tp.traction(t, terrain, np.linspace(0.0, 0.8, 9), model="general", hitch_height=hitch_height)
+    e = info.value
+    assert e.reason == reason and e.wheel == wheel and e.reason in tp.errors.OUTSIDE_REASONS
+    value, limit = map(float, re.search(stated, str(e)).groups())
+    return value, limit
+
+
 def test_an_end_wheel_pushed_up_to_the_sprocket_is_an_outside_model_error():
     # a drawbar pull at a hitch pitches the hull with a moment the hard-ground spring forces
     # do not carry: road wheel 1's spring is compressed up to the height between its centre
     # and the sprocket's, past which the track would no longer run up to the sprocket
-    import re
-
     t = tp.paper_vehicle("IV").replace(
         weight=142.18, track_width=0.3659, initial_tension=10.71, suspension_stiffness=209.83, cg_offset=0.5
     )
     terrain = tp.Terrain(k=6917.1, n=0.5702, c=1.0, phi_deg=30.0, K=0.025)
-    with pytest.raises(tp.OutsideModelError) as info:
-        tp.traction(t, terrain, np.linspace(0.0, 0.8, 9), model="general", hitch_height=0.8)
-    e = info.value
-    assert e.reason == "end_wheel_overcompressed" and e.wheel == 1 and e.reason in tp.errors.OUTSIDE_REASONS
+    compressed, limit = _refused_at_a_hitch(
+        t, terrain, 0.8, "end_wheel_overcompressed", 1, r"compressed ([\d.]+) m, past the ([\d.]+) m"
+    )
     d0 = t.idler_height + t.idler_radius - t.sprocket_radius
-    compressed, limit = map(float, re.search(r"compressed ([\d.]+) m, past the ([\d.]+) m", str(e)).groups())
     assert compressed > limit and limit == pytest.approx(d0, abs=1e-4)
 
 
@@ -322,7 +331,6 @@ def test_a_hull_pitched_past_the_model_is_an_outside_model_error():
     # a high hitch's pull pitches the hull of a soft-sprung design with its CG far forward
     # past the largest slope the model evaluates, 0.5 (26.57 deg)
     import math
-    import re
 
     t = tp.paper_vehicle("I").replace(
         weight=493.302,
@@ -333,9 +341,7 @@ def test_a_hull_pitched_past_the_model_is_an_outside_model_error():
         cg_offset=1.45,
     )
     terrain = tp.Terrain(k=505.653, n=0.571581, c=1.0, phi_deg=30.0, K=0.025)
-    with pytest.raises(tp.OutsideModelError) as info:
-        tp.traction(t, terrain, np.linspace(0.0, 0.8, 9), model="general", hitch_height=1.5)
-    e = info.value
-    assert e.reason == "hull_pitch_too_steep" and e.wheel is None and e.reason in tp.errors.OUTSIDE_REASONS
-    pitch, limit = map(float, re.search(r"pitch would be ([\d.]+)°, past the ([\d.]+)°", str(e)).groups())
+    pitch, limit = _refused_at_a_hitch(
+        t, terrain, 1.5, "hull_pitch_too_steep", None, r"pitch would be ([\d.]+)°, past the ([\d.]+)°"
+    )
     assert pitch > limit and limit == pytest.approx(math.degrees(math.atan(0.5)), abs=0.01)
