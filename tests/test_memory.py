@@ -28,6 +28,9 @@ CASES = [
     ("I", (2000.0, 0.8), 0.0, 5e5, 0.1, "idler-first"),
     ("III", (5000.0, 0.5), 0.0, 1e6, 0.0, "idler-first"),
     ("IV", (1500.0, 1.3), 5e3, 5e4, 0.05, "sprocket-first"),
+    # a light, soft-sprung vehicle V whose leading wheel barely touches stiff ground: the
+    # valley behind it lies on a rebounded rut, its energy far below the doubles' range
+    (("V", {"weight": 62.17, "suspension_stiffness": 257.48}), (5183.9, 0.367), 1261.4, 9.43e5, 0.13696, "idler-first"),
 ]
 
 
@@ -52,7 +55,8 @@ def history(z: np.ndarray, travel: str, prior: float = 0.0) -> np.ndarray:
 
 def solved(case):
     v, terrain, k0, au, cgf, travel = case
-    t = tp.paper_vehicle(v)
+    v, changes = (v, {}) if isinstance(v, str) else v
+    t = tp.paper_vehicle(v).replace(**changes)
     t = t.replace(cg_offset=cgf * t.road_wheel_span)
     if isinstance(terrain, str):
         ter = tp.terrain(terrain).replace(k0=k0, Au=au)
@@ -61,7 +65,11 @@ def solved(case):
     return t, ter, tp.solve(t, ter, model="general", travel=travel)
 
 
-@pytest.fixture(scope="module", params=CASES, ids=lambda c: f"{c[0]}-{c[1]}-{c[5]}-cg{c[4]}")
+@pytest.fixture(
+    scope="module",
+    params=CASES,
+    ids=lambda c: f"{c[0] if isinstance(c[0], str) else c[0][0] + '-light'}-{c[1]}-{c[5]}-cg{c[4]:.3g}",
+)
 def case(request):
     return request.param, *solved(request.param)
 

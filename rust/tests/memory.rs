@@ -274,3 +274,42 @@ fn a_design_sunk_past_the_radius_is_refused_by_name() {
         other => panic!("{other:?}"),
     }
 }
+
+/// A leading wheel that barely touches (vehicle V, light and soft-sprung, on stiff ground
+/// with n 0.37, the idler first): its rut, 10⁻⁷ m deep, rebounds to the original surface on a
+/// line of k_u = k z_u^(n−1) ~ 10⁸, and the span behind it is a valley whose lowest point
+/// lies ~e^{−800} of its depth above that surface, its energy E ~ e^{−1600} below the
+/// doubles' range. It solves, read through ln(−E): a solution when evaluated afresh, its
+/// profile carrying the weight.
+#[test]
+fn a_valley_deeper_than_its_energy_s_range() {
+    let mut t = paper_vehicle("V").unwrap();
+    t.weight = 62.17;
+    t.suspension_stiffness = 257.48;
+    let terrain = Terrain {
+        k: 5183.9,
+        n: 0.367,
+    };
+    let m = Memory::new(1261.4, 9.43e5, Front::Idler, 0.0).unwrap();
+    let layout = with_memory(&t, 0.3424, m);
+    let sol = solve_general(&t, &layout, terrain).unwrap();
+    let last = sol.state.spans.last().unwrap();
+    assert!(sol.state.sinkage.last().unwrap() < &1e-6);
+    assert!(
+        last.energy == 0.0 && last.ln_neg_energy < -1000.0,
+        "{last:?}"
+    );
+    let p = GeneralProblem::new(&t, layout.clone(), terrain).unwrap();
+    let again = p.evaluate(&sol.unknowns, &sol.modes, None).unwrap();
+    assert!(again.residual() <= ACCEPT, "{}", again.residual());
+    let prof = GeneralCurve::new(&t, &layout, terrain, &sol.state).profile(4000);
+    assert!(prof.z.iter().all(|z| z.is_finite()));
+    let force: f64 = prof
+        .x
+        .windows(2)
+        .zip(prof.p.windows(2))
+        .map(|(x, q)| 0.5 * (x[1] - x[0]) * (q[0] + q[1]))
+        .sum();
+    let w = 2.0 * t.track_width * force;
+    assert!((w / t.weight - 1.0).abs() < 1e-5, "{w} of {}", t.weight);
+}

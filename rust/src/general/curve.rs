@@ -27,10 +27,12 @@ enum Piece {
         dir: f64,
     },
     /// A part of a span on the unloading line (the terrain's memory):
-    /// z = z_b + amp cosh(u) (a valley, `cosh`) or z_b + amp sinh(u), u = u0 + ω dir (x − x0).
+    /// z = z_b + amp cosh(u) (a valley, `cosh`) or z_b + amp sinh(u), u = u0 + ω dir (x − x0);
+    /// `ln_amp` = ln amp (amp may underflow in a deep valley).
     Line {
         zb: f64,
         amp: f64,
+        ln_amp: f64,
         cosh: bool,
         x0: f64,
         u0: f64,
@@ -318,6 +320,7 @@ impl GeneralCurve {
             Piece::Line {
                 zb,
                 amp,
+                ln_amp,
                 cosh,
                 x0,
                 u0,
@@ -325,7 +328,7 @@ impl GeneralCurve {
                 dir,
             } => {
                 let u = (u0 + omega * dir * (x - x0)).max(if cosh { 0.0 } else { f64::MIN });
-                let z = zb + amp * if cosh { u.cosh() } else { u.sinh() };
+                let z = zb + super::memory::scaled_hyp(amp, ln_amp, !cosh, u).0;
                 (z.max(zb), Segment::Terrain)
             }
             Piece::Flat => (0.0, Segment::Flat),
@@ -465,15 +468,27 @@ impl GeneralCurve {
 /// above the rebounded surface, the unloading line, the virgin curve above z_u.
 fn memory_pieces(pieces: &mut Vec<(f64, f64, Piece)>, s: &Span, a: f64, r: f64) {
     let law = s.law;
-    let e = s.energy;
+    let (e, ln_neg_e) = (s.energy, s.ln_neg_energy);
     let om = (law.ku / s.h).sqrt();
     let q2 = 2.0 * e / law.ku;
-    let (amp, cosh) = if q2 < 0.0 {
-        ((-q2).sqrt(), true)
+    let cosh = ln_neg_e > f64::NEG_INFINITY;
+    let amp = if cosh { (-q2).sqrt() } else { q2.sqrt() };
+    // (amp and z/amp out of range in a deep valley: through ln amp)
+    let tiny = amp <= 1e-200;
+    let ln_amp = if cosh && tiny {
+        0.5 * (std::f64::consts::LN_2 + ln_neg_e - law.ku.ln())
     } else {
-        (q2.sqrt(), false)
+        amp.ln()
     };
     let u_of = |z: f64| {
+        if tiny {
+            let lv = (z - law.zb).ln() - ln_amp;
+            return if cosh {
+                super::memory::acosh_exp(lv)
+            } else {
+                super::memory::asinh_exp(lv)
+            };
+        }
         let v = (z - law.zb) / amp;
         if cosh {
             v.max(1.0).acosh()
@@ -523,6 +538,7 @@ fn memory_pieces(pieces: &mut Vec<(f64, f64, Piece)>, s: &Span, a: f64, r: f64) 
                 Piece::Line {
                     zb: law.zb,
                     amp,
+                    ln_amp,
                     cosh,
                     x0: x,
                     u0,
@@ -582,7 +598,8 @@ fn memory_pieces(pieces: &mut Vec<(f64, f64, Piece)>, s: &Span, a: f64, r: f64) 
     match s.regime {
         Regime::Valley => {
             let zm = law.min_of(e);
-            let dl = super::memory::branch(&law, s.h, e, zm, s.z_l, true).map_or(f64::NAN, |v| v.0);
+            let dl = super::memory::branch(&law, s.h, (e, ln_neg_e), zm, s.z_l, true)
+                .map_or(f64::NAN, |v| v.0);
             let x_min = s.x_l + dl;
             pieces.extend(branch_pieces(x_min, zm, s.z_l, -1.0, true));
             pieces.extend(branch_pieces(x_min, zm, s.z_r, 1.0, true));

@@ -242,6 +242,11 @@ fn panels<const N: usize>(
     acc
 }
 
+/// The deepest valley's ω a start is fitted with under a law with memory: E = −e^ω (…) is
+/// read through its logarithm ([`branch`]), so a valley on a stiff rebounded rut may lie
+/// e^{−1000} of its depth above its lowest point across its gap.
+const DEEPEST_OMEGA: f64 = -1e4;
+
 /// Up to this slope the line part's length excess is taken by its series (the terms fall
 /// by ~w² each: ~25 to 1e-17 at 0.5), beyond it by Gauss–Legendre panels.
 const SERIES_SLOPE: f64 = 0.5;
@@ -249,18 +254,56 @@ const SERIES_SLOPE: f64 = 0.5;
 /// The series' terms at most: a guard (at the slope 1/2 the sum settles in ~25).
 const SERIES_MAX_TERMS: usize = 200;
 
-/// ∫ (sqrt(1 + w²) − 1) du = Σ_{k≥1} (1/2 choose k) J_k, J_k = ∫ w^{2k} du, at u for
-/// w = a sinh u (`hyp`) or a cosh u, |w| < 1, from u = 0 (the cosh form: from its lowest
-/// point) — written through w and its companion c = a cosh u (a sinh u), so that nothing
-/// overflows where a is tiny and u large: d(w^{2k−1} c)/du = (2k − 1) w^{2k−2} c² + w^{2k}
-/// with c² = w² ± a² gives J_k = (w^{2k−1} c ∓ (2k − 1) a² J_{k−1}) / (2k), J_0 = u (both
-/// J_k vanish at u = 0). Summed until a term is below 1e-17 of the sum.
-fn series_excess(a: f64, hyp: bool, u: f64) -> f64 {
-    let (w, c) = if hyp {
+/// Below this ln a, a sinh u and a cosh u are taken as (e^{ln a + u} ∓ e^{ln a − u})/2: a
+/// valley on a stiff unloading line may lie e^{−1000} of its depth above its lowest point
+/// across most of its gap, where a underflows and cosh u overflows.
+const LN_TINY: f64 = -300.0;
+
+/// a sinh u (`hyp`) or a cosh u, and its companion a cosh u (a sinh u), for a = e^{la},
+/// with neither factor formed where a is tiny ([`LN_TINY`]: then `a` may be 0).
+#[inline]
+pub(super) fn scaled_hyp(a: f64, la: f64, hyp: bool, u: f64) -> (f64, f64) {
+    let (s, c) = if la > LN_TINY {
         (a * u.sinh(), a * u.cosh())
     } else {
-        (a * u.cosh(), a * u.sinh())
+        let (p, q) = (0.5 * (la + u).exp(), 0.5 * (la - u).exp());
+        (p - q, p + q)
     };
+    if hyp {
+        (s, c)
+    } else {
+        (c, s)
+    }
+}
+
+/// acosh(e^{lx}) (0 for lx ≤ 0) and asinh(e^{lx}), through ln 2 + lx where e^{lx} is so
+/// large that the next term, e^{−2 lx}/4, is below round-off (and e^{lx} may overflow).
+#[inline]
+pub(super) fn acosh_exp(lx: f64) -> f64 {
+    if lx > 20.0 {
+        std::f64::consts::LN_2 + lx
+    } else {
+        lx.exp().max(1.0).acosh()
+    }
+}
+
+#[inline]
+pub(super) fn asinh_exp(lx: f64) -> f64 {
+    if lx > 20.0 {
+        std::f64::consts::LN_2 + lx
+    } else {
+        lx.exp().asinh()
+    }
+}
+
+/// ∫ (sqrt(1 + w²) − 1) du = Σ_{k≥1} (1/2 choose k) J_k, J_k = ∫ w^{2k} du, at u for
+/// w = a sinh u (`hyp`) or a cosh u, |w| < 1, a = e^{la} ([`scaled_hyp`]), from u = 0 (the cosh form: from
+/// its lowest point) — written through w and its companion c = a cosh u (a sinh u), so that
+/// nothing overflows where a is tiny and u large: d(w^{2k−1} c)/du = (2k − 1) w^{2k−2} c² +
+/// w^{2k} with c² = w² ± a² gives J_k = (w^{2k−1} c ∓ (2k − 1) a² J_{k−1}) / (2k), J_0 = u
+/// (both J_k vanish at u = 0). Summed until a term is below 1e-17 of the sum.
+fn series_excess(a: f64, la: f64, hyp: bool, u: f64) -> f64 {
+    let (w, c) = scaled_hyp(a, la, hyp, u);
     let sign = if hyp { -1.0 } else { 1.0 };
     let (a2, w2) = (a * a, w * w);
     let (mut j, mut wp, mut b) = (u, w, 0.5);
@@ -281,12 +324,14 @@ fn series_excess(a: f64, hyp: bool, u: f64) -> f64 {
 }
 
 /// One monotone branch of a span under `law` (not virgin) at tension h and energy e
-/// (`H z'²/2 = Φ(z) + E`) from z1 up to z2 ≥ z1; `from_min`: z1 is the lowest point of a
-/// valley. Returns (horizontal extent, length excess, extent above the rebounded surface).
+/// (`H z'²/2 = Φ(z) + E`), with `ln_neg_e` = ln(−E) where E < 0 (NaN otherwise: a deep
+/// valley's E, read from its ω, may underflow while its logarithm is exact), from z1 up to
+/// z2 ≥ z1; `from_min`: z1 is the lowest point of a valley. Returns (horizontal extent,
+/// length excess, extent above the rebounded surface).
 pub(super) fn branch(
     law: &Law,
     h: f64,
-    e: f64,
+    (e, ln_neg_e): (f64, f64),
     z1: f64,
     z2: f64,
     from_min: bool,
@@ -310,19 +355,33 @@ pub(super) fn branch(
     let (l1, l2) = (z1.max(law.zb), z2.min(law.zu));
     if l2 > l1 {
         let om = (law.ku / h).sqrt();
-        let q2 = 2.0 * e / law.ku;
         let (s1, s2) = (l1 - law.zb, l2 - law.zb);
-        if q2 < 0.0 && s1 * s1 + q2 < -1e-10 * s1 * s1 && !from_min {
-            return None;
-        }
-        // u: s = m cosh u (E < 0) or q sinh u (E > 0); x = u / ω along the branch
-        let (u1, u2, amp, hyp): (f64, f64, f64, bool) = if q2 < 0.0 {
-            let m = (-q2).sqrt();
-            let u = |s: f64| (s / m).max(1.0).acosh();
-            (if from_min { 0.0 } else { u(s1) }, u(s2), m, true)
-        } else if q2 > 0.0 {
-            let q = q2.sqrt();
-            ((s1 / q).asinh(), (s2 / q).asinh(), q, false)
+        // u: s = m cosh u (E < 0, m = sqrt(−2E/k_u) = e^{lm}) or q sinh u (E > 0);
+        // x = u / ω along the branch; la = ln(ω m) or ln(ω q)
+        let (u1, u2, wa, la, hyp): (f64, f64, f64, f64, bool) = if ln_neg_e > f64::NEG_INFINITY {
+            let m = (-2.0 * e / law.ku).sqrt();
+            if s1 * s1 - m * m < -1e-10 * s1 * s1 && !from_min {
+                return None;
+            }
+            let u1 = |u: &dyn Fn(f64) -> f64| if from_min { 0.0 } else { u(s1) };
+            if m > 1e-200 {
+                let u = |s: f64| (s / m).max(1.0).acosh();
+                (u1(&u), u(s2), om * m, (om * m).ln(), true)
+            } else {
+                // (m, s/m and cosh u out of range: through ln m)
+                let lm = 0.5 * (std::f64::consts::LN_2 + ln_neg_e - law.ku.ln());
+                let u = |s: f64| acosh_exp(s.ln() - lm);
+                (u1(&u), u(s2), om * m, om.ln() + lm, true)
+            }
+        } else if e > 0.0 {
+            let q = (2.0 * e / law.ku).sqrt();
+            (
+                (s1 / q).asinh(),
+                (s2 / q).asinh(),
+                om * q,
+                (om * q).ln(),
+                false,
+            )
         } else {
             return None;
         };
@@ -331,27 +390,41 @@ pub(super) fn branch(
         // the excess ∫ (sqrt(1 + z'²) − 1) dx = (1/ω) ∫ w² / (sqrt(1 + w²) + 1) du,
         // w = z' = ω amp sinh u (cosh u); the integrand's nearest singularity (w = ±i) lies
         // ~asinh(1/(ω amp)) off u = 0 for E < 0, π/2 off the real axis otherwise
-        let wa = om * amp;
+        let tiny = la <= LN_TINY;
+        let ls = SERIES_SLOPE.ln();
         // where the slope is below SERIES_SLOPE (a valley's part but near steep junctions)
         // the integrand's series in w² integrates term by term in closed form
-        let u_small = if hyp {
-            (SERIES_SLOPE / wa).asinh()
-        } else if wa < SERIES_SLOPE {
-            (SERIES_SLOPE / wa).acosh()
-        } else {
-            f64::NEG_INFINITY
+        let u_small = match (hyp, tiny) {
+            (true, false) => (SERIES_SLOPE / wa).asinh(),
+            (true, true) => asinh_exp(ls - la),
+            (false, _) if wa < SERIES_SLOPE => {
+                if tiny {
+                    acosh_exp(ls - la)
+                } else {
+                    (SERIES_SLOPE / wa).acosh()
+                }
+            }
+            _ => f64::NEG_INFINITY,
         };
         let ub = u2.min(u_small);
         if ub > u1 {
-            exc += (series_excess(wa, hyp, ub) - series_excess(wa, hyp, u1)) / om;
+            exc += (series_excess(wa, la, hyp, ub) - series_excess(wa, la, hyp, u1)) / om;
         }
-        let d0 = if hyp { (1.0 / wa).asinh() } else { 1.5 };
+        let d0 = match (hyp, tiny) {
+            (true, false) => (1.0 / wa).asinh(),
+            (true, true) => asinh_exp(-la),
+            _ => 1.5,
+        };
         let [v] = panels(
             u1.max(u_small),
             u2,
             |u| (u * u + d0 * d0).sqrt().clamp(1e-3, 1.5),
             |u| {
-                let w = wa * if hyp { sinh_fast(u) } else { cosh_fast(u) };
+                let w = if tiny {
+                    scaled_hyp(wa, la, hyp, u).0
+                } else {
+                    wa * if hyp { sinh_fast(u) } else { cosh_fast(u) }
+                };
                 let w2 = w * w;
                 [w2 / ((1.0 + w2).sqrt() + 1.0)]
             },
@@ -502,39 +575,43 @@ impl GeneralProblem<'_> {
             let k2 = 0.5 * h * t * t;
             (p + e - k2) / (p + e.abs() + k2).max(1e-300)
         };
-        let (e, f_a, f_b) = match mode {
+        // (ln(−E) where E < 0: a valley's E read from ω may underflow, its logarithm not)
+        let ln_neg = |e: f64| if e < 0.0 { (-e).ln() } else { f64::NAN };
+        let (e, ln_neg_e, f_a, f_b) = match mode {
             SpanMode::Left => {
                 let e = 0.5 * h * tl * tl - pl;
-                (e, tangency(tr, pr, e), omega)
+                (e, ln_neg(e), tangency(tr, pr, e), omega)
             }
             SpanMode::Right => {
                 let e = 0.5 * h * tr * tr - pr;
-                (e, tangency(tl, pl, e), omega)
+                (e, ln_neg(e), tangency(tl, pl, e), omega)
             }
             _ => {
                 if !(pl > 0.0 && pr > 0.0) {
                     return None;
                 }
                 let e = -omega.exp() * (pl * pr).sqrt();
-                (e, tangency(tl, pl, e), tangency(tr, pr, e))
+                let ln_neg_e = omega + 0.5 * (pl * pr).ln();
+                (e, ln_neg_e, tangency(tl, pl, e), tangency(tr, pr, e))
             }
         };
+        let energy = (e, ln_neg_e);
         let (regime, extent, excess, air) = if phi_l >= 0.0 && phi_r >= 0.0 {
-            if !(e < 0.0) {
+            if !(ln_neg_e > f64::NEG_INFINITY) {
                 return None;
             }
             let zm = law.min_of(e);
             if !(zm <= z_l.min(z_r)) {
                 return None;
             }
-            let (dl, el, _) = branch(&law, h, e, zm, z_l, true)?;
-            let (dr, er, _) = branch(&law, h, e, zm, z_r, true)?;
+            let (dl, el, _) = branch(&law, h, energy, zm, z_l, true)?;
+            let (dr, er, _) = branch(&law, h, energy, zm, z_r, true)?;
             (Regime::Valley, dl + dr, el + er, 0.0)
         } else if phi_l < 0.0 && phi_r < 0.0 {
             return None;
         } else {
             let (lo, hi) = if phi_l < 0.0 { (z_l, z_r) } else { (z_r, z_l) };
-            let (d, ex, air) = branch(&law, h, e, lo, hi, false)?;
+            let (d, ex, air) = branch(&law, h, energy, lo, hi, false)?;
             let regime = if z_l > law.zb && z_r > law.zb {
                 Regime::Monotone
             } else if z_l > law.zb {
@@ -570,6 +647,7 @@ impl GeneralProblem<'_> {
             ln_t_r: y[4 * j] - cr.ln(),
             arc_growth: r * (x_minus_sin(phi_l) + x_minus_sin(phi_r)),
             energy: e,
+            ln_neg_energy: ln_neg_e,
             law,
         };
         Some((span, [f_a, f_b, f_ext]))
@@ -834,7 +912,7 @@ impl GeneralProblem<'_> {
                 self.memory_span(j, out, &sink, SpanMode::Omega, law)
                     .map(|(_, f)| f[2])
             };
-            if let Some(w) = fit_by_extent(|w| ext(w, &mut out)) {
+            if let Some(w) = fit_by_extent(DEEPEST_OMEGA, |w| ext(w, &mut out)) {
                 out[4 * j + 3] = w;
             } else {
                 out[4 * j + 3] = y[4 * j + 3];
@@ -1200,7 +1278,8 @@ mod tests {
                 // a valley of lowest point z_b + q s2: z = z_b + m cosh(ω x)
                 let mm = q * s2;
                 let e = -0.5 * law.ku * mm * mm;
-                let (dx, exc, air) = branch(&law, h, e, law.zb + mm, z2, true).unwrap();
+                let (dx, exc, air) =
+                    branch(&law, h, (e, (-e).ln()), law.zb + mm, z2, true).unwrap();
                 let x2 = (s2 / mm).acosh() / om;
                 assert!((dx - x2).abs() <= 1e-12 * x2, "{h} {q}: {dx} {x2}");
                 assert_eq!(air, 0.0);
@@ -1219,7 +1298,7 @@ mod tests {
                 let qq = f * s2;
                 let e = 0.5 * law.ku * qq * qq;
                 let z1 = law.zb - 0.002;
-                let (dx, exc, air) = branch(&law, h, e, z1, z2, false).unwrap();
+                let (dx, exc, air) = branch(&law, h, (e, f64::NAN), z1, z2, false).unwrap();
                 let sig = (2.0 * e / h).sqrt();
                 let x_line = (s2 / qq).asinh() / om;
                 assert!((air - 0.002 / sig).abs() <= 1e-12 * air);
@@ -1234,6 +1313,24 @@ mod tests {
                     "{h} {f}: {exc} {reference}"
                 );
             }
+            // a valley far deeper than E's range: its lowest point e^{-1000} s2 above z_b,
+            // E ~ e^{-2000} read from its logarithm; across all but the last ~40/ω of the
+            // branch z − z_b = s2 e^{ω (x − x2)} to far below round-off
+            let lm = s2.ln() - 1000.0;
+            let ln_neg_e = 2.0 * lm + (0.5 * law.ku).ln();
+            let (dx, exc, air) =
+                branch(&law, h, (-ln_neg_e.exp(), ln_neg_e), law.zb, z2, true).unwrap();
+            let x2 = ((2.0 * s2).ln() - lm) / om;
+            assert!((dx - x2).abs() <= 1e-12 * x2, "{h}: {dx} {x2}");
+            assert_eq!(air, 0.0);
+            let reference = simpson(-40.0 / om, 0.0, 200_000, |x| {
+                let w = s2 * om * (om * x).exp();
+                w * w / ((1.0 + w * w).sqrt() + 1.0)
+            });
+            assert!(
+                (exc - reference).abs() <= 1e-12 * reference,
+                "{h}: {exc} {reference}"
+            );
         }
     }
 

@@ -479,6 +479,7 @@ impl<'a> GeneralProblem<'a> {
             ln_t_r: y[4 * j] - cr.ln(),
             arc_growth: r * (x_minus_sin(phi_l) + x_minus_sin(phi_r)),
             energy: f64::NAN,
+            ln_neg_energy: f64::NAN,
             law: Law::virgin(k, n),
         };
         Some((span, [f_a, f_b, f_ext]))
@@ -1136,7 +1137,15 @@ impl<'a> GeneralProblem<'a> {
     pub(super) fn omega_for(&self, s: &Span, mode: SpanMode, gap: f64) -> f64 {
         if !s.law.is_virgin() {
             return match mode {
-                SpanMode::Omega => (-s.energy / (s.law.phi(s.z_l) * s.law.phi(s.z_r)).sqrt()).ln(),
+                SpanMode::Omega => {
+                    let pp = s.law.phi(s.z_l) * s.law.phi(s.z_r);
+                    if s.energy < -1e-300 {
+                        (-s.energy / pp.sqrt()).ln()
+                    } else {
+                        // (E underflowed: read from its logarithm)
+                        s.ln_neg_energy - 0.5 * pp.ln()
+                    }
+                }
                 _ => 0.0,
             };
         }
