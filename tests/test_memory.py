@@ -28,9 +28,44 @@ CASES = [
     ("I", (2000.0, 0.8), 0.0, 5e5, 0.1, "idler-first"),
     ("III", (5000.0, 0.5), 0.0, 1e6, 0.0, "idler-first"),
     ("IV", (1500.0, 1.3), 5e3, 5e4, 0.05, "sprocket-first"),
-    # a light, soft-sprung vehicle V whose leading wheel barely touches stiff ground: the
-    # valley behind it lies on a rebounded rut, its energy far below the doubles' range
-    (("V", {"weight": 62.17, "suspension_stiffness": 257.48}), (5183.9, 0.367), 1261.4, 9.43e5, 0.13696, "idler-first"),
+    # changed paper vehicles at the edges of the continuation in the memory's share:
+    # a light, soft-sprung vehicle V whose leading wheel barely touches stiff ground (the
+    # valley behind it lies on a rebounded rut, its energy far below the doubles' range)
+    (
+        ("V", "light", {"weight": 62.17, "suspension_stiffness": 257.48}),
+        (5183.9, 0.367),
+        1261.4,
+        9.43e5,
+        0.13696,
+        "idler-first",
+    ),
+    # a rear wheel coming down from the air into a rut that rebounds to the original surface
+    (
+        ("II", "rear-down", {"weight": 327.852, "suspension_stiffness": 589.24}),
+        (4720.2, 0.30395),
+        0.0,
+        1.26195e6,
+        0.96573 / 4.38,
+        "sprocket-first",
+    ),
+    # a rear wheel coming back into a rut whose line is far stiffer than k0 + Au z_u
+    (
+        ("II", "rear-in", {"weight": 287.116, "suspension_stiffness": 1560.64}),
+        (5508.37, 0.376168),
+        2105.12,
+        1.09469e6,
+        -0.95749 / 4.38,
+        "idler-first",
+    ),
+    # a rear wheel in the air above a rut 0.13 m deep passing the original surface's level
+    (
+        ("I", "rear-high", {"weight": 369.283, "suspension_stiffness": 965.89}),
+        (828.87, 0.4558),
+        12894.4,
+        126415.0,
+        1.22872 / 4.5,
+        "sprocket-first",
+    ),
 ]
 
 
@@ -55,7 +90,7 @@ def history(z: np.ndarray, travel: str, prior: float = 0.0) -> np.ndarray:
 
 def solved(case):
     v, terrain, k0, au, cgf, travel = case
-    v, changes = (v, {}) if isinstance(v, str) else v
+    v, _, changes = (v, None, {}) if isinstance(v, str) else v
     t = tp.paper_vehicle(v).replace(**changes)
     t = t.replace(cg_offset=cgf * t.road_wheel_span)
     if isinstance(terrain, str):
@@ -68,7 +103,7 @@ def solved(case):
 @pytest.fixture(
     scope="module",
     params=CASES,
-    ids=lambda c: f"{c[0] if isinstance(c[0], str) else c[0][0] + '-light'}-{c[1]}-{c[5]}-cg{c[4]:.3g}",
+    ids=lambda c: f"{c[0] if isinstance(c[0], str) else '-'.join(c[0][:2])}-{c[1]}-{c[5]}-cg{c[4]:.3g}",
 )
 def case(request):
     return request.param, *solved(request.param)

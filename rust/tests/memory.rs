@@ -2,7 +2,8 @@
 //! unloading laws evaluated afresh, the limits of the law, and the static model untouched.
 
 use trackpressure_core::general::{
-    solve_general, Front, GeneralCurve, GeneralOutputs, GeneralProblem, Law, Layout, Memory,
+    solve_general, Front, GeneralCurve, GeneralOutputs, GeneralProblem, GeneralSolution, Law,
+    Layout, Memory, Regime,
 };
 use trackpressure_core::params::{Terrain, TrackSystem};
 use trackpressure_core::presets::{paper_vehicle, PAPER_VEHICLES};
@@ -275,12 +276,32 @@ fn a_design_sunk_past_the_radius_is_refused_by_name() {
     }
 }
 
+/// Solves `layout` and checks the solution afresh: a solution of its equations evaluated
+/// anew, its sampled profile finite and carrying the weight.
+fn solved_afresh(t: &TrackSystem, layout: &Layout, terrain: Terrain) -> GeneralSolution {
+    let sol = solve_general(t, layout, terrain).unwrap();
+    let p = GeneralProblem::new(t, layout.clone(), terrain).unwrap();
+    let again = p.evaluate(&sol.unknowns, &sol.modes, None).unwrap();
+    assert!(again.residual() <= ACCEPT, "{}", again.residual());
+    assert!(again.load.iter().all(|&f| f >= 0.0), "{:?}", again.load);
+    let prof = GeneralCurve::new(t, layout, terrain, &sol.state).profile(4000);
+    assert!(prof.z.iter().all(|z| z.is_finite()));
+    let force: f64 = prof
+        .x
+        .windows(2)
+        .zip(prof.p.windows(2))
+        .map(|(x, q)| 0.5 * (x[1] - x[0]) * (q[0] + q[1]))
+        .sum();
+    let w = 2.0 * t.track_width * force;
+    assert!((w / t.weight - 1.0).abs() < 1e-5, "{w} of {}", t.weight);
+    sol
+}
+
 /// A leading wheel that barely touches (vehicle V, light and soft-sprung, on stiff ground
 /// with n 0.37, the idler first): its rut, 10⁻⁷ m deep, rebounds to the original surface on a
 /// line of k_u = k z_u^(n−1) ~ 10⁸, and the span behind it is a valley whose lowest point
 /// lies ~e^{−800} of its depth above that surface, its energy E ~ e^{−1600} below the
-/// doubles' range. It solves, read through ln(−E): a solution when evaluated afresh, its
-/// profile carrying the weight.
+/// doubles' range. It solves, read through ln(−E).
 #[test]
 fn a_valley_deeper_than_its_energy_s_range() {
     let mut t = paper_vehicle("V").unwrap();
@@ -291,25 +312,63 @@ fn a_valley_deeper_than_its_energy_s_range() {
         n: 0.367,
     };
     let m = Memory::new(1261.4, 9.43e5, Front::Idler, 0.0).unwrap();
-    let layout = with_memory(&t, 0.3424, m);
-    let sol = solve_general(&t, &layout, terrain).unwrap();
+    let sol = solved_afresh(&t, &with_memory(&t, 0.3424, m), terrain);
     let last = sol.state.spans.last().unwrap();
     assert!(sol.state.sinkage.last().unwrap() < &1e-6);
     assert!(
         last.energy == 0.0 && last.ln_neg_energy < -1000.0,
         "{last:?}"
     );
-    let p = GeneralProblem::new(&t, layout.clone(), terrain).unwrap();
-    let again = p.evaluate(&sol.unknowns, &sol.modes, None).unwrap();
-    assert!(again.residual() <= ACCEPT, "{}", again.residual());
-    let prof = GeneralCurve::new(&t, &layout, terrain, &sol.state).profile(4000);
-    assert!(prof.z.iter().all(|z| z.is_finite()));
-    let force: f64 = prof
-        .x
-        .windows(2)
-        .zip(prof.p.windows(2))
-        .map(|(x, q)| 0.5 * (x[1] - x[0]) * (q[0] + q[1]))
-        .sum();
-    let w = 2.0 * t.track_width * force;
-    assert!((w / t.weight - 1.0).abs() < 1e-5, "{w} of {}", t.weight);
+}
+
+/// A rear wheel that comes back into the rut as the memory grows (vehicle II, the idler
+/// first, the CG 0.96 m toward the sprocket, n 0.38: the rut rebounds to the original
+/// surface on a line ~13 × stiffer than k_0 + A_u z_u). Halfway down that stiff line it
+/// would carry far more than it does: it is started just into it, and it ends in the rut,
+/// its span a valley.
+#[test]
+fn a_wheel_back_into_a_stiff_rut() {
+    let mut t = paper_vehicle("II").unwrap();
+    t.weight = 287.116;
+    t.suspension_stiffness = 1560.64;
+    let terrain = Terrain {
+        k: 5508.37,
+        n: 0.376168,
+    };
+    let m = Memory::new(2105.12, 1.09469e6, Front::Idler, 0.0).unwrap();
+    let layout = with_memory(&t, -0.95749, m);
+    let mut stat = layout.clone();
+    stat.memory = None;
+    assert!(solve_general(&t, &stat, terrain).unwrap().state.sinkage[0] < 0.0);
+    let sol = solved_afresh(&t, &layout, terrain);
+    let first = &sol.state.spans[0];
+    assert!(
+        sol.state.sinkage[0] > first.law.zb,
+        "{:?}",
+        sol.state.sinkage
+    );
+    assert_eq!(first.regime, Regime::Valley);
+}
+
+/// A rear wheel in the air above a deep rut (vehicle I, the CG 1.23 m toward the sprocket, on
+/// soft ground: the ruts 0.13 m deep) that passes the original surface's level as the memory
+/// grows: that level means nothing there, but the sinkage's unknown is scaled to it, and the
+/// continuation predicts that wheel's sinkage from the hull instead.
+#[test]
+fn a_wheel_in_the_air_passing_the_surface_s_level() {
+    let mut t = paper_vehicle("I").unwrap();
+    t.weight = 369.283;
+    t.suspension_stiffness = 965.89;
+    let terrain = Terrain {
+        k: 828.87,
+        n: 0.4558,
+    };
+    let m = Memory::new(12894.4, 126415.0, Front::Sprocket, 0.0).unwrap();
+    let layout = with_memory(&t, 1.22872, m);
+    let mut stat = layout.clone();
+    stat.memory = None;
+    assert!(solve_general(&t, &stat, terrain).unwrap().state.sinkage[6] < -0.1);
+    let sol = solved_afresh(&t, &layout, terrain);
+    let (s, law) = (sol.state.sinkage[6], sol.state.wheel_laws[6].0);
+    assert!(s > 0.0 && s < law.zb, "{s} {law:?}");
 }

@@ -925,14 +925,16 @@ impl GeneralProblem<'_> {
 impl GeneralProblem<'_> {
     /// The reverse of [`GeneralProblem::rut_lift_guess`]: the wheels in `y` just above the
     /// rut ahead of them (within `near` z_u of its surface z_b, the span toward them leaving
-    /// the rut with E → 0⁺) put just into it, on its unloading line, their spans valleys
-    /// read by ω, fitted to their gaps. None where no wheel is just above its rut.
+    /// the rut with E → 0⁺) put into it, `depth` of the way down its unloading line, their
+    /// spans valleys read by ω, fitted to their gaps. None where no wheel is just above its
+    /// rut.
     pub(super) fn rut_rejoin_guess(
         &self,
         y: &DVector<f64>,
         modes: &[SpanMode],
         m: &Memory,
         near: f64,
+        depth: f64,
     ) -> Option<(DVector<f64>, Vec<SpanMode>)> {
         let nw = self.wheels();
         let base = 4 * (nw - 1);
@@ -944,7 +946,7 @@ impl GeneralProblem<'_> {
         for i in 0..nw {
             if down[i] {
                 let l = ahead[i];
-                y[base + i] = self.unknown_of_sink(l.zb + 0.5 * (l.zu - l.zb));
+                y[base + i] = self.unknown_of_sink(l.zb + depth * (l.zu - l.zb));
             }
         }
         let moved = self.sinks_of(&y);
@@ -1088,6 +1090,10 @@ impl GeneralProblem<'_> {
 /// are near leaving it: [`GeneralProblem::rut_lift_guess`] starts past that.
 const RUT_NEAR: f64 = 0.05;
 
+/// The depths into the rut, as fractions of the line's height z_u − z_b, at which
+/// [`GeneralProblem::rut_rejoin_guess`] starts a wheel coming back into it, in turn.
+const REJOIN_DEPTHS: [f64; 2] = [0.5, 0.01];
+
 /// The general model under the terrain's memory: the static solution first, then a
 /// continuation in the memory's share λ (every z_u scaled by λ: at 0 the static law, at 1
 /// the model), each step from the last secant-predicted, halved where it fails.
@@ -1144,7 +1150,15 @@ pub fn solve_memory(
         let next = (lam + step).min(1.0);
         let p = at(next)?;
         let guess = match &prev {
-            Some((lp, yp)) => &y + (&y - yp) * ((next - lam) / (lam - lp)),
+            Some((lp, yp)) => {
+                let ratio = (next - lam) / (lam - lp);
+                let secant = &y + (&y - yp) * ratio;
+                // a wheel above the surface at either share: its sinkage read from the
+                // predicted hull, as in the layout's continuation (its unknown, scaled to
+                // the sinkages on the terrain, extrapolates a height above it poorly)
+                p.air_wheels_from_hull(&secant, &y, yp, ratio)
+                    .unwrap_or(secant)
+            }
             None => y.clone(),
         };
         let here = Memory {
@@ -1159,7 +1173,8 @@ pub fn solve_memory(
             guess
         };
         let lift = p.rut_lift_guess(&guess, &modes, &here, RUT_NEAR);
-        let rejoin = p.rut_rejoin_guess(&guess, &modes, &here, RUT_NEAR);
+        let guess_kept = guess.clone();
+        let rejoin = |depth| p.rut_rejoin_guess(&guess_kept, &modes, &here, RUT_NEAR, depth);
         // a leading wheel leaving the virgin surface (n < 1), as in the static model
         let surface_lift = p.lift_guess(&guess, &modes, LIFT_NEAR);
         let from_last = p.admissible_start(&y, &here);
@@ -1188,10 +1203,19 @@ pub fn solve_memory(
                 Some((yl, ml)) => p.run(yl, ml, 30).or_else(go_on),
                 None => Err(e),
             })
-            .or_else(|e| match rejoin {
-                // a wheel coming back into the rut: start past it
-                Some((yr, mr)) => p.run(yr, mr, 30).or_else(go_on),
-                None => Err(e),
+            .or_else(|mut e| {
+                // a wheel coming back into the rut: start past it, halfway down the line,
+                // else just into it (on a stiff line the halfway start carries far more
+                // than the wheel does)
+                for depth in REJOIN_DEPTHS {
+                    if let Some((yr, mr)) = rejoin(depth) {
+                        match p.run(yr, mr, 30).or_else(go_on) {
+                            Ok(v) => return Ok(v),
+                            Err(f) => e = f,
+                        }
+                    }
+                }
+                Err(e)
             })
             .or_else(|e| match surface_lift {
                 Some((ys, ms)) => p.run(ys, ms, 30).or_else(go_on),
