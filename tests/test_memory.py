@@ -517,7 +517,7 @@ def test_the_solve_command_takes_the_memory(capsys):
 def test_a_design_sunk_past_the_radius_with_memory_is_an_outside_model_error():
     # the static solution already sinks a wheel past its radius (r 0.35 m); with instant
     # unloading the ruts deepen as the memory grows and the continuation stops short
-    t = tp.paper_vehicle("I").replace(weight=650.0, suspension_stiffness=1491.2, cg_offset=-0.85)
+    t = tp.paper_vehicle("I").replace(weight=820.0, suspension_stiffness=1491.2, cg_offset=-0.85)
     terrain = tp.Terrain(k=560.0, n=1.3168, k0=0.0, Au=4.528e6)
     assert tp.solve(t, tp.Terrain(k=terrain.k, n=terrain.n), model="general").sinkage >= t.road_wheel_radius
     with pytest.raises(tp.OutsideModelError) as info:

@@ -244,17 +244,18 @@ fn a_second_pass_over_the_first_s_rut() {
     assert!(o2.max_terrain_sinkage >= o1.max_terrain_sinkage);
 }
 
-/// A design whose static solution already sinks a wheel past its radius (vehicle I at 1.27 ×
+/// A design whose static solution already sinks a wheel past its radius (vehicle I at 1.6 ×
 /// its weight on k 560, n 1.32, the CG 0.85 m toward the idler): with instant unloading the
 /// ruts deepen as the memory grows, and the continuation to the whole memory stops short; it
-/// says the hull meets the terrain, by name, rather than that it did not converge. (Nearby
-/// designs converge, sunk more than twice the radius, and carry the warning instead.)
+/// says the hull meets the terrain, by name, rather than that it did not converge. (Lighter
+/// designs converge, sunk more than twice the radius, and carry the warning instead: at
+/// 1.27 × the weight, 0.92 m against a radius of 0.35 m.)
 #[test]
 fn a_design_sunk_past_the_radius_is_refused_by_name() {
     use trackpressure_core::error::{Error, OutsideReason};
     use trackpressure_core::general::solve_memory;
     let mut t = paper_vehicle("I").unwrap();
-    t.weight = 650.0;
+    t.weight = 820.0;
     t.suspension_stiffness = 1491.2;
     let terrain = Terrain {
         k: 560.0,

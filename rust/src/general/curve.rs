@@ -28,11 +28,11 @@ enum Piece {
     },
     /// A part of a span on the unloading line (the terrain's memory):
     /// z = z_b + amp cosh(u) (a valley, `cosh`) or z_b + amp sinh(u), u = u0 + ω dir (x − x0);
-    /// `ln_amp` = ln amp (amp may underflow in a deep valley).
+    /// `ln_amp` = ln amp where amp is tiny (it may underflow in a deep valley).
     Line {
         zb: f64,
         amp: f64,
-        ln_amp: f64,
+        ln_amp: Option<f64>,
         cosh: bool,
         x0: f64,
         u0: f64,
@@ -471,18 +471,17 @@ fn memory_pieces(pieces: &mut Vec<(f64, f64, Piece)>, s: &Span, a: f64, r: f64) 
     let (e, ln_neg_e) = (s.energy, s.ln_neg_energy);
     let om = (law.ku / s.h).sqrt();
     let q2 = 2.0 * e / law.ku;
-    let cosh = ln_neg_e > f64::NEG_INFINITY;
+    let cosh = e < 0.0 || ln_neg_e > f64::NEG_INFINITY;
     let amp = if cosh { (-q2).sqrt() } else { q2.sqrt() };
     // (amp and z/amp out of range in a deep valley: through ln amp)
-    let tiny = amp <= 1e-200;
-    let ln_amp = if cosh && tiny {
-        0.5 * (std::f64::consts::LN_2 + ln_neg_e - law.ku.ln())
-    } else {
-        amp.ln()
-    };
+    let ln_amp = super::memory::ln_if_tiny(
+        amp,
+        (ln_neg_e > f64::NEG_INFINITY)
+            .then(|| 0.5 * (std::f64::consts::LN_2 + ln_neg_e - law.ku.ln())),
+    );
     let u_of = |z: f64| {
-        if tiny {
-            let lv = (z - law.zb).ln() - ln_amp;
+        if let Some(la) = ln_amp {
+            let lv = (z - law.zb).ln() - la;
             return if cosh {
                 super::memory::acosh_exp(lv)
             } else {

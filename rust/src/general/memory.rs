@@ -242,9 +242,10 @@ fn panels<const N: usize>(
     acc
 }
 
-/// The deepest valley's ω a start is fitted with under a law with memory: E = −e^ω (…) is
-/// read through its logarithm ([`branch`]), so a valley on a stiff rebounded rut may lie
-/// e^{−1000} of its depth above its lowest point across its gap.
+/// The deepest valley's ω a start is fitted with under a law with memory, where −700 is
+/// not deep enough: E = −e^ω (…) is read through its logarithm ([`branch`]), so a valley on
+/// a stiff rebounded rut may lie e^{−1000} of its depth above its lowest point across its
+/// gap.
 const DEEPEST_OMEGA: f64 = -1e4;
 
 /// Up to this slope the line part's length excess is taken by its series (the terms fall
@@ -254,20 +255,27 @@ const SERIES_SLOPE: f64 = 0.5;
 /// The series' terms at most: a guard (at the slope 1/2 the sum settles in ~25).
 const SERIES_MAX_TERMS: usize = 200;
 
-/// Below this ln a, a sinh u and a cosh u are taken as (e^{ln a + u} ∓ e^{ln a − u})/2: a
-/// valley on a stiff unloading line may lie e^{−1000} of its depth above its lowest point
-/// across most of its gap, where a underflows and cosh u overflows.
-const LN_TINY: f64 = -300.0;
+/// Below this a, a sinh u and a cosh u are taken through ln a ([`scaled_hyp`]): a valley on
+/// a stiff unloading line may lie e^{−1000} of its depth above its lowest point across most
+/// of its gap, where a underflows and cosh u overflows.
+const TINY: f64 = 1e-130;
 
-/// a sinh u (`hyp`) or a cosh u, and its companion a cosh u (a sinh u), for a = e^{la},
-/// with neither factor formed where a is tiny ([`LN_TINY`]: then `a` may be 0).
+/// ln a where a is below [`TINY`] (None otherwise): `ln_a` if given, else ln a.
 #[inline]
-pub(super) fn scaled_hyp(a: f64, la: f64, hyp: bool, u: f64) -> (f64, f64) {
-    let (s, c) = if la > LN_TINY {
-        (a * u.sinh(), a * u.cosh())
-    } else {
-        let (p, q) = (0.5 * (la + u).exp(), 0.5 * (la - u).exp());
-        (p - q, p + q)
+pub(super) fn ln_if_tiny(a: f64, ln_a: Option<f64>) -> Option<f64> {
+    (!(a >= TINY)).then(|| ln_a.unwrap_or_else(|| a.ln()))
+}
+
+/// a sinh u (`hyp`) or a cosh u, and its companion a cosh u (a sinh u); where a is tiny,
+/// from `la` = ln a as (e^{la + u} ∓ e^{la − u})/2, neither factor formed (`a` may be 0).
+#[inline]
+pub(super) fn scaled_hyp(a: f64, la: Option<f64>, hyp: bool, u: f64) -> (f64, f64) {
+    let (s, c) = match la {
+        None => (a * u.sinh(), a * u.cosh()),
+        Some(la) => {
+            let (p, q) = (0.5 * (la + u).exp(), 0.5 * (la - u).exp());
+            (p - q, p + q)
+        }
     };
     if hyp {
         (s, c)
@@ -297,12 +305,12 @@ pub(super) fn asinh_exp(lx: f64) -> f64 {
 }
 
 /// ∫ (sqrt(1 + w²) − 1) du = Σ_{k≥1} (1/2 choose k) J_k, J_k = ∫ w^{2k} du, at u for
-/// w = a sinh u (`hyp`) or a cosh u, |w| < 1, a = e^{la} ([`scaled_hyp`]), from u = 0 (the cosh form: from
+/// w = a sinh u (`hyp`) or a cosh u, |w| < 1 (`la`: [`scaled_hyp`]), from u = 0 (the cosh form: from
 /// its lowest point) — written through w and its companion c = a cosh u (a sinh u), so that
 /// nothing overflows where a is tiny and u large: d(w^{2k−1} c)/du = (2k − 1) w^{2k−2} c² +
 /// w^{2k} with c² = w² ± a² gives J_k = (w^{2k−1} c ∓ (2k − 1) a² J_{k−1}) / (2k), J_0 = u
 /// (both J_k vanish at u = 0). Summed until a term is below 1e-17 of the sum.
-fn series_excess(a: f64, la: f64, hyp: bool, u: f64) -> f64 {
+fn series_excess(a: f64, la: Option<f64>, hyp: bool, u: f64) -> f64 {
     let (w, c) = scaled_hyp(a, la, hyp, u);
     let sign = if hyp { -1.0 } else { 1.0 };
     let (a2, w2) = (a * a, w * w);
@@ -323,9 +331,13 @@ fn series_excess(a: f64, la: f64, hyp: bool, u: f64) -> f64 {
     sum
 }
 
+/// The energies |E| below which a span carries ln(−E) too (a deep valley's E, read from
+/// its ω, may underflow while its logarithm is exact).
+pub(super) const E_TINY: f64 = 1e-280;
+
 /// One monotone branch of a span under `law` (not virgin) at tension h and energy e
-/// (`H z'²/2 = Φ(z) + E`), with `ln_neg_e` = ln(−E) where E < 0 (NaN otherwise: a deep
-/// valley's E, read from its ω, may underflow while its logarithm is exact), from z1 up to
+/// (`H z'²/2 = Φ(z) + E`), with `ln_neg_e` = ln(−E) where E is a tiny negative ([`E_TINY`];
+/// NaN otherwise), from z1 up to
 /// z2 ≥ z1; `from_min`: z1 is the lowest point of a valley. Returns (horizontal extent,
 /// length excess, extent above the rebounded surface).
 pub(super) fn branch(
@@ -357,21 +369,27 @@ pub(super) fn branch(
         let om = (law.ku / h).sqrt();
         let (s1, s2) = (l1 - law.zb, l2 - law.zb);
         // u: s = m cosh u (E < 0, m = sqrt(−2E/k_u) = e^{lm}) or q sinh u (E > 0);
-        // x = u / ω along the branch; la = ln(ω m) or ln(ω q)
-        let (u1, u2, wa, la, hyp): (f64, f64, f64, f64, bool) = if ln_neg_e > f64::NEG_INFINITY {
+        // x = u / ω along the branch; wa = ω m or ω q, la its logarithm where it is tiny
+        let (u1, u2, wa, la, hyp) = if e < 0.0 || ln_neg_e > f64::NEG_INFINITY {
             let m = (-2.0 * e / law.ku).sqrt();
             if s1 * s1 - m * m < -1e-10 * s1 * s1 && !from_min {
                 return None;
             }
-            let u1 = |u: &dyn Fn(f64) -> f64| if from_min { 0.0 } else { u(s1) };
             if m > 1e-200 {
                 let u = |s: f64| (s / m).max(1.0).acosh();
-                (u1(&u), u(s2), om * m, (om * m).ln(), true)
+                let u1 = if from_min { 0.0 } else { u(s1) };
+                (u1, u(s2), om * m, ln_if_tiny(om * m, None), true)
             } else {
                 // (m, s/m and cosh u out of range: through ln m)
+                let ln_neg_e = if ln_neg_e.is_nan() {
+                    (-e).ln()
+                } else {
+                    ln_neg_e
+                };
                 let lm = 0.5 * (std::f64::consts::LN_2 + ln_neg_e - law.ku.ln());
                 let u = |s: f64| acosh_exp(s.ln() - lm);
-                (u1(&u), u(s2), om * m, om.ln() + lm, true)
+                let u1 = if from_min { 0.0 } else { u(s1) };
+                (u1, u(s2), om * m, Some(om.ln() + lm), true)
             }
         } else if e > 0.0 {
             let q = (2.0 * e / law.ku).sqrt();
@@ -379,7 +397,7 @@ pub(super) fn branch(
                 (s1 / q).asinh(),
                 (s2 / q).asinh(),
                 om * q,
-                (om * q).ln(),
+                ln_if_tiny(om * q, None),
                 false,
             )
         } else {
@@ -390,29 +408,23 @@ pub(super) fn branch(
         // the excess ∫ (sqrt(1 + z'²) − 1) dx = (1/ω) ∫ w² / (sqrt(1 + w²) + 1) du,
         // w = z' = ω amp sinh u (cosh u); the integrand's nearest singularity (w = ±i) lies
         // ~asinh(1/(ω amp)) off u = 0 for E < 0, π/2 off the real axis otherwise
-        let tiny = la <= LN_TINY;
         let ls = SERIES_SLOPE.ln();
         // where the slope is below SERIES_SLOPE (a valley's part but near steep junctions)
         // the integrand's series in w² integrates term by term in closed form
-        let u_small = match (hyp, tiny) {
-            (true, false) => (SERIES_SLOPE / wa).asinh(),
-            (true, true) => asinh_exp(ls - la),
-            (false, _) if wa < SERIES_SLOPE => {
-                if tiny {
-                    acosh_exp(ls - la)
-                } else {
-                    (SERIES_SLOPE / wa).acosh()
-                }
-            }
+        let u_small = match (hyp, la) {
+            (true, None) => (SERIES_SLOPE / wa).asinh(),
+            (true, Some(la)) => asinh_exp(ls - la),
+            (false, Some(la)) => acosh_exp(ls - la),
+            (false, None) if wa < SERIES_SLOPE => (SERIES_SLOPE / wa).acosh(),
             _ => f64::NEG_INFINITY,
         };
         let ub = u2.min(u_small);
         if ub > u1 {
             exc += (series_excess(wa, la, hyp, ub) - series_excess(wa, la, hyp, u1)) / om;
         }
-        let d0 = match (hyp, tiny) {
-            (true, false) => (1.0 / wa).asinh(),
-            (true, true) => asinh_exp(-la),
+        let d0 = match (hyp, la) {
+            (true, None) => (1.0 / wa).asinh(),
+            (true, Some(la)) => asinh_exp(-la),
             _ => 1.5,
         };
         let [v] = panels(
@@ -420,10 +432,9 @@ pub(super) fn branch(
             u2,
             |u| (u * u + d0 * d0).sqrt().clamp(1e-3, 1.5),
             |u| {
-                let w = if tiny {
-                    scaled_hyp(wa, la, hyp, u).0
-                } else {
-                    wa * if hyp { sinh_fast(u) } else { cosh_fast(u) }
+                let w = match la {
+                    Some(_) => scaled_hyp(wa, la, hyp, u).0,
+                    None => wa * if hyp { sinh_fast(u) } else { cosh_fast(u) },
                 };
                 let w2 = w * w;
                 [w2 / ((1.0 + w2).sqrt() + 1.0)]
@@ -575,8 +586,15 @@ impl GeneralProblem<'_> {
             let k2 = 0.5 * h * t * t;
             (p + e - k2) / (p + e.abs() + k2).max(1e-300)
         };
-        // (ln(−E) where E < 0: a valley's E read from ω may underflow, its logarithm not)
-        let ln_neg = |e: f64| if e < 0.0 { (-e).ln() } else { f64::NAN };
+        // (ln(−E) where E is a tiny negative, [`E_TINY`]: a valley's E read from ω may
+        // underflow, its logarithm not)
+        let ln_neg = |e: f64| {
+            if e < 0.0 && e > -E_TINY {
+                (-e).ln()
+            } else {
+                f64::NAN
+            }
+        };
         let (e, ln_neg_e, f_a, f_b) = match mode {
             SpanMode::Left => {
                 let e = 0.5 * h * tl * tl - pl;
@@ -591,13 +609,17 @@ impl GeneralProblem<'_> {
                     return None;
                 }
                 let e = -omega.exp() * (pl * pr).sqrt();
-                let ln_neg_e = omega + 0.5 * (pl * pr).ln();
+                let ln_neg_e = if e > -E_TINY {
+                    omega + 0.5 * (pl * pr).ln()
+                } else {
+                    f64::NAN
+                };
                 (e, ln_neg_e, tangency(tl, pl, e), tangency(tr, pr, e))
             }
         };
         let energy = (e, ln_neg_e);
         let (regime, extent, excess, air) = if phi_l >= 0.0 && phi_r >= 0.0 {
-            if !(ln_neg_e > f64::NEG_INFINITY) {
+            if !(e < 0.0 || ln_neg_e > f64::NEG_INFINITY) {
                 return None;
             }
             let zm = law.min_of(e);
@@ -912,7 +934,7 @@ impl GeneralProblem<'_> {
                 self.memory_span(j, out, &sink, SpanMode::Omega, law)
                     .map(|(_, f)| f[2])
             };
-            if let Some(w) = fit_by_extent(DEEPEST_OMEGA, |w| ext(w, &mut out)) {
+            if let Some(w) = fit_by_extent(&[-700.0, DEEPEST_OMEGA], |w| ext(w, &mut out)) {
                 out[4 * j + 3] = w;
             } else {
                 out[4 * j + 3] = y[4 * j + 3];
@@ -1246,7 +1268,9 @@ pub fn solve_memory(
                 iterations += stop.iterations;
                 last_residual = stop.residual;
                 why = stop.reason.to_string();
-                step *= 0.5;
+                // half the step taken (not the same share again where the step was cut
+                // short at the whole memory)
+                step = 0.5 * step.min(next - lam);
                 if step < 1e-3 {
                     break;
                 }

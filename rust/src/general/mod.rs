@@ -406,8 +406,8 @@ pub struct Span {
     /// The first integral's energy E of `H z'²/2 = Φ(z) + E` under a law with memory, kN/m
     /// (NaN under the static law, which reads C).
     pub energy: f64,
-    /// ln(−E) where E < 0, NaN otherwise (a deep valley's E may underflow to −0 where its
-    /// logarithm, the one its shape is read from, is exact).
+    /// ln(−E) where E is a tiny negative (|E| < 1e-280), NaN otherwise (a deep valley's E
+    /// may underflow to −0 where its logarithm, the one its shape is read from, is exact).
     pub ln_neg_energy: f64,
     /// The span's pressure–sinkage law (the static one without memory).
     pub law: Law,
@@ -656,18 +656,33 @@ fn wrap_moment(r: f64, s: f64, z: f64, n: f64) -> f64 {
     ((sp * s - zp * z) / (n + 2.0) + (r - s) * (sp - zp) / (n + 1.0)) / (r * r)
 }
 
-/// The ω at which a valley's extent residual `ext(ω)` vanishes, in [`deepest`, 0] (−700
-/// under the static law, where C = e^ω (…) underflows below it): the residual
+/// The ω at which a valley's extent residual `ext(ω)` vanishes, in [ω_deep, 0], ω_deep the
+/// first of `deepest` at which the valley is long enough (−700 under the static law, where
+/// C = e^ω (…) underflows below it): the residual
 /// falls as the valley deepens — too long deep (ω low), too short shallow (ω high, the
 /// valley's lowest point rising to its junctions). Regula falsi with the Illinois halving
 /// where both ends have values, bisection where the shallow end has none (outside the
 /// domain); None where the deep end has no value or the bracket does not hold a root.
-pub(super) fn fit_by_extent(deepest: f64, mut ext: impl FnMut(f64) -> Option<f64>) -> Option<f64> {
-    let (mut lo, mut hi) = (deepest, 0.0);
-    let (Some(f_lo), f_hi) = (ext(lo), ext(hi)) else {
-        return None;
-    };
-    if f_lo < 0.0 || f_hi.is_some_and(|f| f > 0.0) {
+pub(super) fn fit_by_extent(
+    deepest: &[f64],
+    mut ext: impl FnMut(f64) -> Option<f64>,
+) -> Option<f64> {
+    // the deep end: the first of `deepest` at which the valley is long enough
+    let mut deep = None;
+    for &w in deepest {
+        match ext(w) {
+            Some(f) if f >= 0.0 => {
+                deep = Some((w, f));
+                break;
+            }
+            Some(_) => {}
+            None => return None,
+        }
+    }
+    let (mut lo, f_lo) = deep?;
+    let mut hi = 0.0;
+    let f_hi = ext(hi);
+    if f_hi.is_some_and(|f| f > 0.0) {
         return None;
     }
     let (mut f_lo, mut f_hi) = (f_lo, f_hi);

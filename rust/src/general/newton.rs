@@ -437,7 +437,7 @@ impl GeneralProblem<'_> {
     fn omega_spanning(&self, j: usize, y: &DVector<f64>) -> Option<f64> {
         let sink = self.sinks_of(y);
         let mut yw = y.clone();
-        fit_by_extent(-700.0, |w| {
+        fit_by_extent(&[-700.0], |w| {
             yw[4 * j + 3] = w;
             self.span_element(j, &yw, &sink, SpanMode::Omega)
                 .map(|(_, f)| f[2])
