@@ -305,11 +305,12 @@ pub(super) fn asinh_exp(lx: f64) -> f64 {
 }
 
 /// ∫ (sqrt(1 + w²) − 1) du = Σ_{k≥1} (1/2 choose k) J_k, J_k = ∫ w^{2k} du, at u for
-/// w = a sinh u (`hyp`) or a cosh u, |w| < 1 (`la`: [`scaled_hyp`]), from u = 0 (the cosh form: from
-/// its lowest point) — written through w and its companion c = a cosh u (a sinh u), so that
-/// nothing overflows where a is tiny and u large: d(w^{2k−1} c)/du = (2k − 1) w^{2k−2} c² +
-/// w^{2k} with c² = w² ± a² gives J_k = (w^{2k−1} c ∓ (2k − 1) a² J_{k−1}) / (2k), J_0 = u
-/// (both J_k vanish at u = 0). Summed until a term is below 1e-17 of the sum.
+/// w = a sinh u (`hyp`) or a cosh u, |w| < 1 (`la`: [`scaled_hyp`]), from u = 0 (the cosh
+/// form: from its lowest point) — written through w and its companion c = a cosh u
+/// (a sinh u), so that nothing overflows where a is tiny and u large: d(w^{2k−1} c)/du =
+/// (2k − 1) w^{2k−2} c² + w^{2k} with c² = w² ± a² gives J_k = (w^{2k−1} c ∓ (2k − 1) a²
+/// J_{k−1}) / (2k), J_0 = u (both J_k vanish at u = 0). Summed until a term is below 1e-17
+/// of the sum.
 fn series_excess(a: f64, la: Option<f64>, hyp: bool, u: f64) -> f64 {
     let (w, c) = scaled_hyp(a, la, hyp, u);
     let sign = if hyp { -1.0 } else { 1.0 };
@@ -337,9 +338,8 @@ pub(super) const E_TINY: f64 = 1e-280;
 
 /// One monotone branch of a span under `law` (not virgin) at tension h and energy e
 /// (`H z'²/2 = Φ(z) + E`), with `ln_neg_e` = ln(−E) where E is a tiny negative ([`E_TINY`];
-/// NaN otherwise), from z1 up to
-/// z2 ≥ z1; `from_min`: z1 is the lowest point of a valley. Returns (horizontal extent,
-/// length excess, extent above the rebounded surface).
+/// NaN otherwise), from z1 up to z2 ≥ z1; `from_min`: z1 is the lowest point of a valley.
+/// Returns (horizontal extent, length excess, extent above the rebounded surface).
 pub(super) fn branch(
     law: &Law,
     h: f64,
@@ -408,13 +408,12 @@ pub(super) fn branch(
         // the excess ∫ (sqrt(1 + z'²) − 1) dx = (1/ω) ∫ w² / (sqrt(1 + w²) + 1) du,
         // w = z' = ω amp sinh u (cosh u); the integrand's nearest singularity (w = ±i) lies
         // ~asinh(1/(ω amp)) off u = 0 for E < 0, π/2 off the real axis otherwise
-        let ls = SERIES_SLOPE.ln();
         // where the slope is below SERIES_SLOPE (a valley's part but near steep junctions)
         // the integrand's series in w² integrates term by term in closed form
         let u_small = match (hyp, la) {
             (true, None) => (SERIES_SLOPE / wa).asinh(),
-            (true, Some(la)) => asinh_exp(ls - la),
-            (false, Some(la)) => acosh_exp(ls - la),
+            (true, Some(la)) => asinh_exp(SERIES_SLOPE.ln() - la),
+            (false, Some(la)) => acosh_exp(SERIES_SLOPE.ln() - la),
             (false, None) if wa < SERIES_SLOPE => (SERIES_SLOPE / wa).acosh(),
             _ => f64::NEG_INFINITY,
         };
