@@ -18,6 +18,25 @@ fn with_memory(t: &TrackSystem, cg: f64, m: Memory) -> Layout {
     l
 }
 
+/// A paper vehicle with its weight and springs changed, the CG at `cg`, under the memory
+/// `(k0, A_u, front)` on `(k, n)`; and the wheel sinkages of its static solution.
+fn changed_design(
+    (v, weight, springs): (&str, f64, f64),
+    (k, n): (f64, f64),
+    (k0, au, front): (f64, f64, Front),
+    cg: f64,
+) -> (TrackSystem, Layout, Terrain, Vec<f64>) {
+    let mut t = paper_vehicle(v).unwrap();
+    t.weight = weight;
+    t.suspension_stiffness = springs;
+    let terrain = Terrain { k, n };
+    let layout = with_memory(&t, cg, Memory::new(k0, au, front, 0.0).unwrap());
+    let mut stat = layout.clone();
+    stat.memory = None;
+    let s = solve_general(&t, &stat, terrain).unwrap().state.sinkage;
+    (t, layout, terrain, s)
+}
+
 /// Random designs (the five vehicles, n 0.5–1.4, k from deep to shallow sinkage, CG
 /// ±0.25 L, both directions) on random unloading laws (k0 0 … 10⁴, A_u over two decades,
 /// 5·10⁴ … 5·10⁶): every one solves, and every solution is one when its equations are
@@ -73,14 +92,7 @@ fn random_designs_and_laws_are_solutions_evaluated_afresh() {
         assert!((again.reaction / (0.5 * t.weight) - 1.0).abs() < 1e-9);
         assert!(again.load.iter().all(|&f| f >= 0.0), "{:?}", again.load);
         // the sampled pressure (the law on the profile's own history) carries the weight
-        let prof = GeneralCurve::new(&t, &layout, terrain, &sol.state).profile(4000);
-        let force: f64 = prof
-            .x
-            .windows(2)
-            .zip(prof.p.windows(2))
-            .map(|(x, q)| 0.5 * (x[1] - x[0]) * (q[0] + q[1]))
-            .sum();
-        let w = 2.0 * t.track_width * force;
+        let w = profile_weight(&t, &layout, terrain, &sol);
         assert!(
             (w / t.weight - 1.0).abs() < 1e-5,
             "{name} {terrain:?}: {w} of {}",
@@ -254,18 +266,12 @@ fn a_second_pass_over_the_first_s_rut() {
 fn a_design_sunk_past_the_radius_is_refused_by_name() {
     use trackpressure_core::error::{Error, OutsideReason};
     use trackpressure_core::general::solve_memory;
-    let mut t = paper_vehicle("I").unwrap();
-    t.weight = 820.0;
-    t.suspension_stiffness = 1491.2;
-    let terrain = Terrain {
-        k: 560.0,
-        n: 1.3168,
-    };
-    let m = Memory::new(0.0, 4.528e6, Front::Idler, 0.0).unwrap();
-    let layout = with_memory(&t, -0.85, m);
-    let mut stat = layout.clone();
-    stat.memory = None;
-    let s = solve_general(&t, &stat, terrain).unwrap().state.sinkage;
+    let (t, layout, terrain, s) = changed_design(
+        ("I", 820.0, 1491.2),
+        (560.0, 1.3168),
+        (0.0, 4.528e6, Front::Idler),
+        -0.85,
+    );
     assert!(s.iter().cloned().fold(0.0, f64::max) >= t.road_wheel_radius);
     match solve_memory(&t, &layout, terrain) {
         Err(Error::OutsideModel {
@@ -277,14 +283,14 @@ fn a_design_sunk_past_the_radius_is_refused_by_name() {
     }
 }
 
-/// Solves `layout` and checks the solution afresh: a solution of its equations evaluated
-/// anew, its sampled profile finite and carrying the weight.
-fn solved_afresh(t: &TrackSystem, layout: &Layout, terrain: Terrain) -> GeneralSolution {
-    let sol = solve_general(t, layout, terrain).unwrap();
-    let p = GeneralProblem::new(t, layout.clone(), terrain).unwrap();
-    let again = p.evaluate(&sol.unknowns, &sol.modes, None).unwrap();
-    assert!(again.residual() <= ACCEPT, "{}", again.residual());
-    assert!(again.load.iter().all(|&f| f >= 0.0), "{:?}", again.load);
+/// The weight the sampled profile's pressure carries (the law on the profile's own history,
+/// by the trapezoid over 4000 points a span, both tracks), every sinkage in it finite.
+fn profile_weight(
+    t: &TrackSystem,
+    layout: &Layout,
+    terrain: Terrain,
+    sol: &GeneralSolution,
+) -> f64 {
     let prof = GeneralCurve::new(t, layout, terrain, &sol.state).profile(4000);
     assert!(prof.z.iter().all(|z| z.is_finite()));
     let force: f64 = prof
@@ -293,7 +299,18 @@ fn solved_afresh(t: &TrackSystem, layout: &Layout, terrain: Terrain) -> GeneralS
         .zip(prof.p.windows(2))
         .map(|(x, q)| 0.5 * (x[1] - x[0]) * (q[0] + q[1]))
         .sum();
-    let w = 2.0 * t.track_width * force;
+    2.0 * t.track_width * force
+}
+
+/// Solves `layout` and checks the solution afresh: a solution of its equations evaluated
+/// anew, its sampled profile finite and carrying the weight.
+fn solved_afresh(t: &TrackSystem, layout: &Layout, terrain: Terrain) -> GeneralSolution {
+    let sol = solve_general(t, layout, terrain).unwrap();
+    let p = GeneralProblem::new(t, layout.clone(), terrain).unwrap();
+    let again = p.evaluate(&sol.unknowns, &sol.modes, None).unwrap();
+    assert!(again.residual() <= ACCEPT, "{}", again.residual());
+    assert!(again.load.iter().all(|&f| f >= 0.0), "{:?}", again.load);
+    let w = profile_weight(t, layout, terrain, &sol);
     assert!((w / t.weight - 1.0).abs() < 1e-5, "{w} of {}", t.weight);
     sol
 }
@@ -305,15 +322,13 @@ fn solved_afresh(t: &TrackSystem, layout: &Layout, terrain: Terrain) -> GeneralS
 /// doubles' range. It solves, read through ln(−E).
 #[test]
 fn a_valley_deeper_than_its_energy_s_range() {
-    let mut t = paper_vehicle("V").unwrap();
-    t.weight = 62.17;
-    t.suspension_stiffness = 257.48;
-    let terrain = Terrain {
-        k: 5183.9,
-        n: 0.367,
-    };
-    let m = Memory::new(1261.4, 9.43e5, Front::Idler, 0.0).unwrap();
-    let sol = solved_afresh(&t, &with_memory(&t, 0.3424, m), terrain);
+    let (t, layout, terrain, _) = changed_design(
+        ("V", 62.17, 257.48),
+        (5183.9, 0.367),
+        (1261.4, 9.43e5, Front::Idler),
+        0.3424,
+    );
+    let sol = solved_afresh(&t, &layout, terrain);
     let last = sol.state.spans.last().unwrap();
     assert!(sol.state.sinkage.last().unwrap() < &1e-6);
     assert!(
@@ -329,18 +344,13 @@ fn a_valley_deeper_than_its_energy_s_range() {
 /// its span a valley.
 #[test]
 fn a_wheel_back_into_a_stiff_rut() {
-    let mut t = paper_vehicle("II").unwrap();
-    t.weight = 287.116;
-    t.suspension_stiffness = 1560.64;
-    let terrain = Terrain {
-        k: 5508.37,
-        n: 0.376168,
-    };
-    let m = Memory::new(2105.12, 1.09469e6, Front::Idler, 0.0).unwrap();
-    let layout = with_memory(&t, -0.95749, m);
-    let mut stat = layout.clone();
-    stat.memory = None;
-    assert!(solve_general(&t, &stat, terrain).unwrap().state.sinkage[0] < 0.0);
+    let (t, layout, terrain, s) = changed_design(
+        ("II", 287.116, 1560.64),
+        (5508.37, 0.376168),
+        (2105.12, 1.09469e6, Front::Idler),
+        -0.95749,
+    );
+    assert!(s[0] < 0.0);
     let sol = solved_afresh(&t, &layout, terrain);
     let first = &sol.state.spans[0];
     assert!(
@@ -357,18 +367,13 @@ fn a_wheel_back_into_a_stiff_rut() {
 /// continuation predicts that wheel's sinkage from the hull instead.
 #[test]
 fn a_wheel_in_the_air_passing_the_surface_s_level() {
-    let mut t = paper_vehicle("I").unwrap();
-    t.weight = 369.283;
-    t.suspension_stiffness = 965.89;
-    let terrain = Terrain {
-        k: 828.87,
-        n: 0.4558,
-    };
-    let m = Memory::new(12894.4, 126415.0, Front::Sprocket, 0.0).unwrap();
-    let layout = with_memory(&t, 1.22872, m);
-    let mut stat = layout.clone();
-    stat.memory = None;
-    assert!(solve_general(&t, &stat, terrain).unwrap().state.sinkage[6] < -0.1);
+    let (t, layout, terrain, s) = changed_design(
+        ("I", 369.283, 965.89),
+        (828.87, 0.4558),
+        (12894.4, 126415.0, Front::Sprocket),
+        1.22872,
+    );
+    assert!(s[6] < -0.1);
     let sol = solved_afresh(&t, &layout, terrain);
     let (s, law) = (sol.state.sinkage[6], sol.state.wheel_laws[6].0);
     assert!(s > 0.0 && s < law.zb, "{s} {law:?}");
