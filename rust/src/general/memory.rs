@@ -311,6 +311,7 @@ pub(super) fn asinh_exp(lx: f64) -> f64 {
 /// (2k − 1) w^{2k−2} c² + w^{2k} with c² = w² ± a² gives J_k = (w^{2k−1} c ∓ (2k − 1) a²
 /// J_{k−1}) / (2k), J_0 = u (both J_k vanish at u = 0). Summed until a term is below 1e-17
 /// of the sum.
+#[inline]
 fn series_excess(a: f64, la: Option<f64>, hyp: bool, u: f64) -> f64 {
     let (w, c) = scaled_hyp(a, la, hyp, u);
     let sign = if hyp { -1.0 } else { 1.0 };
