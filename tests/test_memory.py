@@ -8,12 +8,14 @@ evaluated on the profile's own sinkage history; the balances come from a fine pr
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
 
 import trackpressure as tp
 from checks import length_gain_of_profile
+from trackpressure import _core
 
 #: the five paper vehicles x three library terrains (each with its own unloading law) x
 #: both travel directions x two CG offsets, and three made-up terrains over n
@@ -436,6 +438,25 @@ def test_traction_with_memory_at_a_hitch_balances_the_pull():
         moment = t.track_width * np.trapezoid(prof.p * (prof.x - x_g), prof.x)
         # the idler leads: the pull's moment moves the resultant toward the sprocket end
         assert moment == pytest.approx(-dp * (0.6 + res.sinkage) / 2, rel=1e-4, abs=1e-6 * t.weight)
+
+
+def test_traction_at_a_hitch_says_where_the_moment_balance_jumps():
+    """Vehicle V, light and soft-sprung, sprocket first: at slip 0.136 the hitch's moment
+    lies at the leading wheel's lift-off, where the balance changes sign across a sliver of
+    moments the memory's pressure does not solve in. The error gives the bracket and the
+    balance on its two sides, each a solved state."""
+    t = tp.paper_vehicle("V").replace(weight=65.8473, suspension_stiffness=165.2955, cg_offset=0.093551)
+    ter = tp.terrain("sandy-loam").replace(k0=47179.5, Au=4.63307e6, K=0.0378159)
+    with pytest.raises(tp.ConvergenceError, match="its pitch moment lies between") as info:
+        tp.traction(
+            t, ter, [0.136], model="general", hitch_height=0.749245, travel="sprocket-first", points_per_span=300
+        )
+    lo, hi = (float(v) for v in re.search(r"between (\S+) and (\S+) kN m", str(info.value)).groups())
+    assert 0 < hi - lo <= 1e-6 * abs(hi)
+    core, k = t._checked(), ter.k_for(t.track_width)
+    memory = (*ter.memory(), "sprocket-first", 0.0)
+    for m in (lo, hi):
+        _core.solve_general(core, k, ter.n, m, False, None, memory)
 
 
 def test_the_element_history_figure_draws_the_profiles_path():

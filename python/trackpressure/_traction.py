@@ -311,9 +311,20 @@ def _with_hitch(
         for _ in range(100):
             try:
                 g1, state = gap(i, x1)
-            except ConvergenceError:
+            except ConvergenceError as e:
                 failed += 1
                 if failed > 8:  # (a failed solve costs a cold one's continuation)
+                    if pos is not None and neg is not None:
+                        # the balance changes sign across a sliver of moments the pressure
+                        # does not solve in (seen at a leading wheel's lift-off under the
+                        # terrain's memory): said so, with the bracket and its two sides
+                        lo, hi = sorted((pos[:2], neg[:2]))
+                        raise ConvergenceError(
+                            f"the drawbar pull at hitch_height = {h} m did not settle at slip {i}: "
+                            f"its pitch moment lies between {lo[0]:.9g} and {hi[0]:.9g} kN m (the "
+                            f"moment balance off by {lo[1]:.3g} and {hi[1]:.3g} kN m there), where the "
+                            f"pressure does not solve: {e}"
+                        ) from e
                     raise
                 # a moment the solver does not reach (just past a wheel's lift-off, n < 1):
                 # back toward the last one it solved; where the two meet, the root lies on
