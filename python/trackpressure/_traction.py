@@ -316,8 +316,8 @@ def _with_hitch(
                 if failed > 8:  # (a failed solve costs a cold one's continuation)
                     if pos is not None and neg is not None:
                         # the balance changes sign across a sliver of moments the pressure
-                        # does not solve in (seen at a leading wheel's lift-off under the
-                        # terrain's memory): said so, with the bracket and its two sides
+                        # does not solve in (seen at a leading wheel's lift-off, n < 1):
+                        # said so, with the bracket and its two sides
                         lo, hi = sorted((pos[:2], neg[:2]))
                         raise ConvergenceError(
                             f"the drawbar pull at hitch_height = {h} m did not settle at slip {i}: "
