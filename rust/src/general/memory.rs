@@ -13,7 +13,7 @@
 // the negated comparisons are NaN-aware on purpose: a NaN input fails them
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::newton::{outside_at_stop, Reached};
+use super::newton::{halved_step, outside_at_stop, Reached};
 use super::*;
 use crate::error::{Error, Result};
 use crate::numerics::{cosh_fast, sinh_fast, x_minus_sin};
@@ -1268,9 +1268,7 @@ pub fn solve_memory(
                 iterations += stop.iterations;
                 last_residual = stop.residual;
                 why = stop.reason.to_string();
-                // half the step taken (not the same share again where the step was cut
-                // short at the whole memory)
-                step = 0.5 * step.min(next - lam);
+                step = halved_step(step, lam, next);
                 if step < 1e-3 {
                     break;
                 }

@@ -1301,12 +1301,7 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
                 iterations += stop.iterations;
                 least = least.min(stop.residual);
                 last = reached.clone().map(|st| (st, stop));
-                // half the step, and less where that would try the same layout again (a
-                // step cut short at the full layout)
-                step *= 0.5;
-                if lam + step >= next {
-                    step = 0.5 * (next - lam);
-                }
+                step = halved_step(step, lam, next);
                 if step < 1e-3 {
                     break;
                 }
@@ -1341,6 +1336,17 @@ fn solve_any(track: &TrackSystem, layout: &Layout, terrain: Terrain) -> Result<G
             reason,
         },
     })
+}
+
+/// A continuation's step after a failed one from `lam` to `next`: half of it, and less
+/// where that would try the same share again (a step cut short at the end, 1).
+pub(super) fn halved_step(step: f64, lam: f64, next: f64) -> f64 {
+    let half = 0.5 * step;
+    if lam + half >= next {
+        0.5 * (next - lam)
+    } else {
+        half
+    }
 }
 
 /// A state a continuation reached, as the diagnosis of its stop reads it: its parameter (the
