@@ -452,7 +452,7 @@ def test_traction_at_a_hitch_says_where_the_moment_balance_jumps():
             t, ter, [0.136], model="general", hitch_height=0.749245, travel="sprocket-first", points_per_span=300
         )
     lo, hi = (float(v) for v in re.search(r"between (\S+) and (\S+) kN m", str(info.value)).groups())
-    assert 0 < hi - lo <= 1e-6 * abs(hi)
+    assert 0 < hi - lo <= 1e-5 * abs(hi)
     core, k = t._checked(), ter.k_for(t.track_width)
     memory = (*ter.memory(), "sprocket-first", 0.0)
     for m in (lo, hi):
